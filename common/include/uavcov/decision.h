@@ -1,0 +1,143 @@
+// One agent's decision-maker (§5.1 action selection, Algorithms 2 and 6).
+//
+// A Brain is the whole of what one UAV knows and decides: its own γ-information map, its
+// current and next γ points, and a Policy for case 1. It sees the world only through a
+// DecisionRequest: its own position, and for each neighbour j in N_i (within r_c, as the
+// link filter lets through) j's current and next γ points and j's map as j last shared it.
+// The in-process engine and the agent process of the distributed runtime run this very
+// class, one object per agent.
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "uavcov/actions.h"
+#include "uavcov/grid.h"
+#include "uavcov/scenario.h"
+
+namespace uavcov {
+
+// What agent i hears about one neighbour j ∈ N_i.
+struct NeighbourView {
+  int id = -1;
+  Cell current;                 // p_j^γ, j's current γ point (state (4.1))
+  Cell next;                    // j's next γ point (excluded by (5.3), (5.4), (5.8))
+  const CellSet* map = nullptr; // j's γ-information map as last shared
+};
+
+enum class DecisionReason : std::uint8_t {
+  Reached = 1,   // the agent reached its next γ point this tick (4.5)
+  Conflict = 2,  // a neighbour has the same next γ point and keeps it (§4.3 conflict cases)
+};
+
+struct DecisionRequest {
+  int tick = 0;
+  int round = 0;  // 0 for reach decisions, 1.. for conflict re-plans within the tick
+  DecisionReason reason = DecisionReason::Reached;
+  Vec2 position = Vec2::Zero();  // own continuous position p_i at the tick
+  const NeighbourView* neighbours = nullptr;
+  int neighbour_count = 0;
+};
+
+enum class DecisionCase : std::uint8_t {
+  Restricted = 1,  // case 1: A'_i non-empty, the policy chooses (5.5)
+  Nearest = 2,     // case 2: towards the nearest unvisited, unallocated γ point (5.6)-(5.8)
+  Hover = 3,       // case 3: S^γ_i empty, a' = 1 (5.9); the agent stays for the episode
+};
+
+struct Decision {
+  int action = 1;
+  Cell target;               // the next γ point
+  DecisionCase kase = DecisionCase::Restricted;
+  ActionSet restricted;      // A'_i at the decision (empty in cases 2 and 3)
+};
+
+// Everything the case-1 policy may use: the agent's state (4.1) and A'_i.
+struct DecisionContext {
+  int agent = 0;
+  int tick = 0;
+  DecisionReason reason = DecisionReason::Reached;
+  Cell current;                      // own p_i^γ
+  const CellSet* map = nullptr;      // own fused map M_i
+  const NeighbourView* neighbours = nullptr;
+  int neighbour_count = 0;
+  ActionSet restricted;              // A'_i (5.3), never empty when a policy is asked
+};
+
+// Chooses among equally good actions (READING.md 16).
+int pick_tied(ActionSet candidates, TieBreak rule);
+
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  virtual void reset_episode() {}
+  // Case 1: choose from ctx.restricted.
+  virtual int select(const DecisionContext& ctx) = 0;
+  // Told of every decision, all three cases, after it is made (learners record it).
+  virtual void observe(const DecisionContext& ctx, const Decision& d) { (void)ctx; (void)d; }
+};
+
+enum class Algorithm { Mcq, Miq };
+const char* algorithm_name(Algorithm a);
+Algorithm parse_algorithm(const std::string& name);  // "mcq" | "miq", throws ScenarioError
+
+// Untrained MC-Q (Algorithm 2 on an all-zero Q-table): argmax over A'_i ties everywhere, so
+// the tie-break alone decides.
+class UntrainedMcqPolicy : public Policy {
+ public:
+  explicit UntrainedMcqPolicy(TieBreak t) : tie_(t) {}
+  int select(const DecisionContext& ctx) override;
+
+ private:
+  TieBreak tie_;
+};
+
+// Untrained MI-Q (Algorithm 6 with no exploration on an all-zero Q-table): horizontal and
+// vertical actions of A'_i first, diagonal ones only when none is left, then the tie-break.
+class UntrainedMiqPolicy : public Policy {
+ public:
+  explicit UntrainedMiqPolicy(TieBreak t) : tie_(t) {}
+  int select(const DecisionContext& ctx) override;
+
+ private:
+  TieBreak tie_;
+};
+
+std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t);
+
+// (5.3) A'_i: in-grid actions whose target is uncovered in `map` and is no neighbour's next
+// γ point.
+ActionSet restricted_actions(const Grid& g, Cell current, const CellSet& map, const NeighbourView* nb, int count);
+// (5.4) whether S^γ_i is non-empty, and (5.6) its point nearest to `position` (ties: the
+// lowest cell index). Returns kNoCell when S^γ_i is empty.
+Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView* nb, int count, const Vec2& position);
+// (5.7)-(5.8): the in-grid action, whose target is no neighbour's next γ point, closest to
+// `goal` (squared distance of γ points in metres; ties: the lowest action number).
+int step_towards(const Grid& g, Cell current, Cell goal, const NeighbourView* nb, int count);
+
+class Brain {
+ public:
+  Brain(const Grid& g, int id, std::unique_ptr<Policy> policy);
+
+  // Start of an episode: an empty map, the initial γ point closest to the start position,
+  // initial action 1 (READING.md 15).
+  void reset(Cell initial);
+  Decision decide(const DecisionRequest& req);
+
+  int id() const { return id_; }
+  const CellSet& map() const { return map_; }
+  Cell current() const { return current_; }
+  Cell next() const { return next_; }
+  bool hovering() const { return hovering_; }
+  Policy& policy() { return *policy_; }
+
+ private:
+  const Grid* grid_;
+  int id_;
+  std::unique_ptr<Policy> policy_;
+  CellSet map_;
+  Cell current_;
+  Cell next_;
+  bool hovering_ = false;
+};
+
+}  // namespace uavcov

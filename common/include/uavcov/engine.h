@@ -1,0 +1,80 @@
+// The in-process episode engine: one World and one Brain per agent, driven through the
+// World's tick phases (world.h). Runs until the fused global map is full or T > N T_min.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "uavcov/decision.h"
+#include "uavcov/grid.h"
+#include "uavcov/scenario.h"
+#include "uavcov/world.h"
+
+namespace uavcov {
+
+struct EpisodeOptions {
+  bool trajectory = false;     // record every tick's positions and next γ points
+  bool coverage_curve = false; // record the fine-grid covered area per tick (Fig. 6.2)
+};
+
+struct AgentResult {
+  Vec2 start = Vec2::Zero();
+  std::vector<Visit> visits;  // the γ points it reached, in order
+};
+
+struct EpisodeResult {
+  double T = 0;              // s: time of the tick at which the fused map became full (+ init_time)
+  bool covered = false;      // false: stopped by the time-out T > N T_min
+  int ticks = 0;             // ticks simulated (the last one included)
+  double T_min = 0;          // (4.9)
+  double min_separation = 0; // m, over all ticks and pairs
+  std::uint64_t hash = 0;    // trajectory hash (World::hash) mixed with T and coverage
+  int decisions = 0, conflicts = 0, unresolved_conflicts = 0;
+  int repeat_visits = 0;     // reaches of already covered γ points
+  int diagonal_moves = 0;    // decisions taking a diagonal action
+  std::vector<AgentResult> agents;
+  // Optional records, one entry per tick 0..ticks-1.
+  std::vector<Vec2> positions;        // ticks x N, row-major
+  std::vector<Cell> targets;          // ticks x N
+  std::vector<double> covered_area;   // m^2 covered by the sensing discs up to each tick
+  double fine_cell = 0;
+};
+
+// The covered-area curve of Figure 6.2: the area is cut into small squares of side f, and a
+// square counts as covered once its centre lies within r_s of some agent.
+class CoverageRecorder {
+ public:
+  CoverageRecorder(double width, double height, double fine_cell, double sensing_radius);
+  void reset();
+  void add(const Vec2& p);
+  int covered() const { return covered_; }
+  int squares() const { return rows_ * cols_; }
+  double covered_area() const { return covered_ * f_ * f_; }
+
+ private:
+  double w_, h_, f_, r_;
+  int rows_, cols_, words_;
+  std::vector<std::uint64_t> bits_;
+  int covered_ = 0;
+};
+
+class Engine {
+ public:
+  Engine(const Scenario& s, Algorithm algo);
+
+  EpisodeResult run(const std::vector<Vec2>& starts, const EpisodeOptions& opt = {});
+
+  const Scenario& scenario() const { return scenario_; }
+  const Grid& grid() const { return grid_; }
+  Brain& brain(int i) { return *brains_[i]; }
+  // Replaces agent i's policy (learners of later issues plug in here).
+  void set_policy(int i, std::unique_ptr<Policy> p);
+
+ private:
+  Scenario scenario_;
+  Grid grid_;
+  World world_;
+  std::vector<std::unique_ptr<Brain>> brains_;
+};
+
+}  // namespace uavcov

@@ -1,0 +1,31 @@
+// Results as JSON and CSV: the one place that defines the names of result fields.
+#pragma once
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "uavcov/engine.h"
+#include "uavcov/eval.h"
+
+namespace uavcov {
+
+std::string hex64(std::uint64_t v);
+
+// Fields: T, covered, grid.rows, grid.cols, T_min, ticks, min_separation, trajectory_hash,
+// decisions, conflicts, unresolved_conflicts, repeat_visits, diagonal_moves, and agents[]
+// with id, start [x, y] and visited [[row, col, tick, earlier_coverings], ...].
+nlohmann::json episode_json(const EpisodeResult& r, const Grid& g);
+// Fields: inits, T_mean, T_var, covered_fraction, min_separation, T (per run), and per run
+// covered and trajectory_hash.
+nlohmann::json eval_json(const EvalResult& e);
+
+// Writes `text` to `path` through a temporary file in the same folder and a rename, so a
+// reader never sees a half-written file. Creates missing parent folders. Throws
+// std::runtime_error naming the path on failure.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+// tick,time,agent,x,y,target_row,target_col (needs EpisodeOptions::trajectory).
+std::string trajectory_csv(const EpisodeResult& r, double dt);
+// tick,time,covered_area_m2,covered_fraction (needs EpisodeOptions::coverage_curve).
+std::string coverage_csv(const EpisodeResult& r, double dt, double area);
+
+}  // namespace uavcov

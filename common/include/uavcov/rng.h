@@ -1,0 +1,40 @@
+// Explicit, seeded random numbers. No global generator exists anywhere in uavcov.
+//
+// Seed derivation rule (docs/model.md, "Seeds"):
+//   derive_seed(parent, stream, index) = splitmix64(splitmix64(parent ^ stream) + index)
+// with the stream constants below, so every consumer of randomness (initial positions of
+// the j-th initial condition, agent i's exploration) has its own independent stream that
+// depends only on the run seed. The generator is xoshiro256** seeded by splitmix64, and a
+// uniform double in [0, 1) is (next() >> 11) * 2^-53: identical on every platform, unlike
+// std::uniform_real_distribution whose algorithm is implementation-defined.
+#pragma once
+#include <cstdint>
+
+namespace uavcov {
+
+std::uint64_t splitmix64(std::uint64_t x);
+
+namespace stream {
+constexpr std::uint64_t kInitialPositions = 0x1a17'0000'0000'0001ULL;
+constexpr std::uint64_t kAgent = 0x1a17'0000'0000'0002ULL;
+constexpr std::uint64_t kRun = 0x1a17'0000'0000'0003ULL;
+}  // namespace stream
+
+std::uint64_t derive_seed(std::uint64_t parent, std::uint64_t stream, std::uint64_t index);
+
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed);
+  std::uint64_t next();
+  // Uniform in [0, 1).
+  double uniform();
+  // Uniform in [lo, hi).
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  // Uniform integer in [0, n), n > 0, without modulo bias.
+  std::uint32_t below(std::uint32_t n);
+
+ private:
+  std::uint64_t s_[4];
+};
+
+}  // namespace uavcov

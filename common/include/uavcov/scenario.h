@@ -1,0 +1,121 @@
+// Scenario configuration: plain structs with the thesis' defaults (Tables 6.1-6.3, §6.1.1),
+// loaded from YAML in one place and checked by one validate().
+//
+// Every key has a dotted name (`area.width`, `motion.c_alpha`, ...). The same table of keys
+// serves the YAML loader and the `--set KEY=VALUE` overrides, so both reject the same things
+// with the same messages. Errors throw ScenarioError whose what() is one line naming the
+// place (file:line:col, or `--set KEY=VALUE`), the key and the offending value.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "uavcov/geometry.h"
+
+namespace uavcov {
+
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// READING.md 5: how |v_max| enters the motion model.
+enum class SpeedLimit { Clamp, None };
+// READING.md 6: the argument of the bump function in (3.5).
+enum class BumpArgument { Sigma, Literal };
+// READING.md 12: which of two neighbours that chose the same next γ point keeps it.
+enum class ConflictRule { Closer, LowerId };
+// READING.md 16: how ties between equal Q-values are broken.
+enum class TieBreak { LowestAction, HighestAction };
+
+struct AreaConfig {
+  double width = 50.0;   // m, the thesis' m (horizontal side)
+  double height = 50.0;  // n (vertical side)
+};
+
+struct AgentsConfig {
+  int count = 3;                          // N
+  std::vector<Vec2> initial_positions;    // empty: drawn uniformly from the seed
+  double min_start_separation = 1.0;      // m, rejection sampling of random starts
+};
+
+struct MotionConfig {
+  double dt = 0.5;         // s, time step (§6.1.1)
+  double v_max = 1.0;      // m/s, |v_max| (Table 6.1)
+  double d = 7.0;          // m, avoidance distance
+  double h = 0.1;          // bump function parameter, in (0, 1)
+  double c_alpha = 0.5;    // repulsion gain c^α
+  double c1_gamma = 0.5;   // PD proportional gain c1^γ
+  double c2_gamma = 0.8;   // PD derivative gain c2^γ
+  double epsilon = 0.2;    // m, permissible error of the reach test (4.5)
+  SpeedLimit speed_limit = SpeedLimit::Clamp;
+  BumpArgument bump_argument = BumpArgument::Sigma;
+};
+
+struct RewardConfig {
+  double r_ref = 64.0;      // maximum episodic reward
+  double c_r = 1.0;         // repeat-penalty growth, 0 < c_r < 1 in the text, 1.0 in Table 6.2
+  double c1_T = 1.30;       // R(T) is 0 above c1_T * T_min
+  double c2_T = 1.07;       // R(T) is r_ref at or below c2_T * T_min
+  double diagonal = -0.3;   // reward of a diagonal move onto an uncovered γ point
+  double repeat = -0.2;     // base of the repeat penalty -0.2 e^{c_r (k_r - 1)}
+};
+
+struct EpisodeConfig {
+  double init_time = 0.0;       // s added to T (READING.md 10; the thesis mentions 0.3 s)
+  double timeout_factor = 1.0;  // an episode stops once T > timeout_factor * N * T_min
+};
+
+struct DecisionConfig {
+  TieBreak tie_break = TieBreak::LowestAction;
+  ConflictRule conflict_rule = ConflictRule::Closer;
+};
+
+struct RecordConfig {
+  double fine_cell = 0.25;  // m, side of the small squares of the covered-area curve (Fig. 6.2)
+};
+
+struct Scenario {
+  std::uint64_t seed = 1;
+  AreaConfig area;
+  AgentsConfig agents;
+  double sensing_radius = 4.5;  // m, r_s
+  double comm_radius = 50.0;    // m, r_c
+  MotionConfig motion;
+  RewardConfig reward;
+  EpisodeConfig episode;
+  DecisionConfig decision;
+  RecordConfig record;
+
+  // Where each key was last set: "file:line:col", "--set KEY=VALUE"; absent keys are defaults.
+  std::map<std::string, std::string> origin;
+
+  // Throws ScenarioError naming the first violated rule. Called by every loader.
+  void validate() const;
+};
+
+// Loads a YAML scenario file over the defaults. Does not validate (overrides may follow).
+Scenario load_scenario_file(const std::string& path);
+// Parses a YAML string (for tests); `name` stands in for the file name in messages.
+Scenario load_scenario_string(const std::string& yaml, const std::string& name = "<string>");
+// Applies one `KEY=VALUE` override; VALUE is read as YAML (`[[1,2],[3,4]]` works).
+void apply_override(Scenario& s, const std::string& assignment);
+// Load, apply overrides in order, validate. An empty path means the built-in defaults.
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
+
+// Every key, its default value and its meaning, for `uavcov keys` and docs.
+struct KeyInfo {
+  std::string key;
+  std::string default_value;
+  std::string doc;
+};
+std::vector<KeyInfo> scenario_keys();
+
+// A stable hash of every value that changes the simulation (not of `origin`): identifies
+// the scenario in Q-table files and results.
+std::uint64_t scenario_hash(const Scenario& s);
+
+}  // namespace uavcov

@@ -1,0 +1,121 @@
+// The world: physics for all UAVs, the r_c link filter, reach detection, conflict
+// arbitration, the global coverage record and the end of the episode. It owns simulated
+// time, a tick count. It holds no agent's brain: it tells agents when they must decide and
+// what each may hear, and takes their decisions back. The in-process engine and the world
+// process of the distributed runtime both drive this class through the same phases.
+//
+// One tick t, with positions p(t) and velocities v(t) (docs/model.md, "Tick semantics"):
+//   1. sense():      N_i(t) = {j != i : ||p_j - p_i|| <= r_c} (3.3); every moving agent with
+//                    ||p_i - γ(next_i)|| < ε (4.5) reaches its next γ point: the global
+//                    coverage count of that point goes up and it becomes its current point.
+//                    If every γ point has now been covered the episode ends, T = t dt.
+//   2. decisions, in rounds: round 0 asks every agent that reached its point; each agent
+//      decides from what was shared at the end of the previous round (maps and next γ points
+//      of its neighbours), so decisions in one round do not depend on each other's order.
+//      arbitrate() then commits the round and looks for neighbours (within r_c at tick t)
+//      with the same next γ point: the one that keeps it is the hovering one, else the one
+//      closer to it (decision.conflict_rule = closer; ties and lower_id: the lower id); the
+//      other re-plans in the next round. Rounds repeat until no conflict is left.
+//   3. integrate():  u = u^α + u^γ from p(t), v(t) for all agents at once, then (3.2).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "uavcov/decision.h"
+#include "uavcov/grid.h"
+#include "uavcov/motion.h"
+#include "uavcov/scenario.h"
+
+namespace uavcov {
+
+struct Visit {
+  int tick = 0;
+  Cell cell;
+  int earlier_coverings = 0;  // how often any agent had covered the point before (k_r)
+};
+
+struct DecisionTask {
+  int agent = 0;
+  DecisionRequest request;  // its neighbour views stay valid until the next arbitrate()
+};
+
+class World {
+ public:
+  World(const Scenario& s, const Grid& g);
+
+  // Tick 0: positions at `starts`, zero velocities, each agent's current and next γ point
+  // the one closest to its start (initial action 1).
+  void reset(const std::vector<Vec2>& starts);
+
+  void sense();
+  bool covered() const { return covered_cells_ == grid_.cells(); }
+  bool timed_out() const { return time() > timeout_; }
+  // The agents that reached their next γ point in this tick's sense().
+  const std::vector<int>& reached() const { return reached_; }
+
+  // Round 0 of the tick's decisions: one task per agent that reached its γ point.
+  const std::vector<DecisionTask>& decision_tasks();
+  // An agent's answer to its task, with its map after the decision (as it shares it).
+  void submit(int agent, const Decision& d, const CellSet& map);
+  // Commits the round; returns the re-plan tasks of conflict losers (empty: settled).
+  const std::vector<DecisionTask>& arbitrate();
+
+  void integrate();
+
+  int tick() const { return tick_; }
+  double time() const { return tick_ * dt_; }
+  double timeout() const { return timeout_; }
+  int agents() const { return n_; }
+  const std::vector<Vec2>& positions() const { return p_; }
+  const std::vector<Vec2>& velocities() const { return v_; }
+  Cell current(int i) const { return current_[i]; }
+  Cell next(int i) const { return next_[i]; }
+  bool hovering(int i) const { return hovering_[i] != 0; }
+  const std::vector<int>& neighbours(int i) const { return nbr_[i]; }
+  int coverings(Cell c) const { return coverings_[grid_.index(c)]; }
+  int covered_cells() const { return covered_cells_; }
+  const std::vector<Visit>& visits(int i) const { return visits_[i]; }
+  // Minimum pairwise distance over all ticks sensed so far (infinity for one agent).
+  double min_separation() const { return min_sep_; }
+  // A hash of the whole trajectory so far: every tick's positions, velocities and next γ
+  // points, bit for bit.
+  std::uint64_t hash() const { return hash_; }
+  int decisions() const { return decisions_; }
+  int conflicts() const { return conflicts_; }
+  int unresolved_conflicts() const { return unresolved_; }
+
+ private:
+  DecisionTask make_task(int agent, DecisionReason why);
+  void mix(std::uint64_t v);
+
+  const Grid& grid_;
+  Motion motion_;
+  int n_;
+  double dt_, eps2_, rc2_, timeout_;
+  ConflictRule rule_;
+
+  int tick_ = 0;
+  int round_ = 0;
+  std::vector<Vec2> p_, v_, u_;
+  std::vector<Cell> current_, next_;
+  std::vector<char> hovering_;
+  std::vector<std::vector<int>> nbr_;
+  std::vector<int> coverings_;
+  int covered_cells_ = 0;
+  std::vector<int> reached_;
+  std::vector<std::vector<Visit>> visits_;
+
+  // What each agent shared at the end of the last committed round, and this round's answers.
+  std::vector<CellSet> shared_map_, staged_map_;
+  std::vector<Cell> staged_next_;
+  std::vector<char> staged_hover_, staged_;
+  std::vector<std::vector<NeighbourView>> views_;
+  std::vector<DecisionTask> tasks_;
+  std::vector<char> loser_;
+
+  double min_sep_ = 0;
+  std::uint64_t hash_ = 0;
+  int decisions_ = 0, conflicts_ = 0, unresolved_ = 0;
+};
+
+}  // namespace uavcov

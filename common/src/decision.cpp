@@ -1,0 +1,143 @@
+#include "uavcov/decision.h"
+
+#include <limits>
+
+namespace uavcov {
+
+int pick_tied(ActionSet candidates, TieBreak rule) {
+  if (candidates.empty()) return 0;
+  if (rule == TieBreak::LowestAction) {
+    for (int a = 1; a <= kActions; ++a)
+      if (candidates.has(a)) return a;
+  } else {
+    for (int a = kActions; a >= 1; --a)
+      if (candidates.has(a)) return a;
+  }
+  return 0;
+}
+
+const char* algorithm_name(Algorithm a) { return a == Algorithm::Mcq ? "mcq" : "miq"; }
+
+Algorithm parse_algorithm(const std::string& name) {
+  if (name == "mcq") return Algorithm::Mcq;
+  if (name == "miq") return Algorithm::Miq;
+  throw ScenarioError("--algo: unknown algorithm '" + name + "' (allowed: mcq, miq)");
+}
+
+int UntrainedMcqPolicy::select(const DecisionContext& ctx) { return pick_tied(ctx.restricted, tie_); }
+
+int UntrainedMiqPolicy::select(const DecisionContext& ctx) {
+  const ActionSet hv = ctx.restricted & kHorizontalVertical;
+  return pick_tied(hv.empty() ? (ctx.restricted & kDiagonal) : hv, tie_);
+}
+
+std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t) {
+  if (a == Algorithm::Mcq) return std::make_unique<UntrainedMcqPolicy>(t);
+  return std::make_unique<UntrainedMiqPolicy>(t);
+}
+
+namespace {
+bool allocated(Cell c, const NeighbourView* nb, int count) {
+  for (int j = 0; j < count; ++j)
+    if (nb[j].next == c) return true;
+  return false;
+}
+}  // namespace
+
+ActionSet restricted_actions(const Grid& g, Cell current, const CellSet& map, const NeighbourView* nb, int count) {
+  ActionSet out;
+  const ActionSet in_grid = boundary_actions(g, current);
+  for (int a = 1; a <= kActions; ++a) {
+    if (!in_grid.has(a)) continue;
+    const Cell t = apply_action(current, a);
+    if (!map.test(g.index(t)) && !allocated(t, nb, count)) out.add(a);
+  }
+  return out;
+}
+
+Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView* nb, int count, const Vec2& position) {
+  Cell best = kNoCell;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < g.cells(); ++i) {
+    if (map.test(i)) continue;
+    const Cell c = g.cell(i);
+    if (allocated(c, nb, count)) continue;
+    const double d2 = (g.centre(c) - position).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = c;
+    }
+  }
+  return best;
+}
+
+int step_towards(const Grid& g, Cell current, Cell goal, const NeighbourView* nb, int count) {
+  const Vec2 target = g.centre(goal);
+  const ActionSet in_grid = boundary_actions(g, current);
+  int best = 1;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int a = 1; a <= kActions; ++a) {
+    if (!in_grid.has(a)) continue;
+    const Cell c = apply_action(current, a);
+    if (allocated(c, nb, count)) continue;
+    const double d2 = (g.centre(c) - target).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = a;
+    }
+  }
+  return best;
+}
+
+Brain::Brain(const Grid& g, int id, std::unique_ptr<Policy> policy)
+    : grid_(&g), id_(id), policy_(std::move(policy)), map_(g.cells()) {}
+
+void Brain::reset(Cell initial) {
+  map_.clear();
+  current_ = initial;
+  next_ = initial;
+  hovering_ = false;
+  policy_->reset_episode();
+}
+
+Decision Brain::decide(const DecisionRequest& req) {
+  const Grid& g = *grid_;
+  if (req.reason == DecisionReason::Reached) {
+    map_.set(g.index(next_));  // own coverage of the γ point just reached
+    current_ = next_;
+  }
+  for (int j = 0; j < req.neighbour_count; ++j) map_.unite(*req.neighbours[j].map);  // (3.14)
+
+  DecisionContext ctx;
+  ctx.agent = id_;
+  ctx.tick = req.tick;
+  ctx.reason = req.reason;
+  ctx.current = current_;
+  ctx.map = &map_;
+  ctx.neighbours = req.neighbours;
+  ctx.neighbour_count = req.neighbour_count;
+  ctx.restricted = restricted_actions(g, current_, map_, req.neighbours, req.neighbour_count);
+
+  Decision d;
+  d.restricted = ctx.restricted;
+  if (!ctx.restricted.empty()) {
+    d.kase = DecisionCase::Restricted;
+    d.action = policy_->select(ctx);
+  } else {
+    const Cell goal = nearest_unallocated(g, map_, req.neighbours, req.neighbour_count, req.position);
+    if (goal.valid()) {
+      d.kase = DecisionCase::Nearest;
+      d.action = step_towards(g, current_, goal, req.neighbours, req.neighbour_count);
+    } else {
+      d.kase = DecisionCase::Hover;
+      d.action = 1;
+      hovering_ = true;
+    }
+  }
+  d.target = apply_action(current_, d.action);
+  next_ = d.target;
+  policy_->observe(ctx, d);
+  return d;
+}
+
+}  // namespace uavcov

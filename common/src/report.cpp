@@ -1,0 +1,131 @@
+#include "uavcov/report.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+namespace uavcov {
+
+std::string hex64(std::uint64_t v) {
+  char buf[19];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
+  nlohmann::json j;
+  j["T"] = r.T;
+  j["covered"] = r.covered;
+  j["grid"] = {{"rows", g.rows()}, {"cols", g.cols()}};
+  j["T_min"] = r.T_min;
+  j["ticks"] = r.ticks;
+  j["min_separation"] = r.min_separation;
+  j["trajectory_hash"] = hex64(r.hash);
+  j["decisions"] = r.decisions;
+  j["conflicts"] = r.conflicts;
+  j["unresolved_conflicts"] = r.unresolved_conflicts;
+  j["repeat_visits"] = r.repeat_visits;
+  j["diagonal_moves"] = r.diagonal_moves;
+  nlohmann::json agents = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.agents.size(); ++i) {
+    nlohmann::json visited = nlohmann::json::array();
+    for (const Visit& v : r.agents[i].visits)
+      visited.push_back({v.cell.row, v.cell.col, v.tick, v.earlier_coverings});
+    agents.push_back({{"id", i},
+                      {"start", {r.agents[i].start.x(), r.agents[i].start.y()}},
+                      {"visited", visited}});
+  }
+  j["agents"] = agents;
+  return j;
+}
+
+nlohmann::json eval_json(const EvalResult& e) {
+  nlohmann::json j;
+  j["inits"] = e.inits;
+  j["T_mean"] = e.T_mean;
+  j["T_var"] = e.T_var;
+  j["covered_fraction"] = e.covered_fraction;
+  j["min_separation"] = e.min_separation;
+  nlohmann::json T = nlohmann::json::array(), runs = nlohmann::json::array();
+  for (const auto& r : e.runs) {
+    T.push_back(r.T);
+    runs.push_back({{"T", r.T}, {"covered", r.covered}, {"trajectory_hash", hex64(r.hash)},
+                    {"min_separation", r.min_separation}});
+  }
+  j["T"] = T;
+  j["runs"] = runs;
+  return j;
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  std::error_code ec;
+  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
+  if (ec) throw std::runtime_error(path + ": cannot create folder: " + ec.message());
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(tmp + ": cannot create: " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      const std::string err = std::strerror(errno);
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error(tmp + ": write failed: " + err);
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(tmp + ": cannot flush: " + err);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(path + ": cannot rename into place: " + err);
+  }
+}
+
+std::string trajectory_csv(const EpisodeResult& r, double dt) {
+  std::ostringstream o;
+  o.precision(17);
+  o << "tick,time,agent,x,y,target_row,target_col\n";
+  const std::size_t n = r.agents.size();
+  if (n == 0) return o.str();
+  const std::size_t ticks = r.positions.size() / n;
+  for (std::size_t t = 0; t < ticks; ++t) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2& p = r.positions[t * n + i];
+      o << t << ',' << t * dt << ',' << i << ',' << p.x() << ',' << p.y() << ',';
+      // The last tick (coverage complete or time-out) has no decision: no target row.
+      if (t * n + i < r.targets.size())
+        o << r.targets[t * n + i].row << ',' << r.targets[t * n + i].col;
+      else
+        o << ',';
+      o << '\n';
+    }
+  }
+  return o.str();
+}
+
+std::string coverage_csv(const EpisodeResult& r, double dt, double area) {
+  std::ostringstream o;
+  o.precision(10);
+  o << "tick,time,covered_area_m2,covered_fraction\n";
+  for (std::size_t t = 0; t < r.covered_area.size(); ++t)
+    o << t << ',' << t * dt << ',' << r.covered_area[t] << ',' << r.covered_area[t] / area << '\n';
+  return o.str();
+}
+
+}  // namespace uavcov

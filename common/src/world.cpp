@@ -1,0 +1,176 @@
+#include "uavcov/world.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "uavcov/rng.h"
+
+namespace uavcov {
+
+namespace {
+std::uint64_t bits(double x) {
+  std::uint64_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+}  // namespace
+
+World::World(const Scenario& s, const Grid& g)
+    : grid_(g),
+      motion_(s.motion),
+      n_(s.agents.count),
+      dt_(s.motion.dt),
+      eps2_(s.motion.epsilon * s.motion.epsilon),
+      rc2_(s.comm_radius * s.comm_radius),
+      timeout_(s.episode.timeout_factor * s.agents.count * t_min(g, s.agents.count, s.motion.v_max)),
+      rule_(s.decision.conflict_rule),
+      p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
+      visits_(n_), shared_map_(n_, CellSet(g.cells())), staged_map_(n_, CellSet(g.cells())), staged_next_(n_),
+      staged_hover_(n_), staged_(n_), views_(n_), loser_(n_) {
+  for (int i = 0; i < n_; ++i) {
+    nbr_[i].reserve(n_);
+    views_[i].reserve(n_);
+  }
+  tasks_.reserve(n_);
+  reached_.reserve(n_);
+}
+
+void World::mix(std::uint64_t v) { hash_ = splitmix64(hash_ ^ v); }
+
+void World::reset(const std::vector<Vec2>& starts) {
+  tick_ = 0;
+  round_ = 0;
+  hash_ = 0x7a1ec70a11ULL;
+  min_sep_ = std::numeric_limits<double>::infinity();
+  decisions_ = conflicts_ = unresolved_ = 0;
+  covered_cells_ = 0;
+  std::fill(coverings_.begin(), coverings_.end(), 0);
+  for (int i = 0; i < n_; ++i) {
+    p_[i] = starts[i];
+    v_[i] = Vec2::Zero();
+    current_[i] = next_[i] = grid_.nearest(starts[i]);
+    hovering_[i] = 0;
+    shared_map_[i].clear();
+    visits_[i].clear();
+  }
+}
+
+void World::sense() {
+  reached_.clear();
+  for (int i = 0; i < n_; ++i) nbr_[i].clear();
+  for (int i = 0; i < n_; ++i) {
+    for (int j = i + 1; j < n_; ++j) {
+      const double d2 = (p_[j] - p_[i]).squaredNorm();
+      if (d2 < min_sep_ * min_sep_) min_sep_ = std::sqrt(d2);
+      if (d2 <= rc2_) {
+        nbr_[i].push_back(j);
+        nbr_[j].push_back(i);
+      }
+    }
+  }
+  // nbr_[i] is in increasing id order: j < i were appended while visiting j, before j > i.
+  for (int i = 0; i < n_; ++i) {
+    if (hovering_[i]) continue;
+    if ((p_[i] - grid_.centre(next_[i])).squaredNorm() < eps2_) {
+      const int idx = grid_.index(next_[i]);
+      visits_[i].push_back(Visit{tick_, next_[i], coverings_[idx]});
+      if (coverings_[idx]++ == 0) ++covered_cells_;
+      current_[i] = next_[i];
+      reached_.push_back(i);
+    }
+  }
+}
+
+DecisionTask World::make_task(int i, DecisionReason why) {
+  auto& views = views_[i];
+  views.clear();
+  for (int j : nbr_[i]) views.push_back(NeighbourView{j, current_[j], next_[j], &shared_map_[j]});
+  DecisionTask t;
+  t.agent = i;
+  t.request.tick = tick_;
+  t.request.round = round_;
+  t.request.reason = why;
+  t.request.position = p_[i];
+  t.request.neighbours = views.data();
+  t.request.neighbour_count = static_cast<int>(views.size());
+  return t;
+}
+
+const std::vector<DecisionTask>& World::decision_tasks() {
+  round_ = 0;
+  tasks_.clear();
+  for (int i : reached_) tasks_.push_back(make_task(i, DecisionReason::Reached));
+  return tasks_;
+}
+
+void World::submit(int i, const Decision& d, const CellSet& map) {
+  staged_[i] = 1;
+  staged_next_[i] = d.target;
+  staged_hover_[i] = d.kase == DecisionCase::Hover;
+  staged_map_[i] = map;
+  ++decisions_;
+}
+
+const std::vector<DecisionTask>& World::arbitrate() {
+  for (int i = 0; i < n_; ++i) {
+    if (!staged_[i]) continue;
+    staged_[i] = 0;
+    next_[i] = staged_next_[i];
+    hovering_[i] = staged_hover_[i];
+    shared_map_[i] = staged_map_[i];
+  }
+  tasks_.clear();
+  bool any = false;
+  std::fill(loser_.begin(), loser_.end(), 0);
+  for (int i = 0; i < n_; ++i) {
+    for (int j : nbr_[i]) {
+      if (j <= i || next_[i] != next_[j]) continue;
+      // i < j: decide which of the two keeps the point.
+      bool i_keeps;
+      if (hovering_[i] != hovering_[j]) {
+        i_keeps = hovering_[i] != 0;
+      } else if (rule_ == ConflictRule::Closer) {
+        const Vec2 c = grid_.centre(next_[i]);
+        const double di = (p_[i] - c).squaredNorm(), dj = (p_[j] - c).squaredNorm();
+        i_keeps = di <= dj;
+      } else {
+        i_keeps = true;
+      }
+      loser_[i_keeps ? j : i] = 1;
+      any = true;
+    }
+  }
+  if (!any) return tasks_;
+  ++round_;
+  if (round_ > n_ + 1) {  // a bound on re-plan rounds; whatever is left is counted
+    for (int i = 0; i < n_; ++i) unresolved_ += loser_[i];
+    return tasks_;
+  }
+  for (int i = 0; i < n_; ++i) {
+    if (!loser_[i]) continue;
+    ++conflicts_;
+    tasks_.push_back(make_task(i, DecisionReason::Conflict));
+  }
+  return tasks_;
+}
+
+void World::integrate() {
+  mix(static_cast<std::uint64_t>(tick_));
+  for (int i = 0; i < n_; ++i) mix(static_cast<std::uint64_t>(grid_.index(next_[i])) << 1 | hovering_[i]);
+  for (int i = 0; i < n_; ++i) {
+    Vec2 f = Vec2::Zero();
+    for (int j : nbr_[i]) f += motion_.pair_force(p_[j] - p_[i]);
+    u_[i] = motion_.config().c_alpha * f + motion_.tracking(p_[i], v_[i], grid_.centre(next_[i]));
+  }
+  for (int i = 0; i < n_; ++i) {
+    motion_.integrate(p_[i], v_[i], u_[i]);
+    mix(bits(p_[i].x()));
+    mix(bits(p_[i].y()));
+    mix(bits(v_[i].x()));
+    mix(bits(v_[i].y()));
+  }
+  ++tick_;
+}
+
+}  // namespace uavcov

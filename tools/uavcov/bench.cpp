@@ -1,0 +1,89 @@
+// `uavcov bench`: untrained episodes per second on one core. The only place with a clock.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.h"
+#include "uavcov/engine.h"
+#include "uavcov/eval.h"
+#include "uavcov/report.h"
+
+namespace uavcov::cli {
+namespace {
+
+struct Figure {
+  std::string name;
+  double episodes_per_s = 0;
+  double ticks_per_episode = 0;
+  double ns_per_agent_tick = 0;
+  long episodes = 0;
+};
+
+Figure measure(const std::string& name, const Scenario& s, Algorithm algo, const EpisodeOptions& opt, double seconds) {
+  Engine engine(s, algo);
+  std::vector<std::vector<Vec2>> starts;
+  for (int k = 0; k < 64; ++k) starts.push_back(initial_positions(s, s.seed, static_cast<std::uint64_t>(k)));
+  using clock = std::chrono::steady_clock;
+  // Warm up, then run whole rounds over the 64 initial conditions until `seconds` pass.
+  for (int k = 0; k < 8; ++k) engine.run(starts[k], opt);
+  long episodes = 0, ticks = 0;
+  std::uint64_t sink = 0;
+  const auto t0 = clock::now();
+  double elapsed = 0;
+  do {
+    for (const auto& st : starts) {
+      const EpisodeResult r = engine.run(st, opt);
+      ticks += r.ticks;
+      sink ^= r.hash;
+      ++episodes;
+    }
+    elapsed = std::chrono::duration<double>(clock::now() - t0).count();
+  } while (elapsed < seconds);
+  if (sink == 0x1234) std::fputc(' ', stderr);  // keep the results alive
+  Figure f;
+  f.name = name;
+  f.episodes = episodes;
+  f.episodes_per_s = episodes / elapsed;
+  f.ticks_per_episode = static_cast<double>(ticks) / episodes;
+  f.ns_per_agent_tick = elapsed * 1e9 / (static_cast<double>(ticks) * s.agents.count);
+  return f;
+}
+
+}  // namespace
+
+int run_bench(const Common& c, double seconds) {
+  const Scenario paper = c.load();
+  Scenario big = paper;
+  apply_override(big, "agents.count=10");
+  apply_override(big, "area.width=100");
+  apply_override(big, "area.height=100");
+  big.validate();
+
+  EpisodeOptions summary, full;
+  full.trajectory = full.coverage_curve = true;
+  std::vector<Figure> figs;
+  figs.push_back(measure("paper N=3 50x50 miq", paper, Algorithm::Miq, summary, seconds));
+  figs.push_back(measure("paper N=3 50x50 mcq", paper, Algorithm::Mcq, summary, seconds));
+  figs.push_back(measure("paper N=3 50x50 miq, full records", paper, Algorithm::Miq, full, seconds));
+  figs.push_back(measure("N=10 100x100 miq", big, Algorithm::Miq, summary, seconds));
+  figs.push_back(measure("N=10 100x100 mcq", big, Algorithm::Mcq, summary, seconds));
+
+  const double target = 20000.0;
+  if (c.json) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& f : figs)
+      j.push_back({{"name", f.name}, {"episodes_per_s", f.episodes_per_s}, {"ticks_per_episode", f.ticks_per_episode},
+                   {"ns_per_agent_tick", f.ns_per_agent_tick}, {"episodes", f.episodes}});
+    std::cout << nlohmann::json{{"bench", j}, {"target_paper_episodes_per_s", target}}.dump() << std::endl;
+    return 0;
+  }
+  std::printf("%-36s %14s %14s %16s\n", "untrained episodes, one core", "episodes/s", "ticks/episode", "ns/agent-tick");
+  for (const auto& f : figs)
+    std::printf("%-36s %14.0f %14.1f %16.1f\n", f.name.c_str(), f.episodes_per_s, f.ticks_per_episode,
+                f.ns_per_agent_tick);
+  std::printf("paper scenario: %.2f x the 20000 episodes/s target (miq, summary records)\n",
+              figs[0].episodes_per_s / target);
+  return 0;
+}
+
+}  // namespace uavcov::cli

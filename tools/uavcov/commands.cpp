@@ -1,0 +1,95 @@
+#include "commands.h"
+
+#include <cstdio>
+#include <iostream>
+
+#include "uavcov/engine.h"
+#include "uavcov/eval.h"
+#include "uavcov/report.h"
+
+namespace uavcov::cli {
+
+void add_common(CLI::App* app, Common& c) {
+  app->add_option("--scenario", c.scenario, "scenario YAML file (default: the thesis' settings)");
+  app->add_option("--seed", c.seed, "run seed (overrides the scenario's `seed`)");
+  app->add_option("--set", c.sets, "KEY=VALUE override of any scenario key (repeatable)")->take_all();
+  app->add_flag("--json", c.json, "print one JSON object on stdout");
+}
+
+Scenario Common::load() const {
+  std::vector<std::string> all = sets;
+  if (seed) all.push_back("seed=" + std::to_string(*seed));
+  return load_scenario(scenario, all);
+}
+
+namespace {
+nlohmann::json scenario_json(const Scenario& s, const std::string& path) {
+  return {{"file", path.empty() ? "<defaults>" : path}, {"hash", hex64(scenario_hash(s))}, {"seed", s.seed},
+          {"comm_radius", s.comm_radius}, {"agents", s.agents.count}};
+}
+}  // namespace
+
+int run_episode(const Common& c, const std::string& algo_name, std::uint64_t init, const std::string& out_dir) {
+  const Scenario s = c.load();
+  const Algorithm algo = parse_algorithm(algo_name);
+  Engine engine(s, algo);
+  EpisodeOptions opt;
+  opt.trajectory = opt.coverage_curve = !out_dir.empty();
+  const EpisodeResult r = engine.run(initial_positions(s, s.seed, init), opt);
+
+  nlohmann::json j = episode_json(r, engine.grid());
+  j["algo"] = algorithm_name(algo);
+  j["init"] = init;
+  j["scenario"] = scenario_json(s, c.scenario);
+  if (!out_dir.empty()) {
+    const std::string traj = out_dir + "/trajectory.csv", cov = out_dir + "/coverage.csv",
+                      res = out_dir + "/episode.json";
+    j["files"] = {{"trajectory", traj}, {"coverage", cov}, {"result", res}};
+    write_file_atomic(traj, trajectory_csv(r, s.motion.dt));
+    write_file_atomic(cov, coverage_csv(r, s.motion.dt, s.area.width * s.area.height));
+    write_file_atomic(res, j.dump(2) + "\n");
+  }
+  if (c.json) {
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("T = %.2f s (%s), T_min = %.2f s, %d x %d gamma map, %d ticks, min separation %.2f m, hash %s\n",
+                r.T, r.covered ? "area covered" : "TIME-OUT, area not covered", r.T_min, engine.grid().rows(),
+                engine.grid().cols(), r.ticks, r.min_separation, hex64(r.hash).c_str());
+    if (!out_dir.empty()) std::printf("wrote %s/{trajectory.csv,coverage.csv,episode.json}\n", out_dir.c_str());
+  }
+  return 0;
+}
+
+int run_eval(const Common& c, const std::string& algo_name, int inits) {
+  const Scenario s = c.load();
+  const Algorithm algo = parse_algorithm(algo_name);
+  Engine engine(s, algo);
+  const EvalResult e = evaluate(engine, s.seed, inits);
+  nlohmann::json j = eval_json(e);
+  j["algo"] = algorithm_name(algo);
+  j["T_min"] = e.runs.empty() ? 0.0 : e.runs.front().T_min;
+  j["scenario"] = scenario_json(s, c.scenario);
+  if (c.json) {
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("%s untrained, r_c = %g m, %d initial conditions: T mean %.2f s, variance %.2f s^2, covered %.0f%%, "
+                "min separation %.2f m\n",
+                algorithm_name(algo), s.comm_radius, inits, e.T_mean, e.T_var, 100 * e.covered_fraction,
+                e.min_separation);
+  }
+  return 0;
+}
+
+int run_keys(bool json) {
+  const auto keys = scenario_keys();
+  if (json) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& k : keys) j.push_back({{"key", k.key}, {"default", k.default_value}, {"doc", k.doc}});
+    std::cout << j.dump() << std::endl;
+    return 0;
+  }
+  for (const auto& k : keys) std::printf("%-28s %-14s %s\n", k.key.c_str(), k.default_value.c_str(), k.doc.c_str());
+  return 0;
+}
+
+}  // namespace uavcov::cli

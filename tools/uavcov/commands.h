@@ -1,0 +1,27 @@
+#pragma once
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "uavcov/scenario.h"
+
+namespace uavcov::cli {
+
+// Options every subcommand takes.
+struct Common {
+  std::string scenario;              // --scenario FILE ("" = built-in paper defaults)
+  std::optional<std::uint64_t> seed; // --seed S overrides the scenario's seed
+  std::vector<std::string> sets;     // --set KEY=VALUE, in order
+  bool json = false;                 // --json: one JSON object on stdout
+  Scenario load() const;
+};
+void add_common(CLI::App* app, Common& c);
+
+int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir);
+int run_eval(const Common& c, const std::string& algo, int inits);
+int run_keys(bool json);
+int run_bench(const Common& c, double seconds);
+
+}  // namespace uavcov::cli

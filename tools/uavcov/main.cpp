@@ -1,0 +1,74 @@
+// uavcov: multi-UAV dynamic area coverage (see README.md).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include "commands.h"
+#include "uavcov/scenario.h"
+
+namespace {
+// Exit statuses: 0 success, 1 a run failed at run time, 2 bad input (usage, scenario).
+constexpr int kBadInput = 2;
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace uavcov::cli;
+  CLI::App app{"uavcov: multi-UAV dynamic area coverage learned with reinforcement learning"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "all subcommands' help");
+
+  Common common;
+  std::string algo = "miq";
+  std::uint64_t init = 0;
+  std::string out_dir;
+  int inits = 100;
+  double seconds = 2.0;
+
+  auto* episode = app.add_subcommand("episode", "one untrained episode");
+  add_common(episode, common);
+  episode->add_option("--algo", algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
+  episode->add_option("--init", init, "which initial condition of the seed (eval's run index)");
+  episode->add_option("--out", out_dir, "folder for trajectory.csv, coverage.csv and episode.json");
+
+  auto* eval = app.add_subcommand("eval", "K untrained episodes from K initial conditions: T mean and variance");
+  add_common(eval, common);
+  eval->add_option("--algo", algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
+  eval->add_option("--inits", inits, "number of initial conditions K")->check(CLI::Range(1, 1000000));
+
+  auto* keys = app.add_subcommand("keys", "list every scenario key with its default");
+  bool keys_json = false;
+  keys->add_flag("--json", keys_json, "as JSON");
+
+  auto* bench = app.add_subcommand("bench", "episodes per second on one core");
+  add_common(bench, common);
+  bench->add_option("--seconds", seconds, "time per measurement")->check(CLI::Range(0.05, 600.0));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string what = e.what();
+    for (char& ch : what)
+      if (ch == '\n') ch = ' ';
+    std::fprintf(stderr, "uavcov: error: %s (see uavcov --help)\n", what.c_str());
+    return kBadInput;
+  }
+
+  try {
+    if (*episode) return run_episode(common, algo, init, out_dir);
+    if (*eval) return run_eval(common, algo, inits);
+    if (*keys) return run_keys(keys_json);
+    if (*bench) return run_bench(common, seconds);
+  } catch (const uavcov::ScenarioError& e) {
+    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
+    return kBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
+    return 1;
+  }
+  return kBadInput;
+}
