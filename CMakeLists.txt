@@ -13,6 +13,12 @@ endif()
 # evaluation everywhere: no fused multiply-add contraction, no fast-math.
 add_compile_options(-Wall -Wextra -Wpedantic -ffp-contract=off -fno-fast-math)
 
+include(CheckIPOSupported)
+check_ipo_supported(RESULT UAVCOV_IPO OUTPUT UAVCOV_IPO_MSG LANGUAGES CXX)
+if(UAVCOV_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+endif()
+
 # All binaries land at the top of the build tree: build/uavcov, build/uavcov_tests.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

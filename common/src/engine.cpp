@@ -100,12 +100,15 @@ EpisodeResult Engine::run(const std::vector<Vec2>& starts, const EpisodeOptions&
     }
     if (opt.trajectory)
       for (int i = 0; i < n; ++i) r.targets.push_back(world_.next(i));
+    if (opt.on_tick) opt.on_tick(world_);
     world_.integrate();
   }
 
   r.ticks = world_.tick() + 1;
   r.T = world_.time() + scenario_.episode.init_time;
   r.min_separation = world_.min_separation();
+  r.min_separation_tick = world_.min_separation_tick();
+  r.near_miss_ticks = world_.near_miss_ticks();
   r.decisions = world_.decisions();
   r.conflicts = world_.conflicts();
   r.unresolved_conflicts = world_.unresolved_conflicts();

@@ -13,10 +13,11 @@ Grid::Grid(double width, double height, double sensing_radius)
       l_(static_cast<int>(std::ceil(width / (std::sqrt(2.0) * sensing_radius)))) {
   if (!(k_ >= 1 && l_ >= 1) || static_cast<long long>(k_) * l_ > kMaxCells)
     throw std::invalid_argument("Grid: bad dimensions (validate the scenario first)");
-}
-
-Vec2 Grid::centre(Cell c) const {
-  return Vec2((c.col + 0.5) * cell_width(), n_ - (c.row + 0.5) * cell_height());
+  centres_.reserve(static_cast<std::size_t>(k_ * l_));
+  for (int i = 0; i < k_ * l_; ++i) {
+    const Cell c = cell(i);
+    centres_.emplace_back((c.col + 0.5) * cell_width(), n_ - (c.row + 0.5) * cell_height());
+  }
 }
 
 Cell Grid::index_of_centre(Vec2 gamma) const {

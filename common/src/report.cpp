@@ -27,6 +27,8 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
   j["T_min"] = r.T_min;
   j["ticks"] = r.ticks;
   j["min_separation"] = r.min_separation;
+  j["min_separation_tick"] = r.min_separation_tick;
+  j["near_miss_ticks"] = r.near_miss_ticks;
   j["trajectory_hash"] = hex64(r.hash);
   j["decisions"] = r.decisions;
   j["conflicts"] = r.conflicts;
@@ -57,7 +59,8 @@ nlohmann::json eval_json(const EvalResult& e) {
   for (const auto& r : e.runs) {
     T.push_back(r.T);
     runs.push_back({{"T", r.T}, {"covered", r.covered}, {"trajectory_hash", hex64(r.hash)},
-                    {"min_separation", r.min_separation}});
+                    {"min_separation", r.min_separation},
+                    {"min_separation_tick", r.min_separation_tick}});
   }
   j["T"] = T;
   j["runs"] = runs;

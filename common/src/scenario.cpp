@@ -116,6 +116,8 @@ const std::vector<Field>& fields() {
                                      {"closer", "lower_id"}, [](Scenario& s) -> ConflictRule& { return s.decision.conflict_rule; }));
     t.push_back(dbl("record.fine_cell", "m, small-square side of the covered-area curve", gt(0),
                     [](Scenario& s) -> double& { return s.record.fine_cell; }));
+    t.push_back(dbl("record.near_miss", "m, ticks with two agents closer than this are counted", ge(0),
+                    [](Scenario& s) -> double& { return s.record.near_miss; }));
     return t;
   }();
   return table;

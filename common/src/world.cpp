@@ -25,9 +25,11 @@ World::World(const Scenario& s, const Grid& g)
       rc2_(s.comm_radius * s.comm_radius),
       timeout_(s.episode.timeout_factor * s.agents.count * t_min(g, s.agents.count, s.motion.v_max)),
       rule_(s.decision.conflict_rule),
-      p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
+      near2_(s.record.near_miss * s.record.near_miss),
+      p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), last_reached_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
       visits_(n_), shared_map_(n_, CellSet(g.cells())), staged_map_(n_, CellSet(g.cells())), staged_next_(n_),
-      staged_hover_(n_), staged_(n_), views_(n_), loser_(n_) {
+      staged_hover_(n_), staged_(n_), views_(n_), loser_(n_),
+      linked_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ > 0 ? n_ - 1 : 0) / 2) {
   for (int i = 0; i < n_; ++i) {
     nbr_[i].reserve(n_);
     views_[i].reserve(n_);
@@ -36,13 +38,14 @@ World::World(const Scenario& s, const Grid& g)
   reached_.reserve(n_);
 }
 
-void World::mix(std::uint64_t v) { hash_ = splitmix64(hash_ ^ v); }
 
 void World::reset(const std::vector<Vec2>& starts) {
   tick_ = 0;
   round_ = 0;
   hash_ = 0x7a1ec70a11ULL;
   min_sep_ = std::numeric_limits<double>::infinity();
+  min_sep_tick_ = 0;
+  near_miss_ticks_ = 0;
   decisions_ = conflicts_ = unresolved_ = 0;
   covered_cells_ = 0;
   std::fill(coverings_.begin(), coverings_.end(), 0);
@@ -50,32 +53,50 @@ void World::reset(const std::vector<Vec2>& starts) {
     p_[i] = starts[i];
     v_[i] = Vec2::Zero();
     current_[i] = next_[i] = grid_.nearest(starts[i]);
+    last_reached_[i] = kNoCell;
     hovering_[i] = 0;
     shared_map_[i].clear();
     visits_[i].clear();
   }
+  std::fill(linked_.begin(), linked_.end(), 0);
 }
 
 void World::sense() {
   reached_.clear();
   for (int i = 0; i < n_; ++i) nbr_[i].clear();
+  bool near = false;
+  std::size_t pair = 0;
+  new_links_ = tick_ == 0;
   for (int i = 0; i < n_; ++i) {
-    for (int j = i + 1; j < n_; ++j) {
+    for (int j = i + 1; j < n_; ++j, ++pair) {
       const double d2 = (p_[j] - p_[i]).squaredNorm();
-      if (d2 < min_sep_ * min_sep_) min_sep_ = std::sqrt(d2);
-      if (d2 <= rc2_) {
+      const char linked = d2 <= rc2_;
+      new_links_ = new_links_ || (linked && !linked_[pair]);
+      linked_[pair] = linked;
+      if (d2 < min_sep_ * min_sep_) {
+        min_sep_ = std::sqrt(d2);
+        min_sep_tick_ = tick_;
+      }
+      near = near || d2 < near2_;
+      if (linked) {
         nbr_[i].push_back(j);
         nbr_[j].push_back(i);
       }
     }
   }
+  near_miss_ticks_ += near;
   // nbr_[i] is in increasing id order: j < i were appended while visiting j, before j > i.
   for (int i = 0; i < n_; ++i) {
     if (hovering_[i]) continue;
     if ((p_[i] - grid_.centre(next_[i])).squaredNorm() < eps2_) {
-      const int idx = grid_.index(next_[i]);
-      visits_[i].push_back(Visit{tick_, next_[i], coverings_[idx]});
-      if (coverings_[idx]++ == 0) ++covered_cells_;
+      // Reaching again the point it last reached is staying there (action 1 while blocked,
+      // case 2): the agent decides again but has not covered the point once more.
+      if (next_[i] != last_reached_[i]) {
+        const int idx = grid_.index(next_[i]);
+        visits_[i].push_back(Visit{tick_, next_[i], coverings_[idx]});
+        if (coverings_[idx]++ == 0) ++covered_cells_;
+        last_reached_[i] = next_[i];
+      }
       current_[i] = next_[i];
       reached_.push_back(i);
     }
@@ -113,14 +134,20 @@ void World::submit(int i, const Decision& d, const CellSet& map) {
 }
 
 const std::vector<DecisionTask>& World::arbitrate() {
+  bool changed = new_links_;
+  new_links_ = false;  // links are new only for the first round of a tick
   for (int i = 0; i < n_; ++i) {
     if (!staged_[i]) continue;
     staged_[i] = 0;
+    changed = true;
     next_[i] = staged_next_[i];
     hovering_[i] = staged_hover_[i];
     shared_map_[i] = staged_map_[i];
   }
   tasks_.clear();
+  // A conflict needs two neighbours with the same next γ point: it can only appear where a
+  // decision changed a next point or a link appeared. Otherwise there is nothing to look at.
+  if (!changed) return tasks_;
   bool any = false;
   std::fill(loser_.begin(), loser_.end(), 0);
   for (int i = 0; i < n_; ++i) {

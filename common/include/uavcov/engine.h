@@ -2,6 +2,7 @@
 // World's tick phases (world.h). Runs until the fused global map is full or T > N T_min.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -15,6 +16,8 @@ namespace uavcov {
 struct EpisodeOptions {
   bool trajectory = false;     // record every tick's positions and next γ points
   bool coverage_curve = false; // record the fine-grid covered area per tick (Fig. 6.2)
+  // Called every tick after the decisions settled, before the motion step (tests, tools).
+  std::function<void(const World&)> on_tick;
 };
 
 struct AgentResult {
@@ -28,6 +31,8 @@ struct EpisodeResult {
   int ticks = 0;             // ticks simulated (the last one included)
   double T_min = 0;          // (4.9)
   double min_separation = 0; // m, over all ticks and pairs
+  int min_separation_tick = 0;
+  int near_miss_ticks = 0;   // ticks with a pair closer than record.near_miss
   std::uint64_t hash = 0;    // trajectory hash (World::hash) mixed with T and coverage
   int decisions = 0, conflicts = 0, unresolved_conflicts = 0;
   int repeat_visits = 0;     // reaches of already covered γ points

@@ -39,7 +39,7 @@ class Grid {
   Cell cell(int index) const { return Cell{index / l_, index % l_}; }
 
   // The γ point of a cell: x = (col + 0.5) m / l, y = n - (row + 0.5) n / k.
-  Vec2 centre(Cell c) const;
+  const Vec2& centre(Cell c) const { return centres_[static_cast<std::size_t>(index(c))]; }
   // (4.2)-(4.3) applied to a γ point; exact for centres (rounded to the nearest index).
   Cell index_of_centre(Vec2 gamma) const;
   // The cell containing a position (the closest γ point), clamped into the area.
@@ -48,6 +48,7 @@ class Grid {
  private:
   double m_, n_;
   int k_, l_;
+  std::vector<Vec2> centres_;  // by cell index
 };
 
 // A set of γ cells as a bit map: the γ-information map m_i (1 = covered) and similar sets.

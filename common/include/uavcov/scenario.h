@@ -76,6 +76,7 @@ struct DecisionConfig {
 
 struct RecordConfig {
   double fine_cell = 0.25;  // m, side of the small squares of the covered-area curve (Fig. 6.2)
+  double near_miss = 1.0;   // m, ticks with a pair of agents closer than this are counted
 };
 
 struct Scenario {

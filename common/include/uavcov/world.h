@@ -77,6 +77,9 @@ class World {
   const std::vector<Visit>& visits(int i) const { return visits_[i]; }
   // Minimum pairwise distance over all ticks sensed so far (infinity for one agent).
   double min_separation() const { return min_sep_; }
+  int min_separation_tick() const { return min_sep_tick_; }
+  // Ticks at which some pair of agents was closer than record.near_miss.
+  int near_miss_ticks() const { return near_miss_ticks_; }
   // A hash of the whole trajectory so far: every tick's positions, velocities and next γ
   // points, bit for bit.
   std::uint64_t hash() const { return hash_; }
@@ -86,18 +89,24 @@ class World {
 
  private:
   DecisionTask make_task(int agent, DecisionReason why);
-  void mix(std::uint64_t v);
+  // A multiply-rotate mix: order-sensitive, cheap enough for every tick, and the same on
+  // every host. It detects any difference in the trajectory; it is no cryptographic hash.
+  void mix(std::uint64_t v) {
+    const std::uint64_t x = (hash_ ^ v) * 0x9E3779B97F4A7C15ULL;
+    hash_ = (x << 27) | (x >> 37);
+  }
 
   const Grid& grid_;
   Motion motion_;
   int n_;
   double dt_, eps2_, rc2_, timeout_;
   ConflictRule rule_;
+  double near2_;
 
   int tick_ = 0;
   int round_ = 0;
   std::vector<Vec2> p_, v_, u_;
-  std::vector<Cell> current_, next_;
+  std::vector<Cell> current_, next_, last_reached_;
   std::vector<char> hovering_;
   std::vector<std::vector<int>> nbr_;
   std::vector<int> coverings_;
@@ -112,8 +121,12 @@ class World {
   std::vector<std::vector<NeighbourView>> views_;
   std::vector<DecisionTask> tasks_;
   std::vector<char> loser_;
+  std::vector<char> linked_;  // pair (i < j) within r_c at the last sense()
+  bool new_links_ = false;
 
   double min_sep_ = 0;
+  int min_sep_tick_ = 0;
+  int near_miss_ticks_ = 0;
   std::uint64_t hash_ = 0;
   int decisions_ = 0, conflicts_ = 0, unresolved_ = 0;
 };
