@@ -1,7 +1,23 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
+
+# Tests mirror common/src file by file; test_cli runs the built `uavcov` binary.
 add_executable(uavcov_tests
   main.cpp
+  test_rng.cpp
+  test_scenario.cpp
+  test_grid.cpp
+  test_actions.cpp
+  test_motion.cpp
+  test_reward.cpp
+  test_decision.cpp
+  test_world.cpp
+  test_engine.cpp
+  test_cli.cpp
 )
-target_link_libraries(uavcov_tests PRIVATE uavcov_core Catch2::Catch2)
+target_link_libraries(uavcov_tests PRIVATE uavcov_core Catch2::Catch2 nlohmann_json::nlohmann_json)
+target_compile_definitions(uavcov_tests PRIVATE
+  UAVCOV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  UAVCOV_BIN="$<TARGET_FILE:uavcov>")
+add_dependencies(uavcov_tests uavcov)
 catch_discover_tests(uavcov_tests)

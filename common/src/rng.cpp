@@ -10,7 +10,7 @@ std::uint64_t splitmix64(std::uint64_t x) {
 }
 
 std::uint64_t derive_seed(std::uint64_t parent, std::uint64_t stream, std::uint64_t index) {
-  return splitmix64(splitmix64(parent ^ stream) + index);
+  return splitmix64(splitmix64(splitmix64(parent) ^ stream) + index);
 }
 
 Rng::Rng(std::uint64_t seed) {

@@ -147,7 +147,9 @@ std::string show(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "null";
   if (n.IsScalar()) return "'" + n.Scalar() + "'";
   YAML::Emitter e;
-  e << YAML::Flow << n;
+  e.SetSeqFormat(YAML::Flow);
+  e.SetMapFormat(YAML::Flow);
+  e << n;
   return e.c_str();
 }
 

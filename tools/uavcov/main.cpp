@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "commands.h"
 #include "uavcov/scenario.h"
@@ -43,6 +44,21 @@ int main(int argc, char** argv) {
   auto* bench = app.add_subcommand("bench", "episodes per second on one core");
   add_common(bench, common);
   bench->add_option("--seconds", seconds, "time per measurement")->check(CLI::Range(0.05, 600.0));
+
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string sub = argv[1];
+    std::string names;
+    bool known = false;
+    for (const CLI::App* s : app.get_subcommands({})) {
+      names += (names.empty() ? "" : ", ") + s->get_name();
+      known = known || s->get_name() == sub;
+    }
+    if (!known) {
+      std::fprintf(stderr, "uavcov: error: unknown subcommand '%s' (allowed: %s; see uavcov --help)\n", sub.c_str(),
+                   names.c_str());
+      return kBadInput;
+    }
+  }
 
   try {
     app.parse(argc, argv);

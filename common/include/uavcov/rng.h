@@ -1,7 +1,7 @@
 // Explicit, seeded random numbers. No global generator exists anywhere in uavcov.
 //
 // Seed derivation rule (docs/model.md, "Seeds"):
-//   derive_seed(parent, stream, index) = splitmix64(splitmix64(parent ^ stream) + index)
+//   derive_seed(parent, stream, index) = splitmix64(splitmix64(splitmix64(parent) ^ stream) + index)
 // with the stream constants below, so every consumer of randomness (initial positions of
 // the j-th initial condition, agent i's exploration) has its own independent stream that
 // depends only on the run seed. The generator is xoshiro256** seeded by splitmix64, and a

@@ -1,0 +1,146 @@
+#include <catch2/catch.hpp>
+
+#include "helpers.h"
+#include "uavcov/scenario.h"
+
+using namespace uavcov;
+using Catch::Matchers::Contains;
+
+namespace {
+std::string error_of(const std::string& yaml, const std::vector<std::string>& sets = {}) {
+  try {
+    Scenario s = load_scenario_string(yaml, "bad.yaml");
+    for (const auto& a : sets) apply_override(s, a);
+    s.validate();
+  } catch (const ScenarioError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("defaults are the thesis' Tables 6.1-6.3 and §6.1.1", "[scenario]") {
+  const Scenario s;
+  CHECK(s.area.width == 50);
+  CHECK(s.area.height == 50);
+  CHECK(s.agents.count == 3);
+  CHECK(s.sensing_radius == 4.5);
+  CHECK(s.comm_radius == 50);
+  CHECK(s.motion.dt == 0.5);
+  CHECK(s.motion.v_max == 1.0);
+  CHECK(s.motion.d == 7);
+  CHECK(s.motion.h == 0.1);
+  CHECK(s.motion.c_alpha == 0.5);
+  CHECK(s.motion.c1_gamma == 0.5);
+  CHECK(s.motion.c2_gamma == 0.8);
+  CHECK(s.motion.epsilon == 0.2);
+  CHECK(s.reward.r_ref == 64);
+  CHECK(s.reward.c_r == 1.0);
+  CHECK(s.reward.c1_T == 1.30);
+  CHECK(s.reward.c2_T == 1.07);
+  CHECK_NOTHROW(s.validate());
+}
+
+TEST_CASE("every paper scenario file loads and differs only in r_c", "[scenario]") {
+  for (int rc : {10, 20, 30, 40, 50, 60}) {
+    const Scenario s = test::paper(rc);
+    CHECK(s.comm_radius == rc);
+    Scenario d;
+    d.comm_radius = rc;
+    CHECK(scenario_hash(s) == scenario_hash(d));
+  }
+  const Scenario f = load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {});
+  REQUIRE(f.agents.initial_positions.size() == 3);
+  CHECK(f.agents.initial_positions[0] == Vec2(21.875, 9.375));
+  CHECK(f.agents.initial_positions[1] == Vec2(9.375, 15.625));
+  CHECK(f.agents.initial_positions[2] == Vec2(40.625, 40.625));
+}
+
+TEST_CASE("YAML and --set set every kind of key", "[scenario]") {
+  Scenario s = load_scenario_string(
+      "seed: 9\narea: {width: 80, height: 40}\nagents:\n  count: 2\n  initial_positions: [[1, 2], [3.5, 4]]\n"
+      "motion: {speed_limit: none, bump_argument: literal}\ndecision: {tie_break: highest_action}\n");
+  CHECK(s.seed == 9);
+  CHECK(s.area.width == 80);
+  CHECK(s.agents.count == 2);
+  CHECK(s.agents.initial_positions[1] == Vec2(3.5, 4));
+  CHECK(s.motion.speed_limit == SpeedLimit::None);
+  CHECK(s.motion.bump_argument == BumpArgument::Literal);
+  CHECK(s.decision.tie_break == TieBreak::HighestAction);
+  CHECK(s.origin.at("area.width") == "<string>:2:15");
+  apply_override(s, "comm.radius=12.5");
+  apply_override(s, "agents.initial_positions=[[5, 5], [6, 6]]");
+  CHECK(s.comm_radius == 12.5);
+  CHECK(s.agents.initial_positions[0] == Vec2(5, 5));
+  CHECK(s.origin.at("comm.radius") == "--set comm.radius=12.5");
+  CHECK_NOTHROW(s.validate());
+}
+
+TEST_CASE("an unknown key is refused with file, line and key", "[scenario][bad-input]") {
+  CHECK(error_of("area:\n  width: 50\n  widht: 3\n") == "bad.yaml:3:3: unknown key 'area.widht'");
+  CHECK(error_of("colour: red\n") == "bad.yaml:1:1: unknown key 'colour'");
+  CHECK(error_of("", {"comm.raduis=5"}) == "--set comm.raduis=5: unknown key 'comm.raduis'");
+  CHECK(error_of("", {"comm.radius"}) == "--set comm.radius: expected KEY=VALUE");
+}
+
+TEST_CASE("wrong types are refused with the place and the value", "[scenario][bad-input]") {
+  CHECK(error_of("area:\n  width: abc\n") == "bad.yaml:2:10: key 'area.width': expected a finite number, got 'abc'");
+  CHECK(error_of("agents: {count: 2.5}\n") == "bad.yaml:1:17: key 'agents.count': expected an integer, got '2.5'");
+  CHECK(error_of("area: 5\n") == "bad.yaml:1:1: key 'area': expected a section (a map of keys), got '5'");
+  CHECK(error_of("motion: {speed_limit: fast}\n") ==
+        "bad.yaml:1:23: key 'motion.speed_limit': unknown value 'fast' (allowed: clamp, none)");
+  CHECK(error_of("agents: {initial_positions: [[1, 2, 3]]}\n") ==
+        "bad.yaml:1:29: key 'agents.initial_positions[0]': expected [x, y], got [1, 2, 3]");
+  CHECK(error_of("seed: -4\n") == "bad.yaml:1:7: key 'seed': expected a non-negative integer, got '-4'");
+  CHECK(error_of("", {"comm.radius=[1]"}) ==
+        "--set comm.radius=[1]: key 'comm.radius': expected a number, got [1]");
+  CHECK(error_of("- 1\n- 2\n") == "bad.yaml:1:1: the scenario must be a map of keys, got [1, 2]");
+}
+
+TEST_CASE("malformed YAML is refused with its position", "[scenario][bad-input]") {
+  CHECK_THAT(error_of("area: {width: 50\n"), Contains("bad.yaml:") && Contains("malformed YAML"));
+  CHECK_THAT(error_of("a: [\n"), Contains("malformed YAML"));
+}
+
+TEST_CASE("out-of-range values are refused naming key, value and where it was set", "[scenario][bad-input]") {
+  CHECK(error_of("sensing:\n  radius: -1\n") ==
+        "bad.yaml:2:11: key 'sensing.radius': value -1 out of range (must be > 0)");
+  CHECK(error_of("agents: {count: 0}\n") ==
+        "bad.yaml:1:17: key 'agents.count': value 0 out of range (must be >= 1 and <= 1000)");
+  CHECK(error_of("", {"motion.h=1"}) ==
+        "--set motion.h=1: key 'motion.h': value 1 out of range (must be > 0 and < 1)");
+  CHECK(error_of("comm: {radius: -10}\n") ==
+        "bad.yaml:1:16: key 'comm.radius': value -10 out of range (must be >= 0)");
+  CHECK(error_of("reward: {c1_T: 1.05}\n") ==
+        "bad.yaml:1:16: key 'reward.c1_T': value 1.05 must be greater than reward.c2_T = 1.0700000000000001");
+}
+
+TEST_CASE("initial positions must lie inside the area and match N", "[scenario][bad-input]") {
+  CHECK(error_of("agents:\n  count: 2\n  initial_positions: [[10, 10], [60, 5]]\n") ==
+        "bad.yaml:3:22: key 'agents.initial_positions[1]': value [60, 5] outside the area [0, 50] x [0, 50]");
+  CHECK(error_of("agents:\n  initial_positions: [[10, 10]]\n") ==
+        "bad.yaml:2:22: key 'agents.initial_positions': 1 positions given but agents.count = 3");
+  CHECK(error_of("", {"agents.initial_positions=[[1,1],[2,2],[3,-0.5]]"}) ==
+        "--set agents.initial_positions=[[1,1],[2,2],[3,-0.5]]: key 'agents.initial_positions[2]': value [3, "
+        "-0.5] outside the area [0, 50] x [0, 50]");
+}
+
+TEST_CASE("a sensing radius too large for the area is refused", "[scenario][bad-input]") {
+  CHECK(error_of("sensing: {radius: 40}\n") ==
+        "bad.yaml:1:19: key 'sensing.radius': value 40 too large for a 50 x 50 m area (gives a 1 x 1 γ map; at "
+        "least 2 x 2 is needed)");
+  CHECK(error_of("", {"area.height=5"}).find("too large") != std::string::npos);
+}
+
+TEST_CASE("a missing file is refused with its path", "[scenario][bad-input]") {
+  CHECK_THROWS_WITH(load_scenario("/nonexistent/x.yaml", {}),
+                    "/nonexistent/x.yaml: cannot open scenario file: No such file or directory");
+}
+
+TEST_CASE("the scenario hash follows the simulation, not the seed", "[scenario]") {
+  Scenario a, b;
+  b.seed = 99;
+  CHECK(scenario_hash(a) == scenario_hash(b));
+  b.comm_radius = 20;
+  CHECK(scenario_hash(a) != scenario_hash(b));
+}
