@@ -53,7 +53,7 @@ TEST_CASE("uavcov episode --json reports the paper scenario", "[cli]") {
   CHECK(nlohmann::json::parse(other.out)["trajectory_hash"] != j["trajectory_hash"]);
 }
 
-TEST_CASE("uavcov eval --json gives mean, variance and every run", "[cli]") {
+TEST_CASE("uavcov eval --json gives mean / variance and every run", "[cli]") {
   const Run r = run("eval --algo mcq --inits 5 --json --scenario " + paper50());
   REQUIRE(r.status == 0);
   const auto j = nlohmann::json::parse(r.out);

@@ -46,7 +46,7 @@ TEST_CASE("untrained case-1 selection and its tie-break", "[decision]") {
   CHECK(pick_tied(ActionSet(), TieBreak::LowestAction) == 0);
 }
 
-TEST_CASE("case 2: nearest unvisited unallocated point (5.6), adjacent step towards it (5.7)-(5.8)", "[decision]") {
+TEST_CASE("case 2: nearest unvisited unallocated point (5.6) / adjacent step towards it (5.7)-(5.8)", "[decision]") {
   CellSet map(g.cells());
   for (int i = 0; i < g.cells(); ++i) map.set(i);
   // Uncovered: (3, 7) and (6, 0). From near (3, 2) the nearest is (6, 0)? No: measure.
@@ -72,7 +72,7 @@ TEST_CASE("case 2: nearest unvisited unallocated point (5.6), adjacent step towa
   CHECK_FALSE(nearest_unallocated(g, full, nullptr, 0, pos).valid());
 }
 
-TEST_CASE("Brain: reach marks the map, fuses neighbours, goes through the three cases", "[decision]") {
+TEST_CASE("Brain: reach marks the map / fuses neighbours / goes through the three cases", "[decision]") {
   Brain b(g, 0, make_untrained_policy(Algorithm::Miq, TieBreak::LowestAction));
   b.reset(Cell{0, 0});
   CHECK(b.current() == Cell{0, 0});

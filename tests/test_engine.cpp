@@ -13,7 +13,7 @@ using namespace uavcov;
 // asserts that two agents never pass through each other. Near misses are reported.
 constexpr double kSafetyDistance = 0.05;
 
-TEST_CASE("paper scenario: 8 x 8 map, T_min = 131.25 s, full coverage", "[engine]") {
+TEST_CASE("paper scenario: 8 x 8 map / T_min = 131.25 s / full coverage", "[engine]") {
   Engine e(test::paper(50), Algorithm::Miq);
   CHECK(e.grid().rows() == 8);
   CHECK(e.grid().cols() == 8);

@@ -20,7 +20,7 @@ TEST_CASE("bump function (3.9) at its three branches", "[motion]") {
   CHECK(bump(-0.1, h) == 0.0);
 }
 
-TEST_CASE("σ-norm (3.6), σ (3.7), d_σ (3.8)", "[motion]") {
+TEST_CASE("σ-norm (3.6) / σ (3.7) / d_σ (3.8)", "[motion]") {
   CHECK(sigma_norm(Vec2(3, 4)) == Approx(std::sqrt(26.0) - 1));
   CHECK(sigma_vec(Vec2(3, 4)).isApprox(Vec2(3, 4) / std::sqrt(26.0)));
   CHECK(sigma_scalar(-2) == Approx(-2 / std::sqrt(5.0)));

@@ -76,7 +76,7 @@ TEST_CASE("YAML and --set set every kind of key", "[scenario]") {
   CHECK_NOTHROW(s.validate());
 }
 
-TEST_CASE("an unknown key is refused with file, line and key", "[scenario][bad-input]") {
+TEST_CASE("an unknown key is refused with file / line and key", "[scenario][bad-input]") {
   CHECK(error_of("area:\n  width: 50\n  widht: 3\n") == "bad.yaml:3:3: unknown key 'area.widht'");
   CHECK(error_of("colour: red\n") == "bad.yaml:1:1: unknown key 'colour'");
   CHECK(error_of("", {"comm.raduis=5"}) == "--set comm.raduis=5: unknown key 'comm.raduis'");
@@ -102,7 +102,7 @@ TEST_CASE("malformed YAML is refused with its position", "[scenario][bad-input]"
   CHECK_THAT(error_of("a: [\n"), Contains("malformed YAML"));
 }
 
-TEST_CASE("out-of-range values are refused naming key, value and where it was set", "[scenario][bad-input]") {
+TEST_CASE("out-of-range values are refused naming key / value and where it was set", "[scenario][bad-input]") {
   CHECK(error_of("sensing:\n  radius: -1\n") ==
         "bad.yaml:2:11: key 'sensing.radius': value -1 out of range (must be > 0)");
   CHECK(error_of("agents: {count: 0}\n") ==
@@ -112,7 +112,7 @@ TEST_CASE("out-of-range values are refused naming key, value and where it was se
   CHECK(error_of("comm: {radius: -10}\n") ==
         "bad.yaml:1:16: key 'comm.radius': value -10 out of range (must be >= 0)");
   CHECK(error_of("reward: {c1_T: 1.05}\n") ==
-        "bad.yaml:1:16: key 'reward.c1_T': value 1.05 must be greater than reward.c2_T = 1.0700000000000001");
+        "bad.yaml:1:16: key 'reward.c1_T': value 1.05 must be greater than reward.c2_T = 1.07");
 }
 
 TEST_CASE("initial positions must lie inside the area and match N", "[scenario][bad-input]") {
@@ -137,7 +137,7 @@ TEST_CASE("a missing file is refused with its path", "[scenario][bad-input]") {
                     "/nonexistent/x.yaml: cannot open scenario file: No such file or directory");
 }
 
-TEST_CASE("the scenario hash follows the simulation, not the seed", "[scenario]") {
+TEST_CASE("the scenario hash follows the simulation / not the seed", "[scenario]") {
   Scenario a, b;
   b.seed = 99;
   CHECK(scenario_hash(a) == scenario_hash(b));

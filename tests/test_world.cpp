@@ -46,7 +46,7 @@ TEST_CASE("the world starts each agent on its closest γ point and detects the r
   CHECK(w.neighbours(0) == std::vector<int>{1});  // 45.6 m apart, r_c = 50 m
 }
 
-TEST_CASE("two neighbours choosing the same point: the closer keeps it, the other re-plans", "[world][conflict]") {
+TEST_CASE("two neighbours choosing the same point: the closer keeps it / the other re-plans", "[world][conflict]") {
   // Both start in cell (0, 0), 1.6 m apart, within r_c: a conflict at tick 0.
   for (const char* rule : {"closer", "lower_id"}) {
     const Scenario s = test::with(Scenario{}, {"agents.count=2", std::string("decision.conflict_rule=") + rule});
