@@ -7,6 +7,10 @@ add_library(uavcov_core STATIC
   src/motion.cpp
   src/reward.cpp
   src/decision.cpp
+  src/qtable.cpp
+  src/learners.cpp
+  src/persist.cpp
+  src/training.cpp
   src/world.cpp
   src/engine.cpp
   src/eval.cpp

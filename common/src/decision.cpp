@@ -116,6 +116,7 @@ Decision Brain::decide(const DecisionRequest& req) {
   ctx.map = &map_;
   ctx.neighbours = req.neighbours;
   ctx.neighbour_count = req.neighbour_count;
+  ctx.coverings = &req.coverings;
   ctx.restricted = restricted_actions(g, current_, map_, req.neighbours, req.neighbour_count);
 
   Decision d;

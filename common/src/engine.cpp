@@ -6,6 +6,7 @@
 #include <string>
 
 #include "uavcov/actions.h"
+#include "uavcov/reward.h"
 #include "uavcov/rng.h"
 
 namespace uavcov {
@@ -100,9 +101,23 @@ EpisodeResult Engine::run(const std::vector<Vec2>& starts, const EpisodeOptions&
     }
     if (opt.trajectory)
       for (int i = 0; i < n; ++i) r.targets.push_back(world_.next(i));
+    for (auto& b : brains_) b->policy().commit();
     if (opt.on_tick) opt.on_tick(world_);
     world_.integrate();
   }
+
+  // The coordinator's part: R(T) for the whole team (4.7), 0 when the time ran out.
+  r.R = r.covered ? episodic_reward(scenario_.reward, world_.time() + scenario_.episode.init_time, r.T_min) : 0.0;
+  for (int i = 0; i < n; ++i) {
+    EpisodeEnd end;
+    end.R = r.R;
+    end.T = world_.time() + scenario_.episode.init_time;
+    end.ticks = world_.tick() + 1;
+    end.neighbours = world_.neighbours(i).data();
+    end.neighbour_count = static_cast<int>(world_.neighbours(i).size());
+    brains_[i]->policy().end_episode(end);
+  }
+  for (auto& b : brains_) b->policy().commit();
 
   r.ticks = world_.tick() + 1;
   r.T = world_.time() + scenario_.episode.init_time;

@@ -25,6 +25,7 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
   j["covered"] = r.covered;
   j["grid"] = {{"rows", g.rows()}, {"cols", g.cols()}};
   j["T_min"] = r.T_min;
+  j["R"] = r.R;
   j["ticks"] = r.ticks;
   j["min_separation"] = r.min_separation;
   j["min_separation_tick"] = r.min_separation_tick;

@@ -54,6 +54,12 @@ Field dbl(const char* key, const char* doc, Range r, std::function<double&(Scena
   return x;
 }
 
+Field integer(const char* key, const char* doc, Range r, std::function<int&(Scenario&)> f) {
+  Field x(key, Kind::Int, doc, r);
+  x.integer = std::move(f);
+  return x;
+}
+
 template <typename E>
 Field choice(const char* key, const char* doc, std::vector<const char*> names,
              std::function<E&(Scenario&)> f) {
@@ -74,11 +80,8 @@ const std::vector<Field>& fields() {
     }
     t.push_back(dbl("area.width", "m, horizontal side m", gt(0), [](Scenario& s) -> double& { return s.area.width; }));
     t.push_back(dbl("area.height", "n, vertical side n", gt(0), [](Scenario& s) -> double& { return s.area.height; }));
-    {
-      Field f("agents.count", Kind::Int, "N, number of UAVs", Range{1, 1000});
-      f.integer = [](Scenario& s) -> int& { return s.agents.count; };
-      t.push_back(f);
-    }
+    t.push_back(integer("agents.count", "N, number of UAVs", Range{1, 1000},
+                        [](Scenario& s) -> int& { return s.agents.count; }));
     {
       Field f("agents.initial_positions", Kind::Points, "list of [x, y] in m; random if absent", any());
       f.points = [](Scenario& s) -> std::vector<Vec2>& { return s.agents.initial_positions; };
@@ -115,6 +118,24 @@ const std::vector<Field>& fields() {
     t.push_back(choice<ConflictRule>("decision.conflict_rule",
                                      "same next point: closer agent keeps it (ties: lower id), or lower id keeps it",
                                      {"closer", "lower_id"}, [](Scenario& s) -> ConflictRule& { return s.decision.conflict_rule; }));
+    t.push_back(dbl("mcq.alpha", "MC-Q learning rate alpha", Range{0, 1, true, false},
+                    [](Scenario& s) -> double& { return s.mcq.alpha; }));
+    t.push_back(dbl("mcq.gamma", "MC-Q discount gamma", Range{0, 1}, [](Scenario& s) -> double& { return s.mcq.gamma; }));
+    t.push_back(dbl("mcq.w", "MC-Q cooperative weight w (5.2)", Range{0, 1}, [](Scenario& s) -> double& { return s.mcq.w; }));
+    t.push_back(dbl("mcq.backprop_below_rc", "m, Algorithm 3 back-propagation when r_c is below this", ge(0),
+                    [](Scenario& s) -> double& { return s.mcq.backprop_below_rc; }));
+    t.push_back(dbl("miq.p_start", "MI-Q exploration P_start", Range{0, 1}, [](Scenario& s) -> double& { return s.miq.p_start; }));
+    t.push_back(dbl("miq.p_stop", "MI-Q exploration P_stop", Range{0, 1}, [](Scenario& s) -> double& { return s.miq.p_stop; }));
+    t.push_back(dbl("miq.lambda_d", "MI-Q decay lambda_d per simulated tick", ge(0),
+                    [](Scenario& s) -> double& { return s.miq.lambda_d; }));
+    t.push_back(integer("mcq.episodes", "MC-Q N_T, maximum training episodes", Range{1, 1e9},
+                        [](Scenario& s) -> int& { return s.mcq.episodes; }));
+    t.push_back(integer("miq.episodes", "MI-Q N_T, maximum training episodes", Range{1, 1e9},
+                        [](Scenario& s) -> int& { return s.miq.episodes; }));
+    t.push_back(integer("training.stop_unchanged", "stop when T is unchanged for this many episodes; 0: never",
+                        Range{0, 1e9}, [](Scenario& s) -> int& { return s.training.stop_unchanged; }));
+    t.push_back(integer("training.checkpoint_every", "episodes between checkpoints with --save; 0: at the end",
+                        Range{0, 1e9}, [](Scenario& s) -> int& { return s.training.checkpoint_every; }));
     t.push_back(dbl("record.fine_cell", "m, small-square side of the covered-area curve", gt(0),
                     [](Scenario& s) -> double& { return s.record.fine_cell; }));
     t.push_back(dbl("record.near_miss", "m, ticks with two agents closer than this are counted", ge(0),
@@ -397,6 +418,12 @@ std::uint64_t scenario_hash(const Scenario& sc) {
   std::uint64_t h = 0x5ce7a410ULL;
   auto mix = [&h](std::uint64_t v) { h = splitmix64(h ^ v); };
   for (const auto& f : fields()) {
+    // Learning parameters, training limits and recording do not change the world a Q-table
+    // was learned in; they stay out of the hash.
+    const std::string key = f.key;
+    if (key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
+        key.rfind("record.", 0) == 0)
+      continue;
     switch (f.kind) {
       case Kind::Double: {
         std::uint64_t b;

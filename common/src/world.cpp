@@ -4,6 +4,7 @@
 #include <cstring>
 #include <limits>
 
+#include "uavcov/actions.h"
 #include "uavcov/rng.h"
 
 namespace uavcov {
@@ -115,6 +116,10 @@ DecisionTask World::make_task(int i, DecisionReason why) {
   t.request.position = p_[i];
   t.request.neighbours = views.data();
   t.request.neighbour_count = static_cast<int>(views.size());
+  for (int a = 1; a <= kActions; ++a) {
+    const Cell c = apply_action(current_[i], a);
+    t.request.coverings[static_cast<std::size_t>(a)] = grid_.contains(c) ? coverings_[grid_.index(c)] : -1;
+  }
   return t;
 }
 

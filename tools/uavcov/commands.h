@@ -19,6 +19,15 @@ struct Common {
 };
 void add_common(CLI::App* app, Common& c);
 
+struct TrainArgs {
+  std::string algo = "miq";
+  std::uint64_t init = 0;
+  int episodes = 0;  // 0: the scenario's mcq.episodes / miq.episodes
+  std::string save, load, resume;
+};
+
+int run_train(const Common& c, const TrainArgs& a);
+int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);
 int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir);
 int run_eval(const Common& c, const std::string& algo, int inits);
 int run_keys(bool json);

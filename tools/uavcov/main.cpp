@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.h"
+#include "uavcov/persist.h"
 #include "uavcov/scenario.h"
 
 namespace {
@@ -25,6 +26,8 @@ int main(int argc, char** argv) {
   std::string out_dir;
   int inits = 100;
   double seconds = 2.0;
+  bool trained = false;
+  TrainArgs train_args;
 
   auto* episode = app.add_subcommand("episode", "one untrained episode");
   add_common(episode, common);
@@ -36,6 +39,19 @@ int main(int argc, char** argv) {
   add_common(eval, common);
   eval->add_option("--algo", algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
   eval->add_option("--inits", inits, "number of initial conditions K")->check(CLI::Range(1, 1000000));
+
+  eval->add_flag("--trained", trained, "train per initial condition, then report the greedy runs");
+  eval->add_option("--episodes", train_args.episodes, "training episodes per initial condition (default N_T)");
+
+  auto* train = app.add_subcommand("train", "train MC-Q or MI-Q from one initial condition, then a greedy test");
+  add_common(train, common);
+  train->add_option("--algo", train_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
+  train->add_option("--init", train_args.init, "which initial condition of the seed (fixed positions if given)");
+  train->add_option("--episodes", train_args.episodes, "maximum episodes (default: mcq.episodes / miq.episodes)")
+      ->check(CLI::Range(1, 1000000000));
+  train->add_option("--save", train_args.save, "folder for the Q-tables and training.json (checkpoints too)");
+  train->add_option("--load", train_args.load, "start from the Q-tables in this folder");
+  train->add_option("--resume", train_args.resume, "continue the checkpoint in this folder (and save there)");
 
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default");
   bool keys_json = false;
@@ -76,9 +92,13 @@ int main(int argc, char** argv) {
 
   try {
     if (*episode) return run_episode(common, algo, init, out_dir);
-    if (*eval) return run_eval(common, algo, inits);
+    if (*eval) return trained ? run_eval_trained(common, algo, inits, train_args.episodes) : run_eval(common, algo, inits);
+    if (*train) return run_train(common, train_args);
     if (*keys) return run_keys(keys_json);
     if (*bench) return run_bench(common, seconds);
+  } catch (const uavcov::QTableFileError& e) {
+    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
+    return kBadInput;
   } catch (const uavcov::ScenarioError& e) {
     std::fprintf(stderr, "uavcov: error: %s\n", e.what());
     return kBadInput;

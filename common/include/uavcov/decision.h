@@ -7,6 +7,7 @@
 // The in-process engine and the agent process of the distributed runtime run this very
 // class, one object per agent.
 #pragma once
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -36,6 +37,10 @@ struct DecisionRequest {
   Vec2 position = Vec2::Zero();  // own continuous position p_i at the tick
   const NeighbourView* neighbours = nullptr;
   int neighbour_count = 0;
+  // The environment's reward signal for (4.6) (READING.md 20): how often, by any agent, the
+  // γ point that action a leads to from the agent's current point has been covered, indexed
+  // by a = 1..9; -1 outside the grid. Learners use it; the untrained policies ignore it.
+  std::array<int, 10> coverings{};
 };
 
 enum class DecisionCase : std::uint8_t {
@@ -61,10 +66,21 @@ struct DecisionContext {
   const NeighbourView* neighbours = nullptr;
   int neighbour_count = 0;
   ActionSet restricted;              // A'_i (5.3), never empty when a policy is asked
+  const std::array<int, 10>* coverings = nullptr;  // DecisionRequest::coverings
 };
 
 // Chooses among equally good actions (READING.md 16).
 int pick_tied(ActionSet candidates, TieBreak rule);
+
+// What an agent is told when an episode ends: the coordinator's R(T) (4.7) and who its
+// neighbours were at the last tick.
+struct EpisodeEnd {
+  double R = 0;        // episodic reward; 0 for an episode stopped by the time-out
+  double T = 0;        // s
+  int ticks = 0;       // ticks the episode simulated
+  const int* neighbours = nullptr;
+  int neighbour_count = 0;
+};
 
 class Policy {
  public:
@@ -74,6 +90,10 @@ class Policy {
   virtual int select(const DecisionContext& ctx) = 0;
   // Told of every decision, all three cases, after it is made (learners record it).
   virtual void observe(const DecisionContext& ctx, const Decision& d) { (void)ctx; (void)d; }
+  // End of the tick's decisions: learners apply the updates they deferred (so that what a
+  // neighbour reads during a tick never depends on the order agents were asked in).
+  virtual void commit() {}
+  virtual void end_episode(const EpisodeEnd& e) { (void)e; }
 };
 
 enum class Algorithm { Mcq, Miq };

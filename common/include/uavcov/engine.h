@@ -30,6 +30,7 @@ struct EpisodeResult {
   bool covered = false;      // false: stopped by the time-out T > N T_min
   int ticks = 0;             // ticks simulated (the last one included)
   double T_min = 0;          // (4.9)
+  double R = 0;              // R(T) (4.7) given to every agent; 0 after a time-out
   double min_separation = 0; // m, over all ticks and pairs
   int min_separation_tick = 0;
   int near_miss_ticks = 0;   // ticks with a pair closer than record.near_miss
@@ -72,8 +73,9 @@ class Engine {
   const Scenario& scenario() const { return scenario_; }
   const Grid& grid() const { return grid_; }
   Brain& brain(int i) { return *brains_[i]; }
-  // Replaces agent i's policy (learners of later issues plug in here).
+  // Replaces agent i's policy (the learners plug in here).
   void set_policy(int i, std::unique_ptr<Policy> p);
+  Policy& policy(int i) { return brains_[static_cast<std::size_t>(i)]->policy(); }
 
  private:
   Scenario scenario_;

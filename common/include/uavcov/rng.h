@@ -8,6 +8,7 @@
 // uniform double in [0, 1) is (next() >> 11) * 2^-53: identical on every platform, unlike
 // std::uniform_real_distribution whose algorithm is implementation-defined.
 #pragma once
+#include <array>
 #include <cstdint>
 
 namespace uavcov {
@@ -32,6 +33,11 @@ class Rng {
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   // Uniform integer in [0, n), n > 0, without modulo bias.
   std::uint32_t below(std::uint32_t n);
+  // The whole generator state, for checkpoints.
+  std::array<std::uint64_t, 4> state() const { return {s_[0], s_[1], s_[2], s_[3]}; }
+  void set_state(const std::array<std::uint64_t, 4>& s) {
+    for (int i = 0; i < 4; ++i) s_[i] = s[static_cast<std::size_t>(i)];
+  }
 
  private:
   std::uint64_t s_[4];

@@ -74,6 +74,28 @@ struct DecisionConfig {
   ConflictRule conflict_rule = ConflictRule::Closer;
 };
 
+// MC-Q, Table 6.2 (§5.1).
+struct McqConfig {
+  double alpha = 1.0;              // learning rate α
+  double gamma = 0.8;              // discount γ
+  double w = 0.5;                  // cooperative weight w of (5.2)
+  int episodes = 8000;             // N_T
+  double backprop_below_rc = 40.0; // m: Algorithm 3 back-propagation when r_c < this (READING.md 22)
+};
+
+// MI-Q, Table 6.3 (§5.2).
+struct MiqConfig {
+  double p_start = 1.0;    // P_start
+  double p_stop = 0.05;    // P_stop
+  double lambda_d = 3e-6;  // λ_d of (5.11), per simulated tick of the whole training
+  int episodes = 4000;     // N_T
+};
+
+struct TrainingConfig {
+  int stop_unchanged = 10;   // stop once T is unchanged for this many episodes (§6.1.1); 0: never
+  int checkpoint_every = 0;  // episodes between checkpoints (with --save); 0: only at the end
+};
+
 struct RecordConfig {
   double fine_cell = 0.25;  // m, side of the small squares of the covered-area curve (Fig. 6.2)
   double near_miss = 1.0;   // m, ticks with a pair of agents closer than this are counted
@@ -89,6 +111,9 @@ struct Scenario {
   RewardConfig reward;
   EpisodeConfig episode;
   DecisionConfig decision;
+  McqConfig mcq;
+  MiqConfig miq;
+  TrainingConfig training;
   RecordConfig record;
 
   // Where each key was last set: "file:line:col", "--set KEY=VALUE"; absent keys are defaults.
@@ -115,8 +140,9 @@ struct KeyInfo {
 };
 std::vector<KeyInfo> scenario_keys();
 
-// A stable hash of every value that changes the simulation (not of `origin`): identifies
-// the scenario in Q-table files and results.
+// A stable hash of the world a run happens in: every key except the seed, the learners'
+// parameters (mcq.*, miq.*), training.* and record.*. Identifies the scenario in Q-table
+// files and results.
 std::uint64_t scenario_hash(const Scenario& s);
 
 }  // namespace uavcov

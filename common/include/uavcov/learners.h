@@ -1,0 +1,139 @@
+// The learners of chapter 5: MC-Q (§5.1, Algorithms 1-4) and MI-Q (§5.2, Algorithms 5-7).
+// Each is one agent's Policy: it sees only that agent's decisions (its fused map, its
+// neighbours' γ points), the reward signal the world attaches to a decision, R(T) from the
+// coordinator and, for MC-Q, what its neighbours answer about their own experience.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "uavcov/decision.h"
+#include "uavcov/qtable.h"
+#include "uavcov/rng.h"
+#include "uavcov/scenario.h"
+
+namespace uavcov {
+
+// How an MC-Q learner reaches its neighbours' experience for (5.2).
+class PeerTables {
+ public:
+  virtual ~PeerTables() = default;
+  // ξ_j(s, a) of neighbour j, from j's committed table and j's own record (mpg) of where
+  // (s, a) led it, if j has experienced (s, a); false otherwise.
+  virtual bool xi(int neighbour, const std::uint64_t* key, int action, double reward, double& out) const = 0;
+};
+
+class Learner : public Policy {
+ public:
+  Learner(const Scenario& s, const Grid& g, int agent);
+  // Training: explore (MI-Q) and update. Otherwise greedy, read-only (the "trained" test).
+  void set_training(bool on) { training_ = on; }
+  bool training() const { return training_; }
+  int agent() const { return agent_; }
+  QTable& table() { return table_; }
+  const QTable& table() const { return table_; }
+  const StateKeyBuilder& keys() const { return keys_; }
+
+ protected:
+  // The greedy choice (5.5) among `candidates` on the row of `key` (all zero if absent).
+  int greedy(const std::uint64_t* key, ActionSet candidates) const;
+  virtual double value(std::int32_t row, int action) const { return table_.row(row).at(action); }
+
+  const Scenario* s_;
+  int agent_;
+  TieBreak tie_;
+  StateKeyBuilder keys_;
+  QTable table_;
+  bool training_ = true;
+  std::vector<std::uint64_t> key_;  // scratch
+};
+
+class McqLearner : public Learner {
+ public:
+  McqLearner(const Scenario& s, const Grid& g, int agent);
+  void set_peers(const PeerTables* peers) { peers_ = peers; }
+
+  void reset_episode() override;
+  int select(const DecisionContext& ctx) override;
+  void observe(const DecisionContext& ctx, const Decision& d) override;
+  void commit() override;
+  void end_episode(const EpisodeEnd& e) override;
+
+  // ξ_i(s, a) = Q(s, a) + α [r + γ max_{A^p} Q(s', ·) - Q(s, a)] (5.1) on this agent's
+  // committed table, for a neighbour asking about (s, a); false if never experienced.
+  bool xi_committed(const std::uint64_t* key, int action, double reward, double& out) const;
+  // Whether Algorithm 3's back-propagation is on (r_c < mcq.backprop_below_rc).
+  bool back_propagates() const { return backprop_; }
+
+  struct Tuple {
+    std::int32_t s;            // row of s
+    int a;
+    double r;
+    std::int32_t next;         // row of s', or kTerminal
+    std::uint16_t next_allowed;  // A^p at s'
+    std::uint16_t allowed;     // the actions s offered at the decision
+  };
+  const std::vector<Tuple>& memory() const { return memory_; }
+
+ private:
+  struct Write {
+    std::int32_t row;
+    int a;
+    double q;
+    std::int32_t next;
+    std::uint16_t next_allowed;
+  };
+  double value(std::int32_t row, int action) const override;
+  // (5.1) + (5.2) for memory_[k]; the result is deferred until commit().
+  void update(std::size_t k, const int* neighbours, int count);
+  // Algorithm 3: re-update the tuples before k, newest first, until one whose state offered
+  // more than one action has been updated.
+  void back_propagate(std::size_t k, const int* neighbours, int count);
+
+  const PeerTables* peers_ = nullptr;
+  bool backprop_;
+  bool in_flight_ = false;
+  Tuple flight_{};
+  std::vector<Tuple> memory_;
+  std::vector<Write> writes_;
+  std::vector<int> nb_ids_;
+};
+
+class MiqLearner : public Learner {
+ public:
+  MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_t run_seed);
+
+  void reset_episode() override;
+  int select(const DecisionContext& ctx) override;
+  void observe(const DecisionContext& ctx, const Decision& d) override;
+  void end_episode(const EpisodeEnd& e) override;
+
+  // (5.11) with READING.md 18's sign: P_e = P_stop + (P_start - P_stop) e^{-λ_d t}, t the
+  // simulated ticks of the whole training so far.
+  double exploration(int tick_in_episode) const;
+  std::uint64_t training_ticks() const { return ticks_; }
+  void set_training_ticks(std::uint64_t t) { ticks_ = t; }
+  Rng& rng() { return rng_; }
+  // (5.10) with the row renewal rule, for one (s, a): Q <- max(Q, R); when R is a new
+  // maximum and another action of the row already holds R, that entry is cleared to 0.
+  static void episodic_update(QRow& row, int a, double R);
+
+ private:
+  Rng rng_;
+  std::uint64_t ticks_ = 0;
+  std::vector<std::pair<std::int32_t, int>> memory_;
+};
+
+// The in-process PeerTables: direct reads of the other learners' committed tables.
+class InProcessPeers : public PeerTables {
+ public:
+  explicit InProcessPeers(std::vector<const McqLearner*> all) : all_(std::move(all)) {}
+  bool xi(int neighbour, const std::uint64_t* key, int action, double reward, double& out) const override {
+    return all_[static_cast<std::size_t>(neighbour)]->xi_committed(key, action, reward, out);
+  }
+
+ private:
+  std::vector<const McqLearner*> all_;
+};
+
+}  // namespace uavcov

@@ -1,0 +1,73 @@
+// Training (§6.1.1): episodes from a fixed initial condition until N_T episodes or until T
+// has been the same for `training.stop_unchanged` episodes in a row; then one greedy test
+// episode (no exploration, no updates) gives the trained T.
+#pragma once
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "uavcov/engine.h"
+#include "uavcov/learners.h"
+#include "uavcov/persist.h"
+
+namespace uavcov {
+
+// The N learners of one run, installed as the engine's policies (the engine owns them).
+class Team {
+ public:
+  Team(Engine& engine, Algorithm algo, std::uint64_t run_seed);
+  Algorithm algorithm() const { return algo_; }
+  int size() const { return static_cast<int>(learners_.size()); }
+  Learner& learner(int i) { return *learners_[static_cast<std::size_t>(i)]; }
+  void set_training(bool on);
+  std::size_t entries() const;
+  std::size_t memory_bytes() const;
+
+  // DIR/agent-<i>.qt for every agent (see persist.h), each atomically.
+  void save(const std::string& dir, std::uint64_t episodes) const;
+  // Loads every agent's table from DIR (all or nothing); returns the episodes they hold.
+  std::uint64_t load(const std::string& dir);
+
+ private:
+  QTableHeader header(int i, std::uint64_t episodes) const;
+  Engine* engine_;
+  Algorithm algo_;
+  std::vector<Learner*> learners_;
+  std::unique_ptr<InProcessPeers> peers_;
+};
+
+struct TrainProgress {
+  int episode = 0;  // 1-based count of episodes done
+  double T = 0;
+  double T_best = 0;
+  double exploration = 0;  // MI-Q's P_e at the start of the episode; 0 for MC-Q
+};
+
+struct TrainOptions {
+  int max_episodes = 0;    // N_T
+  int stop_unchanged = 10;
+  std::function<void(const TrainProgress&)> progress;  // after every episode
+  int checkpoint_every = 0;
+  std::function<void(int episodes, const std::vector<double>& history)> checkpoint;
+};
+
+struct TrainResult {
+  int episodes = 0;
+  bool converged = false;        // stopped because T was unchanged
+  std::vector<double> history;   // T of every training episode
+  double T_best = 0;
+  EpisodeResult final_episode;   // the greedy test episode
+};
+
+// Trains the team from `starts`, continuing `history` (resume) if given.
+TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
+                  std::vector<double> history = {});
+
+// A checkpoint: Q-tables plus DIR/training.json (algorithm, scenario hash, episodes, history),
+// written last so that a checkpoint is complete once its json names it.
+void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history);
+// Loads a checkpoint written by save_checkpoint; returns the history. Throws QTableFileError.
+std::vector<double> load_checkpoint(const std::string& dir, Team& team, const Scenario& s);
+
+}  // namespace uavcov

@@ -1,0 +1,208 @@
+#include "uavcov/learners.h"
+
+#include <cmath>
+#include <limits>
+
+#include "uavcov/reward.h"
+
+namespace uavcov {
+
+// ------------------------------------------------------------------------------ Learner
+Learner::Learner(const Scenario& s, const Grid& g, int agent)
+    : s_(&s), agent_(agent), tie_(s.decision.tie_break), keys_(g, s.agents.count), table_(keys_.words()),
+      key_(static_cast<std::size_t>(keys_.words())) {}
+
+int Learner::greedy(const std::uint64_t* key, ActionSet candidates) const {
+  const std::int32_t row = table_.find(key);
+  if (row < 0) return pick_tied(candidates, tie_);
+  double best = -std::numeric_limits<double>::infinity();
+  for (int a = 1; a <= kActions; ++a)
+    if (candidates.has(a)) best = std::max(best, value(row, a));
+  ActionSet ties;
+  for (int a = 1; a <= kActions; ++a)
+    if (candidates.has(a) && value(row, a) == best) ties.add(a);
+  return pick_tied(ties, tie_);
+}
+
+// --------------------------------------------------------------------------------- MC-Q
+McqLearner::McqLearner(const Scenario& s, const Grid& g, int agent)
+    : Learner(s, g, agent), backprop_(s.comm_radius < s.mcq.backprop_below_rc) {}
+
+void McqLearner::reset_episode() {
+  in_flight_ = false;
+  memory_.clear();
+  writes_.clear();
+}
+
+double McqLearner::value(std::int32_t row, int action) const {
+  // This tick's deferred writes first (newest wins), then the committed table.
+  for (auto it = writes_.rbegin(); it != writes_.rend(); ++it)
+    if (it->row == row && it->a == action) return it->q;
+  return table_.row(row).at(action);
+}
+
+int McqLearner::select(const DecisionContext& ctx) {
+  keys_.build(ctx, key_.data());
+  return greedy(key_.data(), ctx.restricted);  // (5.5): no random exploration in MC-Q
+}
+
+bool McqLearner::xi_committed(const std::uint64_t* key, int action, double reward, double& out) const {
+  const std::int32_t r = table_.find(key);
+  if (r < 0) return false;
+  const QRow& row = table_.row(r);
+  if (!ActionSet(row.experienced).has(action)) return false;
+  const std::int32_t n = row.next[action - 1];
+  const double next_max = n == kTerminal ? 0.0 : max_q(table_.row(n), ActionSet(row.next_allowed[action - 1]));
+  const double q = row.at(action);
+  out = q + s_->mcq.alpha * (reward + s_->mcq.gamma * next_max - q);
+  return true;
+}
+
+void McqLearner::update(std::size_t k, const int* neighbours, int count) {
+  const Tuple& t = memory_[k];
+  const double next_max = t.next == kTerminal ? 0.0 : [&] {
+    double m = -std::numeric_limits<double>::infinity();
+    const ActionSet ap(t.next_allowed);
+    if (ap.empty()) return 0.0;
+    for (int a = 1; a <= kActions; ++a)
+      if (ap.has(a)) m = std::max(m, value(t.next, a));
+    return m;
+  }();
+  const double q = value(t.s, t.a);
+  const double xi_i = q + s_->mcq.alpha * (t.r + s_->mcq.gamma * next_max - q);  // (5.1)
+  double sum = 0;
+  if (peers_ != nullptr) {
+    for (int j = 0; j < count; ++j) {
+      double xj;
+      if (peers_->xi(neighbours[j], table_.key(t.s), t.a, t.r, xj)) sum += xj;  // only who experienced (s, a)
+    }
+  }
+  writes_.push_back(Write{t.s, t.a, s_->mcq.w * xi_i + s_->mcq.w * sum, t.next, t.next_allowed});  // (5.2)
+}
+
+void McqLearner::back_propagate(std::size_t k, const int* neighbours, int count) {
+  for (std::size_t i = k; i-- > 0;) {
+    update(i, neighbours, count);
+    if (ActionSet(memory_[i].allowed).size() > 1) break;
+  }
+}
+
+void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
+  if (!training_) return;
+  nb_ids_.clear();
+  for (int j = 0; j < ctx.neighbour_count; ++j) nb_ids_.push_back(ctx.neighbours[j].id);
+
+  // The state s' reached: its row (none in case 3) and A^p, the actions possible there.
+  std::int32_t row = kTerminal;
+  ActionSet possible;
+  if (d.kase != DecisionCase::Hover) {
+    keys_.build(ctx, key_.data());
+    row = table_.insert(key_.data());
+    possible = d.kase == DecisionCase::Restricted ? d.restricted : ActionSet(static_cast<std::uint16_t>(1U << d.action));
+    table_.row(row).allowed |= possible.bits();
+  }
+  if (ctx.reason == DecisionReason::Reached && in_flight_) {
+    // The decision in flight is complete: (s, a, r, s') into the memory, then (5.1)-(5.2).
+    Tuple t = flight_;
+    t.next = row;
+    t.next_allowed = possible.bits();
+    memory_.push_back(t);
+    update(memory_.size() - 1, nb_ids_.data(), static_cast<int>(nb_ids_.size()));
+    if (backprop_ && t.r < 0) back_propagate(memory_.size() - 1, nb_ids_.data(), static_cast<int>(nb_ids_.size()));
+  }
+  // A conflict re-plan replaces the decision in flight: its target was never reached.
+  in_flight_ = d.kase != DecisionCase::Hover;
+  if (in_flight_) {
+    const int covered_before = (*ctx.coverings)[static_cast<std::size_t>(d.action)];
+    flight_ = Tuple{row, d.action, step_reward(s_->reward, d.action, covered_before), kTerminal, 0, possible.bits()};
+  }
+}
+
+void McqLearner::commit() {
+  for (const Write& w : writes_) {
+    QRow& r = table_.row(w.row);
+    r.at(w.a) = w.q;
+    r.next[w.a - 1] = w.next;
+    r.next_allowed[w.a - 1] = w.next_allowed;
+    r.experienced |= static_cast<std::uint16_t>(1U << w.a);
+  }
+  writes_.clear();
+}
+
+void McqLearner::end_episode(const EpisodeEnd& e) {
+  if (!training_) return;
+  // The terminal tuple gets R(T) (the fourth case of (4.6)): the decision in flight, or, for
+  // an agent that has been hovering, its last decision with a row.
+  if (in_flight_) {
+    Tuple t = flight_;
+    t.r = e.R;
+    t.next = kTerminal;
+    t.next_allowed = 0;
+    memory_.push_back(t);
+  } else if (!memory_.empty()) {
+    Tuple t = memory_.back();
+    t.r = e.R;
+    t.next = kTerminal;
+    t.next_allowed = 0;
+    memory_.back() = t;
+  } else {
+    return;
+  }
+  const std::size_t k = memory_.size() - 1;
+  update(k, e.neighbours, e.neighbour_count);  // Algorithm 4
+  if (backprop_) back_propagate(k, e.neighbours, e.neighbour_count);  // Algorithm 3
+  in_flight_ = false;
+}
+
+// --------------------------------------------------------------------------------- MI-Q
+MiqLearner::MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_t run_seed)
+    : Learner(s, g, agent), rng_(derive_seed(run_seed, stream::kAgent, static_cast<std::uint64_t>(agent))) {}
+
+void MiqLearner::reset_episode() { memory_.clear(); }
+
+double MiqLearner::exploration(int tick_in_episode) const {
+  const double t = static_cast<double>(ticks_) + tick_in_episode;
+  return s_->miq.p_stop + (s_->miq.p_start - s_->miq.p_stop) * std::exp(-s_->miq.lambda_d * t);
+}
+
+int MiqLearner::select(const DecisionContext& ctx) {
+  // Algorithm 6: horizontal/vertical actions of A'_i first, else the diagonal ones.
+  const ActionSet hv = ctx.restricted & kHorizontalVertical;
+  const ActionSet subset = hv.empty() ? (ctx.restricted & kDiagonal) : hv;
+  if (training_) {
+    const double pr = rng_.uniform();
+    if (pr < exploration(ctx.tick)) {
+      std::uint32_t k = rng_.below(static_cast<std::uint32_t>(subset.size()));
+      for (int a = 1; a <= kActions; ++a)
+        if (subset.has(a) && k-- == 0) return a;
+    }
+  }
+  keys_.build(ctx, key_.data());
+  return greedy(key_.data(), subset);
+}
+
+void MiqLearner::observe(const DecisionContext& ctx, const Decision& d) {
+  if (!training_ || d.kase == DecisionCase::Hover) return;
+  keys_.build(ctx, key_.data());
+  const std::int32_t row = table_.insert(key_.data());
+  table_.row(row).allowed |= d.kase == DecisionCase::Restricted ? d.restricted.bits()
+                                                                : static_cast<std::uint16_t>(1U << d.action);
+  memory_.emplace_back(row, d.action);
+}
+
+void MiqLearner::episodic_update(QRow& row, int a, double R) {
+  if (!(R > row.at(a))) return;
+  for (int b = 1; b <= kActions; ++b)
+    if (b != a && row.at(b) == R) row.at(b) = 0.0;  // renewal: the newest trajectory holds R
+  row.at(a) = R;
+  row.experienced |= static_cast<std::uint16_t>(1U << a);
+}
+
+void MiqLearner::end_episode(const EpisodeEnd& e) {
+  if (!training_) return;
+  for (const auto& [row, a] : memory_) episodic_update(table_.row(row), a, e.R);  // Algorithm 7
+  memory_.clear();
+  ticks_ += static_cast<std::uint64_t>(e.ticks);
+}
+
+}  // namespace uavcov

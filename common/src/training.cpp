@@ -1,0 +1,163 @@
+#include "uavcov/training.h"
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "uavcov/report.h"
+
+namespace uavcov {
+
+Team::Team(Engine& engine, Algorithm algo, std::uint64_t run_seed) : engine_(&engine), algo_(algo) {
+  const Scenario& s = engine.scenario();
+  std::vector<const McqLearner*> mcq;
+  for (int i = 0; i < s.agents.count; ++i) {
+    std::unique_ptr<Learner> l;
+    if (algo == Algorithm::Mcq) {
+      auto m = std::make_unique<McqLearner>(engine.scenario(), engine.grid(), i);
+      mcq.push_back(m.get());
+      l = std::move(m);
+    } else {
+      l = std::make_unique<MiqLearner>(engine.scenario(), engine.grid(), i, run_seed);
+    }
+    learners_.push_back(l.get());
+    engine.set_policy(i, std::move(l));
+  }
+  if (algo == Algorithm::Mcq) {
+    peers_ = std::make_unique<InProcessPeers>(mcq);
+    for (auto* l : learners_) static_cast<McqLearner*>(l)->set_peers(peers_.get());
+  }
+}
+
+void Team::set_training(bool on) {
+  for (auto* l : learners_) l->set_training(on);
+}
+
+std::size_t Team::entries() const {
+  std::size_t n = 0;
+  for (auto* l : learners_) n += l->table().size();
+  return n;
+}
+
+std::size_t Team::memory_bytes() const {
+  std::size_t n = 0;
+  for (auto* l : learners_) n += l->table().memory_bytes();
+  return n;
+}
+
+QTableHeader Team::header(int i, std::uint64_t episodes) const {
+  QTableHeader h;
+  h.algorithm = algo_;
+  h.agent = static_cast<std::uint32_t>(i);
+  h.agents = static_cast<std::uint32_t>(learners_.size());
+  h.scenario_hash = scenario_hash(engine_->scenario());
+  h.episodes = episodes;
+  if (algo_ == Algorithm::Miq) {
+    auto* m = static_cast<MiqLearner*>(learners_[static_cast<std::size_t>(i)]);
+    h.training_ticks = m->training_ticks();
+    h.rng = m->rng().state();
+  }
+  return h;
+}
+
+static std::string agent_file(const std::string& dir, int i) { return dir + "/agent-" + std::to_string(i) + ".qt"; }
+
+void Team::save(const std::string& dir, std::uint64_t episodes) const {
+  for (int i = 0; i < size(); ++i)
+    save_qtable(agent_file(dir, i), learners_[static_cast<std::size_t>(i)]->table(), header(i, episodes));
+}
+
+std::uint64_t Team::load(const std::string& dir) {
+  std::vector<QTable> tables;
+  std::vector<QTableHeader> headers(static_cast<std::size_t>(size()));
+  for (int i = 0; i < size(); ++i) {
+    const QTableHeader want = header(i, 0);
+    tables.push_back(load_qtable(agent_file(dir, i), want, learners_[static_cast<std::size_t>(i)]->keys().words(),
+                                 &headers[static_cast<std::size_t>(i)]));
+    if (headers[static_cast<std::size_t>(i)].episodes != headers[0].episodes)
+      throw QTableFileError(agent_file(dir, i) + ": holds " + std::to_string(headers[static_cast<std::size_t>(i)].episodes) +
+                            " episodes but agent-0.qt holds " + std::to_string(headers[0].episodes) +
+                            " (tables from different checkpoints)");
+  }
+  // Every file is good: only now replace the tables.
+  for (int i = 0; i < size(); ++i) {
+    auto* l = learners_[static_cast<std::size_t>(i)];
+    l->table() = std::move(tables[static_cast<std::size_t>(i)]);
+    if (algo_ == Algorithm::Miq) {
+      auto* m = static_cast<MiqLearner*>(l);
+      m->set_training_ticks(headers[static_cast<std::size_t>(i)].training_ticks);
+      m->rng().set_state(headers[static_cast<std::size_t>(i)].rng);
+    }
+  }
+  return headers.empty() ? 0 : headers[0].episodes;
+}
+
+TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
+                  std::vector<double> history) {
+  TrainResult res;
+  res.history = std::move(history);
+  res.T_best = res.history.empty() ? 0.0 : *std::min_element(res.history.begin(), res.history.end());
+  team.set_training(true);
+  auto unchanged = [&] {
+    const auto n = static_cast<std::size_t>(opt.stop_unchanged);
+    if (opt.stop_unchanged <= 0 || res.history.size() < n) return false;
+    return std::all_of(res.history.end() - static_cast<std::ptrdiff_t>(n), res.history.end(),
+                       [&](double t) { return t == res.history.back(); });
+  };
+  while (static_cast<int>(res.history.size()) < opt.max_episodes && !(res.converged = unchanged())) {
+    TrainProgress p;
+    if (team.algorithm() == Algorithm::Miq) p.exploration = static_cast<MiqLearner&>(team.learner(0)).exploration(0);
+    const EpisodeResult r = engine.run(starts);
+    res.history.push_back(r.T);
+    res.T_best = res.history.size() == 1 ? r.T : std::min(res.T_best, r.T);
+    p.episode = static_cast<int>(res.history.size());
+    p.T = r.T;
+    p.T_best = res.T_best;
+    if (opt.progress) opt.progress(p);
+    if (opt.checkpoint && opt.checkpoint_every > 0 && p.episode % opt.checkpoint_every == 0)
+      opt.checkpoint(p.episode, res.history);
+  }
+  if (!res.converged) res.converged = unchanged();
+  res.episodes = static_cast<int>(res.history.size());
+  team.set_training(false);
+  res.final_episode = engine.run(starts);
+  return res;
+}
+
+void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history) {
+  team.save(dir, history.size());
+  nlohmann::json j;
+  j["format"] = "uavcov-checkpoint-1";
+  j["algo"] = algorithm_name(team.algorithm());
+  j["scenario_hash"] = hex64(scenario_hash(s));
+  j["agents"] = team.size();
+  j["episodes"] = history.size();
+  j["history"] = history;
+  write_file_atomic(dir + "/training.json", j.dump() + "\n");
+}
+
+std::vector<double> load_checkpoint(const std::string& dir, Team& team, const Scenario& s) {
+  const std::string path = dir + "/training.json";
+  std::ifstream in(path);
+  if (!in) throw QTableFileError(path + ": no checkpoint here (cannot open training.json)");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    throw QTableFileError(path + ": corrupt checkpoint: " + e.what());
+  }
+  if (j.value("format", "") != "uavcov-checkpoint-1") throw QTableFileError(path + ": not a uavcov checkpoint");
+  if (j.value("algo", "") != algorithm_name(team.algorithm()))
+    throw QTableFileError(path + ": checkpoint is for algorithm " + j.value("algo", "?") + ", expected " +
+                          algorithm_name(team.algorithm()));
+  if (j.value("scenario_hash", "") != hex64(scenario_hash(s)))
+    throw QTableFileError(path + ": checkpoint is for another scenario");
+  std::vector<double> history = j.at("history").get<std::vector<double>>();
+  const std::uint64_t episodes = team.load(dir);
+  if (episodes != history.size())
+    throw QTableFileError(path + ": names " + std::to_string(history.size()) + " episodes but the Q-tables hold " +
+                          std::to_string(episodes));
+  return history;
+}
+
+}  // namespace uavcov

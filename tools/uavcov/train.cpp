@@ -1,0 +1,157 @@
+// `uavcov train` and `uavcov eval --trained`.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.h"
+#include "uavcov/eval.h"
+#include "uavcov/report.h"
+#include "uavcov/training.h"
+
+namespace uavcov::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A progress line on stderr, only when stderr is a terminal, at most 5 times a second.
+class Progress {
+ public:
+  explicit Progress(std::string label) : label_(std::move(label)), on_(::isatty(2) == 1), t0_(Clock::now()) {}
+  void operator()(const TrainProgress& p) {
+    if (!on_) return;
+    const auto now = Clock::now();
+    if (now - last_ < std::chrono::milliseconds(200)) return;
+    last_ = now;
+    const double s = std::chrono::duration<double>(now - t0_).count();
+    std::fprintf(stderr, "\r%s episode %d  T %.1f s  best %.1f s  P_e %.3f  %.0f episodes/s   ", label_.c_str(), p.episode,
+                 p.T, p.T_best, p.exploration, s > 0 ? p.episode / s : 0.0);
+  }
+  ~Progress() {
+    if (on_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string label_;
+  bool on_;
+  Clock::time_point t0_, last_{};
+};
+
+int episodes_for(const Scenario& s, Algorithm a, int override_episodes) {
+  if (override_episodes > 0) return override_episodes;
+  return a == Algorithm::Mcq ? s.mcq.episodes : s.miq.episodes;
+}
+
+}  // namespace
+
+int run_train(const Common& c, const TrainArgs& a) {
+  const Scenario s = c.load();
+  const Algorithm algo = parse_algorithm(a.algo);
+  Engine engine(s, algo);
+  const std::vector<Vec2> starts = initial_positions(s, s.seed, a.init);
+  const EpisodeResult untrained = engine.run(starts);  // before the learners: all-zero tables
+
+  Team team(engine, algo, s.seed);
+  std::vector<double> history;
+  if (!a.resume.empty()) {
+    history = load_checkpoint(a.resume, team, s);
+  } else if (!a.load.empty()) {
+    team.load(a.load);
+  }
+  const std::string save_dir = !a.resume.empty() ? a.resume : a.save;
+
+  TrainOptions opt;
+  opt.max_episodes = episodes_for(s, algo, a.episodes);
+  opt.stop_unchanged = s.training.stop_unchanged;
+  Progress progress(algorithm_name(algo));
+  opt.progress = [&](const TrainProgress& p) { progress(p); };
+  if (!save_dir.empty()) {
+    opt.checkpoint_every = s.training.checkpoint_every;
+    opt.checkpoint = [&](int, const std::vector<double>& h) { save_checkpoint(save_dir, team, s, h); };
+  }
+  const auto t0 = Clock::now();
+  const TrainResult r = train(engine, team, starts, opt, history);
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (!save_dir.empty()) save_checkpoint(save_dir, team, s, r.history);
+
+  nlohmann::json j;
+  j["algo"] = algorithm_name(algo);
+  j["episodes"] = r.episodes;
+  j["converged"] = r.converged;
+  j["T_untrained"] = untrained.T;
+  j["T_final"] = r.final_episode.T;
+  j["T_best"] = r.T_best;
+  j["covered_final"] = r.final_episode.covered;
+  j["history"] = r.history;
+  j["final"] = episode_json(r.final_episode, engine.grid());
+  j["q_entries"] = team.entries();
+  j["q_memory_bytes"] = team.memory_bytes();
+  j["wall_s"] = wall;
+  j["init"] = a.init;
+  j["scenario"] = {{"file", c.scenario.empty() ? "<defaults>" : c.scenario}, {"hash", hex64(scenario_hash(s))},
+                   {"seed", s.seed}, {"comm_radius", s.comm_radius}};
+  if (!save_dir.empty()) j["saved"] = save_dir;
+  if (c.json) {
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("%s trained %d episodes (%s) in %.1f s: untrained T = %.2f s, trained T = %.2f s, best %.2f s, "
+                "%zu Q entries\n",
+                algorithm_name(algo), r.episodes, r.converged ? "converged" : "episode limit", wall, untrained.T,
+                r.final_episode.T, r.T_best, team.entries());
+    if (!save_dir.empty()) std::printf("Q-tables and training.json in %s\n", save_dir.c_str());
+  }
+  return 0;
+}
+
+int run_eval_trained(const Common& c, const std::string& algo_name, int inits, int episodes) {
+  const Scenario s = c.load();
+  const Algorithm algo = parse_algorithm(algo_name);
+  std::vector<double> Tu, Tt;
+  nlohmann::json runs = nlohmann::json::array();
+  Progress progress(std::string(algorithm_name(algo)) + " eval");
+  int covered = 0;
+  for (int k = 0; k < inits; ++k) {
+    Engine engine(s, algo);
+    const auto starts = initial_positions(s, s.seed, static_cast<std::uint64_t>(k));
+    const EpisodeResult u = engine.run(starts);
+    Team team(engine, algo, derive_seed(s.seed, stream::kRun, static_cast<std::uint64_t>(k)));
+    TrainOptions opt;
+    opt.max_episodes = episodes_for(s, algo, episodes);
+    opt.stop_unchanged = s.training.stop_unchanged;
+    const TrainResult r = train(engine, team, starts, opt);
+    Tu.push_back(u.T);
+    Tt.push_back(r.final_episode.T);
+    covered += r.final_episode.covered;
+    runs.push_back({{"T_untrained", u.T}, {"T_trained", r.final_episode.T}, {"episodes", r.episodes},
+                    {"converged", r.converged}, {"T_best", r.T_best}});
+    TrainProgress p;
+    p.episode = k + 1;
+    p.T = r.final_episode.T;
+    progress(p);
+  }
+  double mu, vu, mt, vt;
+  mean_and_variance(Tu, mu, vu);
+  mean_and_variance(Tt, mt, vt);
+  nlohmann::json j;
+  j["algo"] = algorithm_name(algo);
+  j["inits"] = inits;
+  j["T_mean"] = mt;
+  j["T_var"] = vt;
+  j["covered_fraction"] = inits > 0 ? static_cast<double>(covered) / inits : 0.0;
+  j["untrained"] = {{"T_mean", mu}, {"T_var", vu}, {"T", Tu}};
+  j["T"] = Tt;
+  j["runs"] = runs;
+  j["scenario"] = {{"file", c.scenario.empty() ? "<defaults>" : c.scenario}, {"hash", hex64(scenario_hash(s))},
+                   {"seed", s.seed}, {"comm_radius", s.comm_radius}};
+  if (c.json) {
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("%s, r_c = %g m, %d initial conditions: untrained T mean %.2f s (var %.2f), trained T mean %.2f s "
+                "(var %.2f)\n",
+                algorithm_name(algo), s.comm_radius, inits, mu, vu, mt, vt);
+  }
+  return 0;
+}
+
+}  // namespace uavcov::cli
