@@ -117,6 +117,7 @@ Decision Brain::decide(const DecisionRequest& req) {
   ctx.neighbours = req.neighbours;
   ctx.neighbour_count = req.neighbour_count;
   ctx.coverings = &req.coverings;
+  ctx.arrival_coverings = req.arrival_coverings;
   ctx.restricted = restricted_actions(g, current_, map_, req.neighbours, req.neighbour_count);
 
   Decision d;

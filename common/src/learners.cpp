@@ -104,6 +104,7 @@ void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
   if (ctx.reason == DecisionReason::Reached && in_flight_) {
     // The decision in flight is complete: (s, a, r, s') into the memory, then (5.1)-(5.2).
     Tuple t = flight_;
+    if (s_->reward.timing == RewardTiming::Arrival) t.r = step_reward(s_->reward, t.a, ctx.arrival_coverings);
     t.next = row;
     t.next_allowed = possible.bits();
     memory_.push_back(t);

@@ -110,6 +110,9 @@ const std::vector<Field>& fields() {
     t.push_back(dbl("reward.diagonal", "reward of a diagonal move to an uncovered point", any(),
                     [](Scenario& s) -> double& { return s.reward.diagonal; }));
     t.push_back(dbl("reward.repeat", "base of the repeat penalty", any(), [](Scenario& s) -> double& { return s.reward.repeat; }));
+    t.push_back(choice<RewardTiming>("reward.timing",
+                                     "step reward looked up when the target is reached (arrival) or chosen (choice)",
+                                     {"arrival", "choice"}, [](Scenario& s) -> RewardTiming& { return s.reward.timing; }));
     t.push_back(dbl("episode.init_time", "s added to T (thesis: 0.3)", ge(0), [](Scenario& s) -> double& { return s.episode.init_time; }));
     t.push_back(dbl("episode.timeout_factor", "stop once T > factor * N * T_min", gt(0),
                     [](Scenario& s) -> double& { return s.episode.timeout_factor; }));

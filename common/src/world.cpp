@@ -27,7 +27,7 @@ World::World(const Scenario& s, const Grid& g)
       timeout_(s.episode.timeout_factor * s.agents.count * t_min(g, s.agents.count, s.motion.v_max)),
       rule_(s.decision.conflict_rule),
       near2_(s.record.near_miss * s.record.near_miss),
-      p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), last_reached_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
+      p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), last_reached_(n_), arrival_coverings_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
       visits_(n_), shared_map_(n_, CellSet(g.cells())), staged_map_(n_, CellSet(g.cells())), staged_next_(n_),
       staged_hover_(n_), staged_(n_), views_(n_), loser_(n_),
       linked_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ > 0 ? n_ - 1 : 0) / 2) {
@@ -92,8 +92,9 @@ void World::sense() {
     if ((p_[i] - grid_.centre(next_[i])).squaredNorm() < eps2_) {
       // Reaching again the point it last reached is staying there (action 1 while blocked,
       // case 2): the agent decides again but has not covered the point once more.
+      const int idx = grid_.index(next_[i]);
+      arrival_coverings_[i] = coverings_[idx];
       if (next_[i] != last_reached_[i]) {
-        const int idx = grid_.index(next_[i]);
         visits_[i].push_back(Visit{tick_, next_[i], coverings_[idx]});
         if (coverings_[idx]++ == 0) ++covered_cells_;
         last_reached_[i] = next_[i];
@@ -113,6 +114,7 @@ DecisionTask World::make_task(int i, DecisionReason why) {
   t.request.tick = tick_;
   t.request.round = round_;
   t.request.reason = why;
+  t.request.arrival_coverings = why == DecisionReason::Reached ? arrival_coverings_[i] : -1;
   t.request.position = p_[i];
   t.request.neighbours = views.data();
   t.request.neighbour_count = static_cast<int>(views.size());

@@ -41,6 +41,9 @@ struct DecisionRequest {
   // γ point that action a leads to from the agent's current point has been covered, indexed
   // by a = 1..9; -1 outside the grid. Learners use it; the untrained policies ignore it.
   std::array<int, 10> coverings{};
+  // Reached only: how often the point just reached had been covered, by anyone, before this
+  // arrival (k_r of (4.6) when the reward is taken on arrival); -1 otherwise.
+  int arrival_coverings = -1;
 };
 
 enum class DecisionCase : std::uint8_t {
@@ -67,6 +70,7 @@ struct DecisionContext {
   int neighbour_count = 0;
   ActionSet restricted;              // A'_i (5.3), never empty when a policy is asked
   const std::array<int, 10>* coverings = nullptr;  // DecisionRequest::coverings
+  int arrival_coverings = -1;                      // DecisionRequest::arrival_coverings
 };
 
 // Chooses among equally good actions (READING.md 16).

@@ -28,6 +28,10 @@ enum class SpeedLimit { Clamp, None };
 enum class BumpArgument { Sigma, Literal };
 // READING.md 12: which of two neighbours that chose the same next γ point keeps it.
 enum class ConflictRule { Closer, LowerId };
+// When the step reward (4.6) of an action is looked up on the global map: when the agent
+// reaches its target (§3.1: the reward "is received ... when the next target γ-point is
+// reached") or when it chooses the action (Algorithm 1's "Calculate r(s', a')").
+enum class RewardTiming { Arrival, Choice };
 // READING.md 16: how ties between equal Q-values are broken.
 enum class TieBreak { LowestAction, HighestAction };
 
@@ -62,6 +66,7 @@ struct RewardConfig {
   double c2_T = 1.07;       // R(T) is r_ref at or below c2_T * T_min
   double diagonal = -0.3;   // reward of a diagonal move onto an uncovered γ point
   double repeat = -0.2;     // base of the repeat penalty -0.2 e^{c_r (k_r - 1)}
+  RewardTiming timing = RewardTiming::Arrival;
 };
 
 struct EpisodeConfig {

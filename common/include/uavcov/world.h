@@ -107,6 +107,7 @@ class World {
   int round_ = 0;
   std::vector<Vec2> p_, v_, u_;
   std::vector<Cell> current_, next_, last_reached_;
+  std::vector<int> arrival_coverings_;
   std::vector<char> hovering_;
   std::vector<std::vector<int>> nbr_;
   std::vector<int> coverings_;
