@@ -13,6 +13,10 @@ add_executable(uavcov_tests
   test_decision.cpp
   test_world.cpp
   test_engine.cpp
+  test_qtable.cpp
+  test_learners.cpp
+  test_persist.cpp
+  test_training.cpp
   test_cli.cpp
 )
 target_link_libraries(uavcov_tests PRIVATE uavcov_core Catch2::Catch2 nlohmann_json::nlohmann_json)
