@@ -7,6 +7,7 @@
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
+#include "uavcov/training.h"
 
 namespace uavcov::cli {
 namespace {
@@ -49,6 +50,31 @@ Figure measure(const std::string& name, const Scenario& s, Algorithm algo, const
   return f;
 }
 
+// Training episodes per second: the learners update their tables every episode.
+Figure measure_training(const std::string& name, const Scenario& s, Algorithm algo, int episodes) {
+  Scenario sc = s;
+  sc.training.stop_unchanged = 0;  // run every episode
+  Engine engine(sc, algo);
+  Team team(engine, algo, sc.seed);
+  const auto starts = initial_positions(sc, sc.seed, 0);
+  TrainOptions opt;
+  opt.max_episodes = episodes;
+  opt.stop_unchanged = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  const TrainResult r = train(engine, team, starts, opt);
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Figure f;
+  f.name = name + " (" + std::to_string(team.entries()) + " Q entries, " +
+           std::to_string(team.memory_bytes() / std::max<std::size_t>(1, team.entries())) + " B/entry)";
+  f.episodes = r.episodes;
+  f.episodes_per_s = r.episodes / elapsed;
+  f.ticks_per_episode = 0;
+  for (double T : r.history) f.ticks_per_episode += T / sc.motion.dt + 1;
+  f.ticks_per_episode /= static_cast<double>(r.history.size());
+  f.ns_per_agent_tick = elapsed * 1e9 / (f.ticks_per_episode * r.episodes * sc.agents.count);
+  return f;
+}
+
 }  // namespace
 
 int run_bench(const Common& c, double seconds) {
@@ -67,6 +93,12 @@ int run_bench(const Common& c, double seconds) {
   figs.push_back(measure("paper N=3 50x50 miq, full records", paper, Algorithm::Miq, full, seconds));
   figs.push_back(measure("N=10 100x100 miq", big, Algorithm::Miq, summary, seconds));
   figs.push_back(measure("N=10 100x100 mcq", big, Algorithm::Mcq, summary, seconds));
+  Scenario fixed = paper;
+  if (fixed.agents.initial_positions.empty())
+    apply_override(fixed, "agents.initial_positions=[[21.875,9.375],[9.375,15.625],[40.625,40.625]]");
+  const int train_episodes = std::max(200, static_cast<int>(seconds * 4000));
+  figs.push_back(measure_training("training miq, paper fixed start", fixed, Algorithm::Miq, train_episodes));
+  figs.push_back(measure_training("training mcq, paper fixed start", fixed, Algorithm::Mcq, train_episodes));
 
   const double target = 20000.0;
   if (c.json) {
@@ -74,15 +106,19 @@ int run_bench(const Common& c, double seconds) {
     for (const auto& f : figs)
       j.push_back({{"name", f.name}, {"episodes_per_s", f.episodes_per_s}, {"ticks_per_episode", f.ticks_per_episode},
                    {"ns_per_agent_tick", f.ns_per_agent_tick}, {"episodes", f.episodes}});
-    std::cout << nlohmann::json{{"bench", j}, {"target_paper_episodes_per_s", target}}.dump() << std::endl;
+    std::cout << nlohmann::json{{"bench", j}, {"target_paper_episodes_per_s", target},
+                                {"target_miq_training_episodes_per_s", 10000.0}}
+                     .dump()
+              << std::endl;
     return 0;
   }
-  std::printf("%-36s %14s %14s %16s\n", "untrained episodes, one core", "episodes/s", "ticks/episode", "ns/agent-tick");
+  std::printf("%-66s %11s %14s %14s\n", "episodes, one core", "episodes/s", "ticks/episode", "ns/agent-tick");
   for (const auto& f : figs)
-    std::printf("%-36s %14.0f %14.1f %16.1f\n", f.name.c_str(), f.episodes_per_s, f.ticks_per_episode,
+    std::printf("%-66s %11.0f %14.1f %14.1f\n", f.name.c_str(), f.episodes_per_s, f.ticks_per_episode,
                 f.ns_per_agent_tick);
   std::printf("paper scenario: %.2f x the 20000 episodes/s target (miq, summary records)\n",
               figs[0].episodes_per_s / target);
+  std::printf("MI-Q training: %.2f x the 10000 episodes/s target\n", figs[5].episodes_per_s / 10000.0);
   return 0;
 }
 

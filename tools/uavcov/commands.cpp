@@ -29,6 +29,14 @@ nlohmann::json scenario_json(const Scenario& s, const std::string& path) {
 }
 }  // namespace
 
+void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j) {
+  const std::string traj = dir + "/trajectory.csv", cov = dir + "/coverage.csv", res = dir + "/episode.json";
+  j["files"] = {{"trajectory", traj}, {"coverage", cov}, {"result", res}};
+  write_file_atomic(traj, trajectory_csv(r, s.motion.dt));
+  write_file_atomic(cov, coverage_csv(r, s.motion.dt, s.area.width * s.area.height));
+  write_file_atomic(res, j.dump(2) + "\n");
+}
+
 int run_episode(const Common& c, const std::string& algo_name, std::uint64_t init, const std::string& out_dir) {
   const Scenario s = c.load();
   const Algorithm algo = parse_algorithm(algo_name);
@@ -41,14 +49,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   j["algo"] = algorithm_name(algo);
   j["init"] = init;
   j["scenario"] = scenario_json(s, c.scenario);
-  if (!out_dir.empty()) {
-    const std::string traj = out_dir + "/trajectory.csv", cov = out_dir + "/coverage.csv",
-                      res = out_dir + "/episode.json";
-    j["files"] = {{"trajectory", traj}, {"coverage", cov}, {"result", res}};
-    write_file_atomic(traj, trajectory_csv(r, s.motion.dt));
-    write_file_atomic(cov, coverage_csv(r, s.motion.dt, s.area.width * s.area.height));
-    write_file_atomic(res, j.dump(2) + "\n");
-  }
+  if (!out_dir.empty()) write_episode_files(out_dir, r, s, j);
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {

@@ -1,10 +1,12 @@
 #pragma once
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "uavcov/engine.h"
 #include "uavcov/scenario.h"
 
 namespace uavcov::cli {
@@ -18,12 +20,16 @@ struct Common {
   Scenario load() const;
 };
 void add_common(CLI::App* app, Common& c);
+// DIR/trajectory.csv, DIR/coverage.csv and DIR/episode.json (j, with a "files" entry added).
+// The episode must have been run with trajectory and coverage-curve records.
+void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j);
 
 struct TrainArgs {
   std::string algo = "miq";
   std::uint64_t init = 0;
   int episodes = 0;  // 0: the scenario's mcq.episodes / miq.episodes
   std::string save, load, resume;
+  std::string out;  // DIR/untrained and DIR/trained episode files
 };
 
 int run_train(const Common& c, const TrainArgs& a);

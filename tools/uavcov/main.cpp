@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000000));
   train->add_option("--save", train_args.save, "folder for the Q-tables and training.json (checkpoints too)");
   train->add_option("--load", train_args.load, "start from the Q-tables in this folder");
+  train->add_option("--out", train_args.out, "folder for the untrained and trained episodes' files");
   train->add_option("--resume", train_args.resume, "continue the checkpoint in this folder (and save there)");
 
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default");

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
 
 #include "commands.h"
 #include "uavcov/eval.h"
@@ -50,7 +51,9 @@ int run_train(const Common& c, const TrainArgs& a) {
   const Algorithm algo = parse_algorithm(a.algo);
   Engine engine(s, algo);
   const std::vector<Vec2> starts = initial_positions(s, s.seed, a.init);
-  const EpisodeResult untrained = engine.run(starts);  // before the learners: all-zero tables
+  EpisodeOptions records;
+  records.trajectory = records.coverage_curve = !a.out.empty();
+  const EpisodeResult untrained = engine.run(starts, records);  // before the learners: all-zero tables
 
   Team team(engine, algo, s.seed);
   std::vector<double> history;
@@ -74,6 +77,13 @@ int run_train(const Common& c, const TrainArgs& a) {
   const TrainResult r = train(engine, team, starts, opt, history);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!save_dir.empty()) save_checkpoint(save_dir, team, s, r.history);
+  if (!a.out.empty()) {
+    const EpisodeResult trained = engine.run(starts, records);  // the greedy test again, with records
+    if (trained.hash != r.final_episode.hash) throw std::logic_error("greedy test episode not reproducible");
+    nlohmann::json ju = episode_json(untrained, engine.grid()), jt = episode_json(trained, engine.grid());
+    write_episode_files(a.out + "/untrained", untrained, s, ju);
+    write_episode_files(a.out + "/trained", trained, s, jt);
+  }
 
   nlohmann::json j;
   j["algo"] = algorithm_name(algo);

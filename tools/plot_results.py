@@ -1,0 +1,168 @@
+#!/usr/bin/python3
+"""Plots and tables of chapter 6 from the JSON that tools/reproduce.sh writes.
+
+usage: plot_results.py RESULTS_DIR FIGURES_DIR
+Writes FIGURES_DIR/{fig61_trajectories.png, fig62_coverage.png, fig63_mean.png,
+fig64_variance.png, fig65_convergence.png, tables.md}.
+"""
+import csv
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+RCS = [10, 20, 30, 40, 50, 60]
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def trajectories(res, figs):
+    fig, axes = plt.subplots(2, 2, figsize=(10, 10))
+    for col, algo in enumerate(["mcq", "miq"]):
+        for row, kind in enumerate(["untrained", "trained"]):
+            ax = axes[row][col]
+            rows = read_csv(os.path.join(res, f"fig61-{algo}", kind, "trajectory.csv"))
+            agents = sorted({int(r["agent"]) for r in rows})
+            for a in agents:
+                xs = [float(r["x"]) for r in rows if int(r["agent"]) == a]
+                ys = [float(r["y"]) for r in rows if int(r["agent"]) == a]
+                ax.plot(xs, ys, lw=1.2)
+                ax.plot(xs[0], ys[0], "o", ms=8, mfc="none", color=ax.lines[-1].get_color())
+                ax.plot(xs[-1], ys[-1], "x", ms=8, color=ax.lines[-1].get_color())
+            T = float(rows[-1]["time"])
+            ax.set_title(f"{kind} {algo.upper()}, T = {T:.1f} s")
+            ax.set_xlim(0, 50)
+            ax.set_ylim(0, 50)
+            ax.set_aspect("equal")
+            ax.set_xticks([i * 6.25 for i in range(9)])
+            ax.set_yticks([i * 6.25 for i in range(9)])
+            ax.grid(True, lw=0.3)
+            ax.tick_params(labelsize=6)
+    fig.suptitle("Figure 6.1: trajectories at r_c = 50 m (o start, x end)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(figs, "fig61_trajectories.png"), dpi=90)
+    plt.close(fig)
+
+
+def coverage(res, figs):
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for algo in ["mcq", "miq"]:
+        for kind, style in [("untrained", "--"), ("trained", "-")]:
+            rows = read_csv(os.path.join(res, f"fig61-{algo}", kind, "coverage.csv"))
+            ax.plot([float(r["time"]) for r in rows], [float(r["covered_area_m2"]) for r in rows], style,
+                    label=f"{kind} {algo}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("covered area (m²)")
+    ax.set_title("Figure 6.2: cumulative covered area, r_c = 50 m")
+    ax.legend()
+    ax.grid(True, lw=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(figs, "fig62_coverage.png"), dpi=90)
+    plt.close(fig)
+
+
+def sweep(res, figs):
+    data = {}
+    for algo in ["mcq", "miq"]:
+        for rc in RCS:
+            p = os.path.join(res, f"eval-{algo}-rc{rc}.json")
+            if os.path.exists(p):
+                data[(algo, rc)] = load(p)
+    for key, fname, title, ylabel in [("T_mean", "fig63_mean.png", "Figure 6.3: mean T", "T mean (s)"),
+                                      ("T_var", "fig64_variance.png", "Figure 6.4: variance of T", "s² (s²)")]:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for algo in ["mcq", "miq"]:
+            rcs = [rc for rc in RCS if (algo, rc) in data]
+            ax.plot(rcs, [data[(algo, rc)]["untrained"][key] for rc in rcs], "--o", label=f"untrained {algo}")
+            ax.plot(rcs, [data[(algo, rc)][key] for rc in rcs], "-s", label=f"trained {algo}")
+        ax.set_xlabel("r_c (m)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title + " over initial conditions")
+        ax.legend()
+        ax.grid(True, lw=0.3)
+        fig.tight_layout()
+        fig.savefig(os.path.join(figs, fname), dpi=90)
+        plt.close(fig)
+    return data
+
+
+def convergence(res, figs):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    conv = {}
+    for ax, algo in zip(axes, ["mcq", "miq"]):
+        for rc in [20, 40, 60]:
+            p = os.path.join(res, f"conv-{algo}-rc{rc}.json")
+            if not os.path.exists(p):
+                continue
+            j = load(p)
+            conv[(algo, rc)] = j
+            ax.plot(range(1, len(j["history"]) + 1), j["history"], lw=0.6, label=f"r_c = {rc} m")
+        ax.set_xlabel("iteration (episode)")
+        ax.set_ylabel("T (s)")
+        ax.set_title(f"convergence of {algo}")
+        ax.legend()
+        ax.grid(True, lw=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(figs, "fig65_convergence.png"), dpi=90)
+    plt.close(fig)
+    return conv
+
+
+def tables(res, figs, data, conv):
+    lines = ["| r_c (m) | untrained MC-Q T̄ | s² | trained MC-Q T̄ | s² | untrained MI-Q T̄ | s² | trained MI-Q T̄ | s² |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for rc in RCS:
+        cells = [str(rc)]
+        for algo in ["mcq", "miq"]:
+            d = data.get((algo, rc))
+            if d is None:
+                cells += ["–"] * 4
+                continue
+            cells += [f"{d['untrained']['T_mean']:.2f}", f"{d['untrained']['T_var']:.1f}",
+                      f"{d['T_mean']:.2f}", f"{d['T_var']:.1f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "| fixed start | r_c (m) | untrained T | trained T | best T | episodes | converged |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
+    for algo in ["mcq", "miq"]:
+        for rc in [20, 40, 60]:
+            j = conv.get((algo, rc))
+            if j:
+                lines.append(f"| {algo} | {rc} | {j['T_untrained']:.1f} | {j['T_final']:.1f} | {j['T_best']:.1f} | "
+                             f"{j['episodes']} | {j['converged']} |")
+    for algo in ["mcq", "miq"]:
+        p = os.path.join(res, f"fig61-{algo}.json")
+        if os.path.exists(p):
+            j = load(p)
+            lines.append(f"| {algo} (Fig. 6.1) | 50 | {j['T_untrained']:.1f} | {j['T_final']:.1f} | "
+                         f"{j['T_best']:.1f} | {j['episodes']} | {j['converged']} |")
+    with open(os.path.join(figs, "tables.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    res, figs = sys.argv[1], sys.argv[2]
+    os.makedirs(figs, exist_ok=True)
+    trajectories(res, figs)
+    coverage(res, figs)
+    data = sweep(res, figs)
+    conv = convergence(res, figs)
+    tables(res, figs, data, conv)
+
+
+if __name__ == "__main__":
+    main()
