@@ -108,7 +108,15 @@ def convergence(res, figs):
                 continue
             j = load(p)
             conv[(algo, rc)] = j
-            ax.plot(range(1, len(j["history"]) + 1), j["history"], lw=0.6, label=f"r_c = {rc} m")
+            h = j["history"]
+            if len(h) > 200:  # exploration noise: draw the raw curve faintly and a moving mean
+                line, = ax.plot(range(1, len(h) + 1), h, lw=0.3, alpha=0.25)
+                w = 100
+                mean = [sum(h[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1)) for i in range(len(h))]
+                ax.plot(range(1, len(h) + 1), mean, lw=1.5, color=line.get_color(),
+                        label=f"r_c = {rc} m (mean of {w})")
+            else:
+                ax.plot(range(1, len(h) + 1), h, lw=0.8, label=f"r_c = {rc} m")
         ax.set_xlabel("iteration (episode)")
         ax.set_ylabel("T (s)")
         ax.set_title(f"convergence of {algo}")
