@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces the thesis' chapter 6 in-process: every figure's data into out/results/, then the
+# Reproduces the thesis' chapter 6 in-process: every figure's data into docs/results-data/, then the
 # plots and tables into docs/figures/. About 10 minutes on one core of this machine.
 #   bash tools/reproduce.sh [--inits K]     (K initial conditions per r_c, default 100)
 set -euo pipefail
@@ -8,7 +8,7 @@ inits=100
 if [ "${1:-}" = "--inits" ]; then inits=$2; fi
 bash tools/build.sh >/dev/null
 bin=./build/uavcov
-out=out/results
+out=docs/results-data
 mkdir -p "$out"
 
 # Figures 6.1 / 6.2: untrained vs trained trajectories and covered-area curves, r_c = 50 m,
