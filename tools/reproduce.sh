@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Reproduces the thesis' chapter 6 in-process: every figure's data into docs/results-data/, then the
-# plots and tables into docs/figures/. About 10 minutes on one core of this machine.
+# plots and tables into docs/figures/. About 5 minutes on one core of this machine.
 #   bash tools/reproduce.sh [--inits K]     (K initial conditions per r_c, default 100)
 set -euo pipefail
 cd "$(dirname "$0")/.."
