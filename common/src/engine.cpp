@@ -58,85 +58,121 @@ Engine::Engine(const Scenario& s, Algorithm algo)
 
 void Engine::set_policy(int i, std::unique_ptr<Policy> p) { brains_[i] = std::make_unique<Brain>(grid_, i, std::move(p)); }
 
-EpisodeResult Engine::run(const std::vector<Vec2>& starts, const EpisodeOptions& opt) {
-  const int n = scenario_.agents.count;
+EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fleet& fleet,
+                          const std::vector<Vec2>& starts, const EpisodeOptions& opt) {
+  const int n = sc.agents.count;
   if (static_cast<int>(starts.size()) != n)
-    throw std::invalid_argument("Engine::run: " + std::to_string(starts.size()) + " start positions for " +
+    throw std::invalid_argument("run_episode: " + std::to_string(starts.size()) + " start positions for " +
                                 std::to_string(n) + " agents");
   EpisodeResult r;
-  r.T_min = t_min(grid_, n, scenario_.motion.v_max);
-  world_.reset(starts);
-  for (int i = 0; i < n; ++i) brains_[i]->reset(world_.current(i));
+  r.T_min = t_min(grid, n, sc.motion.v_max);
+  world.reset(starts);
+  fleet.start(world);
 
   std::unique_ptr<CoverageRecorder> curve;
   if (opt.coverage_curve) {
-    curve = std::make_unique<CoverageRecorder>(scenario_.area.width, scenario_.area.height, scenario_.record.fine_cell,
-                                               scenario_.sensing_radius);
-    r.fine_cell = scenario_.record.fine_cell;
+    curve = std::make_unique<CoverageRecorder>(sc.area.width, sc.area.height, sc.record.fine_cell, sc.sensing_radius);
+    r.fine_cell = sc.record.fine_cell;
   }
 
+  std::vector<Decision> decisions;
+  std::vector<const CellSet*> maps;
   for (;;) {
-    world_.sense();
+    world.sense();
     if (opt.trajectory)
-      for (int i = 0; i < n; ++i) r.positions.push_back(world_.positions()[i]);
+      for (int i = 0; i < n; ++i) r.positions.push_back(world.positions()[i]);
     if (curve) {
-      for (int i = 0; i < n; ++i) curve->add(world_.positions()[i]);
+      for (int i = 0; i < n; ++i) curve->add(world.positions()[i]);
       r.covered_area.push_back(curve->covered_area());
     }
-    if (world_.covered()) {
+    if (world.covered()) {
       r.covered = true;
       break;
     }
-    if (world_.timed_out()) break;
-    // Round 0 asks the agents that reached their γ point; later rounds re-plan conflicts.
-    for (const std::vector<DecisionTask>* tasks = &world_.decision_tasks();;) {
-      for (const DecisionTask& t : *tasks) {
-        Brain& b = *brains_[t.agent];
-        const Decision d = b.decide(t.request);
-        if (is_diagonal(d.action)) ++r.diagonal_moves;
-        world_.submit(t.agent, d, b.map());
+    if (world.timed_out()) break;
+    // Round 0 asks the agents that reached their γ point; later rounds re-plan conflicts
+    // (arbitrate() also finds those of links that appeared this tick).
+    for (const std::vector<DecisionTask>* tasks = &world.decision_tasks();;) {
+      if (!tasks->empty()) {
+        fleet.decide(*tasks, decisions, maps);
+        for (std::size_t k = 0; k < tasks->size(); ++k) {
+          if (is_diagonal(decisions[k].action)) ++r.diagonal_moves;
+          world.submit((*tasks)[k].agent, decisions[k], *maps[k]);
+        }
       }
-      tasks = &world_.arbitrate();
+      tasks = &world.arbitrate();
       if (tasks->empty()) break;
     }
     if (opt.trajectory)
-      for (int i = 0; i < n; ++i) r.targets.push_back(world_.next(i));
-    for (auto& b : brains_) b->policy().commit();
-    if (opt.on_tick) opt.on_tick(world_);
-    world_.integrate();
+      for (int i = 0; i < n; ++i) r.targets.push_back(world.next(i));
+    fleet.end_tick();
+    if (opt.on_tick) opt.on_tick(world);
+    world.integrate();
   }
 
+  r.ticks = world.tick() + 1;
+  r.T = world.time() + sc.episode.init_time;
   // The coordinator's part: R(T) for the whole team (4.7), 0 when the time ran out.
-  r.R = r.covered ? episodic_reward(scenario_.reward, world_.time() + scenario_.episode.init_time, r.T_min) : 0.0;
-  for (int i = 0; i < n; ++i) {
-    EpisodeEnd end;
-    end.R = r.R;
-    end.T = world_.time() + scenario_.episode.init_time;
-    end.ticks = world_.tick() + 1;
-    end.neighbours = world_.neighbours(i).data();
-    end.neighbour_count = static_cast<int>(world_.neighbours(i).size());
-    brains_[i]->policy().end_episode(end);
-  }
-  for (auto& b : brains_) b->policy().commit();
-
-  r.ticks = world_.tick() + 1;
-  r.T = world_.time() + scenario_.episode.init_time;
-  r.min_separation = world_.min_separation();
-  r.min_separation_tick = world_.min_separation_tick();
-  r.near_miss_ticks = world_.near_miss_ticks();
-  r.decisions = world_.decisions();
-  r.conflicts = world_.conflicts();
-  r.unresolved_conflicts = world_.unresolved_conflicts();
+  r.R = r.covered ? episodic_reward(sc.reward, r.T, r.T_min) : 0.0;
+  r.min_separation = world.min_separation();
+  r.min_separation_tick = world.min_separation_tick();
+  r.near_miss_ticks = world.near_miss_ticks();
+  r.decisions = world.decisions();
+  r.conflicts = world.conflicts();
+  r.unresolved_conflicts = world.unresolved_conflicts();
   r.agents.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     r.agents[i].start = starts[i];
-    r.agents[i].visits = world_.visits(i);
+    r.agents[i].visits = world.visits(i);
     for (const Visit& v : r.agents[i].visits) r.repeat_visits += v.earlier_coverings > 0;
   }
-  std::uint64_t tb;
-  std::memcpy(&tb, &r.T, sizeof tb);
-  r.hash = splitmix64(world_.hash() ^ tb ^ (static_cast<std::uint64_t>(r.covered) << 63));
+  r.hash = finish_hash(world.hash(), r.T, r.covered);
+  fleet.finish(r, world);
   return r;
+}
+
+std::uint64_t finish_hash(std::uint64_t world_hash, double T, bool covered) {
+  std::uint64_t tb;
+  std::memcpy(&tb, &T, sizeof tb);
+  return splitmix64(world_hash ^ tb ^ (static_cast<std::uint64_t>(covered) << 63));
+}
+
+void LocalFleet::start(const World& w) {
+  for (std::size_t i = 0; i < brains_->size(); ++i) (*brains_)[i]->reset(w.current(static_cast<int>(i)));
+}
+
+void LocalFleet::decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
+                        std::vector<const CellSet*>& maps) {
+  decisions.clear();
+  maps.clear();
+  for (const DecisionTask& t : tasks) {
+    Brain& b = *(*brains_)[static_cast<std::size_t>(t.agent)];
+    decisions.push_back(b.decide(t.request));
+    maps.push_back(&b.map());
+  }
+}
+
+void LocalFleet::end_tick() {
+  for (auto& b : *brains_) b->policy().commit();
+}
+
+void LocalFleet::finish(const EpisodeResult& r, const World& w) {
+  for (std::size_t i = 0; i < brains_->size(); ++i) {
+    const auto& nb = w.neighbours(static_cast<int>(i));
+    EpisodeEnd end;
+    end.R = r.R;
+    end.T = r.T;
+    end.ticks = r.ticks;
+    end.neighbours = nb.data();
+    end.neighbour_count = static_cast<int>(nb.size());
+    (*brains_)[i]->policy().end_episode(end);
+  }
+  for (auto& b : *brains_) b->policy().commit();
+}
+
+EpisodeResult Engine::run(const std::vector<Vec2>& starts, const EpisodeOptions& opt) {
+  LocalFleet fleet(brains_);
+  return run_episode(scenario_, grid_, world_, fleet, starts, opt);
 }
 
 }  // namespace uavcov

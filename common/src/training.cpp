@@ -1,6 +1,8 @@
 #include "uavcov/training.h"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -92,12 +94,19 @@ std::uint64_t Team::load(const std::string& dir) {
   return headers.empty() ? 0 : headers[0].episodes;
 }
 
-TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
-                  std::vector<double> history) {
+EpisodeResult LocalRunner::run(const std::vector<Vec2>& starts, EpisodeMode mode) {
+  if (mode == EpisodeMode::Untrained) throw std::logic_error("LocalRunner: the team's learners are installed");
+  team_->set_training(mode == EpisodeMode::Learning);
+  return engine_->run(starts);
+}
+
+TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, const std::vector<Vec2>& starts,
+                  const TrainOptions& opt, std::vector<double> history) {
   TrainResult res;
   res.history = std::move(history);
   res.T_best = res.history.empty() ? 0.0 : *std::min_element(res.history.begin(), res.history.end());
-  team.set_training(true);
+  double ticks = 0;  // simulated ticks of the training so far, for MI-Q's P_e
+  for (double T : res.history) ticks += std::llround((T - s.episode.init_time) / s.motion.dt) + 1;
   auto unchanged = [&] {
     const auto n = static_cast<std::size_t>(opt.stop_unchanged);
     if (opt.stop_unchanged <= 0 || res.history.size() < n) return false;
@@ -106,8 +115,10 @@ TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, c
   };
   while (static_cast<int>(res.history.size()) < opt.max_episodes && !(res.converged = unchanged())) {
     TrainProgress p;
-    if (team.algorithm() == Algorithm::Miq) p.exploration = static_cast<MiqLearner&>(team.learner(0)).exploration(0);
-    const EpisodeResult r = engine.run(starts);
+    if (algo == Algorithm::Miq)
+      p.exploration = s.miq.p_stop + (s.miq.p_start - s.miq.p_stop) * std::exp(-s.miq.lambda_d * ticks);
+    const EpisodeResult r = runner.run(starts, EpisodeMode::Learning);
+    ticks += r.ticks;
     res.history.push_back(r.T);
     res.T_best = res.history.size() == 1 ? r.T : std::min(res.T_best, r.T);
     p.episode = static_cast<int>(res.history.size());
@@ -119,9 +130,14 @@ TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, c
   }
   if (!res.converged) res.converged = unchanged();
   res.episodes = static_cast<int>(res.history.size());
-  team.set_training(false);
-  res.final_episode = engine.run(starts);
+  res.final_episode = runner.run(starts, EpisodeMode::Greedy);
   return res;
+}
+
+TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
+                  std::vector<double> history) {
+  LocalRunner runner(engine, team);
+  return train(runner, engine.scenario(), team.algorithm(), starts, opt, std::move(history));
 }
 
 void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history) {

@@ -64,6 +64,42 @@ class CoverageRecorder {
   int covered_ = 0;
 };
 
+// How the world reaches the agents' brains: directly in one process (LocalFleet), or over
+// DDS (the world process). run_episode drives either through the same calls.
+class Fleet {
+ public:
+  virtual ~Fleet() = default;
+  // Episode start: agent i starts on w.current(i).
+  virtual void start(const World& w) = 0;
+  // One round's tasks; for task k, decisions[k] and the map the agent shares after it
+  // (valid until the next call).
+  virtual void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
+                      std::vector<const CellSet*>& maps) = 0;
+  // The tick's decisions are settled.
+  virtual void end_tick() = 0;
+  // The episode is over: R(T) (in r.R) reaches every agent with its final neighbours.
+  virtual void finish(const EpisodeResult& r, const World& w) = 0;
+};
+
+class LocalFleet : public Fleet {
+ public:
+  explicit LocalFleet(std::vector<std::unique_ptr<Brain>>& brains) : brains_(&brains) {}
+  void start(const World& w) override;
+  void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
+              std::vector<const CellSet*>& maps) override;
+  void end_tick() override;
+  void finish(const EpisodeResult& r, const World& w) override;
+
+ private:
+  std::vector<std::unique_ptr<Brain>>* brains_;
+};
+
+// One episode: the world's tick loop (world.h) with the agents behind `fleet`.
+EpisodeResult run_episode(const Scenario& s, const Grid& g, World& world, Fleet& fleet,
+                          const std::vector<Vec2>& starts, const EpisodeOptions& opt = {});
+// The result hash: the world's trajectory hash mixed with T and the covered flag.
+std::uint64_t finish_hash(std::uint64_t world_hash, double T, bool covered);
+
 class Engine {
  public:
   Engine(const Scenario& s, Algorithm algo);

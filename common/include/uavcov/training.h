@@ -60,7 +60,34 @@ struct TrainResult {
   EpisodeResult final_episode;   // the greedy test episode
 };
 
-// Trains the team from `starts`, continuing `history` (resume) if given.
+enum class EpisodeMode : std::uint8_t {
+  Untrained = 0,  // the untrained policies (all-zero Q-tables, no exploration)
+  Learning = 1,   // the learners explore and update
+  Greedy = 2,     // the learners' greedy policy, no exploration, no updates (the trained test)
+};
+
+// Runs one episode in a mode: in-process (LocalRunner) or over DDS (the coordinator).
+class EpisodeRunner {
+ public:
+  virtual ~EpisodeRunner() = default;
+  virtual EpisodeResult run(const std::vector<Vec2>& starts, EpisodeMode mode) = 0;
+};
+
+class LocalRunner : public EpisodeRunner {
+ public:
+  LocalRunner(Engine& e, Team& t) : engine_(&e), team_(&t) {}
+  EpisodeResult run(const std::vector<Vec2>& starts, EpisodeMode mode) override;
+
+ private:
+  Engine* engine_;
+  Team* team_;
+};
+
+// Trains from `starts` through `runner`, continuing `history` (resume) if given. The
+// progress' exploration is MI-Q's P_e (5.11) at the ticks trained so far.
+TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, const std::vector<Vec2>& starts,
+                  const TrainOptions& opt, std::vector<double> history = {});
+// The same, in-process.
 TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
                   std::vector<double> history = {});
 
