@@ -28,6 +28,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_subdirectory(common)
+add_subdirectory(idl)
+add_subdirectory(world)
+add_subdirectory(agent)
 add_subdirectory(tools)
 
 include(CTest)

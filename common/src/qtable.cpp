@@ -92,6 +92,20 @@ bool operator==(const QTable& a, const QTable& b) {
   return true;
 }
 
+std::uint64_t table_checksum(const QTable& t) {
+  std::uint64_t h = 0x9ae16a3b2f90404fULL;
+  auto mix = [&h](std::uint64_t v) { h = (h ^ v) * 0x100000001b3ULL; h ^= h >> 32; };
+  for (std::int32_t i = 0; i < static_cast<std::int32_t>(t.size()); ++i) {
+    for (int w = 0; w < t.key_words(); ++w) mix(t.key(i)[w]);
+    for (double q : t.row(i).q) {
+      std::uint64_t b;
+      std::memcpy(&b, &q, 8);
+      mix(b);
+    }
+  }
+  return h;
+}
+
 double max_q(const QRow& row, ActionSet allowed) {
   if (allowed.empty()) return 0.0;
   double m = -std::numeric_limits<double>::infinity();

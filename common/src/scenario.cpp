@@ -25,7 +25,7 @@ struct Range {
   bool hi_open = false;
 };
 
-enum class Kind { Double, Int, Seed, Choice, Points };
+enum class Kind { Double, Int, Seed, Choice, Points, String };
 
 struct Field {
   Field(const char* k, Kind kd, const char* d, Range r) : key(k), kind(kd), doc(d), range(r) {}
@@ -41,6 +41,7 @@ struct Field {
   std::function<void(Scenario&, int)> set_choice;
   std::function<int(const Scenario&)> get_choice;
   std::function<std::vector<Vec2>&(Scenario&)> points;
+  std::function<std::string&(Scenario&)> str;
 };
 
 Range gt(double lo) { return Range{lo, std::numeric_limits<double>::infinity(), true, false}; }
@@ -51,6 +52,12 @@ Range any() { return Range{}; }
 Field dbl(const char* key, const char* doc, Range r, std::function<double&(Scenario&)> f) {
   Field x(key, Kind::Double, doc, r);
   x.dbl = std::move(f);
+  return x;
+}
+
+Field text(const char* key, const char* doc, std::function<std::string&(Scenario&)> f) {
+  Field x(key, Kind::String, doc, any());
+  x.str = std::move(f);
   return x;
 }
 
@@ -139,6 +146,18 @@ const std::vector<Field>& fields() {
                         Range{0, 1e9}, [](Scenario& s) -> int& { return s.training.stop_unchanged; }));
     t.push_back(integer("training.checkpoint_every", "episodes between checkpoints with --save; 0: at the end",
                         Range{0, 1e9}, [](Scenario& s) -> int& { return s.training.checkpoint_every; }));
+    t.push_back(choice<Transport>("network.transport", "shm_udp: shared memory and UDPv4; udp: UDPv4 only",
+                                  {"shm_udp", "udp"}, [](Scenario& s) -> Transport& { return s.network.transport; }));
+    t.push_back(text("network.peers", "comma-separated IPv4 initial peers; empty: multicast discovery",
+                     [](Scenario& s) -> std::string& { return s.network.peers; }));
+    t.push_back(text("network.discovery_server", "IP:PORT of a Fast DDS discovery server; empty: none",
+                     [](Scenario& s) -> std::string& { return s.network.discovery_server; }));
+    t.push_back(integer("network.max_initial_peers", "participants tried per peer address", Range{1, 120},
+                        [](Scenario& s) -> int& { return s.network.max_initial_peers; }));
+    t.push_back(dbl("network.deadline", "s of wall time before a silent process is called dead", gt(0),
+                    [](Scenario& s) -> double& { return s.network.deadline; }));
+    t.push_back(dbl("network.discovery_timeout", "s of wall time to wait for every process to appear", gt(0),
+                    [](Scenario& s) -> double& { return s.network.discovery_timeout; }));
     t.push_back(dbl("record.fine_cell", "m, small-square side of the covered-area curve", gt(0),
                     [](Scenario& s) -> double& { return s.record.fine_cell; }));
     t.push_back(dbl("record.near_miss", "m, ticks with two agents closer than this are counted", ge(0),
@@ -240,6 +259,10 @@ void set_field(Scenario& s, const Field& f, const YAML::Node& n, const std::stri
       for (const char* c : f.choices) allowed += std::string(allowed.empty() ? "" : ", ") + c;
       fail(where, key, "unknown value " + show(n) + " (allowed: " + allowed + ")");
     }
+    case Kind::String:
+      if (!n.IsScalar()) fail(where, key, "expected a string, got " + show(n));
+      f.str(s) = n.Scalar();
+      break;
     case Kind::Points: {
       std::vector<Vec2> pts;
       if (n.IsNull()) {
@@ -410,6 +433,7 @@ std::vector<KeyInfo> scenario_keys() {
       case Kind::Seed: v = std::to_string(f.seed(s)); break;
       case Kind::Choice: v = f.choices[static_cast<std::size_t>(f.get_choice(s))]; break;
       case Kind::Points: v = "random"; break;
+      case Kind::String: v = "\"" + f.str(s) + "\""; break;
     }
     out.push_back({f.key, v, f.doc});
   }
@@ -425,7 +449,7 @@ std::uint64_t scenario_hash(const Scenario& sc) {
     // was learned in; they stay out of the hash.
     const std::string key = f.key;
     if (key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
-        key.rfind("record.", 0) == 0)
+        key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0)
       continue;
     switch (f.kind) {
       case Kind::Double: {
@@ -437,6 +461,7 @@ std::uint64_t scenario_hash(const Scenario& sc) {
       case Kind::Int: mix(static_cast<std::uint64_t>(f.integer(s))); break;
       case Kind::Seed: break;  // the seed picks a run, not a scenario
       case Kind::Choice: mix(static_cast<std::uint64_t>(f.get_choice(s))); break;
+      case Kind::String: break;  // only network.* so far, outside the hash
       case Kind::Points:
         mix(f.points(s).size());
         for (const auto& p : f.points(s)) {

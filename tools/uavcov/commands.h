@@ -32,6 +32,18 @@ struct TrainArgs {
   std::string out;  // DIR/untrained and DIR/trained episode files
 };
 
+struct LaunchArgs {
+  std::string algo = "miq";
+  int episodes = 1;        // untrained episodes from that many initial conditions
+  bool train = false;      // untrained, training, greedy test
+  int train_episodes = 0;  // 0: N_T of the scenario
+  int domain = -1;         // -1: a fresh one from the pid
+};
+int run_world_role(const Common& c, int domain);
+int run_agent_role(const Common& c, int domain, int id, const std::string& algo);
+int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a);
+int run_launch(const Common& c, const LaunchArgs& a);
+
 int run_train(const Common& c, const TrainArgs& a);
 int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);
 int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir);

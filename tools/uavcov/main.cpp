@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.h"
+#include "uavcov/dds/bus.h"
 #include "uavcov/persist.h"
 #include "uavcov/scenario.h"
 
@@ -54,6 +55,36 @@ int main(int argc, char** argv) {
   train->add_option("--out", train_args.out, "folder for the untrained and trained episodes' files");
   train->add_option("--resume", train_args.resume, "continue the checkpoint in this folder (and save there)");
 
+  LaunchArgs launch_args;
+  int domain = 0, agent_id = -1;
+  std::string positional_scenario;
+  auto* launch = app.add_subcommand("launch", "world, coordinator and N agent processes over DDS on this host");
+  add_common(launch, common);
+  launch->add_option("scenario_file", positional_scenario, "scenario YAML file (or --scenario)");
+  launch->add_option("--algo", launch_args.algo, "miq (mcq over DDS: not yet)")->check(CLI::IsMember({"mcq", "miq"}));
+  launch->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
+      ->check(CLI::Range(1, 1000000));
+  launch->add_flag("--train", launch_args.train, "untrained episode, training, greedy test (like `train`)");
+  launch->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
+  launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a fresh one)")->check(CLI::Range(0, 232));
+
+  auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
+  add_common(world, common);
+  world->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  auto* agent = app.add_subcommand("agent", "one UAV's process");
+  add_common(agent, common);
+  agent->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  agent->add_option("--id", agent_id, "agent id 0..N-1")->required();
+  agent->add_option("--algo", launch_args.algo, "miq")->check(CLI::IsMember({"mcq", "miq"}));
+  auto* coordinator = app.add_subcommand("coordinator", "the episode lifecycle; prints the run's result");
+  add_common(coordinator, common);
+  coordinator->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  coordinator->add_option("--algo", launch_args.algo, "miq")->check(CLI::IsMember({"mcq", "miq"}));
+  coordinator->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
+      ->check(CLI::Range(1, 1000000));
+  coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");
+  coordinator->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
+
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default");
   bool keys_json = false;
   keys->add_flag("--json", keys_json, "as JSON");
@@ -95,8 +126,21 @@ int main(int argc, char** argv) {
     if (*episode) return run_episode(common, algo, init, out_dir);
     if (*eval) return trained ? run_eval_trained(common, algo, inits, train_args.episodes) : run_eval(common, algo, inits);
     if (*train) return run_train(common, train_args);
+    if (*launch) {
+      if (!positional_scenario.empty()) {
+        if (!common.scenario.empty()) throw uavcov::ScenarioError("launch: give the scenario once (positional or --scenario)");
+        common.scenario = positional_scenario;
+      }
+      return run_launch(common, launch_args);
+    }
+    if (*world) return run_world_role(common, domain);
+    if (*agent) return run_agent_role(common, domain, agent_id, launch_args.algo);
+    if (*coordinator) return run_coordinator_role(common, domain, launch_args);
     if (*keys) return run_keys(keys_json);
     if (*bench) return run_bench(common, seconds);
+  } catch (const uavcov::dds::DdsError& e) {
+    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
+    return 1;
   } catch (const uavcov::QTableFileError& e) {
     std::fprintf(stderr, "uavcov: error: %s\n", e.what());
     return kBadInput;

@@ -70,6 +70,9 @@ class QTable {
   std::vector<std::int32_t> index_;  // power-of-two size, -1 = empty, load <= 1/2
 };
 
+// A hash of every key and Q-value, in row order: equal tables have equal checksums.
+std::uint64_t table_checksum(const QTable& t);
+
 // max over the actions of `allowed` of row.q, 0 when `allowed` is empty.
 double max_q(const QRow& row, ActionSet allowed);
 

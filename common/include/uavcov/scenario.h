@@ -101,6 +101,17 @@ struct TrainingConfig {
   int checkpoint_every = 0;  // episodes between checkpoints (with --save); 0: only at the end
 };
 
+// The distributed runtime's network (DDS-NOTES.md). Ignored in-process.
+enum class Transport { ShmUdp, Udp };
+struct NetworkConfig {
+  Transport transport = Transport::ShmUdp;  // shared memory + UDPv4, or UDPv4 only
+  std::string peers;             // comma-separated IPv4 unicast initial peers ("" = multicast)
+  std::string discovery_server;  // "IP:PORT" of a Fast DDS discovery server ("" = none)
+  int max_initial_peers = 32;    // participants tried per peer address
+  double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
+  double discovery_timeout = 30.0;  // s of wall time to wait for every process to appear
+};
+
 struct RecordConfig {
   double fine_cell = 0.25;  // m, side of the small squares of the covered-area curve (Fig. 6.2)
   double near_miss = 1.0;   // m, ticks with a pair of agents closer than this are counted
@@ -120,6 +131,7 @@ struct Scenario {
   MiqConfig miq;
   TrainingConfig training;
   RecordConfig record;
+  NetworkConfig network;
 
   // Where each key was last set: "file:line:col", "--set KEY=VALUE"; absent keys are defaults.
   std::map<std::string, std::string> origin;

@@ -1,0 +1,24 @@
+# The Fast DDS side: topic types generated from uavcov.idl by fastddsgen at build time, and
+# the participant/QoS/topic helpers. Only the process mains link this (never uavcov_core).
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+set(UAVCOV_GEN ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(UAVCOV_GEN_FILES ${UAVCOV_GEN}/uavcov.cxx ${UAVCOV_GEN}/uavcov.h
+                     ${UAVCOV_GEN}/uavcovPubSubTypes.cxx ${UAVCOV_GEN}/uavcovPubSubTypes.h)
+add_custom_command(
+  OUTPUT ${UAVCOV_GEN_FILES}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${UAVCOV_GEN}
+  COMMAND ${FASTDDSGEN} -replace -d ${UAVCOV_GEN} ${CMAKE_CURRENT_SOURCE_DIR}/uavcov.idl > /dev/null
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/uavcov.idl
+  COMMENT "fastddsgen uavcov.idl")
+
+add_library(uavcov_msgs STATIC ${UAVCOV_GEN}/uavcov.cxx ${UAVCOV_GEN}/uavcovPubSubTypes.cxx)
+target_include_directories(uavcov_msgs SYSTEM PUBLIC ${UAVCOV_GEN})
+target_compile_options(uavcov_msgs PRIVATE -w)
+target_link_libraries(uavcov_msgs PUBLIC fastrtps fastcdr)
+
+add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp)
+target_include_directories(uavcov_dds PUBLIC include)
+target_link_libraries(uavcov_dds PUBLIC uavcov_msgs uavcov_core)

@@ -1,0 +1,91 @@
+// One DDS participant per process for its whole life, its topics, and a wait for data.
+// QoS (explicit on both sides of every topic, DDS-NOTES.md pitfalls 1, 2, 8, 9):
+//   RELIABLE, VOLATILE, KEEP_LAST 1024, heartbeat 50 ms, synchronous publishing;
+//   participant lease 5 s announced every 1 s (pitfall 7).
+// Transports: shared memory + UDPv4, or UDPv4 only (network.transport); initial peers
+// (network.peers, maxInitialPeersRange = network.max_initial_peers) or a discovery server
+// (network.discovery_server) instead of multicast.
+#pragma once
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "uavcov/scenario.h"
+
+namespace uavcov::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Topic names.
+constexpr const char* kTopicControl = "uavcov_episode_control";
+constexpr const char* kTopicRequest = "uavcov_decision_request";
+constexpr const char* kTopicDecision = "uavcov_gamma_decision";
+constexpr const char* kTopicReport = "uavcov_episode_report";
+constexpr const char* kTopicReward = "uavcov_episodic_reward";
+constexpr const char* kTopicStatus = "uavcov_agent_status";
+
+class Bus {
+ public:
+  Bus(int domain, const NetworkConfig& net, const std::string& name);
+  ~Bus();
+  Bus(const Bus&) = delete;
+  Bus& operator=(const Bus&) = delete;
+
+  fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type);
+  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type);
+  // Blocks until some reader has data, stop() is called, or `seconds` pass. False on timeout.
+  bool wait(double seconds);
+  void stop();
+  bool stopped() const { return stopped_; }
+
+ private:
+  fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::vector<fdds::Topic*> topics_;
+  fdds::WaitSet waitset_;
+  fdds::GuardCondition guard_;
+  bool stopped_ = false;
+};
+
+// Takes every available sample of a reader into `f` (valid data only).
+template <typename T>
+int drain(fdds::DataReader* r, const std::function<void(const T&)>& f) {
+  T sample;
+  fdds::SampleInfo info;
+  int n = 0;
+  while (r->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    f(sample);
+    ++n;
+  }
+  return n;
+}
+
+// Matched remote endpoints.
+int matched(fdds::DataWriter* w);
+int matched(fdds::DataReader* r);
+
+// A fresh run id from the clock and pid (the only place a run id comes from wall time).
+std::uint64_t fresh_run_id();
+// Removes leftover Fast DDS shared-memory files ("fastdds shm clean").
+void clean_shared_memory();
+
+}  // namespace uavcov::dds

@@ -1,0 +1,153 @@
+#include "uavcov/dds/bus.h"
+
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <sstream>
+
+namespace uavcov::dds {
+
+using eprosima::fastrtps::Duration_t;
+using eprosima::fastrtps::rtps::IPLocator;
+using eprosima::fastrtps::rtps::Locator_t;
+using RC = eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, sep))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+bool ipv4(const std::string& s) {
+  in_addr a;
+  return ::inet_pton(AF_INET, s.c_str(), &a) == 1;
+}
+}  // namespace
+
+Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
+  fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
+  pq.name(name);
+  pq.wire_protocol().builtin.discovery_config.leaseDuration = Duration_t(5, 0);
+  pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = Duration_t(1, 0);
+  pq.transport().use_builtin_transports = false;
+  if (net.transport == Transport::ShmUdp)
+    pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->maxInitialPeersRange = static_cast<std::uint32_t>(net.max_initial_peers);
+  pq.transport().user_transports.push_back(udp);
+  for (const std::string& peer : split(net.peers, ',')) {
+    if (!ipv4(peer)) throw DdsError("network.peers: '" + peer + "' is not an IPv4 address");
+    Locator_t loc;
+    IPLocator::setIPv4(loc, peer);
+    pq.wire_protocol().builtin.initialPeersList.push_back(loc);
+  }
+  if (!net.discovery_server.empty()) {
+    const auto colon = net.discovery_server.rfind(':');
+    if (colon == std::string::npos || !ipv4(net.discovery_server.substr(0, colon)))
+      throw DdsError("network.discovery_server: '" + net.discovery_server + "' is not IP:PORT");
+    // Fast DDS 2.9 reads the server list from this variable when the participant is made.
+    ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
+  }
+  participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, pq);
+  if (!participant_) throw DdsError("cannot create the DDS participant on domain " + std::to_string(domain));
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw DdsError("cannot create the DDS publisher/subscriber");
+  waitset_.attach_condition(guard_);
+}
+
+Bus::~Bus() {
+  if (participant_) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+}
+
+fdds::Topic* Bus::topic(const std::string& name, fdds::TypeSupport& type) {
+  for (auto* t : topics_)
+    if (t->get_name() == name) return t;
+  if (type.register_type(participant_) != RC::RETCODE_OK) throw DdsError("cannot register type " + type.get_type_name());
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw DdsError("cannot create topic " + name);
+  topics_.push_back(t);
+  return t;
+}
+
+fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;  // copy the defaults, then set every policy
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 1024;
+  q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+  q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
+  fdds::DataWriter* w = publisher_->create_datawriter(topic(name, type), q);
+  if (!w) throw DdsError("cannot create a writer on " + name);
+  return w;
+}
+
+fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type) {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 1024;
+  fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q);
+  if (!r) throw DdsError("cannot create a reader on " + name);
+  r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
+  waitset_.attach_condition(r->get_statuscondition());
+  return r;
+}
+
+bool Bus::wait(double seconds) {
+  fdds::ConditionSeq active;
+  const auto s = static_cast<std::int32_t>(seconds);
+  const auto ns = static_cast<std::uint32_t>((seconds - s) * 1e9);
+  const RC rc = waitset_.wait(active, Duration_t(s, ns));
+  return rc == RC::RETCODE_OK;
+}
+
+void Bus::stop() {
+  stopped_ = true;
+  guard_.set_trigger_value(true);
+}
+
+int matched(fdds::DataWriter* w) {
+  fdds::PublicationMatchedStatus st;
+  w->get_publication_matched_status(st);
+  return st.current_count;
+}
+
+int matched(fdds::DataReader* r) {
+  fdds::SubscriptionMatchedStatus st;
+  r->get_subscription_matched_status(st);
+  return st.current_count;
+}
+
+std::uint64_t fresh_run_id() {
+  const auto now = std::chrono::system_clock::now().time_since_epoch().count();
+  std::uint64_t x = static_cast<std::uint64_t>(now) ^ (static_cast<std::uint64_t>(::getpid()) << 40);
+  x = (x ^ (x >> 31)) * 0x9E3779B97F4A7C15ULL;
+  return x == 0 ? 1 : x;
+}
+
+void clean_shared_memory() {
+  if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) {
+    // Not fatal: fastdds-tools may be missing; leftover files only matter after a crash.
+  }
+}
+
+}  // namespace uavcov::dds

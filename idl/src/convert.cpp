@@ -1,0 +1,200 @@
+#include "uavcov/dds/convert.h"
+
+#include <string>
+
+#include "uavcov/reward.h"
+
+namespace uavcov::dds {
+
+msg::Stamp stamp(std::uint64_t run, std::uint32_t episode, std::int32_t tick, std::int16_t sender) {
+  msg::Stamp s;
+  s.run(run);
+  s.episode(episode);
+  s.tick(tick);
+  s.sender(sender);
+  return s;
+}
+
+msg::GammaCell cell_msg(Cell c) {
+  msg::GammaCell m;
+  m.row(static_cast<std::int16_t>(c.row));
+  m.col(static_cast<std::int16_t>(c.col));
+  return m;
+}
+
+Cell cell_of(const msg::GammaCell& m, const Grid& g, const char* what) {
+  const Cell c{m.row(), m.col()};
+  if (!g.contains(c))
+    throw DdsError(std::string(what) + ": cell (" + std::to_string(c.row) + ", " + std::to_string(c.col) +
+                   ") outside the " + std::to_string(g.rows()) + " x " + std::to_string(g.cols()) + " map");
+  return c;
+}
+
+std::vector<std::uint64_t> words_of(const CellSet& s) {
+  return s.words();
+}
+
+void set_words(CellSet& s, const std::vector<std::uint64_t>& w, const char* what) {
+  if (w.size() != s.words().size())
+    throw DdsError(std::string(what) + ": γ-map of " + std::to_string(w.size()) + " words, expected " +
+                   std::to_string(s.words().size()));
+  for (std::size_t i = 0; i < w.size(); ++i) s.words()[i] = w[i];
+  const int extra = static_cast<int>(w.size() * 64) - s.size();
+  if (extra > 0 && (s.words().back() >> (64 - extra)) != 0)
+    throw DdsError(std::string(what) + ": γ-map has bits beyond its " + std::to_string(s.size()) + " cells");
+}
+
+void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
+  const DecisionRequest& r = t.request;
+  out.agent(static_cast<std::int16_t>(t.agent));
+  out.round(static_cast<std::int16_t>(r.round));
+  out.reason(static_cast<std::uint8_t>(r.reason));
+  out.x(r.position.x());
+  out.y(r.position.y());
+  std::array<std::int32_t, 10> cov{};
+  for (std::size_t a = 0; a < 10; ++a) cov[a] = r.coverings[a];
+  out.coverings(cov);
+  out.arrival_coverings(r.arrival_coverings);
+  std::vector<msg::NeighbourInfo> nb;
+  for (int j = 0; j < r.neighbour_count; ++j) {
+    msg::NeighbourInfo n;
+    n.id(static_cast<std::int16_t>(r.neighbours[j].id));
+    n.current(cell_msg(r.neighbours[j].current));
+    n.next(cell_msg(r.neighbours[j].next));
+    n.gamma_map(words_of(*r.neighbours[j].map));
+    nb.push_back(std::move(n));
+  }
+  out.neighbours(std::move(nb));
+}
+
+DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, std::vector<NeighbourView>& views,
+                           std::vector<CellSet>& maps) {
+  const char* what = "decision request";
+  if (m.reason() != 1 && m.reason() != 2) throw DdsError("decision request: reason " + std::to_string(m.reason()));
+  const auto& nb = m.neighbours();
+  if (static_cast<int>(nb.size()) >= agents) throw DdsError("decision request: " + std::to_string(nb.size()) + " neighbours");
+  maps.resize(nb.size(), CellSet(g.cells()));
+  views.resize(nb.size());
+  for (std::size_t j = 0; j < nb.size(); ++j) {
+    if (nb[j].id() < 0 || nb[j].id() >= agents) throw DdsError("decision request: neighbour id " + std::to_string(nb[j].id()));
+    set_words(maps[j], nb[j].gamma_map(), what);
+    views[j] = NeighbourView{nb[j].id(), cell_of(nb[j].current(), g, what), cell_of(nb[j].next(), g, what), &maps[j]};
+  }
+  DecisionRequest r;
+  r.tick = m.header().tick();
+  r.round = m.round();
+  r.reason = static_cast<DecisionReason>(m.reason());
+  r.position = Vec2(m.x(), m.y());
+  for (std::size_t a = 0; a < 10; ++a) r.coverings[a] = m.coverings()[a];
+  r.arrival_coverings = m.arrival_coverings();
+  r.neighbours = views.data();
+  r.neighbour_count = static_cast<int>(views.size());
+  return r;
+}
+
+void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDecision& out) {
+  out.round(static_cast<std::int16_t>(round));
+  out.action(static_cast<std::uint8_t>(d.action));
+  out.target(cell_msg(d.target));
+  out.decision_case(static_cast<std::uint8_t>(d.kase));
+  out.restricted(d.restricted.bits());
+  out.gamma_map(words_of(map));
+}
+
+Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map) {
+  const std::string what = "γ decision of agent " + std::to_string(m.header().sender());
+  Decision d;
+  if (m.action() < 1 || m.action() > 9) throw DdsError(what + ": action " + std::to_string(m.action()));
+  if (m.decision_case() < 1 || m.decision_case() > 3) throw DdsError(what + ": case " + std::to_string(m.decision_case()));
+  d.action = m.action();
+  d.target = cell_of(m.target(), g, what.c_str());
+  d.kase = static_cast<DecisionCase>(m.decision_case());
+  d.restricted = ActionSet(m.restricted());
+  set_words(map, m.gamma_map(), what.c_str());
+  return d;
+}
+
+std::vector<std::int16_t> neighbours_msg(const std::vector<std::vector<int>>& nb) {
+  std::vector<std::int16_t> flat;
+  for (const auto& l : nb) {
+    flat.push_back(static_cast<std::int16_t>(l.size()));
+    for (int j : l) flat.push_back(static_cast<std::int16_t>(j));
+  }
+  return flat;
+}
+
+std::vector<std::vector<int>> neighbours_of(const std::vector<std::int16_t>& flat, int agents, const char* what) {
+  std::vector<std::vector<int>> out(static_cast<std::size_t>(agents));
+  std::size_t k = 0;
+  for (int i = 0; i < agents; ++i) {
+    if (k >= flat.size()) throw DdsError(std::string(what) + ": final neighbours list too short");
+    const int n = flat[k++];
+    if (n < 0 || n >= agents || k + static_cast<std::size_t>(n) > flat.size())
+      throw DdsError(std::string(what) + ": bad final neighbours list");
+    for (int m = 0; m < n; ++m) {
+      const int j = flat[k++];
+      if (j < 0 || j >= agents) throw DdsError(std::string(what) + ": neighbour id " + std::to_string(j));
+      out[static_cast<std::size_t>(i)].push_back(j);
+    }
+  }
+  if (k != flat.size()) throw DdsError(std::string(what) + ": final neighbours list too long");
+  return out;
+}
+
+void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out) {
+  out.T(r.T);
+  out.covered(r.covered);
+  out.ticks(r.ticks);
+  out.trajectory_hash(r.hash);
+  out.min_separation(r.min_separation);
+  out.min_separation_tick(r.min_separation_tick);
+  out.near_miss_ticks(r.near_miss_ticks);
+  out.decisions(r.decisions);
+  out.conflicts(r.conflicts);
+  out.unresolved_conflicts(r.unresolved_conflicts);
+  out.diagonal_moves(r.diagonal_moves);
+  std::vector<std::vector<int>> nb;
+  for (int i = 0; i < w.agents(); ++i) nb.push_back(w.neighbours(i));
+  out.final_neighbours(neighbours_msg(nb));
+  std::vector<std::int32_t> visits;
+  for (std::size_t i = 0; i < r.agents.size(); ++i)
+    for (const Visit& v : r.agents[i].visits) {
+      visits.insert(visits.end(), {static_cast<std::int32_t>(i), v.cell.row, v.cell.col, v.tick, v.earlier_coverings});
+    }
+  out.visits(std::move(visits));
+}
+
+EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
+                        std::vector<std::vector<int>>& final_neighbours) {
+  const int n = s.agents.count;
+  EpisodeResult r;
+  r.T = m.T();
+  r.covered = m.covered();
+  r.ticks = m.ticks();
+  r.hash = m.trajectory_hash();
+  r.T_min = t_min(g, n, s.motion.v_max);
+  r.R = r.covered ? episodic_reward(s.reward, r.T, r.T_min) : 0.0;
+  r.min_separation = m.min_separation();
+  r.min_separation_tick = m.min_separation_tick();
+  r.near_miss_ticks = m.near_miss_ticks();
+  r.decisions = m.decisions();
+  r.conflicts = m.conflicts();
+  r.unresolved_conflicts = m.unresolved_conflicts();
+  r.diagonal_moves = m.diagonal_moves();
+  r.agents.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) r.agents[static_cast<std::size_t>(i)].start = starts[static_cast<std::size_t>(i)];
+  const auto& v = m.visits();
+  if (v.size() % 5 != 0) throw DdsError("episode report: visits list of " + std::to_string(v.size()) + " values");
+  for (std::size_t k = 0; k < v.size(); k += 5) {
+    if (v[k] < 0 || v[k] >= n) throw DdsError("episode report: visit of agent " + std::to_string(v[k]));
+    msg::GammaCell c;
+    c.row(static_cast<std::int16_t>(v[k + 1]));
+    c.col(static_cast<std::int16_t>(v[k + 2]));
+    r.agents[static_cast<std::size_t>(v[k])].visits.push_back(Visit{v[k + 3], cell_of(c, g, "episode report"), v[k + 4]});
+    r.repeat_visits += v[k + 4] > 0;
+  }
+  final_neighbours = neighbours_of(m.final_neighbours(), n, "episode report");
+  return r;
+}
+
+}  // namespace uavcov::dds

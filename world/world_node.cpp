@@ -1,0 +1,148 @@
+// `uavcov world`: the World of common/ driven over DDS. It owns simulated time and asks the
+// agent processes only at ticks where some agent must decide (lookahead), and waits for
+// exactly those answers before simulating on.
+#include <chrono>
+#include <cstdio>
+#include <set>
+
+#include "runtime.h"
+#include "uavcov/dds/convert.h"
+#include "uavcov/engine.h"
+#include "uavcov/world.h"
+
+namespace uavcov::runtime {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class DdsFleet : public Fleet {
+ public:
+  DdsFleet(dds::Bus& bus, const Scenario& s, const Grid& g, dds::fdds::DataWriter* req, dds::fdds::DataReader* dec,
+           dds::fdds::DataWriter* report)
+      : bus_(bus), s_(s), g_(g), req_(req), dec_(dec), report_(report), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
+
+  void begin(std::uint64_t run, std::uint32_t episode) {
+    run_ = run;
+    episode_ = episode;
+  }
+  void start(const World&) override {}
+
+  void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
+              std::vector<const CellSet*>& maps) override {
+    const int tick = tasks.front().request.tick, round = tasks.front().request.round;
+    std::vector<int> slot(static_cast<std::size_t>(s_.agents.count), -1);
+    for (std::size_t k = 0; k < tasks.size(); ++k) {
+      msg::DecisionRequest m;
+      m.header(dds::stamp(run_, episode_, tick, dds::kSenderWorld));
+      dds::request_msg(tasks[k], m);
+      req_->write(&m);
+      slot[static_cast<std::size_t>(tasks[k].agent)] = static_cast<int>(k);
+    }
+    decisions.assign(tasks.size(), Decision{});
+    maps.assign(tasks.size(), nullptr);
+    std::size_t got = 0;
+    const auto deadline = Clock::now() + std::chrono::duration<double>(s_.network.deadline);
+    while (got < tasks.size()) {
+      dds::drain<msg::GammaDecision>(dec_, [&](const msg::GammaDecision& d) {
+        const auto& h = d.header();
+        if (h.run() != run_ || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
+        if (h.sender() < 0 || h.sender() >= s_.agents.count || slot[static_cast<std::size_t>(h.sender())] < 0)
+          throw dds::DdsError("γ decision from agent " + std::to_string(h.sender()) + " that was not asked at tick " +
+                              std::to_string(tick));
+        const auto k = static_cast<std::size_t>(slot[static_cast<std::size_t>(h.sender())]);
+        if (maps[k] != nullptr) return;  // a duplicate
+        CellSet& buf = maps_[static_cast<std::size_t>(h.sender())];
+        decisions[k] = dds::decision_of(d, g_, buf);
+        maps[k] = &buf;
+        ++got;
+      });
+      if (got == tasks.size()) break;
+      if (Clock::now() > deadline) {
+        std::string missing;
+        for (std::size_t k = 0; k < tasks.size(); ++k)
+          if (!maps[k]) missing += (missing.empty() ? "" : ", ") + std::to_string(tasks[k].agent);
+        throw dds::DdsError("agent(s) " + missing + " did not answer the decision request of episode " +
+                            std::to_string(episode_) + " tick " + std::to_string(tick) + " within network.deadline = " +
+                            std::to_string(s_.network.deadline) + " s");
+      }
+      bus_.wait(0.05);
+      ++rounds_;
+    }
+  }
+  void end_tick() override {}
+  void finish(const EpisodeResult& r, const World& w) override {
+    msg::EpisodeReport m;
+    m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
+    dds::report_msg(r, w, m);
+    report_->write(&m);
+  }
+
+ private:
+  dds::Bus& bus_;
+  const Scenario& s_;
+  const Grid& g_;
+  dds::fdds::DataWriter* req_;
+  dds::fdds::DataReader* dec_;
+  dds::fdds::DataWriter* report_;
+  std::vector<CellSet> maps_;
+  std::uint64_t run_ = 0;
+  std::uint32_t episode_ = 0;
+  long rounds_ = 0;
+};
+
+}  // namespace
+
+int run_world(const Scenario& s, int domain) {
+  dds::Bus bus(domain, s.network, "uavcov world");
+  auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+  auto* decisions = bus.reader(dds::kTopicDecision, dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
+  auto* requests = bus.writer(dds::kTopicRequest, dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
+  auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
+  auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+
+  const Grid grid(s.area.width, s.area.height, s.sensing_radius);
+  World world(s, grid);
+  DdsFleet fleet(bus, s, grid, requests, decisions, reports);
+  std::uint64_t run = 0;
+  std::uint32_t next_episode = 0;
+  auto last = Clock::now();
+  auto announced = Clock::now() - std::chrono::seconds(1);
+  for (;;) {
+    if (run == 0 && Clock::now() - announced > std::chrono::milliseconds(200)) {
+      msg::AgentStatus ready;
+      ready.header(dds::stamp(0, dds::kReadyEpisode, -1, dds::kSenderWorld));
+      status->write(&ready);
+      announced = Clock::now();
+    }
+    bool over = false;
+    dds::drain<msg::EpisodeControl>(control, [&](const msg::EpisodeControl& c) {
+      const auto& h = c.header();
+      if (run == 0 && c.command() == 1 && h.episode() == 0) run = h.run();
+      if (h.run() != run) return;
+      if (c.command() == 2) {
+        over = true;
+        return;
+      }
+      if (c.command() != 1 || h.episode() != next_episode) return;
+      const auto& v = c.starts();
+      if (static_cast<int>(v.size()) != 2 * s.agents.count)
+        throw dds::DdsError("episode control: " + std::to_string(v.size()) + " start values for " +
+                            std::to_string(s.agents.count) + " agents");
+      std::vector<Vec2> starts;
+      for (int i = 0; i < s.agents.count; ++i) starts.emplace_back(v[2 * static_cast<std::size_t>(i)], v[2 * static_cast<std::size_t>(i) + 1]);
+      fleet.begin(run, h.episode());
+      run_episode(s, grid, world, fleet, starts);
+      ++next_episode;
+      last = Clock::now();
+    });
+    if (over) return 0;
+    const double limit = run == 0 ? s.network.discovery_timeout : s.network.deadline;
+    if (std::chrono::duration<double>(Clock::now() - last).count() > limit) {
+      std::fprintf(stderr, "uavcov world: error: no episode control from the coordinator for %.0f s; exiting\n", limit);
+      return 1;
+    }
+    bus.wait(0.1);
+  }
+}
+
+}  // namespace uavcov::runtime
