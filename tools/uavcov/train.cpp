@@ -96,6 +96,9 @@ int run_train(const Common& c, const TrainArgs& a) {
   j["history"] = r.history;
   j["final"] = episode_json(r.final_episode, engine.grid());
   j["q_entries"] = team.entries();
+  std::string sums;
+  for (int i = 0; i < team.size(); ++i) sums += (i ? "," : "") + hex64(table_checksum(team.learner(i).table()));
+  j["q_checksums"] = sums;
   j["q_memory_bytes"] = team.memory_bytes();
   j["wall_s"] = wall;
   j["init"] = a.init;
