@@ -26,3 +26,8 @@ target_compile_definitions(uavcov_tests PRIVATE
   UAVCOV_BIN="$<TARGET_FILE:uavcov>")
 add_dependencies(uavcov_tests uavcov)
 catch_discover_tests(uavcov_tests)
+
+# Three network namespaces as three hosts (root only; skipped otherwise).
+add_test(NAME netns_multihost
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_multihost.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
+set_tests_properties(netns_multihost PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

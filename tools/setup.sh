@@ -6,6 +6,8 @@ set -euo pipefail
 packages=(
   cmake g++ ninja-build pkg-config
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  iproute2 procps python3
 )
 
 missing=()

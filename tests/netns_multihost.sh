@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Multi-host test: three Linux network namespaces joined by veth pairs through a bridge act
+# as three hosts. The world and the coordinator run on host 0, agents 0 and 1 on host 1,
+# agent 2 on host 2, over UDP only. The result must equal the in-process run bit for bit:
+# an untrained episode (trajectory hash) and a short MI-Q training (history, test episode,
+# Q-tables). Needs root; exits 77 (skipped) without it.
+#   netns_multihost.sh UAVCOV_BIN SOURCE_DIR
+set -u
+bin=$1
+src=$2
+if [ "$(id -u)" != 0 ]; then echo "SKIP: the multi-host test needs root (ip netns)"; exit 77; fi
+if ! command -v ip > /dev/null; then echo "SKIP: no ip command (iproute2)"; exit 77; fi
+
+tag="uc$(( $$ % 100000 ))"
+net="10.$(( 100 + $$ % 100 )).$(( $$ % 250 ))"
+domain=$(( 1 + $$ % 200 ))
+work=$(mktemp -d)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done
+  sleep 0.2
+  for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null; done
+  for i in 0 1 2; do ip netns del "${tag}h$i" 2> /dev/null; done
+  ip link del "${tag}br" 2> /dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+if ! ip netns add "${tag}h0" 2> /dev/null; then echo "SKIP: cannot create network namespaces here"; exit 77; fi
+ip link add "${tag}br" type bridge || exit 1
+ip link set "${tag}br" up
+for i in 0 1 2; do
+  [ "$i" = 0 ] || ip netns add "${tag}h$i"
+  ip link add "${tag}v$i" type veth peer name "${tag}p$i"
+  ip link set "${tag}p$i" netns "${tag}h$i"
+  ip link set "${tag}v$i" master "${tag}br" up
+  ip netns exec "${tag}h$i" ip link set lo up
+  ip netns exec "${tag}h$i" ip addr add "$net.$((i + 1))/24" dev "${tag}p$i"
+  ip netns exec "${tag}h$i" ip link set "${tag}p$i" up
+  ip netns exec "${tag}h$i" ip route add 224.0.0.0/4 dev "${tag}p$i"
+done
+
+scenario="$src/scenarios/paper/fixed-start.yaml"
+common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20)
+on() { local host=$1; shift; ip netns exec "${tag}h$host" timeout 120 "$@"; }
+
+run_fleet() {  # $1: domain, rest: coordinator arguments
+  local d=$1; shift
+  on 0 "$bin" world "${common[@]}" --domain "$d" & pids+=($!)
+  on 1 "$bin" agent --id 0 "${common[@]}" --domain "$d" & pids+=($!)
+  on 1 "$bin" agent --id 1 "${common[@]}" --domain "$d" & pids+=($!)
+  on 2 "$bin" agent --id 2 "${common[@]}" --domain "$d" & pids+=($!)
+  on 0 "$bin" coordinator "${common[@]}" --domain "$d" --json "$@"
+}
+
+fail=0
+check() {  # $1 what, $2 expected, $3 got
+  if [ "$2" = "$3" ]; then echo "ok: $1"; else echo "FAIL: $1: expected $2, got $3"; fail=1; fi
+}
+field() { /usr/bin/python3 -c "import json,sys; j=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
+
+# 1. An untrained episode.
+"$bin" episode "${common[@]}" --json > "$work/local-episode.json" || exit 1
+run_fleet "$domain" > "$work/net-episode.json" || { echo "FAIL: the multi-host episode did not finish"; exit 1; }
+wait
+check "episode trajectory hash" "$(field "$work/local-episode.json" "j['trajectory_hash']")" \
+      "$(field "$work/net-episode.json" "j['trajectory_hash']")"
+check "episode T" "$(field "$work/local-episode.json" "j['T']")" "$(field "$work/net-episode.json" "j['T']")"
+
+# 2. A short MI-Q training.
+"$bin" train --algo miq --episodes 25 "${common[@]}" --json > "$work/local-train.json" || exit 1
+run_fleet "$((domain + 1))" --train --train-episodes 25 > "$work/net-train.json" || { echo "FAIL: the multi-host training did not finish"; exit 1; }
+wait
+for f in "j['history']" "j['T_final']" "j['final']['trajectory_hash']" "j['q_checksums']" "j['T_untrained']"; do
+  check "training $f" "$(field "$work/local-train.json" "$f")" "$(field "$work/net-train.json" "$f")"
+done
+[ "$fail" = 0 ] && echo "multi-host: 3 namespaces over UDP, results identical to in-process"
+exit "$fail"
