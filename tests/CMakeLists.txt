@@ -20,7 +20,7 @@ add_executable(uavcov_tests
   test_cli.cpp
   test_dds.cpp
 )
-target_link_libraries(uavcov_tests PRIVATE uavcov_core Catch2::Catch2 nlohmann_json::nlohmann_json)
+target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds Catch2::Catch2 nlohmann_json::nlohmann_json)
 target_compile_definitions(uavcov_tests PRIVATE
   UAVCOV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   UAVCOV_BIN="$<TARGET_FILE:uavcov>")

@@ -13,7 +13,14 @@ if ! command -v ip > /dev/null; then echo "SKIP: no ip command (iproute2)"; exit
 
 tag="uc$(( $$ % 100000 ))"
 net="10.$(( 100 + $$ % 100 )).$(( $$ % 250 ))"
-domain=$(( 1 + $$ % 200 ))
+# A domain no other run of this test holds (201..232; reserve_domain() uses 1..200).
+domain=""
+for d in $(seq 201 232); do
+  exec {lockfd}> "/tmp/uavcov-domain-$d.lock" || continue
+  if flock -n "$lockfd"; then domain=$d; break; fi
+  exec {lockfd}>&-
+done
+[ -n "$domain" ] || { echo "FAIL: no free DDS domain"; exit 1; }
 work=$(mktemp -d)
 pids=()
 cleanup() {
@@ -69,7 +76,7 @@ check "episode T" "$(field "$work/local-episode.json" "j['T']")" "$(field "$work
 
 # 2. A short MI-Q training.
 "$bin" train --algo miq --episodes 25 "${common[@]}" --json > "$work/local-train.json" || exit 1
-run_fleet "$((domain + 1))" --train --train-episodes 25 > "$work/net-train.json" || { echo "FAIL: the multi-host training did not finish"; exit 1; }
+run_fleet "$domain" --train --train-episodes 25 > "$work/net-train.json" || { echo "FAIL: the multi-host training did not finish"; exit 1; }
 wait
 for f in "j['history']" "j['T_final']" "j['final']['trajectory_hash']" "j['q_checksums']" "j['T_untrained']"; do
   check "training $f" "$(field "$work/local-train.json" "$f")" "$(field "$work/net-train.json" "$f")"

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "helpers.h"
+#include "uavcov/dds/bus.h"
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
@@ -21,7 +22,8 @@
 using namespace uavcov;
 
 namespace {
-int domain_for(int offset) { return static_cast<int>(100 + (::getpid() * 7 + offset) % 120); }
+// A domain no other test (or launch) on this host holds, for the life of this test process.
+int domain_for(int) { return dds::reserve_domain(); }
 
 struct Out {
   int status = -1;

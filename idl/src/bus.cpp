@@ -1,6 +1,8 @@
 #include "uavcov/dds/bus.h"
 
 #include <arpa/inet.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -135,6 +137,19 @@ int matched(fdds::DataReader* r) {
   fdds::SubscriptionMatchedStatus st;
   r->get_subscription_matched_status(st);
   return st.current_count;
+}
+
+int reserve_domain() {
+  const auto start = static_cast<int>((static_cast<std::uint64_t>(::getpid()) * 0x9E3779B97F4A7C15ULL) >> 56);
+  for (int k = 0; k < 200; ++k) {
+    const int d = 1 + (start + k) % 200;
+    const std::string path = "/tmp/uavcov-domain-" + std::to_string(d) + ".lock";
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return d;  // fd stays open: the lock lives with us
+    ::close(fd);
+  }
+  throw DdsError("no free DDS domain id among 1..200 (all locked under /tmp/uavcov-domain-*.lock)");
 }
 
 std::uint64_t fresh_run_id() {

@@ -130,7 +130,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
   if (parse_algorithm(a.algo) == Algorithm::Mcq)
     throw ScenarioError("--algo mcq: MC-Q's cooperative update (5.2) over DDS is not implemented yet; use miq");
-  const int domain = a.domain >= 0 ? a.domain : static_cast<int>(1 + ::getpid() % 200);
+  const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
   const std::string exe = self_exe();
   std::vector<std::string> shared;
   if (!common.scenario.empty()) shared.insert(shared.end(), {"--scenario", common.scenario});

@@ -83,6 +83,11 @@ int drain(fdds::DataReader* r, const std::function<void(const T&)>& f) {
 int matched(fdds::DataWriter* w);
 int matched(fdds::DataReader* r);
 
+// A DDS domain id no other uavcov run on this host holds: the first of 1..200, starting
+// from a hash of the pid, whose lock file /tmp/uavcov-domain-<D>.lock this process can
+// lock. The lock is held until the process exits (children inherit nothing: O_CLOEXEC).
+int reserve_domain();
+
 // A fresh run id from the clock and pid (the only place a run id comes from wall time).
 std::uint64_t fresh_run_id();
 // Removes leftover Fast DDS shared-memory files ("fastdds shm clean").
