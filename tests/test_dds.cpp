@@ -23,7 +23,7 @@ using namespace uavcov;
 
 namespace {
 // A domain no other test (or launch) on this host holds, for the life of this test process.
-int domain_for(int) { return dds::reserve_domain(); }
+int domain_for(int) { return uavcov::dds::reserve_domain(); }
 
 struct Out {
   int status = -1;
