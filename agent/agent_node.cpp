@@ -45,7 +45,10 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
   auto last = Clock::now();
   auto announced = Clock::now() - std::chrono::seconds(1);
   for (;;) {
-    if (run == 0 && Clock::now() - announced > std::chrono::milliseconds(200)) {
+    // Ready only once every writer has matched its readers (see world_node.cpp).
+    const bool matched_all = dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
+                             dds::matched(requests) >= 1 && dds::matched(rewards) >= 1;
+    if (run == 0 && matched_all && Clock::now() - announced > std::chrono::milliseconds(200)) {
       msg::AgentStatus ready;
       ready.header(dds::stamp(0, dds::kReadyEpisode, -1, static_cast<std::int16_t>(id)));
       status->write(&ready);
@@ -83,12 +86,12 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
     for (std::size_t k = 0; k < pending.size();) {
       const msg::DecisionRequest& m = pending[k];
       const auto& h = m.header();
-      if (h.run() != run || h.episode() < episode || (h.episode() == episode && !in_episode)) {
-        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));  // stale
+      if (run == 0 || h.episode() >= next_episode) {  // its episode has not started here yet
+        ++k;
         continue;
       }
-      if (h.episode() > episode) {
-        ++k;
+      if (h.run() != run || h.episode() != episode || !in_episode) {
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));  // stale
         continue;
       }
       const DecisionRequest req = dds::request_of(m, grid, s.agents.count, views, maps);

@@ -108,7 +108,12 @@ int run_world(const Scenario& s, int domain) {
   auto last = Clock::now();
   auto announced = Clock::now() - std::chrono::seconds(1);
   for (;;) {
-    if (run == 0 && Clock::now() - announced > std::chrono::milliseconds(200)) {
+    // Ready only once every writer has matched every reader it will write to: samples of a
+    // VOLATILE topic written before that would be lost for a late reader.
+    const int n = s.agents.count;
+    const bool matched_all = dds::matched(requests) >= n && dds::matched(decisions) >= n &&
+                             dds::matched(reports) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1;
+    if (run == 0 && matched_all && Clock::now() - announced > std::chrono::milliseconds(200)) {
       msg::AgentStatus ready;
       ready.header(dds::stamp(0, dds::kReadyEpisode, -1, dds::kSenderWorld));
       status->write(&ready);
