@@ -94,6 +94,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
     // (arbitrate() also finds those of links that appeared this tick).
     for (const std::vector<DecisionTask>* tasks = &world.decision_tasks();;) {
       if (!tasks->empty()) {
+        ++r.rounds;
         fleet.decide(*tasks, decisions, maps);
         for (std::size_t k = 0; k < tasks->size(); ++k) {
           if (is_diagonal(decisions[k].action)) ++r.diagonal_moves;

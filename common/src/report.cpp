@@ -32,6 +32,7 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
   j["near_miss_ticks"] = r.near_miss_ticks;
   j["trajectory_hash"] = hex64(r.hash);
   j["decisions"] = r.decisions;
+  j["rounds"] = r.rounds;
   j["conflicts"] = r.conflicts;
   j["unresolved_conflicts"] = r.unresolved_conflicts;
   j["repeat_visits"] = r.repeat_visits;
@@ -59,7 +60,8 @@ nlohmann::json eval_json(const EvalResult& e) {
   nlohmann::json T = nlohmann::json::array(), runs = nlohmann::json::array();
   for (const auto& r : e.runs) {
     T.push_back(r.T);
-    runs.push_back({{"T", r.T}, {"covered", r.covered}, {"trajectory_hash", hex64(r.hash)},
+    runs.push_back({{"T", r.T}, {"covered", r.covered}, {"trajectory_hash", hex64(r.hash)}, {"ticks", r.ticks},
+                    {"rounds", r.rounds},
                     {"min_separation", r.min_separation},
                     {"min_separation_tick", r.min_separation_tick}});
   }

@@ -153,6 +153,7 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
   out.conflicts(r.conflicts);
   out.unresolved_conflicts(r.unresolved_conflicts);
   out.diagonal_moves(r.diagonal_moves);
+  out.rounds(r.rounds);
   std::vector<std::vector<int>> nb;
   for (int i = 0; i < w.agents(); ++i) nb.push_back(w.neighbours(i));
   out.final_neighbours(neighbours_msg(nb));
@@ -181,6 +182,7 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
   r.conflicts = m.conflicts();
   r.unresolved_conflicts = m.unresolved_conflicts();
   r.diagonal_moves = m.diagonal_moves();
+  r.rounds = m.rounds();
   r.agents.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) r.agents[static_cast<std::size_t>(i)].start = starts[static_cast<std::size_t>(i)];
   const auto& v = m.visits();

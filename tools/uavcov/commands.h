@@ -43,6 +43,8 @@ int run_world_role(const Common& c, int domain);
 int run_agent_role(const Common& c, int domain, int id, const std::string& algo);
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a);
 int run_launch(const Common& c, const LaunchArgs& a);
+int run_pong(const Common& c, int domain);
+int run_bench_dds(const Common& c, int episodes);
 
 int run_train(const Common& c, const TrainArgs& a);
 int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);

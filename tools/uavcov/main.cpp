@@ -92,14 +92,23 @@ int main(int argc, char** argv) {
   auto* bench = app.add_subcommand("bench", "episodes per second on one core");
   add_common(bench, common);
   bench->add_option("--seconds", seconds, "time per measurement")->check(CLI::Range(0.05, 600.0));
+  bool bench_dds = false;
+  int bench_episodes = 8;
+  bench->add_flag("--dds", bench_dds, "the distributed runtime: round trip, fleets of 3, 10, 30 agents");
+  bench->add_option("--episodes", bench_episodes, "episodes of the N = 3 fleet with --dds")->check(CLI::Range(1, 10000));
+  auto* pong = app.add_subcommand("dds-pong", "the echo side of bench --dds (internal)");
+  pong->group("");
+  add_common(pong, common);
+  pong->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string sub = argv[1];
     std::string names;
     bool known = false;
     for (const CLI::App* s : app.get_subcommands({})) {
-      names += (names.empty() ? "" : ", ") + s->get_name();
       known = known || s->get_name() == sub;
+      if (s->get_group().empty()) continue;  // internal: not listed
+      names += (names.empty() ? "" : ", ") + s->get_name();
     }
     if (!known) {
       std::fprintf(stderr, "uavcov: error: unknown subcommand '%s' (allowed: %s; see uavcov --help)\n", sub.c_str(),
@@ -137,7 +146,8 @@ int main(int argc, char** argv) {
     if (*agent) return run_agent_role(common, domain, agent_id, launch_args.algo);
     if (*coordinator) return run_coordinator_role(common, domain, launch_args);
     if (*keys) return run_keys(keys_json);
-    if (*bench) return run_bench(common, seconds);
+    if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes) : run_bench(common, seconds);
+    if (*pong) return run_pong(common, domain);
   } catch (const uavcov::dds::DdsError& e) {
     std::fprintf(stderr, "uavcov: error: %s\n", e.what());
     return 1;

@@ -36,6 +36,7 @@ struct EpisodeResult {
   int near_miss_ticks = 0;   // ticks with a pair closer than record.near_miss
   std::uint64_t hash = 0;    // trajectory hash (World::hash) mixed with T and coverage
   int decisions = 0, conflicts = 0, unresolved_conflicts = 0;
+  int rounds = 0;            // decision rounds: the world's synchronisation points with agents
   int repeat_visits = 0;     // reaches of already covered γ points
   int diagonal_moves = 0;    // decisions taking a diagonal action
   std::vector<AgentResult> agents;

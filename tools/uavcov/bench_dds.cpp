@@ -1,0 +1,188 @@
+// `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
+// a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
+// then fleets of N = 3, 10 and 30 agents on this host, as wall time per simulated tick and
+// decision rounds per episode, and their ratios to the bare round trip.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#include "commands.h"
+#include "uavcov/dds/convert.h"
+
+namespace uavcov::cli {
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr const char* kPing = "uavcov_bench_ping";
+constexpr const char* kPong = "uavcov_bench_pong";
+
+std::string self_exe() {
+  char buf[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  buf[n > 0 ? n : 0] = '\0';
+  return buf;
+}
+
+struct RoundTrip {
+  double p50_us = 0, p90_us = 0, mean_us = 0;
+  int samples = 0;
+};
+
+RoundTrip ping(const Scenario& s, int domain, int count) {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    const std::string exe = self_exe(), d = std::to_string(domain);
+    std::vector<std::string> a = {exe, "dds-pong", "--domain", d};
+    if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
+    std::vector<char*> argv;
+    for (auto& x : a) argv.push_back(x.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  RoundTrip rt;
+  {
+    dds::Bus bus(domain, s.network, "uavcov bench ping");
+    auto* w = bus.writer(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+    auto* r = bus.reader(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+    const auto until = Clock::now() + std::chrono::seconds(20);
+    while ((dds::matched(w) < 1 || dds::matched(r) < 1) && Clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the other side match too
+    std::vector<double> us;
+    msg::AgentStatus m;
+    for (int k = 0; k < count + 100; ++k) {
+      m.header(dds::stamp(1, 0, k, 0));
+      const auto t0 = Clock::now();
+      w->write(&m);
+      bool got = false;
+      while (!got) {
+        if (!bus.wait(2.0)) throw dds::DdsError("bench ping: no answer from the pong process");
+        dds::drain<msg::AgentStatus>(r, [&](const msg::AgentStatus& a) { got = got || a.header().tick() == k; });
+      }
+      if (k >= 100) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    }
+    msg::AgentStatus stop;
+    stop.header(dds::stamp(1, 0, -1, 0));
+    w->write(&stop);
+    w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    std::sort(us.begin(), us.end());
+    rt.samples = static_cast<int>(us.size());
+    rt.p50_us = us[us.size() / 2];
+    rt.p90_us = us[us.size() * 9 / 10];
+    for (double x : us) rt.mean_us += x / static_cast<double>(us.size());
+  }
+  int st;
+  ::waitpid(child, &st, 0);
+  return rt;
+}
+
+struct FleetFigure {
+  int agents = 0;
+  double area = 0;
+  int episodes = 0;
+  double wall_s = 0;
+  long ticks = 0;
+  long rounds = 0;
+};
+
+FleetFigure fleet(const Common& c, int agents, double side, int episodes) {
+  const std::string exe = self_exe();
+  std::string cmd = "timeout 600 " + exe + " launch --json --episodes " + std::to_string(episodes);
+  if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
+  for (const auto& s : c.sets) cmd += " --set '" + s + "'";
+  cmd += " --set agents.count=" + std::to_string(agents) + " --set area.width=" + std::to_string(side) +
+         " --set area.height=" + std::to_string(side);
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) throw std::runtime_error("bench --dds: cannot start launch");
+  std::string out;
+  char buf[65536];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  if (pclose(f) != 0) throw std::runtime_error("bench --dds: the N = " + std::to_string(agents) + " fleet failed");
+  const auto j = nlohmann::json::parse(out);
+  FleetFigure fig;
+  fig.agents = agents;
+  fig.area = side;
+  fig.episodes = episodes;
+  fig.wall_s = j["run_wall_s"].get<double>();
+  if (j.contains("runs")) {
+    for (const auto& r : j["runs"]) {
+      fig.ticks += r["ticks"].get<long>();
+      fig.rounds += r["rounds"].get<long>();
+    }
+  } else {
+    fig.ticks = j["ticks"].get<long>();
+    fig.rounds = j["rounds"].get<long>();
+  }
+  return fig;
+}
+
+}  // namespace
+
+int run_pong(const Common& c, int domain) {
+  const Scenario s = c.load();
+  dds::Bus bus(domain, s.network, "uavcov bench pong");
+  auto* r = bus.reader(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  auto* w = bus.writer(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  const auto until = Clock::now() + std::chrono::seconds(60);
+  for (bool done = false; !done && Clock::now() < until;) {
+    bus.wait(1.0);
+    dds::drain<msg::AgentStatus>(r, [&](const msg::AgentStatus& m) {
+      if (m.header().tick() < 0) {
+        done = true;
+        return;
+      }
+      w->write(const_cast<msg::AgentStatus*>(&m));
+    });
+  }
+  return 0;
+}
+
+int run_bench_dds(const Common& c, int episodes) {
+  const Scenario s = c.load();
+  const int domain = dds::reserve_domain();
+  if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
+  const RoundTrip rt = ping(s, domain, 2000);
+  std::vector<FleetFigure> figs;
+  figs.push_back(fleet(c, 3, s.area.width, episodes));
+  figs.push_back(fleet(c, 10, 100, std::max(1, episodes / 2)));
+  figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
+  nlohmann::json j;
+  j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
+  j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples}};
+  nlohmann::json fl = nlohmann::json::array();
+  for (const auto& f : figs) {
+    const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
+    const double per_round = f.wall_s * 1e6 / static_cast<double>(f.rounds);
+    fl.push_back({{"agents", f.agents}, {"area_m", f.area}, {"episodes", f.episodes}, {"wall_s", f.wall_s},
+                  {"ticks", f.ticks}, {"rounds", f.rounds},
+                  {"rounds_per_episode", static_cast<double>(f.rounds) / f.episodes},
+                  {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
+                  {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
+  }
+  j["fleets"] = fl;
+  if (c.json) {
+    std::cout << j.dump() << std::endl;
+    return 0;
+  }
+  std::printf("bare Fast DDS round trip (2 processes, %s): p50 %.1f us, p90 %.1f us, mean %.1f us (%d samples)\n",
+              j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples);
+  std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s\n", "agents", "area", "episodes", "ticks", "rounds/episode",
+              "us/sim-tick", "us/round", "tick/RTT", "round/RTT");
+  for (const auto& f : fl)
+    std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %12.3f %12.2f\n", f["agents"].get<int>(),
+                (std::to_string(static_cast<int>(f["area_m"].get<double>())) + " m").c_str(), f["episodes"].get<int>(),
+                f["ticks"].get<long>(), f["rounds_per_episode"].get<double>(), f["wall_us_per_tick"].get<double>(),
+                f["wall_us_per_round"].get<double>(), f["tick_to_round_trip"].get<double>(),
+                f["round_to_round_trip"].get<double>());
+  std::printf("target: <= 0.5 x the round trip per simulated tick at N = 3: %.3f\n", fl[0]["tick_to_round_trip"].get<double>());
+  return 0;
+}
+
+}  // namespace uavcov::cli
