@@ -38,6 +38,7 @@ struct LaunchArgs {
   bool train = false;      // untrained, training, greedy test
   int train_episodes = 0;  // 0: N_T of the scenario
   int domain = -1;         // -1: a fresh one from the pid
+  std::string out;         // DIR/result.json
 };
 int run_world_role(const Common& c, int domain);
 int run_agent_role(const Common& c, int domain, int id, const std::string& algo);

@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   launch->add_flag("--train", launch_args.train, "untrained episode, training, greedy test (like `train`)");
   launch->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
   launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a fresh one)")->check(CLI::Range(0, 232));
+  launch->add_option("--out", launch_args.out, "folder for result.json");
 
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
   add_common(world, common);

@@ -17,6 +17,7 @@
 #include "commands.h"
 #include "runtime.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/report.h"
 
 namespace uavcov::cli {
 namespace {
@@ -217,9 +218,14 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   j["processes"] = procs;
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!a.out.empty()) {
+    j["files"] = {{"result", a.out + "/result.json"}};
+    write_file_atomic(a.out + "/result.json", j.dump(2) + "\n");
+  }
   if (common.json) {
     std::cout << j.dump() << std::endl;
   } else {
+    if (!a.out.empty()) std::printf("launch: results in %s/result.json\n", a.out.c_str());
     if (j.contains("T_final"))
       std::printf("launch: %d processes over DDS (domain %d): untrained T = %.2f s, trained T = %.2f s after %d episodes\n",
                   static_cast<int>(children.size()), domain, j["T_untrained"].get<double>(), j["T_final"].get<double>(),
