@@ -3,6 +3,7 @@
 // and R(T) from the coordinator.
 #include <chrono>
 #include <cstdio>
+#include <atomic>
 #include <memory>
 
 #include "../world/runtime.h"
@@ -13,14 +14,98 @@
 namespace uavcov::runtime {
 namespace {
 using Clock = std::chrono::steady_clock;
+
+// MC-Q's (5.2) over DDS, the asking side: one query to the neighbour, then its answer.
+class DdsPeers : public PeerTables {
+ public:
+  DdsPeers(dds::Bus& bus, int id, double deadline, const std::atomic<std::uint64_t>& run)
+      : id_(id), deadline_(deadline), run_(run) {
+    query_ = bus.writer(dds::kTopicXiQuery, dds::fdds::TypeSupport(new msg::XiQueryPubSubType()));
+    answer_ = bus.reader(dds::kTopicXiAnswer, dds::fdds::TypeSupport(new msg::XiAnswerPubSubType()), nullptr);
+  }
+  bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
+    msg::XiQuery q;
+    q.header(dds::stamp(run_, 0, when.tick, static_cast<std::int16_t>(id_)));
+    q.to(static_cast<std::int16_t>(neighbour));
+    q.query(++count_);
+    q.learner_episode(when.episode);
+    q.learner_tick(when.tick);
+    q.key(std::vector<std::uint64_t>(key, key + words_));
+    q.action(static_cast<std::uint8_t>(action));
+    q.reward(reward);
+    query_->write(&q);
+    const auto until = Clock::now() + std::chrono::duration<double>(deadline_);
+    for (;;) {
+      msg::XiAnswer a;
+      dds::fdds::SampleInfo info;
+      while (answer_->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || a.to() != id_ || a.header().run() != run_ || a.query() != count_) continue;
+        if (a.header().sender() != neighbour)
+          throw dds::DdsError("ξ answer " + std::to_string(count_) + " from agent " + std::to_string(a.header().sender()) +
+                              ", asked agent " + std::to_string(neighbour));
+        out = a.xi();
+        return a.experienced();
+      }
+      if (Clock::now() > until)
+        throw dds::DdsError("agent " + std::to_string(neighbour) + " did not answer the ξ query of agent " +
+                            std::to_string(id_) + " within network.deadline");
+      answer_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000));
+    }
+  }
+  void set_words(int w) { words_ = w; }
+
+ private:
+  int id_;
+  double deadline_;
+  const std::atomic<std::uint64_t>& run_;
+  int words_ = 0;
+  mutable std::uint64_t count_ = 0;
+  dds::fdds::DataWriter* query_;
+  dds::fdds::DataReader* answer_;
+};
+
+// MC-Q's (5.2) over DDS, the answering side, on Fast DDS's listener thread: answers from
+// the table as of the asker's moment (McqLearner::xi_at), while this agent decides.
+class XiServer : public dds::fdds::DataReaderListener {
+ public:
+  XiServer(int id, McqLearner& l, const std::atomic<std::uint64_t>& run) : id_(id), learner_(l), run_(run) {}
+  void set_writer(dds::fdds::DataWriter* w) { answer_ = w; }
+  void on_data_available(dds::fdds::DataReader* reader) override {
+    msg::XiQuery q;
+    dds::fdds::SampleInfo info;
+    while (reader->take_next_sample(&q, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || q.to() != id_ || run_ == 0 || q.header().run() != run_ || answer_ == nullptr) continue;
+      msg::XiAnswer a;
+      a.header(dds::stamp(run_, 0, q.header().tick(), static_cast<std::int16_t>(id_)));
+      a.to(q.header().sender());
+      a.query(q.query());
+      double xi = 0;
+      bool experienced = false;
+      if (static_cast<int>(q.key().size()) != learner_.keys().words() || q.action() < 1 || q.action() > 9) {
+        std::fprintf(stderr, "uavcov agent %d: error: malformed ξ query from agent %d (key of %zu words, action %d)\n",
+                     id_, q.header().sender(), q.key().size(), q.action());
+      } else {
+        experienced = learner_.xi_at(XiWhen{q.learner_episode(), q.learner_tick()}, q.key().data(), q.action(),
+                                     q.reward(), xi);
+      }
+      a.experienced(experienced);
+      a.xi(xi);
+      answer_->write(&a);
+    }
+  }
+
+ private:
+  int id_;
+  McqLearner& learner_;
+  const std::atomic<std::uint64_t>& run_;
+  dds::fdds::DataWriter* answer_ = nullptr;
+};
 }  // namespace
 
 int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
   if (id < 0 || id >= s.agents.count)
     throw ScenarioError("--id: agent " + std::to_string(id) + " does not exist (agents.count = " +
                         std::to_string(s.agents.count) + ")");
-  if (algo == Algorithm::Mcq)
-    throw ScenarioError("--algo mcq: MC-Q's cooperative update (5.2) over DDS is not implemented yet; use miq");
   dds::Bus bus(domain, s.network, "uavcov agent " + std::to_string(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* requests = bus.reader(dds::kTopicRequest, dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
@@ -29,14 +114,30 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
 
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
+  std::atomic<std::uint64_t> run{0};
   // The untrained policy, and the learner (seeded as in the in-process Team).
   Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break));
-  auto learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
-  MiqLearner* learner = learner_owned.get();
+  std::unique_ptr<Learner> learner_owned;
+  std::unique_ptr<DdsPeers> peers;
+  std::unique_ptr<XiServer> server;
+  McqLearner* mcq = nullptr;
+  if (algo == Algorithm::Mcq) {
+    auto m = std::make_unique<McqLearner>(s, grid, id);
+    mcq = m.get();
+    peers = std::make_unique<DdsPeers>(bus, id, s.network.deadline, run);
+    peers->set_words(m->keys().words());
+    m->set_peers(peers.get());
+    server = std::make_unique<XiServer>(id, *m, run);
+    server->set_writer(bus.writer(dds::kTopicXiAnswer, dds::fdds::TypeSupport(new msg::XiAnswerPubSubType())));
+    bus.reader(dds::kTopicXiQuery, dds::fdds::TypeSupport(new msg::XiQueryPubSubType()), server.get());
+    learner_owned = std::move(m);
+  } else {
+    learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
+  }
+  Learner* learner = learner_owned.get();
   Brain learning(grid, id, std::move(learner_owned));
   Brain* brain = nullptr;
 
-  std::uint64_t run = 0;
   std::uint32_t episode = 0, next_episode = 0;
   bool in_episode = false;
   std::vector<NeighbourView> views;
@@ -116,12 +217,15 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
       end.neighbour_count = static_cast<int>(nb[static_cast<std::size_t>(id)].size());
       brain->policy().commit();
       brain->policy().end_episode(end);
-      brain->policy().commit();
+      // MC-Q's terminal updates stay deferred: a neighbour's own terminal update may still
+      // ask for our table as it was before them (in-process: all agents' end_episode, then
+      // all commits). They are applied when the next episode starts.
+      if (mcq == nullptr) brain->policy().commit();
       in_episode = false;
       msg::AgentStatus done;
       done.header(dds::stamp(run, episode, m.ticks() - 1, static_cast<std::int16_t>(id)));
       done.q_entries(learner->table().size());
-      done.q_checksum(table_checksum(learner->table()));
+      done.q_checksum(mcq ? mcq->checksum_with_pending() : table_checksum(learner->table()));
       status->write(&done);
       last = Clock::now();
     });

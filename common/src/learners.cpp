@@ -29,9 +29,13 @@ McqLearner::McqLearner(const Scenario& s, const Grid& g, int agent)
     : Learner(s, g, agent), backprop_(s.comm_radius < s.mcq.backprop_below_rc) {}
 
 void McqLearner::reset_episode() {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const Write& w : writes_) apply(w);  // the previous episode's terminal updates
+  writes_.clear();
   in_flight_ = false;
   memory_.clear();
-  writes_.clear();
+  ++now_.episode;
+  now_.tick = 0;
 }
 
 double McqLearner::value(std::int32_t row, int action) const {
@@ -42,8 +46,45 @@ double McqLearner::value(std::int32_t row, int action) const {
 }
 
 int McqLearner::select(const DecisionContext& ctx) {
+  std::lock_guard<std::mutex> lock(mu_);
   keys_.build(ctx, key_.data());
   return greedy(key_.data(), ctx.restricted);  // (5.5): no random exploration in MC-Q
+}
+
+bool McqLearner::xi_at(XiWhen when, const std::uint64_t* key, int action, double reward, double& out) {
+  commit_before(when);
+  std::lock_guard<std::mutex> lock(mu_);
+  return xi_committed(key, action, reward, out);
+}
+
+void McqLearner::apply(const Write& w) {
+  QRow& r = table_.row(w.row);
+  r.at(w.a) = w.q;
+  r.next[w.a - 1] = w.next;
+  r.next_allowed[w.a - 1] = w.next_allowed;
+  r.experienced |= static_cast<std::uint16_t>(1U << w.a);
+}
+
+void McqLearner::commit_before(XiWhen when) {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::size_t keep = 0;
+  for (std::size_t k = 0; k < writes_.size(); ++k) {
+    if (writes_[k].when < when)
+      apply(writes_[k]);
+    else
+      writes_[keep++] = writes_[k];
+  }
+  writes_.resize(keep);
+}
+
+std::uint64_t McqLearner::checksum_with_pending() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  QTable copy = table_;
+  for (const Write& w : writes_) {
+    QRow& r = copy.row(w.row);
+    r.at(w.a) = w.q;
+  }
+  return table_checksum(copy);
 }
 
 bool McqLearner::xi_committed(const std::uint64_t* key, int action, double reward, double& out) const {
@@ -59,25 +100,32 @@ bool McqLearner::xi_committed(const std::uint64_t* key, int action, double rewar
 }
 
 void McqLearner::update(std::size_t k, const int* neighbours, int count) {
-  const Tuple& t = memory_[k];
-  const double next_max = t.next == kTerminal ? 0.0 : [&] {
-    double m = -std::numeric_limits<double>::infinity();
-    const ActionSet ap(t.next_allowed);
-    if (ap.empty()) return 0.0;
-    for (int a = 1; a <= kActions; ++a)
-      if (ap.has(a)) m = std::max(m, value(t.next, a));
-    return m;
-  }();
-  const double q = value(t.s, t.a);
-  const double xi_i = q + s_->mcq.alpha * (t.r + s_->mcq.gamma * next_max - q);  // (5.1)
-  double sum = 0;
+  const Tuple t = memory_[k];
+  double xi_i;
+  std::vector<std::uint64_t> key;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const double next_max = t.next == kTerminal ? 0.0 : [&] {
+      double m = -std::numeric_limits<double>::infinity();
+      const ActionSet ap(t.next_allowed);
+      if (ap.empty()) return 0.0;
+      for (int a = 1; a <= kActions; ++a)
+        if (ap.has(a)) m = std::max(m, value(t.next, a));
+      return m;
+    }();
+    const double q = value(t.s, t.a);
+    xi_i = q + s_->mcq.alpha * (t.r + s_->mcq.gamma * next_max - q);  // (5.1)
+    key.assign(table_.key(t.s), table_.key(t.s) + table_.key_words());
+  }
+  double sum = 0;  // asked without the lock: a neighbour's answer may need ours meanwhile
   if (peers_ != nullptr) {
     for (int j = 0; j < count; ++j) {
       double xj;
-      if (peers_->xi(neighbours[j], table_.key(t.s), t.a, t.r, xj)) sum += xj;  // only who experienced (s, a)
+      if (peers_->xi(neighbours[j], now_, key.data(), t.a, t.r, xj)) sum += xj;  // only who experienced (s, a)
     }
   }
-  writes_.push_back(Write{t.s, t.a, s_->mcq.w * xi_i + s_->mcq.w * sum, t.next, t.next_allowed});  // (5.2)
+  std::lock_guard<std::mutex> lock(mu_);
+  writes_.push_back(Write{t.s, t.a, s_->mcq.w * xi_i + s_->mcq.w * sum, t.next, t.next_allowed, now_});  // (5.2)
 }
 
 void McqLearner::back_propagate(std::size_t k, const int* neighbours, int count) {
@@ -89,6 +137,7 @@ void McqLearner::back_propagate(std::size_t k, const int* neighbours, int count)
 
 void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
   if (!training_) return;
+  now_.tick = ctx.tick;
   nb_ids_.clear();
   for (int j = 0; j < ctx.neighbour_count; ++j) nb_ids_.push_back(ctx.neighbours[j].id);
 
@@ -96,6 +145,7 @@ void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
   std::int32_t row = kTerminal;
   ActionSet possible;
   if (d.kase != DecisionCase::Hover) {
+    std::lock_guard<std::mutex> lock(mu_);
     keys_.build(ctx, key_.data());
     row = table_.insert(key_.data());
     possible = d.kase == DecisionCase::Restricted ? d.restricted : ActionSet(static_cast<std::uint16_t>(1U << d.action));
@@ -120,18 +170,14 @@ void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
 }
 
 void McqLearner::commit() {
-  for (const Write& w : writes_) {
-    QRow& r = table_.row(w.row);
-    r.at(w.a) = w.q;
-    r.next[w.a - 1] = w.next;
-    r.next_allowed[w.a - 1] = w.next_allowed;
-    r.experienced |= static_cast<std::uint16_t>(1U << w.a);
-  }
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const Write& w : writes_) apply(w);
   writes_.clear();
 }
 
 void McqLearner::end_episode(const EpisodeEnd& e) {
   if (!training_) return;
+  now_.tick = kEndTick;
   // The terminal tuple gets R(T) (the fourth case of (4.6)): the decision in flight, or, for
   // an agent that has been hovering, its last decision with a row.
   if (in_flight_) {

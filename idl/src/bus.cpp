@@ -102,15 +102,21 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
 }
 
 fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type) {
+  fdds::DataReader* r = reader(name, type, nullptr);
+  r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
+  waitset_.attach_condition(r->get_statuscondition());
+  return r;
+}
+
+fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, fdds::DataReaderListener* listener) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1024;
-  fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q);
+  fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
+                                                      listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (!r) throw DdsError("cannot create a reader on " + name);
-  r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
-  waitset_.attach_condition(r->get_statuscondition());
   return r;
 }
 

@@ -129,8 +129,7 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
 
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
-  if (parse_algorithm(a.algo) == Algorithm::Mcq)
-    throw ScenarioError("--algo mcq: MC-Q's cooperative update (5.2) over DDS is not implemented yet; use miq");
+  parse_algorithm(a.algo);
   const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
   const std::string exe = self_exe();
   std::vector<std::string> shared;

@@ -5,6 +5,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "uavcov/decision.h"
@@ -14,13 +15,25 @@
 
 namespace uavcov {
 
+// When an MC-Q update asks: the learner's episode count and the tick (kEndTick for the
+// episode's terminal update). A neighbour answers from its table with every update made
+// before that moment applied and none made at it or later — what the in-process engine's
+// per-tick commit gives, whatever the order or timing of the processes.
+struct XiWhen {
+  std::uint32_t episode = 0;
+  std::int32_t tick = 0;
+  friend bool operator<(XiWhen a, XiWhen b) { return a.episode != b.episode ? a.episode < b.episode : a.tick < b.tick; }
+};
+constexpr std::int32_t kEndTick = 0x7fffffff;
+
 // How an MC-Q learner reaches its neighbours' experience for (5.2).
 class PeerTables {
  public:
   virtual ~PeerTables() = default;
-  // ξ_j(s, a) of neighbour j, from j's committed table and j's own record (mpg) of where
+  // ξ_j(s, a) of neighbour j, from j's table as of `when` and j's own record (mpg) of where
   // (s, a) led it, if j has experienced (s, a); false otherwise.
-  virtual bool xi(int neighbour, const std::uint64_t* key, int action, double reward, double& out) const = 0;
+  virtual bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward,
+                  double& out) const = 0;
 };
 
 class Learner : public Policy {
@@ -62,6 +75,13 @@ class McqLearner : public Learner {
   // ξ_i(s, a) = Q(s, a) + α [r + γ max_{A^p} Q(s', ·) - Q(s, a)] (5.1) on this agent's
   // committed table, for a neighbour asking about (s, a); false if never experienced.
   bool xi_committed(const std::uint64_t* key, int action, double reward, double& out) const;
+  // The same as of `when`: first applies the deferred updates made before it. Safe to call
+  // from another thread (the DDS answer thread) while this learner decides.
+  bool xi_at(XiWhen when, const std::uint64_t* key, int action, double reward, double& out);
+  // Applies the deferred updates made before `when`.
+  void commit_before(XiWhen when);
+  // The table checksum with every deferred update applied (without applying them).
+  std::uint64_t checksum_with_pending() const;
   // Whether Algorithm 3's back-propagation is on (r_c < mcq.backprop_below_rc).
   bool back_propagates() const { return backprop_; }
 
@@ -82,6 +102,7 @@ class McqLearner : public Learner {
     double q;
     std::int32_t next;
     std::uint16_t next_allowed;
+    XiWhen when;
   };
   double value(std::int32_t row, int action) const override;
   // (5.1) + (5.2) for memory_[k]; the result is deferred until commit().
@@ -90,8 +111,11 @@ class McqLearner : public Learner {
   // more than one action has been updated.
   void back_propagate(std::size_t k, const int* neighbours, int count);
 
+  void apply(const Write& w);
   const PeerTables* peers_ = nullptr;
   bool backprop_;
+  XiWhen now_{0xffffffffu, 0};  // the episode count (first episode 0) and the current tick
+  mutable std::mutex mu_;       // table_ and writes_, for xi_at from another thread
   bool in_flight_ = false;
   Tuple flight_{};
   std::vector<Tuple> memory_;
@@ -128,7 +152,9 @@ class MiqLearner : public Learner {
 class InProcessPeers : public PeerTables {
  public:
   explicit InProcessPeers(std::vector<const McqLearner*> all) : all_(std::move(all)) {}
-  bool xi(int neighbour, const std::uint64_t* key, int action, double reward, double& out) const override {
+  bool xi(int neighbour, XiWhen, const std::uint64_t* key, int action, double reward, double& out) const override {
+    // In-process every tick's updates are committed at its end: the committed table is the
+    // table as of any moment of the next tick.
     return all_[static_cast<std::size_t>(neighbour)]->xi_committed(key, action, reward, out);
   }
 

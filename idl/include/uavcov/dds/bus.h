@@ -39,6 +39,8 @@ constexpr const char* kTopicDecision = "uavcov_gamma_decision";
 constexpr const char* kTopicReport = "uavcov_episode_report";
 constexpr const char* kTopicReward = "uavcov_episodic_reward";
 constexpr const char* kTopicStatus = "uavcov_agent_status";
+constexpr const char* kTopicXiQuery = "uavcov_xi_query";
+constexpr const char* kTopicXiAnswer = "uavcov_xi_answer";
 
 class Bus {
  public:
@@ -49,6 +51,8 @@ class Bus {
 
   fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type);
   fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type);
+  // A reader served by `listener` on Fast DDS's own thread, outside wait().
+  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener);
   // Blocks until some reader has data, stop() is called, or `seconds` pass. False on timeout.
   bool wait(double seconds);
   void stop();
