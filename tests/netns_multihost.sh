@@ -51,12 +51,14 @@ scenario="$src/scenarios/paper/fixed-start.yaml"
 common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20)
 on() { local host=$1; shift; ip netns exec "${tag}h$host" timeout 120 "$@"; }
 
-run_fleet() {  # $1: domain, rest: coordinator arguments
+run_fleet() {  # $1: domain, rest: coordinator arguments (--algo first if any)
   local d=$1; shift
+  local algo=(--algo miq)
+  if [ "${1:-}" = --algo ]; then algo=(--algo "$2"); fi
   on 0 "$bin" world "${common[@]}" --domain "$d" & pids+=($!)
-  on 1 "$bin" agent --id 0 "${common[@]}" --domain "$d" & pids+=($!)
-  on 1 "$bin" agent --id 1 "${common[@]}" --domain "$d" & pids+=($!)
-  on 2 "$bin" agent --id 2 "${common[@]}" --domain "$d" & pids+=($!)
+  on 1 "$bin" agent --id 0 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
+  on 1 "$bin" agent --id 1 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
+  on 2 "$bin" agent --id 2 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
   on 0 "$bin" coordinator "${common[@]}" --domain "$d" --json "$@"
 }
 
@@ -80,6 +82,13 @@ run_fleet "$domain" --train --train-episodes 25 > "$work/net-train.json" || { ec
 wait
 for f in "j['history']" "j['T_final']" "j['final']['trajectory_hash']" "j['q_checksums']" "j['T_untrained']"; do
   check "training $f" "$(field "$work/local-train.json" "$f")" "$(field "$work/net-train.json" "$f")"
+done
+# 3. A short MC-Q training: neighbours' ξ queries cross the namespaces too.
+"$bin" train --algo mcq --episodes 30 "${common[@]}" --json > "$work/local-mcq.json" || exit 1
+run_fleet "$domain" --algo mcq --train --train-episodes 30 > "$work/net-mcq.json" || { echo "FAIL: the multi-host MC-Q training did not finish"; exit 1; }
+wait
+for f in "j['history']" "j['final']['trajectory_hash']" "j['q_checksums']"; do
+  check "MC-Q training $f" "$(field "$work/local-mcq.json" "$f")" "$(field "$work/net-mcq.json" "$f")"
 done
 [ "$fail" = 0 ] && echo "multi-host: 3 namespaces over UDP, results identical to in-process"
 exit "$fail"

@@ -104,6 +104,31 @@ TEST_CASE("MI-Q training over DDS learns exactly as in-process: history, test ep
   CHECK(j["q_checksums"] == checksums(team));
 }
 
+TEST_CASE("MC-Q training over DDS, with neighbours' ξ exchanged, learns exactly as in-process", "[dds][mcq]") {
+  // r_c = 50 m: no back-propagation; r_c = 20 m: Algorithm 3 on. MC-Q converges (T
+  // unchanged 10 times) within about 55 episodes; the neighbours' answers enter (5.2).
+  for (int rc : {50, 20}) {
+    const Scenario s = test::with(load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {}),
+                                  {"comm.radius=" + std::to_string(rc)});
+    Engine e(s, Algorithm::Mcq);
+    const auto starts = initial_positions(s, s.seed, 0);
+    const EpisodeResult untrained = e.run(starts);
+    Team team(e, Algorithm::Mcq, s.seed);
+    TrainOptions o;
+    o.max_episodes = s.mcq.episodes;
+    o.stop_unchanged = s.training.stop_unchanged;
+    const TrainResult r = train(e, team, starts, o);
+    const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --set comm.radius=" +
+                              std::to_string(rc) + " --algo mcq --train",
+                          domain_for(7));
+    CHECK(j["T_untrained"].get<double>() == untrained.T);
+    CHECK(j["history"].get<std::vector<double>>() == r.history);
+    CHECK(j["converged"] == r.converged);
+    CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
+    CHECK(j["q_checksums"] == checksums(team));
+  }
+}
+
 TEST_CASE("a late agent process is waited for, not skipped", "[dds]") {
   const Scenario s = test::paper(50);
   Engine e(s, Algorithm::Miq);

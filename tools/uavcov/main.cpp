@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
   auto* launch = app.add_subcommand("launch", "world, coordinator and N agent processes over DDS on this host");
   add_common(launch, common);
   launch->add_option("scenario_file", positional_scenario, "scenario YAML file (or --scenario)");
-  launch->add_option("--algo", launch_args.algo, "miq (mcq over DDS: not yet)")->check(CLI::IsMember({"mcq", "miq"}));
+  launch->add_option("--algo", launch_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
   launch->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   launch->add_flag("--train", launch_args.train, "untrained episode, training, greedy test (like `train`)");
@@ -76,11 +76,11 @@ int main(int argc, char** argv) {
   add_common(agent, common);
   agent->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   agent->add_option("--id", agent_id, "agent id 0..N-1")->required();
-  agent->add_option("--algo", launch_args.algo, "miq")->check(CLI::IsMember({"mcq", "miq"}));
+  agent->add_option("--algo", launch_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
   auto* coordinator = app.add_subcommand("coordinator", "the episode lifecycle; prints the run's result");
   add_common(coordinator, common);
   coordinator->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
-  coordinator->add_option("--algo", launch_args.algo, "miq")->check(CLI::IsMember({"mcq", "miq"}));
+  coordinator->add_option("--algo", launch_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
   coordinator->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");
