@@ -3,7 +3,9 @@
 # as three hosts. The world and the coordinator run on host 0, agents 0 and 1 on host 1,
 # agent 2 on host 2, over UDP only. The result must equal the in-process run bit for bit:
 # an untrained episode (trajectory hash) and a short MI-Q training (history, test episode,
-# Q-tables). Needs root; exits 77 (skipped) without it.
+# Q-tables), an MC-Q training (neighbours' ξ queries cross hosts), and an episode discovered
+# through unicast initial peers and through a Fast DDS discovery server. Needs root; exits 77
+# (skipped) without it.
 #   netns_multihost.sh UAVCOV_BIN SOURCE_DIR
 set -u
 bin=$1
@@ -89,6 +91,20 @@ run_fleet "$domain" --algo mcq --train --train-episodes 30 > "$work/net-mcq.json
 wait
 for f in "j['history']" "j['final']['trajectory_hash']" "j['q_checksums']"; do
   check "MC-Q training $f" "$(field "$work/local-mcq.json" "$f")" "$(field "$work/net-mcq.json" "$f")"
+done
+# 4. Without multicast discovery: unicast initial peers, then a Fast DDS discovery server.
+for how in peers server; do
+  if [ "$how" = peers ]; then
+    common=(--scenario "$scenario" --set network.transport=udp --set "network.peers=$net.1,$net.2,$net.3")
+  else
+    if ! command -v fastdds > /dev/null; then echo "SKIP part: no fastdds tool"; continue; fi
+    on 0 fastdds discovery -i 0 -l "$net.1" -p 11811 > /dev/null 2>&1 & pids+=($!)
+    sleep 1
+    common=(--scenario "$scenario" --set network.transport=udp --set "network.discovery_server=$net.1:11811")
+  fi
+  run_fleet "$domain" > "$work/net-$how.json" || { echo "FAIL: the episode with $how discovery did not finish"; fail=1; continue; }
+  check "episode with $how discovery" "$(field "$work/local-episode.json" "j['trajectory_hash']")" \
+        "$(field "$work/net-$how.json" "j['trajectory_hash']")"
 done
 [ "$fail" = 0 ] && echo "multi-host: 3 namespaces over UDP, results identical to in-process"
 exit "$fail"
