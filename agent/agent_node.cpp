@@ -108,7 +108,7 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
                         std::to_string(s.agents.count) + ")");
   dds::Bus bus(domain, s.network, "uavcov agent " + std::to_string(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* requests = bus.reader(dds::kTopicRequest, dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
+  auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
   auto* decisions = bus.writer(dds::kTopicDecision, dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));

@@ -17,9 +17,10 @@ using Clock = std::chrono::steady_clock;
 
 class DdsFleet : public Fleet {
  public:
-  DdsFleet(dds::Bus& bus, const Scenario& s, const Grid& g, dds::fdds::DataWriter* req, dds::fdds::DataReader* dec,
-           dds::fdds::DataWriter* report)
-      : bus_(bus), s_(s), g_(g), req_(req), dec_(dec), report_(report), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
+  DdsFleet(dds::Bus& bus, const Scenario& s, const Grid& g, std::vector<dds::fdds::DataWriter*> req,
+           dds::fdds::DataReader* dec, dds::fdds::DataWriter* report)
+      : bus_(bus), s_(s), g_(g), req_(std::move(req)), dec_(dec), report_(report),
+        maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
 
   void begin(std::uint64_t run, std::uint32_t episode) {
     run_ = run;
@@ -35,7 +36,7 @@ class DdsFleet : public Fleet {
       msg::DecisionRequest m;
       m.header(dds::stamp(run_, episode_, tick, dds::kSenderWorld));
       dds::request_msg(tasks[k], m);
-      req_->write(&m);
+      req_[static_cast<std::size_t>(tasks[k].agent)]->write(&m);
       slot[static_cast<std::size_t>(tasks[k].agent)] = static_cast<int>(k);
     }
     decisions.assign(tasks.size(), Decision{});
@@ -81,7 +82,7 @@ class DdsFleet : public Fleet {
   dds::Bus& bus_;
   const Scenario& s_;
   const Grid& g_;
-  dds::fdds::DataWriter* req_;
+  std::vector<dds::fdds::DataWriter*> req_;  // one per agent: each hears only its own requests
   dds::fdds::DataReader* dec_;
   dds::fdds::DataWriter* report_;
   std::vector<CellSet> maps_;
@@ -96,7 +97,9 @@ int run_world(const Scenario& s, int domain) {
   dds::Bus bus(domain, s.network, "uavcov world");
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* decisions = bus.reader(dds::kTopicDecision, dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
-  auto* requests = bus.writer(dds::kTopicRequest, dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
+  std::vector<dds::fdds::DataWriter*> requests;
+  for (int i = 0; i < s.agents.count; ++i)
+    requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
   auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
 
@@ -111,8 +114,9 @@ int run_world(const Scenario& s, int domain) {
     // Ready only once every writer has matched every reader it will write to: samples of a
     // VOLATILE topic written before that would be lost for a late reader.
     const int n = s.agents.count;
-    const bool matched_all = dds::matched(requests) >= n && dds::matched(decisions) >= n &&
+    bool matched_all = dds::matched(decisions) >= n &&
                              dds::matched(reports) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1;
+    for (auto* w : requests) matched_all = matched_all && dds::matched(w) >= 1;
     if (run == 0 && matched_all && Clock::now() - announced > std::chrono::milliseconds(200)) {
       msg::AgentStatus ready;
       ready.header(dds::stamp(0, dds::kReadyEpisode, -1, dds::kSenderWorld));

@@ -34,7 +34,8 @@ class DdsError : public std::runtime_error {
 
 // Topic names.
 constexpr const char* kTopicControl = "uavcov_episode_control";
-constexpr const char* kTopicRequest = "uavcov_decision_request";
+constexpr const char* kTopicRequest = "uavcov_decision_request";  // one topic per agent: + "_<id>"
+inline std::string request_topic(int agent) { return std::string(kTopicRequest) + "_" + std::to_string(agent); }
 constexpr const char* kTopicDecision = "uavcov_gamma_decision";
 constexpr const char* kTopicReport = "uavcov_episode_report";
 constexpr const char* kTopicReward = "uavcov_episodic_reward";
