@@ -7,7 +7,7 @@
 #include <memory>
 
 #include "../world/runtime.h"
-#include "uavcov/dds/convert.h"
+#include "uavcov/dds/follower.h"
 #include "uavcov/learners.h"
 #include "uavcov/training.h"
 
@@ -138,47 +138,27 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
   Brain learning(grid, id, std::move(learner_owned));
   Brain* brain = nullptr;
 
-  std::uint32_t episode = 0, next_episode = 0;
+  std::uint32_t episode = 0;
   bool in_episode = false;
   std::vector<NeighbourView> views;
   std::vector<CellSet> maps;
   std::vector<msg::DecisionRequest> pending;
+  dds::RunFollower follower(control, status, static_cast<std::int16_t>(id), s.agents.count);
   auto last = Clock::now();
-  auto announced = Clock::now() - std::chrono::seconds(1);
   for (;;) {
     // Ready only once every writer has matched its readers (see world_node.cpp).
-    const bool matched_all = dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
-                             dds::matched(requests) >= 1 && dds::matched(rewards) >= 1;
-    if (run == 0 && matched_all && Clock::now() - announced > std::chrono::milliseconds(200)) {
-      msg::AgentStatus ready;
-      ready.header(dds::stamp(0, dds::kReadyEpisode, -1, static_cast<std::int16_t>(id)));
-      status->write(&ready);
-      announced = Clock::now();
-    }
-    bool over = false;
-    dds::drain<msg::EpisodeControl>(control, [&](const msg::EpisodeControl& c) {
-      const auto& h = c.header();
-      if (run == 0 && c.command() == 1 && h.episode() == 0) run = h.run();
-      if (h.run() != run) return;
-      if (c.command() == 2) {
-        over = true;
-        return;
-      }
-      const auto& v = c.starts();
-      if (static_cast<int>(v.size()) != 2 * s.agents.count)
-        throw dds::DdsError("episode control: " + std::to_string(v.size()) + " start values");
-      if (c.mode() > 2) throw dds::DdsError("episode control: mode " + std::to_string(c.mode()));
-      const auto mode = static_cast<EpisodeMode>(c.mode());
-      brain = mode == EpisodeMode::Untrained ? &untrained : &learning;
-      learner->set_training(mode == EpisodeMode::Learning);
-      brain->reset(grid.nearest(Vec2(v[2 * static_cast<std::size_t>(id)], v[2 * static_cast<std::size_t>(id) + 1])));
-      if (h.episode() != next_episode) return;  // a repeat
-      ++next_episode;
-      episode = h.episode();
+    follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
+                      dds::matched(requests) >= 1 && dds::matched(rewards) >= 1);
+    const bool on = follower.poll([&](const dds::EpisodeStart& e) {
+      brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
+      learner->set_training(e.mode == EpisodeMode::Learning);
+      brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]));
+      episode = e.episode;
       in_episode = true;
       last = Clock::now();
     });
-    if (over) return 0;
+    if (!on) return 0;
+    run = follower.run();
     // Requests of an episode whose start has not reached us yet wait (the world may hear the
     // coordinator before we do); requests of older episodes or runs are dropped.
     dds::drain<msg::DecisionRequest>(requests, [&](const msg::DecisionRequest& m) {
@@ -187,7 +167,7 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
     for (std::size_t k = 0; k < pending.size();) {
       const msg::DecisionRequest& m = pending[k];
       const auto& h = m.header();
-      if (run == 0 || h.episode() >= next_episode) {  // its episode has not started here yet
+      if (run == 0 || h.episode() >= follower.next_episode()) {  // its episode has not started here yet
         ++k;
         continue;
       }

@@ -19,6 +19,6 @@ target_include_directories(uavcov_msgs SYSTEM PUBLIC ${UAVCOV_GEN})
 target_compile_options(uavcov_msgs PRIVATE -w)
 target_link_libraries(uavcov_msgs PUBLIC fastrtps fastcdr)
 
-add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp)
+add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp src/follower.cpp)
 target_include_directories(uavcov_dds PUBLIC include)
 target_link_libraries(uavcov_dds PUBLIC uavcov_msgs uavcov_core)

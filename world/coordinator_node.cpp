@@ -181,17 +181,10 @@ int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
     const auto starts = initial_positions(s, s.seed, job.init);
     const EpisodeResult untrained = runner.run(starts, EpisodeMode::Untrained);
     TrainOptions opt;
-    opt.max_episodes = job.train_episodes > 0 ? job.train_episodes : (job.algo == Algorithm::Mcq ? s.mcq.episodes : s.miq.episodes);
+    opt.max_episodes = job.train_episodes > 0 ? job.train_episodes : training_episodes(s, job.algo);
     opt.stop_unchanged = s.training.stop_unchanged;
     const TrainResult r = train(runner, s, job.algo, starts, opt);
-    j["episodes"] = r.episodes;
-    j["converged"] = r.converged;
-    j["T_untrained"] = untrained.T;
-    j["T_final"] = r.final_episode.T;
-    j["T_best"] = r.T_best;
-    j["covered_final"] = r.final_episode.covered;
-    j["history"] = r.history;
-    j["final"] = episode_json(r.final_episode, runner.grid());
+    j = train_json(r, untrained.T, runner.grid());
     j["q_checksums"] = hexs(runner.q_checksums());
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t1).count();

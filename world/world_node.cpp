@@ -6,7 +6,7 @@
 #include <set>
 
 #include "runtime.h"
-#include "uavcov/dds/convert.h"
+#include "uavcov/dds/follower.h"
 #include "uavcov/engine.h"
 #include "uavcov/world.h"
 
@@ -106,45 +106,22 @@ int run_world(const Scenario& s, int domain) {
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   World world(s, grid);
   DdsFleet fleet(bus, s, grid, requests, decisions, reports);
-  std::uint64_t run = 0;
-  std::uint32_t next_episode = 0;
+  dds::RunFollower follower(control, status, dds::kSenderWorld, s.agents.count);
   auto last = Clock::now();
-  auto announced = Clock::now() - std::chrono::seconds(1);
   for (;;) {
     // Ready only once every writer has matched every reader it will write to: samples of a
     // VOLATILE topic written before that would be lost for a late reader.
-    const int n = s.agents.count;
-    bool matched_all = dds::matched(decisions) >= n &&
-                             dds::matched(reports) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1;
+    bool matched_all = dds::matched(decisions) >= s.agents.count && dds::matched(reports) >= 1 &&
+                       dds::matched(status) >= 1 && dds::matched(control) >= 1;
     for (auto* w : requests) matched_all = matched_all && dds::matched(w) >= 1;
-    if (run == 0 && matched_all && Clock::now() - announced > std::chrono::milliseconds(200)) {
-      msg::AgentStatus ready;
-      ready.header(dds::stamp(0, dds::kReadyEpisode, -1, dds::kSenderWorld));
-      status->write(&ready);
-      announced = Clock::now();
-    }
-    bool over = false;
-    dds::drain<msg::EpisodeControl>(control, [&](const msg::EpisodeControl& c) {
-      const auto& h = c.header();
-      if (run == 0 && c.command() == 1 && h.episode() == 0) run = h.run();
-      if (h.run() != run) return;
-      if (c.command() == 2) {
-        over = true;
-        return;
-      }
-      if (c.command() != 1 || h.episode() != next_episode) return;
-      const auto& v = c.starts();
-      if (static_cast<int>(v.size()) != 2 * s.agents.count)
-        throw dds::DdsError("episode control: " + std::to_string(v.size()) + " start values for " +
-                            std::to_string(s.agents.count) + " agents");
-      std::vector<Vec2> starts;
-      for (int i = 0; i < s.agents.count; ++i) starts.emplace_back(v[2 * static_cast<std::size_t>(i)], v[2 * static_cast<std::size_t>(i) + 1]);
-      fleet.begin(run, h.episode());
-      run_episode(s, grid, world, fleet, starts);
-      ++next_episode;
+    follower.announce(matched_all);
+    const bool on = follower.poll([&](const dds::EpisodeStart& e) {
+      fleet.begin(follower.run(), e.episode);
+      run_episode(s, grid, world, fleet, e.starts);
       last = Clock::now();
     });
-    if (over) return 0;
+    if (!on) return 0;
+    const std::uint64_t run = follower.run();
     const double limit = run == 0 ? s.network.discovery_timeout : s.network.deadline;
     if (std::chrono::duration<double>(Clock::now() - last).count() > limit) {
       std::fprintf(stderr, "uavcov world: error: no episode control from the coordinator for %.0f s; exiting\n", limit);

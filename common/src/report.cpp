@@ -70,6 +70,19 @@ nlohmann::json eval_json(const EvalResult& e) {
   return j;
 }
 
+nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& g) {
+  nlohmann::json j;
+  j["episodes"] = r.episodes;
+  j["converged"] = r.converged;
+  j["T_untrained"] = T_untrained;
+  j["T_final"] = r.final_episode.T;
+  j["T_best"] = r.T_best;
+  j["covered_final"] = r.final_episode.covered;
+  j["history"] = r.history;
+  j["final"] = episode_json(r.final_episode, g);
+  return j;
+}
+
 void write_file_atomic(const std::string& path, const std::string& text) {
   namespace fs = std::filesystem;
   const fs::path target(path);

@@ -40,8 +40,7 @@ class Progress {
 };
 
 int episodes_for(const Scenario& s, Algorithm a, int override_episodes) {
-  if (override_episodes > 0) return override_episodes;
-  return a == Algorithm::Mcq ? s.mcq.episodes : s.miq.episodes;
+  return override_episodes > 0 ? override_episodes : training_episodes(s, a);
 }
 
 }  // namespace
@@ -85,16 +84,8 @@ int run_train(const Common& c, const TrainArgs& a) {
     write_episode_files(a.out + "/trained", trained, s, jt);
   }
 
-  nlohmann::json j;
+  nlohmann::json j = train_json(r, untrained.T, engine.grid());
   j["algo"] = algorithm_name(algo);
-  j["episodes"] = r.episodes;
-  j["converged"] = r.converged;
-  j["T_untrained"] = untrained.T;
-  j["T_final"] = r.final_episode.T;
-  j["T_best"] = r.T_best;
-  j["covered_final"] = r.final_episode.covered;
-  j["history"] = r.history;
-  j["final"] = episode_json(r.final_episode, engine.grid());
   j["q_entries"] = team.entries();
   std::string sums;
   for (int i = 0; i < team.size(); ++i) sums += (i ? "," : "") + hex64(table_checksum(team.learner(i).table()));

@@ -5,6 +5,7 @@
 
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
+#include "uavcov/training.h"
 
 namespace uavcov {
 
@@ -22,6 +23,10 @@ nlohmann::json eval_json(const EvalResult& e);
 // reader never sees a half-written file. Creates missing parent folders. Throws
 // std::runtime_error naming the path on failure.
 void write_file_atomic(const std::string& path, const std::string& text);
+
+// Fields: episodes, converged, T_untrained, T_final (the greedy test), T_best,
+// covered_final, history (T per training episode), final (the greedy episode).
+nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& g);
 
 // tick,time,agent,x,y,target_row,target_col (needs EpisodeOptions::trajectory).
 std::string trajectory_csv(const EpisodeResult& r, double dt);

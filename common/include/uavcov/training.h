@@ -52,6 +52,9 @@ struct TrainOptions {
   std::function<void(int episodes, const std::vector<double>& history)> checkpoint;
 };
 
+// N_T of the scenario for an algorithm: mcq.episodes or miq.episodes.
+inline int training_episodes(const Scenario& s, Algorithm a) { return a == Algorithm::Mcq ? s.mcq.episodes : s.miq.episodes; }
+
 struct TrainResult {
   int episodes = 0;
   bool converged = false;        // stopped because T was unchanged
