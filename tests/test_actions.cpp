@@ -1,16 +1,14 @@
 #include <catch2/catch.hpp>
+
+#include "helpers.h"
 #include <initializer_list>
 
 #include "uavcov/actions.h"
 
 using namespace uavcov;
+using uavcov::test::set_of;
 
 namespace {
-ActionSet set_of(std::initializer_list<int> a) {
-  ActionSet s;
-  for (int x : a) s.add(x);
-  return s;
-}
 }  // namespace
 
 TEST_CASE("actions follow Figure 4.1: 5 4 3 / 6 1 2 / 7 8 9", "[actions]") {

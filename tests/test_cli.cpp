@@ -8,22 +8,11 @@
 #include "helpers.h"
 
 namespace {
-struct Run {
-  int status = -1;
-  std::string out;  // stdout, or stderr when `err` is asked
-};
+using Run = uavcov::test::Shell;
 
+// The binary's stdout, or its stderr when `err` is asked.
 Run run(const std::string& args, bool err = false) {
-  const std::string cmd = std::string(UAVCOV_BIN) + " " + args + (err ? " 2>&1 >/dev/null" : " 2>/dev/null");
-  Run r;
-  FILE* f = popen(cmd.c_str(), "r");
-  REQUIRE(f != nullptr);
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, f)) > 0) r.out.append(buf, n);
-  const int st = pclose(f);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+  return uavcov::test::shell(std::string(UAVCOV_BIN) + " " + args + (err ? " 2>&1 >/dev/null" : " 2>/dev/null"));
 }
 
 std::string paper50() { return uavcov::test::paper_file(50); }

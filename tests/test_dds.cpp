@@ -25,22 +25,8 @@ namespace {
 // A domain no other test (or launch) on this host holds, for the life of this test process.
 int domain_for(int) { return uavcov::dds::reserve_domain(); }
 
-struct Out {
-  int status = -1;
-  std::string out;
-};
-
-Out sh(const std::string& cmd) {
-  Out r;
-  FILE* f = popen(cmd.c_str(), "r");
-  REQUIRE(f != nullptr);
-  char buf[8192];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, f)) > 0) r.out.append(buf, n);
-  const int st = pclose(f);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using Out = test::Shell;
+Out sh(const std::string& cmd) { return test::shell(cmd); }
 
 nlohmann::json launch(const std::string& args, int domain) {
   const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + args + " --json --domain " +

@@ -1,17 +1,15 @@
 #include <catch2/catch.hpp>
+
+#include "helpers.h"
 #include <initializer_list>
 #include <vector>
 
 #include "uavcov/decision.h"
 
 using namespace uavcov;
+using uavcov::test::set_of;
 
 namespace {
-ActionSet set_of(std::initializer_list<int> a) {
-  ActionSet s;
-  for (int x : a) s.add(x);
-  return s;
-}
 const Grid g(50, 50, 4.5);  // 8 x 8
 }  // namespace
 

@@ -6,15 +6,11 @@
 #include "uavcov/learners.h"
 
 using namespace uavcov;
+using uavcov::test::set_of;
 
 namespace {
 const Grid g(50, 50, 4.5);
 
-ActionSet set_of(std::initializer_list<int> a) {
-  ActionSet s;
-  for (int x : a) s.add(x);
-  return s;
-}
 
 // Drives a learner through hand-made decisions of agent 0 (alone unless neighbours given).
 struct Feeder {
