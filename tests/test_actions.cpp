@@ -8,9 +8,6 @@
 using namespace uavcov;
 using uavcov::test::set_of;
 
-namespace {
-}  // namespace
-
 TEST_CASE("actions follow Figure 4.1: 5 4 3 / 6 1 2 / 7 8 9", "[actions]") {
   const Cell c{3, 3};
   CHECK(apply_action(c, 1) == Cell{3, 3});
