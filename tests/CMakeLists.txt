@@ -19,6 +19,7 @@ add_executable(uavcov_tests
   test_training.cpp
   test_cli.cpp
   test_dds.cpp
+  test_convert.cpp
 )
 target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds Catch2::Catch2 nlohmann_json::nlohmann_json)
 target_compile_definitions(uavcov_tests PRIVATE

@@ -132,6 +132,16 @@ TEST_CASE("a sensing radius too large for the area is refused", "[scenario][bad-
   CHECK(error_of("", {"area.height=5"}).find("too large") != std::string::npos);
 }
 
+TEST_CASE("network addresses are checked at load time", "[scenario][bad-input]") {
+  CHECK(error_of("network: {peers: \"10.0.0.1,10.0.0.x\"}\n") ==
+        "bad.yaml:1:18: key 'network.peers': '10.0.0.x' is not an IPv4 address (a.b.c.d, comma-separated)");
+  CHECK(error_of("", {"network.discovery_server=10.0.0.1"}) ==
+        "--set network.discovery_server=10.0.0.1: key 'network.discovery_server': '10.0.0.1' is not IPv4:PORT");
+  CHECK(error_of("", {"network.transport=tcp"}) ==
+        "--set network.transport=tcp: key 'network.transport': unknown value 'tcp' (allowed: shm_udp, udp)");
+  CHECK(error_of("network: {peers: \"10.0.0.1,192.168.1.20\", discovery_server: \"10.0.0.1:11811\"}\n").empty());
+}
+
 TEST_CASE("a missing file is refused with its path", "[scenario][bad-input]") {
   CHECK_THROWS_WITH(load_scenario("/nonexistent/x.yaml", {}),
                     "/nonexistent/x.yaml: cannot open scenario file: No such file or directory");

@@ -400,6 +400,42 @@ void Scenario::validate() const {
     fail(where("sensing.radius"), "sensing.radius",
          "value " + fmt(sensing_radius) + " too small: " + std::to_string(k) + " x " + std::to_string(l) +
              " γ cells exceed the limit of " + std::to_string(Grid::kMaxCells));
+  // network.peers: comma-separated dotted IPv4 addresses; discovery_server: IPv4:PORT.
+  auto ipv4 = [](const std::string& a) {
+    int parts = 0;
+    std::size_t i = 0;
+    while (i <= a.size()) {
+      const std::size_t j = a.find('.', i);
+      const std::string part = a.substr(i, j == std::string::npos ? std::string::npos : j - i);
+      if (part.empty() || part.size() > 3 || part.find_first_not_of("0123456789") != std::string::npos ||
+          std::stoi(part) > 255)
+        return false;
+      ++parts;
+      if (j == std::string::npos) break;
+      i = j + 1;
+    }
+    return parts == 4;
+  };
+  {
+    std::size_t i = 0;
+    const std::string& peers = network.peers;
+    while (!peers.empty() && i <= peers.size()) {
+      const std::size_t j = peers.find(',', i);
+      const std::string peer = peers.substr(i, j == std::string::npos ? std::string::npos : j - i);
+      if (!ipv4(peer))
+        fail(where("network.peers"), "network.peers", "'" + peer + "' is not an IPv4 address (a.b.c.d, comma-separated)");
+      if (j == std::string::npos) break;
+      i = j + 1;
+    }
+    const std::string& ds = network.discovery_server;
+    if (!ds.empty()) {
+      const auto colon = ds.rfind(':');
+      const std::string port = colon == std::string::npos ? "" : ds.substr(colon + 1);
+      if (colon == std::string::npos || !ipv4(ds.substr(0, colon)) || port.empty() ||
+          port.find_first_not_of("0123456789") != std::string::npos || port.size() > 5 || std::stoi(port) > 65535)
+        fail(where("network.discovery_server"), "network.discovery_server", "'" + ds + "' is not IPv4:PORT");
+    }
+  }
   const auto& p = agents.initial_positions;
   if (!p.empty()) {
     if (static_cast<int>(p.size()) != agents.count)

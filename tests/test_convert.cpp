@@ -1,0 +1,91 @@
+// Malformed DDS samples are refused with a message naming the sample, the sender and the
+// field, never turned into state.
+#include <catch2/catch.hpp>
+
+#include "helpers.h"
+#include "uavcov/dds/convert.h"
+
+using namespace uavcov;
+using Catch::Matchers::Contains;
+
+namespace {
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const uavcov::dds::DdsError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+msg::GammaDecision decision(int action, int row, int col, std::size_t words) {
+  msg::GammaDecision m;
+  m.header(uavcov::dds::stamp(7, 0, 3, 2));
+  m.action(static_cast<std::uint8_t>(action));
+  msg::GammaCell c;
+  c.row(static_cast<std::int16_t>(row));
+  c.col(static_cast<std::int16_t>(col));
+  m.target(c);
+  m.decision_case(1);
+  m.gamma_map(std::vector<std::uint64_t>(words, 0));
+  return m;
+}
+}  // namespace
+
+TEST_CASE("a γ decision round-trips and a malformed one is refused", "[convert][bad-input]") {
+  const Grid g(50, 50, 4.5);
+  CellSet map(g.cells());
+  map.set(5);
+  Decision d;
+  d.action = 9;
+  d.target = Cell{4, 4};
+  d.kase = DecisionCase::Nearest;
+  msg::GammaDecision m;
+  m.header(uavcov::dds::stamp(7, 0, 3, 2));
+  uavcov::dds::decision_msg(d, map, 0, m);
+  CellSet back(g.cells());
+  const Decision e = uavcov::dds::decision_of(m, g, back);
+  CHECK(e.action == 9);
+  CHECK(e.target == Cell{4, 4});
+  CHECK(e.kase == DecisionCase::Nearest);
+  CHECK(back == map);
+
+  CHECK(error_of([&] { uavcov::dds::decision_of(decision(0, 1, 1, 1), g, back); }) == "γ decision of agent 2: action 0");
+  CHECK(error_of([&] { uavcov::dds::decision_of(decision(2, 9, 0, 1), g, back); }) ==
+        "γ decision of agent 2: cell (9, 0) outside the 8 x 8 map");
+  CHECK(error_of([&] { uavcov::dds::decision_of(decision(2, 1, 1, 3), g, back); }) ==
+        "γ decision of agent 2: γ-map of 3 words, expected 1");
+  const Grid small(40, 40, 4.5);  // 7 x 7 = 49 cells in one word
+  CellSet sm(small.cells());
+  auto bad = decision(2, 1, 1, 1);
+  bad.gamma_map({std::uint64_t{1} << 60});
+  CHECK(error_of([&] { uavcov::dds::decision_of(bad, small, sm); }) == "γ decision of agent 2: γ-map has bits beyond its 49 cells");
+}
+
+TEST_CASE("a malformed decision request or report is refused", "[convert][bad-input]") {
+  const Grid g(50, 50, 4.5);
+  std::vector<NeighbourView> views;
+  std::vector<CellSet> maps;
+  msg::DecisionRequest r;
+  r.header(uavcov::dds::stamp(7, 0, 3, -1));
+  r.reason(5);
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, views, maps); }) == "decision request: reason 5");
+  r.reason(1);
+  msg::NeighbourInfo n;
+  n.id(7);
+  r.neighbours({n});
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, views, maps); }) == "decision request: neighbour id 7");
+
+  CHECK(error_of([&] { uavcov::dds::neighbours_of({1, 2, 0}, 3, "episode report"); }) ==
+        "episode report: final neighbours list too short");
+  CHECK(error_of([&] { uavcov::dds::neighbours_of({1, 5, 0, 0}, 3, "episode report"); }) == "episode report: neighbour id 5");
+  CHECK(uavcov::dds::neighbours_of({1, 2, 0, 1, 0}, 3, "x") == std::vector<std::vector<int>>{{2}, {}, {0}});
+
+  msg::EpisodeReport rep;
+  rep.visits({0, 1, 1, 4});
+  rep.final_neighbours({0, 0, 0});
+  std::vector<std::vector<int>> nb;
+  const Scenario s;
+  CHECK_THAT(error_of([&] { uavcov::dds::result_of(rep, s, g, {Vec2(1, 1), Vec2(2, 2), Vec2(3, 3)}, nb); }),
+             Contains("episode report: visits list of 4 values"));
+}
