@@ -3,7 +3,6 @@
 // exactly those answers before simulating on.
 #include <chrono>
 #include <cstdio>
-#include <set>
 
 #include "runtime.h"
 #include "uavcov/dds/follower.h"
@@ -67,7 +66,6 @@ class DdsFleet : public Fleet {
                             std::to_string(s_.network.deadline) + " s");
       }
       bus_.wait(0.05);
-      ++rounds_;
     }
   }
   void end_tick() override {}
@@ -88,7 +86,6 @@ class DdsFleet : public Fleet {
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;
   std::uint32_t episode_ = 0;
-  long rounds_ = 0;
 };
 
 }  // namespace
