@@ -9,6 +9,7 @@
 #include "../world/runtime.h"
 #include "uavcov/dds/follower.h"
 #include "uavcov/learners.h"
+#include "uavcov/persist.h"
 #include "uavcov/training.h"
 
 namespace uavcov::runtime {
@@ -102,7 +103,7 @@ class XiServer : public dds::fdds::DataReaderListener {
 };
 }  // namespace
 
-int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
+int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::string& save, const std::string& load) {
   if (id < 0 || id >= s.agents.count)
     throw ScenarioError("--id: agent " + std::to_string(id) + " does not exist (agents.count = " +
                         std::to_string(s.agents.count) + ")");
@@ -135,6 +136,13 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
     learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
   }
   Learner* learner = learner_owned.get();
+  std::uint64_t learned = 0;  // learning episodes behind the table
+  if (!load.empty()) {
+    QTableHeader got;
+    QTable t = load_qtable(agent_table_file(load, id), learner_header(*learner, algo, s, 0), learner->keys().words(), &got);
+    restore_learner(*learner, std::move(t), got);
+    learned = got.episodes;
+  }
   Brain learning(grid, id, std::move(learner_owned));
   Brain* brain = nullptr;
 
@@ -157,7 +165,13 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
       in_episode = true;
       last = Clock::now();
     });
-    if (!on) return 0;
+    if (!on) {
+      if (!save.empty()) {
+        learning.policy().commit();  // MC-Q's last terminal updates
+        save_qtable(agent_table_file(save, id), learner->table(), learner_header(*learner, algo, s, learned));
+      }
+      return 0;
+    }
     run = follower.run();
     // Requests of an episode whose start has not reached us yet wait (the world may hear the
     // coordinator before we do); requests of older episodes or runs are dropped.
@@ -197,6 +211,7 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo) {
       end.neighbour_count = static_cast<int>(nb[static_cast<std::size_t>(id)].size());
       brain->policy().commit();
       brain->policy().end_episode(end);
+      learned += learner->training();
       // MC-Q's terminal updates stay deferred: a neighbour's own terminal update may still
       // ask for our table as it was before them (in-process: all agents' end_episode, then
       // all commits). They are applied when the next episode starts.

@@ -115,6 +115,25 @@ TEST_CASE("MC-Q training over DDS, with neighbours' ξ exchanged, learns exactly
   }
 }
 
+TEST_CASE("a fleet's --save is a checkpoint that in-process --resume continues exactly", "[dds][persist]") {
+  for (const char* algo : {"miq", "mcq"}) {
+    const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+    const std::string dir = "/tmp/uavcov-fleet-ck-" + std::to_string(::getpid()) + algo;
+    std::system(("rm -rf " + dir).c_str());
+    launch(file + " --algo " + algo + " --train --train-episodes 20 --save " + dir, domain_for(8));
+    const std::string bin = UAVCOV_BIN;
+    const Out resumed = sh(bin + " train --json --algo " + algo + " --scenario " + file + " --episodes 40 --resume " + dir);
+    const Out straight = sh(bin + " train --json --algo " + algo + " --scenario " + file + " --episodes 40");
+    REQUIRE(resumed.status == 0);
+    REQUIRE(straight.status == 0);
+    const auto a = nlohmann::json::parse(resumed.out), b = nlohmann::json::parse(straight.out);
+    CHECK(a["history"] == b["history"]);
+    CHECK(a["q_checksums"] == b["q_checksums"]);
+    CHECK(a["final"]["trajectory_hash"] == b["final"]["trajectory_hash"]);
+    std::system(("rm -rf " + dir).c_str());
+  }
+}
+
 TEST_CASE("a late agent process is waited for, not skipped", "[dds]") {
   const Scenario s = test::paper(50);
   Engine e(s, Algorithm::Miq);

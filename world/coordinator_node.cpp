@@ -185,6 +185,10 @@ int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
     opt.stop_unchanged = s.training.stop_unchanged;
     const TrainResult r = train(runner, s, job.algo, starts, opt);
     j = train_json(r, untrained.T, runner.grid());
+    if (!job.save.empty()) {
+      save_training_json(job.save, job.algo, s, r.history);
+      j["saved"] = job.save;
+    }
     j["q_checksums"] = hexs(runner.q_checksums());
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t1).count();

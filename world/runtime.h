@@ -12,7 +12,9 @@ namespace uavcov::runtime {
 int run_world(const Scenario& s, int domain);
 
 // `uavcov agent --id I`: one UAV's brain and learner; exits when the run is over.
-int run_agent(const Scenario& s, int domain, int id, Algorithm algo);
+// `save`: write DIR/agent-<id>.qt when the run is over; `load`: start from it.
+int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::string& save = "",
+              const std::string& load = "");
 
 struct CoordinatorJob {
   Algorithm algo = Algorithm::Miq;
@@ -22,6 +24,7 @@ struct CoordinatorJob {
   std::uint64_t init = 0;
   bool json = false;
   std::string scenario_file;
+  std::string save;        // DIR/training.json (with --train); the agents write their tables there
 };
 // `uavcov coordinator`: episode lifecycle, R(T), convergence; prints the result.
 int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job);

@@ -47,22 +47,37 @@ std::size_t Team::memory_bytes() const {
   return n;
 }
 
-QTableHeader Team::header(int i, std::uint64_t episodes) const {
+std::string agent_table_file(const std::string& dir, int agent) {
+  return dir + "/agent-" + std::to_string(agent) + ".qt";
+}
+
+QTableHeader learner_header(const Learner& l, Algorithm algo, const Scenario& s, std::uint64_t episodes) {
   QTableHeader h;
-  h.algorithm = algo_;
-  h.agent = static_cast<std::uint32_t>(i);
-  h.agents = static_cast<std::uint32_t>(learners_.size());
-  h.scenario_hash = scenario_hash(engine_->scenario());
+  h.algorithm = algo;
+  h.agent = static_cast<std::uint32_t>(l.agent());
+  h.agents = static_cast<std::uint32_t>(s.agents.count);
+  h.scenario_hash = scenario_hash(s);
   h.episodes = episodes;
-  if (algo_ == Algorithm::Miq) {
-    auto* m = static_cast<MiqLearner*>(learners_[static_cast<std::size_t>(i)]);
+  if (const auto* m = dynamic_cast<const MiqLearner*>(&l)) {
     h.training_ticks = m->training_ticks();
-    h.rng = m->rng().state();
+    h.rng = const_cast<MiqLearner*>(m)->rng().state();
   }
   return h;
 }
 
-static std::string agent_file(const std::string& dir, int i) { return dir + "/agent-" + std::to_string(i) + ".qt"; }
+void restore_learner(Learner& l, QTable table, const QTableHeader& h) {
+  l.table() = std::move(table);
+  if (auto* m = dynamic_cast<MiqLearner*>(&l)) {
+    m->set_training_ticks(h.training_ticks);
+    m->rng().set_state(h.rng);
+  }
+}
+
+QTableHeader Team::header(int i, std::uint64_t episodes) const {
+  return learner_header(*learners_[static_cast<std::size_t>(i)], algo_, engine_->scenario(), episodes);
+}
+
+static std::string agent_file(const std::string& dir, int i) { return agent_table_file(dir, i); }
 
 void Team::save(const std::string& dir, std::uint64_t episodes) const {
   for (int i = 0; i < size(); ++i)
@@ -82,15 +97,9 @@ std::uint64_t Team::load(const std::string& dir) {
                             " (tables from different checkpoints)");
   }
   // Every file is good: only now replace the tables.
-  for (int i = 0; i < size(); ++i) {
-    auto* l = learners_[static_cast<std::size_t>(i)];
-    l->table() = std::move(tables[static_cast<std::size_t>(i)]);
-    if (algo_ == Algorithm::Miq) {
-      auto* m = static_cast<MiqLearner*>(l);
-      m->set_training_ticks(headers[static_cast<std::size_t>(i)].training_ticks);
-      m->rng().set_state(headers[static_cast<std::size_t>(i)].rng);
-    }
-  }
+  for (int i = 0; i < size(); ++i)
+    restore_learner(*learners_[static_cast<std::size_t>(i)], std::move(tables[static_cast<std::size_t>(i)]),
+                    headers[static_cast<std::size_t>(i)]);
   return headers.empty() ? 0 : headers[0].episodes;
 }
 
@@ -140,16 +149,20 @@ TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, c
   return train(runner, engine.scenario(), team.algorithm(), starts, opt, std::move(history));
 }
 
-void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history) {
-  team.save(dir, history.size());
+void save_training_json(const std::string& dir, Algorithm algo, const Scenario& s, const std::vector<double>& history) {
   nlohmann::json j;
   j["format"] = "uavcov-checkpoint-1";
-  j["algo"] = algorithm_name(team.algorithm());
+  j["algo"] = algorithm_name(algo);
   j["scenario_hash"] = hex64(scenario_hash(s));
-  j["agents"] = team.size();
+  j["agents"] = s.agents.count;
   j["episodes"] = history.size();
   j["history"] = history;
   write_file_atomic(dir + "/training.json", j.dump() + "\n");
+}
+
+void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history) {
+  team.save(dir, history.size());
+  save_training_json(dir, team.algorithm(), s, history);
 }
 
 std::vector<double> load_checkpoint(const std::string& dir, Team& team, const Scenario& s) {

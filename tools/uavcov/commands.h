@@ -39,9 +39,10 @@ struct LaunchArgs {
   int train_episodes = 0;  // 0: N_T of the scenario
   int domain = -1;         // -1: a fresh one from the pid
   std::string out;         // DIR/result.json
+  std::string save, load;  // Q-tables (agents) and training.json (coordinator)
 };
 int run_world_role(const Common& c, int domain);
-int run_agent_role(const Common& c, int domain, int id, const std::string& algo);
+int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a);
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a);
 int run_launch(const Common& c, const LaunchArgs& a);
 int run_pong(const Common& c, int domain);

@@ -68,6 +68,8 @@ int main(int argc, char** argv) {
   launch->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
   launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a fresh one)")->check(CLI::Range(0, 232));
   launch->add_option("--out", launch_args.out, "folder for result.json");
+  launch->add_option("--save", launch_args.save, "folder for the agents' Q-tables and training.json (a checkpoint)");
+  launch->add_option("--load", launch_args.load, "the agents start from the Q-tables in this folder");
 
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
   add_common(world, common);
@@ -77,6 +79,8 @@ int main(int argc, char** argv) {
   agent->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   agent->add_option("--id", agent_id, "agent id 0..N-1")->required();
   agent->add_option("--algo", launch_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
+  agent->add_option("--save", launch_args.save, "write DIR/agent-<id>.qt when the run is over");
+  agent->add_option("--load", launch_args.load, "start from DIR/agent-<id>.qt");
   auto* coordinator = app.add_subcommand("coordinator", "the episode lifecycle; prints the run's result");
   add_common(coordinator, common);
   coordinator->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
@@ -84,6 +88,7 @@ int main(int argc, char** argv) {
   coordinator->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");
+  coordinator->add_option("--save", launch_args.save, "write DIR/training.json (the agents write their tables)");
   coordinator->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
 
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default");
@@ -144,7 +149,7 @@ int main(int argc, char** argv) {
       return run_launch(common, launch_args);
     }
     if (*world) return run_world_role(common, domain);
-    if (*agent) return run_agent_role(common, domain, agent_id, launch_args.algo);
+    if (*agent) return run_agent_role(common, domain, agent_id, launch_args);
     if (*coordinator) return run_coordinator_role(common, domain, launch_args);
     if (*keys) return run_keys(keys_json);
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes) : run_bench(common, seconds);

@@ -112,8 +112,8 @@ std::string describe(int status) {
 
 int run_world_role(const Common& c, int domain) { return runtime::run_world(c.load(), domain); }
 
-int run_agent_role(const Common& c, int domain, int id, const std::string& algo) {
-  return runtime::run_agent(c.load(), domain, id, parse_algorithm(algo));
+int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
+  return runtime::run_agent(c.load(), domain, id, parse_algorithm(a.algo), a.save, a.load);
 }
 
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
@@ -124,6 +124,7 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   job.train_episodes = a.train_episodes;
   job.json = c.json;
   job.scenario_file = c.scenario;
+  job.save = a.save;
   return runtime::run_coordinator(c.load(), domain, job);
 }
 
@@ -153,9 +154,14 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     std::vector<std::string> coord = {"coordinator", "--json", "--algo", a.algo, "--episodes", std::to_string(a.episodes)};
     if (a.train) coord.push_back("--train");
     if (a.train_episodes > 0) coord.insert(coord.end(), {"--train-episodes", std::to_string(a.train_episodes)});
+    if (!a.save.empty()) coord.insert(coord.end(), {"--save", a.save});
     children.push_back(spawn("coordinator", args(coord), true));
-    for (int i = 0; i < s.agents.count; ++i)
-      children.push_back(spawn("agent", args({"agent", "--id", std::to_string(i), "--algo", a.algo}), false));
+    for (int i = 0; i < s.agents.count; ++i) {
+      std::vector<std::string> agent = {"agent", "--id", std::to_string(i), "--algo", a.algo};
+      if (!a.save.empty()) agent.insert(agent.end(), {"--save", a.save});
+      if (!a.load.empty()) agent.insert(agent.end(), {"--load", a.load});
+      children.push_back(spawn("agent", args(agent), false));
+    }
   } catch (...) {
     kill_all(children);
     throw;

@@ -13,6 +13,12 @@
 
 namespace uavcov {
 
+// One learner's table file: DIR/agent-<id>.qt, its header, and restoring a loaded table
+// (with MI-Q's tick count and generator). Team uses them; so does an agent process.
+std::string agent_table_file(const std::string& dir, int agent);
+QTableHeader learner_header(const Learner& l, Algorithm algo, const Scenario& s, std::uint64_t episodes);
+void restore_learner(Learner& l, QTable table, const QTableHeader& h);
+
 // The N learners of one run, installed as the engine's policies (the engine owns them).
 class Team {
  public:
@@ -97,6 +103,8 @@ TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, c
 // A checkpoint: Q-tables plus DIR/training.json (algorithm, scenario hash, episodes, history),
 // written last so that a checkpoint is complete once its json names it.
 void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history);
+// training.json alone (the agent processes of a DDS run write their own tables).
+void save_training_json(const std::string& dir, Algorithm algo, const Scenario& s, const std::vector<double>& history);
 // Loads a checkpoint written by save_checkpoint; returns the history. Throws QTableFileError.
 std::vector<double> load_checkpoint(const std::string& dir, Team& team, const Scenario& s);
 
