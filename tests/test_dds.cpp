@@ -179,3 +179,15 @@ TEST_CASE("launch stops every process and says which one died", "[dds][faults]")
   CHECK(left.out == "0\n");
   std::remove(log.c_str());
 }
+
+TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
+  const int domain = domain_for(9);
+  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string cmd = "timeout 60 " + std::string(UAVCOV_BIN) + " launch " + file + " --train --domain " +
+                          std::to_string(domain) + " > /dev/null 2>&1 & L=$!; sleep 2; kill -INT $L; wait $L; echo $?";
+  const Out o = sh(cmd);
+  CHECK(o.out == "130\n");
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + "$' | wc -l");
+  CHECK(left.out == "0\n");
+}
