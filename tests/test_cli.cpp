@@ -91,6 +91,10 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
        "uavcov: error: /nonexistent.yaml: cannot open scenario file: No such file or directory\n"},
       {"eval --set agents.count=0",
        "uavcov: error: --set agents.count=0: key 'agents.count': value 0 out of range (must be >= 1 and <= 1000)\n"},
+      {"launch /nonexistent.yaml",
+       "uavcov: error: /nonexistent.yaml: cannot open scenario file: No such file or directory\n"},
+      {"agent --id 7 --domain 3",
+       "uavcov: error: --id: agent 7 does not exist (agents.count = 3)\n"},
       {"episode --set agents.initial_positions=[[1,1],[2,2],[80,3]]",
        "uavcov: error: --set agents.initial_positions=[[1,1],[2,2],[80,3]]: key 'agents.initial_positions[2]': "
        "value [80, 3] outside the area [0, 50] x [0, 50]\n"},

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   episode->add_option("--init", init, "which initial condition of the seed (eval's run index)");
   episode->add_option("--out", out_dir, "folder for trajectory.csv, coverage.csv and episode.json");
 
-  auto* eval = app.add_subcommand("eval", "K untrained episodes from K initial conditions: T mean and variance");
+  auto* eval = app.add_subcommand("eval", "K episodes from K initial conditions (untrained, or --trained): T mean and variance");
   add_common(eval, common);
   eval->add_option("--algo", algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
   eval->add_option("--inits", inits, "number of initial conditions K")->check(CLI::Range(1, 1000000));
@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
   bool keys_json = false;
   keys->add_flag("--json", keys_json, "as JSON");
 
-  auto* bench = app.add_subcommand("bench", "episodes per second on one core");
+  auto* bench = app.add_subcommand("bench", "episodes per second on one core; --dds: the distributed runtime's cost");
   add_common(bench, common);
   bench->add_option("--seconds", seconds, "time per measurement")->check(CLI::Range(0.05, 600.0));
   bool bench_dds = false;
