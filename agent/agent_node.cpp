@@ -19,10 +19,20 @@ using Clock = std::chrono::steady_clock;
 // MC-Q's (5.2) over DDS, the asking side: one query to the neighbour, then its answer.
 class DdsPeers : public PeerTables {
  public:
-  DdsPeers(dds::Bus& bus, int id, double deadline, const std::atomic<std::uint64_t>& run)
+  // A query topic per asked agent and an answer topic per asker: nobody hears the others'.
+  DdsPeers(dds::Bus& bus, int id, int agents, double deadline, const std::atomic<std::uint64_t>& run)
       : id_(id), deadline_(deadline), run_(run) {
-    query_ = bus.writer(dds::kTopicXiQuery, dds::fdds::TypeSupport(new msg::XiQueryPubSubType()));
-    answer_ = bus.reader(dds::kTopicXiAnswer, dds::fdds::TypeSupport(new msg::XiAnswerPubSubType()), nullptr);
+    for (int j = 0; j < agents; ++j)
+      query_.push_back(j == id ? nullptr
+                               : bus.writer(dds::agent_topic(dds::kTopicXiQuery, j),
+                                            dds::fdds::TypeSupport(new msg::XiQueryPubSubType())));
+    answer_ = bus.reader(dds::agent_topic(dds::kTopicXiAnswer, id), dds::fdds::TypeSupport(new msg::XiAnswerPubSubType()),
+                         nullptr);
+  }
+  bool matched() const {
+    for (auto* w : query_)
+      if (w && dds::matched(w) < 1) return false;
+    return dds::matched(answer_) >= static_cast<int>(query_.size()) - 1;
   }
   bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
     msg::XiQuery q;
@@ -34,7 +44,7 @@ class DdsPeers : public PeerTables {
     q.key(std::vector<std::uint64_t>(key, key + words_));
     q.action(static_cast<std::uint8_t>(action));
     q.reward(reward);
-    query_->write(&q);
+    query_[static_cast<std::size_t>(neighbour)]->write(&q);
     const auto until = Clock::now() + std::chrono::duration<double>(deadline_);
     for (;;) {
       msg::XiAnswer a;
@@ -53,6 +63,49 @@ class DdsPeers : public PeerTables {
       answer_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000));
     }
   }
+  void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action, double reward,
+              std::vector<char>& experienced, std::vector<double>& out) const override {
+    experienced.assign(static_cast<std::size_t>(count), 0);
+    out.assign(static_cast<std::size_t>(count), 0.0);
+    std::vector<std::uint64_t> ids(static_cast<std::size_t>(count));
+    for (int k = 0; k < count; ++k) {  // every question first ...
+      msg::XiQuery q;
+      q.header(dds::stamp(run_, 0, when.tick, static_cast<std::int16_t>(id_)));
+      q.to(static_cast<std::int16_t>(neighbours[k]));
+      ids[static_cast<std::size_t>(k)] = ++count_;
+      q.query(count_);
+      q.learner_episode(when.episode);
+      q.learner_tick(when.tick);
+      q.key(std::vector<std::uint64_t>(key, key + words_));
+      q.action(static_cast<std::uint8_t>(action));
+      q.reward(reward);
+      query_[static_cast<std::size_t>(neighbours[k])]->write(&q);
+    }
+    int got = 0;  // ... then the answers, matched by query number
+    const auto until = Clock::now() + std::chrono::duration<double>(deadline_);
+    while (got < count) {
+      msg::XiAnswer a;
+      dds::fdds::SampleInfo info;
+      while (answer_->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || a.to() != id_ || a.header().run() != run_) continue;
+        for (int k = 0; k < count; ++k) {
+          if (ids[static_cast<std::size_t>(k)] != a.query()) continue;
+          if (a.header().sender() != neighbours[k])
+            throw dds::DdsError("ξ answer " + std::to_string(a.query()) + " from agent " +
+                                std::to_string(a.header().sender()) + ", asked agent " + std::to_string(neighbours[k]));
+          experienced[static_cast<std::size_t>(k)] = a.experienced();
+          out[static_cast<std::size_t>(k)] = a.xi();
+          ids[static_cast<std::size_t>(k)] = 0;
+          ++got;
+        }
+      }
+      if (got == count) break;
+      if (Clock::now() > until)
+        throw dds::DdsError("a neighbour did not answer the ξ queries of agent " + std::to_string(id_) +
+                            " within network.deadline");
+      answer_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000));
+    }
+  }
   void set_words(int w) { words_ = w; }
 
  private:
@@ -61,7 +114,7 @@ class DdsPeers : public PeerTables {
   const std::atomic<std::uint64_t>& run_;
   int words_ = 0;
   mutable std::uint64_t count_ = 0;
-  dds::fdds::DataWriter* query_;
+  std::vector<dds::fdds::DataWriter*> query_;  // by asked agent
   dds::fdds::DataReader* answer_;
 };
 
@@ -70,12 +123,20 @@ class DdsPeers : public PeerTables {
 class XiServer : public dds::fdds::DataReaderListener {
  public:
   XiServer(int id, McqLearner& l, const std::atomic<std::uint64_t>& run) : id_(id), learner_(l), run_(run) {}
-  void set_writer(dds::fdds::DataWriter* w) { answer_ = w; }
+  void set_writers(std::vector<dds::fdds::DataWriter*> w) { answer_ = std::move(w); }
+  bool matched() const {
+    for (auto* w : answer_)
+      if (w && dds::matched(w) < 1) return false;
+    return true;
+  }
   void on_data_available(dds::fdds::DataReader* reader) override {
     msg::XiQuery q;
     dds::fdds::SampleInfo info;
     while (reader->take_next_sample(&q, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data || q.to() != id_ || run_ == 0 || q.header().run() != run_ || answer_ == nullptr) continue;
+      const int asker = q.header().sender();
+      if (!info.valid_data || q.to() != id_ || run_ == 0 || q.header().run() != run_ || asker < 0 ||
+          asker >= static_cast<int>(answer_.size()) || answer_[static_cast<std::size_t>(asker)] == nullptr)
+        continue;
       msg::XiAnswer a;
       a.header(dds::stamp(run_, 0, q.header().tick(), static_cast<std::int16_t>(id_)));
       a.to(q.header().sender());
@@ -91,7 +152,7 @@ class XiServer : public dds::fdds::DataReaderListener {
       }
       a.experienced(experienced);
       a.xi(xi);
-      answer_->write(&a);
+      answer_[static_cast<std::size_t>(asker)]->write(&a);
     }
   }
 
@@ -99,7 +160,7 @@ class XiServer : public dds::fdds::DataReaderListener {
   int id_;
   McqLearner& learner_;
   const std::atomic<std::uint64_t>& run_;
-  dds::fdds::DataWriter* answer_ = nullptr;
+  std::vector<dds::fdds::DataWriter*> answer_;  // by asker
 };
 }  // namespace
 
@@ -125,12 +186,17 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::
   if (algo == Algorithm::Mcq) {
     auto m = std::make_unique<McqLearner>(s, grid, id);
     mcq = m.get();
-    peers = std::make_unique<DdsPeers>(bus, id, s.network.deadline, run);
+    peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, s.network.deadline, run);
     peers->set_words(m->keys().words());
     m->set_peers(peers.get());
     server = std::make_unique<XiServer>(id, *m, run);
-    server->set_writer(bus.writer(dds::kTopicXiAnswer, dds::fdds::TypeSupport(new msg::XiAnswerPubSubType())));
-    bus.reader(dds::kTopicXiQuery, dds::fdds::TypeSupport(new msg::XiQueryPubSubType()), server.get());
+    std::vector<dds::fdds::DataWriter*> answers;
+    for (int j = 0; j < s.agents.count; ++j)
+      answers.push_back(j == id ? nullptr
+                                : bus.writer(dds::agent_topic(dds::kTopicXiAnswer, j),
+                                             dds::fdds::TypeSupport(new msg::XiAnswerPubSubType())));
+    server->set_writers(std::move(answers));
+    bus.reader(dds::agent_topic(dds::kTopicXiQuery, id), dds::fdds::TypeSupport(new msg::XiQueryPubSubType()), server.get());
     learner_owned = std::move(m);
   } else {
     learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
@@ -156,7 +222,8 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::
   for (;;) {
     // Ready only once every writer has matched its readers (see world_node.cpp).
     follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
-                      dds::matched(requests) >= 1 && dds::matched(rewards) >= 1);
+                      dds::matched(requests) >= 1 && dds::matched(rewards) >= 1 &&
+                      (!peers || (peers->matched() && server->matched())));
     const bool on = follower.poll([&](const dds::EpisodeStart& e) {
       brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
       learner->set_training(e.mode == EpisodeMode::Learning);

@@ -118,11 +118,10 @@ void McqLearner::update(std::size_t k, const int* neighbours, int count) {
     key.assign(table_.key(t.s), table_.key(t.s) + table_.key_words());
   }
   double sum = 0;  // asked without the lock: a neighbour's answer may need ours meanwhile
-  if (peers_ != nullptr) {
-    for (int j = 0; j < count; ++j) {
-      double xj;
-      if (peers_->xi(neighbours[j], now_, key.data(), t.a, t.r, xj)) sum += xj;  // only who experienced (s, a)
-    }
+  if (peers_ != nullptr && count > 0) {
+    peers_->xi_all(neighbours, count, now_, key.data(), t.a, t.r, xi_seen_, xi_values_);
+    for (int j = 0; j < count; ++j)
+      if (xi_seen_[static_cast<std::size_t>(j)]) sum += xi_values_[static_cast<std::size_t>(j)];  // only who experienced (s, a)
   }
   std::lock_guard<std::mutex> lock(mu_);
   writes_.push_back(Write{t.s, t.a, s_->mcq.w * xi_i + s_->mcq.w * sum, t.next, t.next_allowed, now_});  // (5.2)

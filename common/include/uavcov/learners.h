@@ -34,6 +34,15 @@ class PeerTables {
   // (s, a) led it, if j has experienced (s, a); false otherwise.
   virtual bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward,
                   double& out) const = 0;
+  // All neighbours at once: experienced[k] and out[k] for neighbours[k]. The default asks
+  // one after the other; over DDS all questions go out before the first answer is awaited.
+  virtual void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action,
+                      double reward, std::vector<char>& experienced, std::vector<double>& out) const {
+    experienced.assign(static_cast<std::size_t>(count), 0);
+    out.assign(static_cast<std::size_t>(count), 0.0);
+    for (int k = 0; k < count; ++k)
+      experienced[static_cast<std::size_t>(k)] = xi(neighbours[k], when, key, action, reward, out[static_cast<std::size_t>(k)]);
+  }
 };
 
 class Learner : public Policy {
@@ -121,6 +130,8 @@ class McqLearner : public Learner {
   std::vector<Tuple> memory_;
   std::vector<Write> writes_;
   std::vector<int> nb_ids_;
+  std::vector<char> xi_seen_;
+  std::vector<double> xi_values_;
 };
 
 class MiqLearner : public Learner {
