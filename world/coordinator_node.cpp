@@ -162,20 +162,7 @@ int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
     if (job.episodes == 1) {
       j = episode_json(runs.front(), runner.grid());
     } else {
-      EvalResult e;
-      e.inits = job.episodes;
-      std::vector<double> T;
-      int covered = 0;
-      e.min_separation = 1e300;
-      for (auto& r : runs) {
-        T.push_back(r.T);
-        covered += r.covered;
-        e.min_separation = std::min(e.min_separation, r.min_separation);
-        e.runs.push_back(r);
-      }
-      mean_and_variance(T, e.T_mean, e.T_var);
-      e.covered_fraction = static_cast<double>(covered) / job.episodes;
-      j = eval_json(e);
+      j = eval_json(summarize(std::move(runs)));
     }
   } else {
     const auto starts = initial_positions(s, s.seed, job.init);

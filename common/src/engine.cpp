@@ -58,6 +58,15 @@ Engine::Engine(const Scenario& s, Algorithm algo)
 
 void Engine::set_policy(int i, std::unique_ptr<Policy> p) { brains_[i] = std::make_unique<Brain>(grid_, i, std::move(p)); }
 
+namespace {
+// The result hash: the world's trajectory hash mixed with T and the covered flag.
+std::uint64_t finish_hash(std::uint64_t world_hash, double T, bool covered) {
+  std::uint64_t tb;
+  std::memcpy(&tb, &T, sizeof tb);
+  return splitmix64(world_hash ^ tb ^ (static_cast<std::uint64_t>(covered) << 63));
+}
+}  // namespace
+
 EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fleet& fleet,
                           const std::vector<Vec2>& starts, const EpisodeOptions& opt) {
   const int n = sc.agents.count;
@@ -72,7 +81,6 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   std::unique_ptr<CoverageRecorder> curve;
   if (opt.coverage_curve) {
     curve = std::make_unique<CoverageRecorder>(sc.area.width, sc.area.height, sc.record.fine_cell, sc.sensing_radius);
-    r.fine_cell = sc.record.fine_cell;
   }
 
   std::vector<Decision> decisions;
@@ -114,7 +122,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   r.ticks = world.tick() + 1;
   r.T = world.time() + sc.episode.init_time;
   // The coordinator's part: R(T) for the whole team (4.7), 0 when the time ran out.
-  r.R = r.covered ? episodic_reward(sc.reward, r.T, r.T_min) : 0.0;
+  r.R = team_reward(sc.reward, r.covered, r.T, r.T_min);
   r.min_separation = world.min_separation();
   r.min_separation_tick = world.min_separation_tick();
   r.near_miss_ticks = world.near_miss_ticks();
@@ -132,11 +140,6 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   return r;
 }
 
-std::uint64_t finish_hash(std::uint64_t world_hash, double T, bool covered) {
-  std::uint64_t tb;
-  std::memcpy(&tb, &T, sizeof tb);
-  return splitmix64(world_hash ^ tb ^ (static_cast<std::uint64_t>(covered) << 63));
-}
 
 void LocalFleet::start(const World& w) {
   for (std::size_t i = 0; i < brains_->size(); ++i) (*brains_)[i]->reset(w.current(static_cast<int>(i)));

@@ -32,22 +32,28 @@ void mean_and_variance(const std::vector<double>& T, double& mean, double& var) 
   var /= static_cast<double>(T.size());
 }
 
-EvalResult evaluate(Engine& engine, std::uint64_t seed, int inits) {
+EvalResult summarize(std::vector<EpisodeResult> runs) {
   EvalResult e;
-  e.inits = inits;
+  e.inits = static_cast<int>(runs.size());
   std::vector<double> T;
   int covered = 0;
   e.min_separation = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < inits; ++k) {
-    EpisodeResult r = engine.run(initial_positions(engine.scenario(), seed, static_cast<std::uint64_t>(k)));
+  for (const EpisodeResult& r : runs) {
     T.push_back(r.T);
     covered += r.covered;
     e.min_separation = std::min(e.min_separation, r.min_separation);
-    e.runs.push_back(std::move(r));
   }
   mean_and_variance(T, e.T_mean, e.T_var);
-  e.covered_fraction = inits > 0 ? static_cast<double>(covered) / inits : 0.0;
+  e.covered_fraction = runs.empty() ? 0.0 : static_cast<double>(covered) / static_cast<double>(runs.size());
+  e.runs = std::move(runs);
   return e;
+}
+
+EvalResult evaluate(Engine& engine, std::uint64_t seed, int inits) {
+  std::vector<EpisodeResult> runs;
+  for (int k = 0; k < inits; ++k)
+    runs.push_back(engine.run(initial_positions(engine.scenario(), seed, static_cast<std::uint64_t>(k))));
+  return summarize(std::move(runs));
 }
 
 }  // namespace uavcov

@@ -75,12 +75,6 @@ std::size_t QTable::memory_bytes() const {
          index_.capacity() * sizeof(std::int32_t);
 }
 
-void QTable::clear() {
-  keys_.clear();
-  rows_.clear();
-  std::fill(index_.begin(), index_.end(), -1);
-}
-
 bool operator==(const QTable& a, const QTable& b) {
   if (a.key_words_ != b.key_words_ || a.rows_.size() != b.rows_.size() || a.keys_ != b.keys_) return false;
   for (std::size_t i = 0; i < a.rows_.size(); ++i) {

@@ -174,7 +174,7 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
   r.ticks = m.ticks();
   r.hash = m.trajectory_hash();
   r.T_min = t_min(g, n, s.motion.v_max);
-  r.R = r.covered ? episodic_reward(s.reward, r.T, r.T_min) : 0.0;
+  r.R = team_reward(s.reward, r.covered, r.T, r.T_min);
   r.min_separation = m.min_separation();
   r.min_separation_tick = m.min_separation_tick();
   r.near_miss_ticks = m.near_miss_ticks();

@@ -21,12 +21,6 @@ using Clock = std::chrono::steady_clock;
 constexpr const char* kPing = "uavcov_bench_ping";
 constexpr const char* kPong = "uavcov_bench_pong";
 
-std::string self_exe() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  buf[n > 0 ? n : 0] = '\0';
-  return buf;
-}
 
 struct RoundTrip {
   double p50_us = 0, p90_us = 0, mean_us = 0;

@@ -46,6 +46,8 @@ int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a);
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a);
 int run_launch(const Common& c, const LaunchArgs& a);
 int run_pong(const Common& c, int domain);
+// The path of the running uavcov binary (to start the process roles).
+std::string self_exe();
 int run_bench_dds(const Common& c, int episodes);
 
 int run_train(const Common& c, const TrainArgs& a);

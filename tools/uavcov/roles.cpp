@@ -25,13 +25,6 @@ namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_signal(int) { g_interrupted = 1; }
 
-std::string self_exe() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) throw std::runtime_error("cannot find the uavcov binary (/proc/self/exe)");
-  buf[n] = '\0';
-  return buf;
-}
 
 std::string hostname() {
   char buf[256] = {};
@@ -109,6 +102,14 @@ std::string describe(int status) {
 }
 
 }  // namespace
+
+std::string self_exe() {
+  char buf[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw std::runtime_error("cannot find the uavcov binary (/proc/self/exe)");
+  buf[n] = '\0';
+  return buf;
+}
 
 int run_world_role(const Common& c, int domain) { return runtime::run_world(c.load(), domain); }
 

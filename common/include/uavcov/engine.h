@@ -44,7 +44,6 @@ struct EpisodeResult {
   std::vector<Vec2> positions;        // ticks x N, row-major
   std::vector<Cell> targets;          // ticks x N
   std::vector<double> covered_area;   // m^2 covered by the sensing discs up to each tick
-  double fine_cell = 0;
 };
 
 // The covered-area curve of Figure 6.2: the area is cut into small squares of side f, and a
@@ -98,8 +97,6 @@ class LocalFleet : public Fleet {
 // One episode: the world's tick loop (world.h) with the agents behind `fleet`.
 EpisodeResult run_episode(const Scenario& s, const Grid& g, World& world, Fleet& fleet,
                           const std::vector<Vec2>& starts, const EpisodeOptions& opt = {});
-// The result hash: the world's trajectory hash mixed with T and the covered flag.
-std::uint64_t finish_hash(std::uint64_t world_hash, double T, bool covered);
 
 class Engine {
  public:
@@ -109,7 +106,6 @@ class Engine {
 
   const Scenario& scenario() const { return scenario_; }
   const Grid& grid() const { return grid_; }
-  Brain& brain(int i) { return *brains_[i]; }
   // Replaces agent i's policy (the learners plug in here).
   void set_policy(int i, std::unique_ptr<Policy> p);
   Policy& policy(int i) { return brains_[static_cast<std::size_t>(i)]->policy(); }

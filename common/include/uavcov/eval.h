@@ -25,6 +25,8 @@ struct EvalResult {
 // (6.2)-(6.3) over a list of T values.
 void mean_and_variance(const std::vector<double>& T, double& mean, double& var);
 
+// The statistics of a list of episodes (in-process or over DDS).
+EvalResult summarize(std::vector<EpisodeResult> runs);
 EvalResult evaluate(Engine& engine, std::uint64_t seed, int inits);
 
 }  // namespace uavcov

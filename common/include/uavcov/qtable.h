@@ -57,7 +57,6 @@ class QTable {
   const std::uint64_t* key(std::int32_t i) const { return &keys_[static_cast<std::size_t>(i) * static_cast<std::size_t>(key_words_)]; }
   // Bytes held: keys, rows and index.
   std::size_t memory_bytes() const;
-  void clear();
   friend bool operator==(const QTable& a, const QTable& b);
 
  private:

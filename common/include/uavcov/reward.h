@@ -16,4 +16,10 @@ double step_reward(const RewardConfig& c, int action, int earlier_coverings);
 //   r_ref                                              if T <= c2_T T_min
 double episodic_reward(const RewardConfig& c, double T, double T_min);
 
+// The coordinator's R(T) for the whole team: (4.7) when the area was covered, 0 after a
+// time-out.
+inline double team_reward(const RewardConfig& c, bool covered, double T, double T_min) {
+  return covered ? episodic_reward(c, T, T_min) : 0.0;
+}
+
 }  // namespace uavcov
