@@ -25,6 +25,13 @@ int Learner::greedy(const std::uint64_t* key, ActionSet candidates) const {
 }
 
 // --------------------------------------------------------------------------------- MC-Q
+namespace {
+// (5.1): ξ = Q(s, a) + α [r + γ max_{A^p} Q(s', ·) - Q(s, a)], given that max as next_max.
+double xi_5_1(const McqConfig& c, double q, double r, double next_max) {
+  return q + c.alpha * (r + c.gamma * next_max - q);
+}
+}  // namespace
+
 McqLearner::McqLearner(const Scenario& s, const Grid& g, int agent)
     : Learner(s, g, agent), backprop_(s.comm_radius < s.mcq.backprop_below_rc) {}
 
@@ -95,7 +102,7 @@ bool McqLearner::xi_committed(const std::uint64_t* key, int action, double rewar
   const std::int32_t n = row.next[action - 1];
   const double next_max = n == kTerminal ? 0.0 : max_q(table_.row(n), ActionSet(row.next_allowed[action - 1]));
   const double q = row.at(action);
-  out = q + s_->mcq.alpha * (reward + s_->mcq.gamma * next_max - q);
+  out = xi_5_1(s_->mcq, q, reward, next_max);
   return true;
 }
 
@@ -114,7 +121,7 @@ void McqLearner::update(std::size_t k, const int* neighbours, int count) {
       return m;
     }();
     const double q = value(t.s, t.a);
-    xi_i = q + s_->mcq.alpha * (t.r + s_->mcq.gamma * next_max - q);  // (5.1)
+    xi_i = xi_5_1(s_->mcq, q, t.r, next_max);
     key.assign(table_.key(t.s), table_.key(t.s) + table_.key_words());
   }
   double sum = 0;  // asked without the lock: a neighbour's answer may need ours meanwhile
