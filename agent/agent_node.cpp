@@ -1,12 +1,10 @@
-// `uavcov agent --id I`: one UAV's Brain and learner from common/, fed over DDS. It hears
-// only what the world's link filter puts in its decision requests (neighbours within r_c),
-// and R(T) from the coordinator.
-#include <chrono>
-#include <cstdio>
+// `uavcov agent --id I` (agent_process.h).
+#include <spdlog/spdlog.h>
+
 #include <atomic>
 #include <memory>
 
-#include "../world/runtime.h"
+#include "uavcov/agent/agent_process.h"
 #include "uavcov/dds/follower.h"
 #include "uavcov/learners.h"
 #include "uavcov/persist.h"
@@ -14,14 +12,14 @@
 
 namespace uavcov::runtime {
 namespace {
-using Clock = std::chrono::steady_clock;
 
-// MC-Q's (5.2) over DDS, the asking side: one query to the neighbour, then its answer.
+// MC-Q's (5.2) over DDS, the asking side: every question of an update out at once, then the
+// answers, matched by query number.
 class DdsPeers : public PeerTables {
  public:
   // A query topic per asked agent and an answer topic per asker: nobody hears the others'.
   DdsPeers(dds::Bus& bus, int id, int agents, double deadline, const std::atomic<std::uint64_t>& run)
-      : id_(id), deadline_(deadline), run_(run) {
+      : bus_(bus), id_(id), deadline_(deadline), run_(run) {
     for (int j = 0; j < agents; ++j)
       query_.push_back(j == id ? nullptr
                                : bus.writer(dds::agent_topic(dds::kTopicXiQuery, j),
@@ -35,33 +33,11 @@ class DdsPeers : public PeerTables {
     return dds::matched(answer_) >= static_cast<int>(query_.size()) - 1;
   }
   bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
-    msg::XiQuery q;
-    q.header(dds::stamp(run_, 0, when.tick, static_cast<std::int16_t>(id_)));
-    q.to(static_cast<std::int16_t>(neighbour));
-    q.query(++count_);
-    q.learner_episode(when.episode);
-    q.learner_tick(when.tick);
-    q.key(std::vector<std::uint64_t>(key, key + words_));
-    q.action(static_cast<std::uint8_t>(action));
-    q.reward(reward);
-    query_[static_cast<std::size_t>(neighbour)]->write(&q);
-    const auto until = Clock::now() + std::chrono::duration<double>(deadline_);
-    for (;;) {
-      msg::XiAnswer a;
-      dds::fdds::SampleInfo info;
-      while (answer_->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data || a.to() != id_ || a.header().run() != run_ || a.query() != count_) continue;
-        if (a.header().sender() != neighbour)
-          throw dds::DdsError("ξ answer " + std::to_string(count_) + " from agent " + std::to_string(a.header().sender()) +
-                              ", asked agent " + std::to_string(neighbour));
-        out = a.xi();
-        return a.experienced();
-      }
-      if (Clock::now() > until)
-        throw dds::DdsError("agent " + std::to_string(neighbour) + " did not answer the ξ query of agent " +
-                            std::to_string(id_) + " within network.deadline");
-      answer_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000));
-    }
+    std::vector<char> seen;
+    std::vector<double> values;
+    xi_all(&neighbour, 1, when, key, action, reward, seen, values);
+    out = values[0];
+    return seen[0] != 0;
   }
   void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action, double reward,
               std::vector<char>& experienced, std::vector<double>& out) const override {
@@ -82,7 +58,7 @@ class DdsPeers : public PeerTables {
       query_[static_cast<std::size_t>(neighbours[k])]->write(&q);
     }
     int got = 0;  // ... then the answers, matched by query number
-    const auto until = Clock::now() + std::chrono::duration<double>(deadline_);
+    dds::WaitWatch watch(deadline_);
     while (got < count) {
       msg::XiAnswer a;
       dds::fdds::SampleInfo info;
@@ -100,15 +76,25 @@ class DdsPeers : public PeerTables {
         }
       }
       if (got == count) break;
-      if (Clock::now() > until)
-        throw dds::DdsError("a neighbour did not answer the ξ queries of agent " + std::to_string(id_) +
-                            " within network.deadline");
+      bus_.check_stop();
+      auto silent = [&] {
+        std::string who;
+        for (int k = 0; k < count; ++k)
+          if (ids[static_cast<std::size_t>(k)] != 0) who += (who.empty() ? "" : ", ") + ("agent " + std::to_string(neighbours[k]));
+        return who;
+      };
+      watch.note([&] { return silent() + " to answer a ξ query"; });
+      if (watch.expired())
+        throw dds::PeerSilent(silent() + " did not answer the ξ queries of agent " + std::to_string(id_) +
+                                  " within network.deadline",
+                              silent());
       answer_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000));
     }
   }
   void set_words(int w) { words_ = w; }
 
  private:
+  dds::Bus& bus_;
   int id_;
   double deadline_;
   const std::atomic<std::uint64_t>& run_;
@@ -144,8 +130,8 @@ class XiServer : public dds::fdds::DataReaderListener {
       double xi = 0;
       bool experienced = false;
       if (static_cast<int>(q.key().size()) != learner_.keys().words() || q.action() < 1 || q.action() > 9) {
-        std::fprintf(stderr, "uavcov agent %d: error: malformed ξ query from agent %d (key of %zu words, action %d)\n",
-                     id_, q.header().sender(), q.key().size(), q.action());
+        spdlog::error("malformed ξ query from agent {} (key of {} words, action {}): answered 'not experienced'", asker,
+                      q.key().size(), static_cast<int>(q.action()));
       } else {
         experienced = learner_.xi_at(XiWhen{q.learner_episode(), q.learner_tick()}, q.key().data(), q.action(),
                                      q.reward(), xi);
@@ -164,10 +150,32 @@ class XiServer : public dds::fdds::DataReaderListener {
 };
 }  // namespace
 
-int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::string& save, const std::string& load) {
+int run_agent(const Scenario& s, int domain, const AgentJob& job) {
+  const int id = job.id;
+  const Algorithm algo = job.algo;
   if (id < 0 || id >= s.agents.count)
     throw ScenarioError("--id: agent " + std::to_string(id) + " does not exist (agents.count = " +
                         std::to_string(s.agents.count) + ")");
+  const Grid grid(s.area.width, s.area.height, s.sensing_radius);
+  std::atomic<std::uint64_t> run{0};
+  // The untrained policy, and the learner (seeded as in the in-process Team).
+  std::unique_ptr<Learner> learner_owned;
+  if (algo == Algorithm::Mcq)
+    learner_owned = std::make_unique<McqLearner>(s, grid, id);
+  else
+    learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
+  Learner* learner = learner_owned.get();
+  std::uint64_t learned = 0;  // learning episodes behind the table
+  if (!job.load.empty()) {    // before joining: a bad checkpoint is refused up front
+    const CheckpointInfo c = read_checkpoint(job.load, algo, s);
+    const std::string file = agent_table_file(job.load, id, c.episodes());
+    QTableHeader got;
+    QTable t = load_qtable(file, learner_header(*learner, algo, s, 0), learner->keys().words(), &got);
+    restore_learner(*learner, std::move(t), got);
+    learned = got.episodes;
+    spdlog::info("loaded {} ({} entries, {} learning episodes)", file, learner->table().size(), learned);
+  }
+
   dds::Bus bus(domain, s.network, "uavcov agent " + std::to_string(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
@@ -175,21 +183,15 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::
   auto* decisions = bus.writer(dds::kTopicDecision, dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
 
-  const Grid grid(s.area.width, s.area.height, s.sensing_radius);
-  std::atomic<std::uint64_t> run{0};
-  // The untrained policy, and the learner (seeded as in the in-process Team).
   Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break));
-  std::unique_ptr<Learner> learner_owned;
   std::unique_ptr<DdsPeers> peers;
   std::unique_ptr<XiServer> server;
-  McqLearner* mcq = nullptr;
-  if (algo == Algorithm::Mcq) {
-    auto m = std::make_unique<McqLearner>(s, grid, id);
-    mcq = m.get();
+  McqLearner* mcq = dynamic_cast<McqLearner*>(learner);
+  if (mcq != nullptr) {
     peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, s.network.deadline, run);
-    peers->set_words(m->keys().words());
-    m->set_peers(peers.get());
-    server = std::make_unique<XiServer>(id, *m, run);
+    peers->set_words(mcq->keys().words());
+    mcq->set_peers(peers.get());
+    server = std::make_unique<XiServer>(id, *mcq, run);
     std::vector<dds::fdds::DataWriter*> answers;
     for (int j = 0; j < s.agents.count; ++j)
       answers.push_back(j == id ? nullptr
@@ -197,46 +199,57 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::
                                              dds::fdds::TypeSupport(new msg::XiAnswerPubSubType())));
     server->set_writers(std::move(answers));
     bus.reader(dds::agent_topic(dds::kTopicXiQuery, id), dds::fdds::TypeSupport(new msg::XiQueryPubSubType()), server.get());
-    learner_owned = std::move(m);
-  } else {
-    learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
-  }
-  Learner* learner = learner_owned.get();
-  std::uint64_t learned = 0;  // learning episodes behind the table
-  if (!load.empty()) {
-    QTableHeader got;
-    QTable t = load_qtable(agent_table_file(load, id), learner_header(*learner, algo, s, 0), learner->keys().words(), &got);
-    restore_learner(*learner, std::move(t), got);
-    learned = got.episodes;
   }
   Brain learning(grid, id, std::move(learner_owned));
   Brain* brain = nullptr;
+  spdlog::info("agent {} ({}) on domain {}: waiting for the coordinator", id, algorithm_name(algo), domain);
 
   std::uint32_t episode = 0;
   bool in_episode = false;
   std::vector<NeighbourView> views;
   std::vector<CellSet> maps;
   std::vector<msg::DecisionRequest> pending;
+  std::vector<std::uint64_t> saved;  // checkpoint generations this agent wrote, newest last
   dds::RunFollower follower(control, status, static_cast<std::int16_t>(id), s.agents.count);
-  auto last = Clock::now();
+  dds::WaitWatch idle(s.network.discovery_timeout);
   for (;;) {
     // Ready only once every writer has matched its readers (see world_node.cpp).
     follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
                       dds::matched(requests) >= 1 && dds::matched(rewards) >= 1 &&
                       (!peers || (peers->matched() && server->matched())));
-    const bool on = follower.poll([&](const dds::EpisodeStart& e) {
-      brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
-      learner->set_training(e.mode == EpisodeMode::Learning);
-      brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]));
-      episode = e.episode;
-      in_episode = true;
-      last = Clock::now();
-    });
+    const bool on = follower.poll(
+        [&](const dds::EpisodeStart& e) {
+          if (e.episode == 0) spdlog::info("run {:016x} started", follower.run());
+          brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
+          learner->set_training(e.mode == EpisodeMode::Learning);
+          brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]));
+          episode = e.episode;
+          in_episode = true;
+          idle = dds::WaitWatch(s.network.deadline);
+        },
+        [&](std::uint64_t want) {
+          if (job.save.empty())
+            throw dds::DdsError("the coordinator asked for a checkpoint, but this agent has no --save folder");
+          if (want != learned)
+            throw dds::DdsError("the coordinator asked for a checkpoint of " + std::to_string(want) +
+                                " learning episodes; this agent's table holds " + std::to_string(learned));
+          learning.policy().commit();  // MC-Q's deferred terminal updates: every neighbour has asked by now
+          const std::string file = agent_table_file(job.save, id, learned);
+          save_qtable(file, learner->table(), learner_header(*learner, algo, s, learned));
+          // Keep this generation and the one before: the coordinator may not have committed this one yet.
+          if (saved.empty() || saved.back() != learned) saved.push_back(learned);
+          if (saved.size() > 2) saved.erase(saved.begin());
+          remove_other_tables(job.save, id, saved);
+          spdlog::info("saved {}", file);
+          msg::AgentStatus done;
+          done.header(dds::stamp(follower.run(), follower.next_episode(), -1, static_cast<std::int16_t>(id)));
+          done.kind(msg::STATUS_SAVED);
+          done.learned(learned);
+          status->write(&done);
+          idle = dds::WaitWatch(s.network.deadline);
+        });
     if (!on) {
-      if (!save.empty()) {
-        learning.policy().commit();  // MC-Q's last terminal updates
-        save_qtable(agent_table_file(save, id), learner->table(), learner_header(*learner, algo, s, learned));
-      }
+      spdlog::info("run over");
       return 0;
     }
     run = follower.run();
@@ -263,7 +276,7 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::
       out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
       dds::decision_msg(d, brain->map(), m.round(), out);
       decisions->write(&out);
-      last = Clock::now();
+      idle = dds::WaitWatch(s.network.deadline);
       pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
     }
     dds::drain<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m) {
@@ -284,18 +297,24 @@ int run_agent(const Scenario& s, int domain, int id, Algorithm algo, const std::
       // all commits). They are applied when the next episode starts.
       if (mcq == nullptr) brain->policy().commit();
       in_episode = false;
+      spdlog::debug("episode {}: R = {}, T = {} s; {} Q entries", episode, m.R(), m.T(), learner->table().size());
       msg::AgentStatus done;
       done.header(dds::stamp(run, episode, m.ticks() - 1, static_cast<std::int16_t>(id)));
+      done.kind(msg::STATUS_LEARNED);
+      done.learned(learned);
       done.q_entries(learner->table().size());
       done.q_checksum(mcq ? mcq->checksum_with_pending() : table_checksum(learner->table()));
       status->write(&done);
-      last = Clock::now();
+      idle = dds::WaitWatch(s.network.deadline);
     });
-    const double limit = run == 0 ? s.network.discovery_timeout : s.network.deadline;
-    if (std::chrono::duration<double>(Clock::now() - last).count() > limit) {
-      std::fprintf(stderr, "uavcov agent %d: error: nothing from the world or coordinator for %.0f s; exiting\n", id,
-                   limit);
-      return 1;
+    bus.check_stop();
+    if (idle.expired()) {
+      const bool started = run != 0;
+      throw dds::PeerSilent(std::string("nothing from the world or the coordinator for ") +
+                                (started ? "network.deadline = " + std::to_string(s.network.deadline)
+                                         : "network.discovery_timeout = " + std::to_string(s.network.discovery_timeout)) +
+                                " s",
+                            started ? "world, coordinator" : "coordinator");
     }
     bus.wait(0.1);
   }

@@ -86,7 +86,7 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
       {"episode --frobnicate", "uavcov: error: The following argument was not expected: --frobnicate (see uavcov --help)\n"},
       {"episode --set nope=1", "uavcov: error: --set nope=1: unknown key 'nope'\n"},
       {"episode --scenario " + bad,
-       "uavcov: error: " + bad + ":4:11: key 'comm.radius': value -3 out of range (must be >= 0)\n"},
+       "uavcov: error: " + bad + ":4:11: key 'comm.radius': value -3 out of range (must be >= 0 and <= 1000000)\n"},
       {"episode --scenario /nonexistent.yaml",
        "uavcov: error: /nonexistent.yaml: cannot open scenario file: No such file or directory\n"},
       {"eval --set agents.count=0",

@@ -26,7 +26,7 @@ msg::GammaDecision decision(int action, int row, int col, std::size_t words) {
   c.row(static_cast<std::int16_t>(row));
   c.col(static_cast<std::int16_t>(col));
   m.target(c);
-  m.decision_case(1);
+  m.decision_case(msg::CASE_RESTRICTED);
   m.gamma_map(std::vector<std::uint64_t>(words, 0));
   return m;
 }
@@ -68,9 +68,9 @@ TEST_CASE("a malformed decision request or report is refused", "[convert][bad-in
   std::vector<CellSet> maps;
   msg::DecisionRequest r;
   r.header(uavcov::dds::stamp(7, 0, 3, -1));
-  r.reason(5);
+  r.reason(static_cast<msg::RequestReason>(5));  // a hostile peer can send any number
   CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, views, maps); }) == "decision request: reason 5");
-  r.reason(1);
+  r.reason(msg::REASON_REACHED);
   msg::NeighbourInfo n;
   n.id(7);
   r.neighbours({n});

@@ -168,14 +168,14 @@ TEST_CASE("launch stops every process and says which one died", "[dds][faults]")
   const std::string cmd = "timeout 60 " + std::string(UAVCOV_BIN) + " launch " + file + " --train --domain " +
                           std::to_string(domain) + " > /dev/null 2> " + log + " & L=$!; sleep 2; " +
                           "pkill -KILL -f '^" + std::string(UAVCOV_BIN) + " agent --id 1 .*--domain " +
-                          std::to_string(domain) + "$'; wait $L; echo $?";
+                          std::to_string(domain) + " '; wait $L; echo $?";
   const Out o = sh(cmd);
   CHECK(o.out == "1\n");
   const Out err = sh("cat " + log);
   CHECK_THAT(err.out, Catch::Matchers::Contains("uavcov launch: error: agent 1 (pid") &&
                           Catch::Matchers::Contains("was killed by signal Killed; stopped the other processes"));
   // Nothing of this run is left behind.
-  const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + "$' | wc -l");
+  const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + " ' | wc -l");
   CHECK(left.out == "0\n");
   std::remove(log.c_str());
 }
@@ -188,6 +188,6 @@ TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
   const Out o = sh(cmd);
   CHECK(o.out == "130\n");
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + "$' | wc -l");
+  const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + " ' | wc -l");
   CHECK(left.out == "0\n");
 }

@@ -85,13 +85,13 @@ TEST_CASE("an unknown key is refused with file / line and key", "[scenario][bad-
 
 TEST_CASE("wrong types are refused with the place and the value", "[scenario][bad-input]") {
   CHECK(error_of("area:\n  width: abc\n") == "bad.yaml:2:10: key 'area.width': expected a finite number, got 'abc'");
-  CHECK(error_of("agents: {count: 2.5}\n") == "bad.yaml:1:17: key 'agents.count': expected an integer, got '2.5'");
+  CHECK(error_of("agents: {count: 2.5}\n") == "bad.yaml:1:17: key 'agents.count': expected a decimal integer, got '2.5'");
   CHECK(error_of("area: 5\n") == "bad.yaml:1:1: key 'area': expected a section (a map of keys), got '5'");
   CHECK(error_of("motion: {speed_limit: fast}\n") ==
         "bad.yaml:1:23: key 'motion.speed_limit': unknown value 'fast' (allowed: clamp, none)");
   CHECK(error_of("agents: {initial_positions: [[1, 2, 3]]}\n") ==
         "bad.yaml:1:29: key 'agents.initial_positions[0]': expected [x, y], got [1, 2, 3]");
-  CHECK(error_of("seed: -4\n") == "bad.yaml:1:7: key 'seed': expected a non-negative integer, got '-4'");
+  CHECK(error_of("seed: -4\n") == "bad.yaml:1:7: key 'seed': expected a non-negative decimal integer below 2^64, got '-4'");
   CHECK(error_of("", {"comm.radius=[1]"}) ==
         "--set comm.radius=[1]: key 'comm.radius': expected a number, got [1]");
   CHECK(error_of("- 1\n- 2\n") == "bad.yaml:1:1: the scenario must be a map of keys, got [1, 2]");
@@ -104,13 +104,13 @@ TEST_CASE("malformed YAML is refused with its position", "[scenario][bad-input]"
 
 TEST_CASE("out-of-range values are refused naming key / value and where it was set", "[scenario][bad-input]") {
   CHECK(error_of("sensing:\n  radius: -1\n") ==
-        "bad.yaml:2:11: key 'sensing.radius': value -1 out of range (must be > 0)");
+        "bad.yaml:2:11: key 'sensing.radius': value -1 out of range (must be > 0 and <= 10000)");
   CHECK(error_of("agents: {count: 0}\n") ==
         "bad.yaml:1:17: key 'agents.count': value 0 out of range (must be >= 1 and <= 1000)");
   CHECK(error_of("", {"motion.h=1"}) ==
         "--set motion.h=1: key 'motion.h': value 1 out of range (must be > 0 and < 1)");
   CHECK(error_of("comm: {radius: -10}\n") ==
-        "bad.yaml:1:16: key 'comm.radius': value -10 out of range (must be >= 0)");
+        "bad.yaml:1:16: key 'comm.radius': value -10 out of range (must be >= 0 and <= 1000000)");
   CHECK(error_of("reward: {c1_T: 1.05}\n") ==
         "bad.yaml:1:16: key 'reward.c1_T': value 1.05 must be greater than reward.c2_T = 1.07");
 }

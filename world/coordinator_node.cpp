@@ -1,13 +1,10 @@
-// `uavcov coordinator`: the episode lifecycle over DDS. It waits for the world and every
-// agent, starts each episode, turns the world's report into R(T) for the whole team,
-// broadcasts it, waits until every agent has learned from it, and decides what comes next
-// with the same train() the in-process commands use.
+// `uavcov coordinator`: the episode lifecycle over DDS (coordinator_process.h).
+#include <spdlog/spdlog.h>
+
 #include <chrono>
-#include <cstdio>
-#include <iostream>
 #include <set>
 
-#include "runtime.h"
+#include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/convert.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
@@ -16,6 +13,8 @@
 namespace uavcov::runtime {
 namespace {
 using Clock = std::chrono::steady_clock;
+
+std::string name_of(int sender) { return sender < 0 ? std::string("world") : "agent " + std::to_string(sender); }
 
 class DdsRunner : public EpisodeRunner {
  public:
@@ -32,21 +31,29 @@ class DdsRunner : public EpisodeRunner {
   void wait_for_everyone() {
     const int n = s_.agents.count;
     std::set<int> ready;
-    const auto deadline = Clock::now() + std::chrono::duration<double>(s_.network.discovery_timeout);
+    dds::WaitWatch watch(s_.network.discovery_timeout);
+    auto missing = [&] {
+      std::string m;
+      for (int i = -1; i < n; ++i)
+        if (!ready.count(i)) m += (m.empty() ? "" : ", ") + name_of(i);
+      return m;
+    };
     for (;;) {
       dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
-        if (st.header().episode() == dds::kReadyEpisode && st.header().sender() >= -1 && st.header().sender() < n)
-          ready.insert(st.header().sender());
+        const int who = st.header().sender();
+        if (st.kind() == msg::STATUS_READY && who >= -1 && who < n && ready.insert(who).second)
+          spdlog::info("{} joined ({} of {})", name_of(who), ready.size(), n + 1);
       });
       const bool all = static_cast<int>(ready.size()) == n + 1 && dds::matched(control_) >= n + 1 &&
                        dds::matched(reward_) >= n && dds::matched(report_) >= 1 && dds::matched(status_) >= n + 1;
       if (all) return;
-      if (Clock::now() > deadline) {
-        std::string missing;
-        for (int i = -1; i < n; ++i)
-          if (!ready.count(i)) missing += (missing.empty() ? "" : ", ") + (i < 0 ? std::string("world") : "agent " + std::to_string(i));
-        throw dds::DdsError("waited network.discovery_timeout = " + std::to_string(s_.network.discovery_timeout) +
-                            " s for: " + (missing.empty() ? std::string("topic matching") : missing));
+      bus_.check_stop();
+      watch.note([&] { return missing().empty() ? std::string("topic matching") : missing(); });
+      if (watch.expired()) {
+        const std::string who = missing();
+        throw dds::PeerSilent("waited network.discovery_timeout = " + std::to_string(s_.network.discovery_timeout) +
+                                  " s for: " + (who.empty() ? std::string("topic matching") : who),
+                              who.empty() ? std::string("a process that joined but did not match") : who);
       }
       bus_.wait(0.05);
     }
@@ -56,8 +63,8 @@ class DdsRunner : public EpisodeRunner {
     const int n = s_.agents.count;
     msg::EpisodeControl c;
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
-    c.command(1);
-    c.mode(static_cast<std::uint8_t>(mode));
+    c.command(msg::CONTROL_START);
+    c.mode(dds::mode_msg(mode));
     std::vector<double> v;
     for (const Vec2& p : starts) v.insert(v.end(), {p.x(), p.y()});
     c.starts(v);
@@ -67,7 +74,7 @@ class DdsRunner : public EpisodeRunner {
     EpisodeResult r;
     std::vector<std::vector<int>> nb;
     bool have = false;
-    auto deadline = Clock::now() + std::chrono::duration<double>(s_.network.deadline);
+    dds::WaitWatch watch(s_.network.deadline);
     while (!have) {
       dds::drain<msg::EpisodeReport>(report_, [&](const msg::EpisodeReport& m) {
         if (m.header().run() != run_ || m.header().episode() != episode_) return;
@@ -75,12 +82,17 @@ class DdsRunner : public EpisodeRunner {
         have = true;
       });
       if (have) break;
-      // Long episodes keep the world busy; it is alive while its decisions flow.
-      if (Clock::now() > deadline)
-        throw dds::DdsError("no episode report from the world for episode " + std::to_string(episode_) + " within " +
-                            std::to_string(s_.network.deadline) + " s");
+      bus_.check_stop();
+      // The world is silent only if it reports nothing; a long episode keeps it busy, and it
+      // gives up itself when an agent stops answering.
+      watch.note([&] { return "the world's report of episode " + std::to_string(episode_); });
+      if (watch.expired())
+        throw dds::PeerSilent("no episode report from the world for episode " + std::to_string(episode_) + " within " +
+                                  std::to_string(s_.network.deadline) + " s",
+                              "world");
       bus_.wait(0.05);
     }
+    spdlog::debug("episode {}: T = {} s ({}), R = {}", episode_, r.T, r.covered ? "covered" : "time-out", r.R);
     // R(T) (4.7) to the whole team.
     msg::EpisodicReward w;
     w.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderCoordinator));
@@ -89,32 +101,39 @@ class DdsRunner : public EpisodeRunner {
     w.ticks(r.ticks);
     w.final_neighbours(dds::neighbours_msg(nb));
     reward_->write(&w);
-    std::set<int> done;
-    deadline = Clock::now() + std::chrono::duration<double>(s_.network.deadline);
     q_checksums_.assign(static_cast<std::size_t>(n), 0);
-    while (static_cast<int>(done.size()) < n) {
-      dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
-        const auto& h = st.header();
-        if (h.run() != run_ || h.episode() != episode_ || h.sender() < 0 || h.sender() >= n) return;
-        done.insert(h.sender());
-        q_checksums_[static_cast<std::size_t>(h.sender())] = st.q_checksum();
-      });
-      if (static_cast<int>(done.size()) == n) break;
-      if (Clock::now() > deadline)
-        throw dds::DdsError("only " + std::to_string(done.size()) + " of " + std::to_string(n) +
-                            " agents confirmed the episodic reward of episode " + std::to_string(episode_));
-      bus_.wait(0.05);
-    }
+    await_agents(msg::STATUS_LEARNED, "confirm the episodic reward of episode " + std::to_string(episode_),
+                 [&](const msg::AgentStatus& st) {
+                   q_checksums_[static_cast<std::size_t>(st.header().sender())] = st.q_checksum();
+                 });
     ++episode_;
     total_ticks_ += r.ticks;
     return r;
   }
 
+  // Every agent saves its table as of `learned` learning episodes into the checkpoint
+  // folder it was started with; then the checkpoint is committed (training.json, last).
+  void checkpoint(const std::string& dir, Algorithm algo, const std::vector<double>& history) {
+    msg::EpisodeControl c;
+    c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
+    c.command(msg::CONTROL_CHECKPOINT);
+    c.learned(history.size());
+    control_->write(&c);
+    await_agents(msg::STATUS_SAVED, "save the checkpoint of " + std::to_string(history.size()) + " episodes",
+                 [&](const msg::AgentStatus& st) {
+                   if (st.learned() != history.size())
+                     throw dds::DdsError(name_of(st.header().sender()) + " saved a table of " +
+                                         std::to_string(st.learned()) + " learning episodes, expected " +
+                                         std::to_string(history.size()));
+                 });
+    commit_checkpoint(dir, algo, s_, history);
+    spdlog::info("checkpoint of {} episodes committed in {}", history.size(), dir);
+  }
+
   void finish() {
     msg::EpisodeControl c;
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
-    c.command(2);
-    c.mode(0);
+    c.command(msg::CONTROL_RUN_OVER);
     control_->write(&c);
     // Give the reliable writer a moment to deliver before the participant goes away.
     control_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
@@ -126,6 +145,34 @@ class DdsRunner : public EpisodeRunner {
   const std::vector<std::uint64_t>& q_checksums() const { return q_checksums_; }
 
  private:
+  // Waits for a status of `kind` about the current episode from every agent.
+  void await_agents(msg::StatusKind kind, const std::string& what, const std::function<void(const msg::AgentStatus&)>& f) {
+    const int n = s_.agents.count;
+    std::set<int> done;
+    dds::WaitWatch watch(s_.network.deadline);
+    auto missing = [&] {
+      std::string m;
+      for (int i = 0; i < n; ++i)
+        if (!done.count(i)) m += (m.empty() ? "" : ", ") + name_of(i);
+      return m;
+    };
+    while (static_cast<int>(done.size()) < n) {
+      dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
+        const auto& h = st.header();
+        if (st.kind() != kind || h.run() != run_ || h.episode() != episode_ || h.sender() < 0 || h.sender() >= n) return;
+        if (done.insert(h.sender()).second) f(st);
+      });
+      if (static_cast<int>(done.size()) == n) break;
+      bus_.check_stop();
+      watch.note([&] { return missing() + " to " + what; });
+      if (watch.expired())
+        throw dds::PeerSilent(missing() + " did not " + what + " within network.deadline = " +
+                                  std::to_string(s_.network.deadline) + " s",
+                              missing());
+      bus_.wait(0.05);
+    }
+  }
+
   dds::Bus& bus_;
   const Scenario& s_;
   Grid grid_;
@@ -147,12 +194,15 @@ std::string hexs(const std::vector<std::uint64_t>& v) {
 
 }  // namespace
 
-int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
+nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
   dds::Bus bus(domain, s.network, "uavcov coordinator");
-  DdsRunner runner(bus, s, dds::fresh_run_id());
+  const std::uint64_t run_id = dds::fresh_run_id();
+  DdsRunner runner(bus, s, run_id);
+  spdlog::info("on domain {}: waiting for the world and {} agents", domain, s.agents.count);
   const auto t0 = Clock::now();
   runner.wait_for_everyone();
   const double discovery_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  spdlog::info("everyone joined in {:.2f} s; run {:016x} starts", discovery_s, run_id);
   const auto t1 = Clock::now();
   nlohmann::json j;
   if (!job.train) {
@@ -170,16 +220,22 @@ int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
     TrainOptions opt;
     opt.max_episodes = job.train_episodes > 0 ? job.train_episodes : training_episodes(s, job.algo);
     opt.stop_unchanged = s.training.stop_unchanged;
+    if (job.progress) opt.progress = [&](const TrainProgress& p) { job.progress(p, opt.max_episodes); };
+    if (!job.save.empty()) {
+      opt.checkpoint_every = s.training.checkpoint_every;
+      opt.checkpoint = [&](int, const std::vector<double>& h) { runner.checkpoint(job.save, job.algo, h); };
+    }
     const TrainResult r = train(runner, s, job.algo, starts, opt);
     j = train_json(r, untrained.T, runner.grid());
     if (!job.save.empty()) {
-      save_training_json(job.save, job.algo, s, r.history);
+      runner.checkpoint(job.save, job.algo, r.history);
       j["saved"] = job.save;
     }
     j["q_checksums"] = hexs(runner.q_checksums());
   }
   const double wall = std::chrono::duration<double>(Clock::now() - t1).count();
   runner.finish();
+  spdlog::info("run over: {} episodes in {:.2f} s", runner.episodes(), wall);
   j["algo"] = algorithm_name(job.algo);
   j["transport"] = "dds";
   j["domain"] = domain;
@@ -187,15 +243,9 @@ int run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
   j["discovery_s"] = discovery_s;
   j["simulated_episodes"] = runner.episodes();
   j["simulated_ticks"] = runner.total_ticks();
-  j["scenario"] = {{"file", job.scenario_file.empty() ? "<defaults>" : job.scenario_file},
-                   {"hash", hex64(scenario_hash(s))}, {"seed", s.seed}, {"comm_radius", s.comm_radius}};
+  j["scenario"] = scenario_json(s, job.scenario_file);
   if (!j.contains("ticks")) j["ticks"] = runner.total_ticks();
-  if (job.json) {
-    std::cout << j.dump() << std::endl;
-  } else {
-    std::printf("coordinator: %u episodes over DDS in %.2f s\n", runner.episodes(), wall);
-  }
-  return 0;
+  return j;
 }
 
 }  // namespace uavcov::runtime

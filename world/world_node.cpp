@@ -1,18 +1,21 @@
 // `uavcov world`: the World of common/ driven over DDS. It owns simulated time and asks the
 // agent processes only at ticks where some agent must decide (lookahead), and waits for
 // exactly those answers before simulating on.
-#include <chrono>
-#include <cstdio>
+#include <spdlog/spdlog.h>
 
-#include "runtime.h"
 #include "uavcov/dds/follower.h"
 #include "uavcov/engine.h"
 #include "uavcov/world.h"
+#include "uavcov/world/world_process.h"
 
 namespace uavcov::runtime {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+std::string agent_list(const std::vector<int>& ids) {
+  std::string s;
+  for (int i : ids) s += (s.empty() ? "" : ", ") + std::to_string(i);
+  return s;
+}
 
 class DdsFleet : public Fleet {
  public:
@@ -41,7 +44,13 @@ class DdsFleet : public Fleet {
     decisions.assign(tasks.size(), Decision{});
     maps.assign(tasks.size(), nullptr);
     std::size_t got = 0;
-    const auto deadline = Clock::now() + std::chrono::duration<double>(s_.network.deadline);
+    auto missing = [&] {
+      std::vector<int> ids;
+      for (std::size_t k = 0; k < tasks.size(); ++k)
+        if (!maps[k]) ids.push_back(tasks[k].agent);
+      return ids;
+    };
+    dds::WaitWatch watch(s_.network.deadline);
     while (got < tasks.size()) {
       dds::drain<msg::GammaDecision>(dec_, [&](const msg::GammaDecision& d) {
         const auto& h = d.header();
@@ -57,13 +66,19 @@ class DdsFleet : public Fleet {
         ++got;
       });
       if (got == tasks.size()) break;
-      if (Clock::now() > deadline) {
-        std::string missing;
-        for (std::size_t k = 0; k < tasks.size(); ++k)
-          if (!maps[k]) missing += (missing.empty() ? "" : ", ") + std::to_string(tasks[k].agent);
-        throw dds::DdsError("agent(s) " + missing + " did not answer the decision request of episode " +
-                            std::to_string(episode_) + " tick " + std::to_string(tick) + " within network.deadline = " +
-                            std::to_string(s_.network.deadline) + " s");
+      bus_.check_stop();
+      watch.note([&] {
+        return "agent(s) " + agent_list(missing()) + " to decide (episode " + std::to_string(episode_) + " tick " +
+               std::to_string(tick) + ")";
+      });
+      if (watch.expired()) {
+        const auto ids = missing();
+        std::string who;
+        for (int i : ids) who += (who.empty() ? "" : ", ") + ("agent " + std::to_string(i));
+        throw dds::PeerSilent("agent(s) " + agent_list(ids) + " did not answer the decision request of episode " +
+                                  std::to_string(episode_) + " tick " + std::to_string(tick) +
+                                  " within network.deadline = " + std::to_string(s_.network.deadline) + " s",
+                              who);
       }
       bus_.wait(0.05);
     }
@@ -99,30 +114,43 @@ int run_world(const Scenario& s, int domain) {
     requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
   auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  spdlog::info("on domain {}: waiting for {} agents and the coordinator", domain, s.agents.count);
 
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   World world(s, grid);
   DdsFleet fleet(bus, s, grid, requests, decisions, reports);
   dds::RunFollower follower(control, status, dds::kSenderWorld, s.agents.count);
-  auto last = Clock::now();
+  dds::WaitWatch idle(s.network.discovery_timeout);
+  bool matched_before = false;
   for (;;) {
     // Ready only once every writer has matched every reader it will write to: samples of a
     // VOLATILE topic written before that would be lost for a late reader.
     bool matched_all = dds::matched(decisions) >= s.agents.count && dds::matched(reports) >= 1 &&
                        dds::matched(status) >= 1 && dds::matched(control) >= 1;
     for (auto* w : requests) matched_all = matched_all && dds::matched(w) >= 1;
+    if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
+    matched_before = matched_before || matched_all;
     follower.announce(matched_all);
     const bool on = follower.poll([&](const dds::EpisodeStart& e) {
+      if (e.episode == 0) spdlog::info("run {:016x} started", follower.run());
       fleet.begin(follower.run(), e.episode);
-      run_episode(s, grid, world, fleet, e.starts);
-      last = Clock::now();
+      const EpisodeResult r = run_episode(s, grid, world, fleet, e.starts);
+      spdlog::debug("episode {}: T = {} s ({}), {} ticks, {} rounds", e.episode, r.T,
+                    r.covered ? "covered" : "time-out", r.ticks, r.rounds);
+      idle = dds::WaitWatch(s.network.deadline);
     });
-    if (!on) return 0;
-    const std::uint64_t run = follower.run();
-    const double limit = run == 0 ? s.network.discovery_timeout : s.network.deadline;
-    if (std::chrono::duration<double>(Clock::now() - last).count() > limit) {
-      std::fprintf(stderr, "uavcov world: error: no episode control from the coordinator for %.0f s; exiting\n", limit);
-      return 1;
+    if (!on) {
+      spdlog::info("run over after {} episodes", follower.next_episode());
+      return 0;
+    }
+    bus.check_stop();
+    if (idle.expired()) {
+      const bool started = follower.run() != 0;
+      throw dds::PeerSilent(std::string("no episode control from the coordinator for ") +
+                                (started ? "network.deadline = " + std::to_string(s.network.deadline)
+                                         : "network.discovery_timeout = " + std::to_string(s.network.discovery_timeout)) +
+                                " s",
+                            "coordinator");
     }
     bus.wait(0.1);
   }

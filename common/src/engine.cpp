@@ -117,6 +117,15 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
     fleet.end_tick();
     if (opt.on_tick) opt.on_tick(world);
     world.integrate();
+    if (!world.finite()) {
+      int bad = 0;
+      while (bad < n && std::isfinite(world.positions()[bad].x()) && std::isfinite(world.positions()[bad].y()) &&
+             std::isfinite(world.velocities()[bad].x()) && std::isfinite(world.velocities()[bad].y()))
+        ++bad;
+      throw SimulationError("tick " + std::to_string(world.tick()) + ": agent " + std::to_string(bad) +
+                            "'s position or velocity is not a finite number: the motion model diverged (check "
+                            "motion.* against motion.dt; motion.speed_limit: none with large gains does this)");
+    }
   }
 
   r.ticks = world.tick() + 1;

@@ -213,9 +213,12 @@ MiqLearner::MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_
 
 void MiqLearner::reset_episode() { memory_.clear(); }
 
+double miq_exploration(const MiqConfig& c, double training_ticks) {
+  return c.p_stop + (c.p_start - c.p_stop) * std::exp(-c.lambda_d * training_ticks);
+}
+
 double MiqLearner::exploration(int tick_in_episode) const {
-  const double t = static_cast<double>(ticks_) + tick_in_episode;
-  return s_->miq.p_stop + (s_->miq.p_start - s_->miq.p_stop) * std::exp(-s_->miq.lambda_d * t);
+  return miq_exploration(s_->miq, static_cast<double>(ticks_) + tick_in_episode);
 }
 
 int MiqLearner::select(const DecisionContext& ctx) {

@@ -1,28 +1,25 @@
 #include "uavcov/persist.h"
 
-#include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <vector>
 
-#include <fcntl.h>
-#include <unistd.h>
+#include "uavcov/fileio.h"
 
 namespace uavcov {
 namespace {
 
 constexpr char kMagic[8] = {'U', 'A', 'V', 'C', 'O', 'V', 'Q', '\0'};
+constexpr std::uint16_t kActionBits = 0x3FE;  // actions 1..9
 constexpr std::size_t kHeaderBytes = 8 + 6 * 4 + 3 * 8 + 4 * 8 + 8;
 
 std::size_t entry_bytes(int key_words) { return 8u * static_cast<std::size_t>(key_words) + 9 * 8 + 9 * 4 + 9 * 2 + 2 + 2; }
 
-std::uint64_t fnv1a(const unsigned char* p, std::size_t n) {
+std::uint64_t fnv1a(const char* p, std::size_t n) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (std::size_t i = 0; i < n; ++i) {
-    h ^= p[i];
+    h ^= static_cast<unsigned char>(p[i]);
     h *= 0x100000001b3ULL;
   }
   return h;
@@ -32,16 +29,16 @@ class Writer {
  public:
   template <typename T>
   void put(T v) {
-    unsigned char b[sizeof(T)];
+    char b[sizeof(T)];
     std::memcpy(b, &v, sizeof(T));  // little-endian hosts only (x86-64, arm64)
-    buf.insert(buf.end(), b, b + sizeof(T));
+    buf.append(b, sizeof(T));
   }
-  std::vector<unsigned char> buf;
+  std::string buf;
 };
 
 class Reader {
  public:
-  Reader(const std::vector<unsigned char>& b, const std::string& path) : b_(b), path_(path) {}
+  Reader(const std::string& b, const std::string& path) : b_(b), path_(path) {}
   template <typename T>
   T get() {
     if (pos_ + sizeof(T) > b_.size()) throw QTableFileError(path_ + ": truncated Q-table file");
@@ -53,28 +50,16 @@ class Reader {
   std::size_t pos() const { return pos_; }
 
  private:
-  const std::vector<unsigned char>& b_;
+  const std::string& b_;
   const std::string& path_;
   std::size_t pos_ = 0;
 };
-
-void write_all(int fd, const unsigned char* p, std::size_t n, const std::string& path) {
-  std::size_t done = 0;
-  while (done < n) {
-    const ssize_t w = ::write(fd, p + done, n - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      throw QTableFileError(path + ": write failed: " + std::strerror(errno));
-    }
-    done += static_cast<std::size_t>(w);
-  }
-}
 
 }  // namespace
 
 void save_qtable(const std::string& path, const QTable& t, const QTableHeader& h) {
   Writer w;
-  w.buf.insert(w.buf.end(), kMagic, kMagic + 8);
+  w.buf.append(kMagic, 8);
   w.put<std::uint32_t>(kQTableVersion);
   w.put<std::uint32_t>(h.algorithm == Algorithm::Mcq ? 0 : 1);
   w.put<std::uint32_t>(h.agent);
@@ -99,43 +84,20 @@ void save_qtable(const std::string& path, const QTable& t, const QTableHeader& h
   }
   w.put<std::uint64_t>(fnv1a(w.buf.data(), w.buf.size()));
 
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw QTableFileError(path + ": cannot create folder: " + ec.message());
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw QTableFileError(tmp + ": cannot create: " + std::strerror(errno));
   try {
-    write_all(fd, w.buf.data(), w.buf.size(), tmp);
-    if (::fsync(fd) != 0) throw QTableFileError(tmp + ": fsync failed: " + std::strerror(errno));
-  } catch (...) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw;
-  }
-  if (::close(fd) != 0) {
-    ::unlink(tmp.c_str());
-    throw QTableFileError(tmp + ": close failed: " + std::strerror(errno));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string err = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw QTableFileError(path + ": cannot rename into place: " + err);
-  }
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
+    write_file_atomic(path, w.buf);
+  } catch (const std::runtime_error& e) {
+    throw QTableFileError(e.what());
   }
 }
 
 QTable load_qtable(const std::string& path, const QTableHeader& expect, int key_words, QTableHeader* got) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw QTableFileError(path + ": cannot open Q-table file: " + std::strerror(errno));
-  std::vector<unsigned char> b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string b;
+  try {
+    b = read_file(path, "Q-table file", kMaxQTableBytes);
+  } catch (const FileReadError& e) {
+    throw QTableFileError(e.what());
+  }
   if (b.size() < kHeaderBytes + 8) throw QTableFileError(path + ": truncated Q-table file (" + std::to_string(b.size()) + " bytes)");
   if (std::memcmp(b.data(), kMagic, 8) != 0) throw QTableFileError(path + ": not a uavcov Q-table file");
   std::uint64_t stored;
@@ -158,11 +120,16 @@ QTable load_qtable(const std::string& path, const QTableHeader& expect, int key_
   h.training_ticks = r.get<std::uint64_t>();
   for (auto& x : h.rng) x = r.get<std::uint64_t>();
   const std::uint64_t entries = r.get<std::uint64_t>();
+  if (kw == 0 || kw > 4096 || entries > b.size() / entry_bytes(static_cast<int>(kw)))
+    throw QTableFileError(path + ": corrupt Q-table file (" + std::to_string(entries) + " entries of " +
+                          std::to_string(kw) + " key words cannot fit in " + std::to_string(b.size()) + " bytes)");
   const std::size_t want = kHeaderBytes + entries * entry_bytes(static_cast<int>(kw)) + 8;
   if (b.size() < want) throw QTableFileError(path + ": truncated Q-table file (" + std::to_string(b.size()) + " of " + std::to_string(want) + " bytes)");
   if (b.size() > want) throw QTableFileError(path + ": corrupt Q-table file (trailing bytes)");
   if (fnv1a(b.data(), b.size() - 8) != stored) throw QTableFileError(path + ": corrupt Q-table file (checksum mismatch)");
   if (algo > 1) throw QTableFileError(path + ": corrupt Q-table file (algorithm " + std::to_string(algo) + ")");
+  if (h.algorithm == Algorithm::Miq && h.rng == std::array<std::uint64_t, 4>{})
+    throw QTableFileError(path + ": corrupt Q-table file (MI-Q generator state is all zero)");
   auto mismatch = [&](const std::string& what, const std::string& file, const std::string& wanted) {
     throw QTableFileError(path + ": Q-table is for " + what + " " + file + ", expected " + wanted);
   };
@@ -183,7 +150,11 @@ QTable load_qtable(const std::string& path, const QTableHeader& expect, int key_
     const std::int32_t id = t.insert(key.data());
     if (id != static_cast<std::int32_t>(i)) throw QTableFileError(path + ": corrupt Q-table file (duplicate state)");
     QRow& row = t.row(id);
-    for (double& q : row.q) q = r.get<double>();
+    for (double& q : row.q) {
+      q = r.get<double>();
+      if (!std::isfinite(q))
+        throw QTableFileError(path + ": corrupt Q-table file (entry " + std::to_string(i) + " holds a value that is not a finite number)");
+    }
     for (std::int32_t& n : row.next) {
       n = r.get<std::int32_t>();
       if (n < kTerminal || n >= static_cast<std::int64_t>(entries))
@@ -192,6 +163,9 @@ QTable load_qtable(const std::string& path, const QTableHeader& expect, int key_
     for (std::uint16_t& a : row.next_allowed) a = r.get<std::uint16_t>();
     row.allowed = r.get<std::uint16_t>();
     row.experienced = r.get<std::uint16_t>();
+    bool bits_ok = (row.allowed & ~kActionBits) == 0 && (row.experienced & ~kActionBits) == 0;
+    for (std::uint16_t a : row.next_allowed) bits_ok = bits_ok && (a & ~kActionBits) == 0;
+    if (!bits_ok) throw QTableFileError(path + ": corrupt Q-table file (entry " + std::to_string(i) + ": action sets beyond actions 1..9)");
   }
   if (got) *got = h;
   return t;

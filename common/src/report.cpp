@@ -1,15 +1,7 @@
 #include "uavcov/report.h"
 
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
-#include <stdexcept>
-
-#include <fcntl.h>
-#include <unistd.h>
 
 namespace uavcov {
 
@@ -50,6 +42,11 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
   return j;
 }
 
+nlohmann::json scenario_json(const Scenario& s, const std::string& file) {
+  return {{"file", file.empty() ? "<defaults>" : file}, {"hash", hex64(scenario_hash(s))}, {"seed", s.seed},
+          {"comm_radius", s.comm_radius}, {"agents", s.agents.count}};
+}
+
 nlohmann::json eval_json(const EvalResult& e) {
   nlohmann::json j;
   j["inits"] = e.inits;
@@ -81,39 +78,6 @@ nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& 
   j["history"] = r.history;
   j["final"] = episode_json(r.final_episode, g);
   return j;
-}
-
-void write_file_atomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  std::error_code ec;
-  if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-  if (ec) throw std::runtime_error(path + ": cannot create folder: " + ec.message());
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(tmp + ": cannot create: " + std::strerror(errno));
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      const std::string err = std::strerror(errno);
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error(tmp + ": write failed: " + err);
-    }
-    done += static_cast<std::size_t>(w);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string err = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(tmp + ": cannot flush: " + err);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string err = std::strerror(errno);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename into place: " + err);
-  }
 }
 
 std::string trajectory_csv(const EpisodeResult& r, double dt) {

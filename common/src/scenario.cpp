@@ -6,11 +6,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <functional>
 #include <limits>
+#include <set>
 #include <sstream>
+#include <type_traits>
 
+#include "uavcov/fileio.h"
 #include "uavcov/grid.h"
 #include "uavcov/rng.h"
 
@@ -18,6 +19,8 @@ namespace uavcov {
 namespace {
 
 // ---------------------------------------------------------------- the key table
+// Every key's own range: what is physically meaningful for the model (docs/model.md,
+// "Bounds"). Rules between keys are in validate().
 struct Range {
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
@@ -25,143 +28,172 @@ struct Range {
   bool hi_open = false;
 };
 
+Range closed(double lo, double hi) { return Range{lo, hi, false, false}; }
+Range left_open(double lo, double hi) { return Range{lo, hi, true, false}; }
+Range open(double lo, double hi) { return Range{lo, hi, true, true}; }
+
 enum class Kind { Double, Int, Seed, Choice, Points, String };
 
+// Typed access to one member of a Scenario, by pointers to members: a section and a field
+// (`Scenario::motion`, `MotionConfig::dt`), or a field of the Scenario itself.
+template <auto Section, auto Member>
+struct In {
+  static auto& get(Scenario& s) { return (s.*Section).*Member; }
+  static const auto& cget(const Scenario& s) { return (s.*Section).*Member; }
+};
+template <auto Member>
+struct Top {
+  static auto& get(Scenario& s) { return s.*Member; }
+  static const auto& cget(const Scenario& s) { return s.*Member; }
+};
+
+template <typename T>
+struct Access {
+  T& (*get)(Scenario&) = nullptr;
+  const T& (*cget)(const Scenario&) = nullptr;
+};
+template <typename A>
+int choice_get(const Scenario& s) {
+  return static_cast<int>(A::cget(s));
+}
+template <typename A>
+void choice_set(Scenario& s, int v) {
+  using E = std::decay_t<decltype(A::get(s))>;
+  A::get(s) = static_cast<E>(v);
+}
+
 struct Field {
-  Field(const char* k, Kind kd, const char* d, Range r) : key(k), kind(kd), doc(d), range(r) {}
   const char* key;
   Kind kind;
   const char* doc;
   Range range;
-  std::function<double&(Scenario&)> dbl;
-  std::function<int&(Scenario&)> integer;
-  std::function<std::uint64_t&(Scenario&)> seed;
-  // Choice fields: the allowed names and accessors by name.
+  Access<double> dbl;
+  Access<int> integer;
+  Access<std::uint64_t> seed;
+  Access<std::vector<Vec2>> points;
+  Access<std::string> str;
   std::vector<const char*> choices;
-  std::function<void(Scenario&, int)> set_choice;
-  std::function<int(const Scenario&)> get_choice;
-  std::function<std::vector<Vec2>&(Scenario&)> points;
-  std::function<std::string&(Scenario&)> str;
+  int (*get_choice)(const Scenario&) = nullptr;
+  void (*set_choice)(Scenario&, int) = nullptr;
 };
 
-Range gt(double lo) { return Range{lo, std::numeric_limits<double>::infinity(), true, false}; }
-Range ge(double lo) { return Range{lo, std::numeric_limits<double>::infinity(), false, false}; }
-Range open01() { return Range{0.0, 1.0, true, true}; }
-Range any() { return Range{}; }
-
-Field dbl(const char* key, const char* doc, Range r, std::function<double&(Scenario&)> f) {
-  Field x(key, Kind::Double, doc, r);
-  x.dbl = std::move(f);
-  return x;
+template <typename A>
+Field dbl(const char* key, const char* doc, Range r) {
+  Field f{key, Kind::Double, doc, r, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+  f.dbl = {&A::get, &A::cget};
+  return f;
+}
+template <typename A>
+Field integer(const char* key, const char* doc, Range r) {
+  Field f{key, Kind::Int, doc, r, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+  f.integer = {&A::get, &A::cget};
+  return f;
+}
+template <typename A>
+Field text(const char* key, const char* doc) {
+  Field f{key, Kind::String, doc, {}, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+  f.str = {&A::get, &A::cget};
+  return f;
+}
+template <typename A>
+Field choice(const char* key, const char* doc, std::vector<const char*> names) {
+  Field f{key, Kind::Choice, doc, {}, {}, {}, {}, {}, {}, std::move(names), &choice_get<A>, &choice_set<A>};
+  return f;
 }
 
-Field text(const char* key, const char* doc, std::function<std::string&(Scenario&)> f) {
-  Field x(key, Kind::String, doc, any());
-  x.str = std::move(f);
-  return x;
-}
-
-Field integer(const char* key, const char* doc, Range r, std::function<int&(Scenario&)> f) {
-  Field x(key, Kind::Int, doc, r);
-  x.integer = std::move(f);
-  return x;
-}
-
-template <typename E>
-Field choice(const char* key, const char* doc, std::vector<const char*> names,
-             std::function<E&(Scenario&)> f) {
-  Field x(key, Kind::Choice, doc, any());
-  x.choices = std::move(names);
-  x.set_choice = [f](Scenario& s, int v) { f(s) = static_cast<E>(v); };
-  x.get_choice = [f](const Scenario& s) { return static_cast<int>(f(const_cast<Scenario&>(s))); };
-  return x;
-}
-
+using S = Scenario;
 const std::vector<Field>& fields() {
   static const std::vector<Field> table = [] {
     std::vector<Field> t;
     {
-      Field f("seed", Kind::Seed, "run seed: initial positions, per-agent streams", any());
-      f.seed = [](Scenario& s) -> std::uint64_t& { return s.seed; };
+      Field f{"seed", Kind::Seed, "run seed: initial positions, per-agent streams (decimal)", {}, {}, {}, {}, {}, {}, {},
+              nullptr, nullptr};
+      f.seed = {&Top<&S::seed>::get, &Top<&S::seed>::cget};
       t.push_back(f);
     }
-    t.push_back(dbl("area.width", "m, horizontal side m", gt(0), [](Scenario& s) -> double& { return s.area.width; }));
-    t.push_back(dbl("area.height", "n, vertical side n", gt(0), [](Scenario& s) -> double& { return s.area.height; }));
-    t.push_back(integer("agents.count", "N, number of UAVs", Range{1, 1000},
-                        [](Scenario& s) -> int& { return s.agents.count; }));
+    t.push_back(dbl<In<&S::area, &AreaConfig::width>>("area.width", "m, horizontal side m", left_open(0, 1e5)));
+    t.push_back(dbl<In<&S::area, &AreaConfig::height>>("area.height", "m, vertical side n", left_open(0, 1e5)));
+    t.push_back(integer<In<&S::agents, &AgentsConfig::count>>("agents.count", "N, number of UAVs", closed(1, 1000)));
     {
-      Field f("agents.initial_positions", Kind::Points, "list of [x, y] in m; random if absent", any());
-      f.points = [](Scenario& s) -> std::vector<Vec2>& { return s.agents.initial_positions; };
+      Field f{"agents.initial_positions", Kind::Points, "list of [x, y] in m inside the area; random if absent", {},
+              {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+      using A = In<&S::agents, &AgentsConfig::initial_positions>;
+      f.points = {&A::get, &A::cget};
       t.push_back(f);
     }
-    t.push_back(dbl("agents.min_start_separation", "m, random starts are at least this far apart", ge(0),
-                    [](Scenario& s) -> double& { return s.agents.min_start_separation; }));
-    t.push_back(dbl("sensing.radius", "m, perceived radius r_s", gt(0), [](Scenario& s) -> double& { return s.sensing_radius; }));
-    t.push_back(dbl("comm.radius", "m, communication distance r_c", ge(0), [](Scenario& s) -> double& { return s.comm_radius; }));
-    t.push_back(dbl("motion.dt", "s, time step", gt(0), [](Scenario& s) -> double& { return s.motion.dt; }));
-    t.push_back(dbl("motion.v_max", "m/s, |v_max|", gt(0), [](Scenario& s) -> double& { return s.motion.v_max; }));
-    t.push_back(dbl("motion.d", "m, avoidance distance d", gt(0), [](Scenario& s) -> double& { return s.motion.d; }));
-    t.push_back(dbl("motion.h", "bump function parameter h", open01(), [](Scenario& s) -> double& { return s.motion.h; }));
-    t.push_back(dbl("motion.c_alpha", "repulsion gain c^alpha", ge(0), [](Scenario& s) -> double& { return s.motion.c_alpha; }));
-    t.push_back(dbl("motion.c1_gamma", "PD proportional gain c1^gamma", gt(0), [](Scenario& s) -> double& { return s.motion.c1_gamma; }));
-    t.push_back(dbl("motion.c2_gamma", "PD derivative gain c2^gamma", ge(0), [](Scenario& s) -> double& { return s.motion.c2_gamma; }));
-    t.push_back(dbl("motion.epsilon", "m, reach tolerance (4.5)", gt(0), [](Scenario& s) -> double& { return s.motion.epsilon; }));
-    t.push_back(choice<SpeedLimit>("motion.speed_limit", "clamp: |v| <= v_max after (3.2); none: no limit",
-                                   {"clamp", "none"}, [](Scenario& s) -> SpeedLimit& { return s.motion.speed_limit; }));
-    t.push_back(choice<BumpArgument>("motion.bump_argument", "sigma: rho_h(z/d_sigma); literal: rho_h(z/d)",
-                                     {"sigma", "literal"}, [](Scenario& s) -> BumpArgument& { return s.motion.bump_argument; }));
-    t.push_back(dbl("reward.r_ref", "maximum episodic reward", gt(0), [](Scenario& s) -> double& { return s.reward.r_ref; }));
-    t.push_back(dbl("reward.c_r", "repeat penalty growth c_r", ge(0), [](Scenario& s) -> double& { return s.reward.c_r; }));
-    t.push_back(dbl("reward.c1_T", "R(T) = 0 above c1_T * T_min", gt(1), [](Scenario& s) -> double& { return s.reward.c1_T; }));
-    t.push_back(dbl("reward.c2_T", "R(T) = r_ref at or below c2_T * T_min", gt(1), [](Scenario& s) -> double& { return s.reward.c2_T; }));
-    t.push_back(dbl("reward.diagonal", "reward of a diagonal move to an uncovered point", any(),
-                    [](Scenario& s) -> double& { return s.reward.diagonal; }));
-    t.push_back(dbl("reward.repeat", "base of the repeat penalty", any(), [](Scenario& s) -> double& { return s.reward.repeat; }));
-    t.push_back(choice<RewardTiming>("reward.timing",
-                                     "step reward looked up when the target is reached (arrival) or chosen (choice)",
-                                     {"arrival", "choice"}, [](Scenario& s) -> RewardTiming& { return s.reward.timing; }));
-    t.push_back(dbl("episode.init_time", "s added to T (thesis: 0.3)", ge(0), [](Scenario& s) -> double& { return s.episode.init_time; }));
-    t.push_back(dbl("episode.timeout_factor", "stop once T > factor * N * T_min", gt(0),
-                    [](Scenario& s) -> double& { return s.episode.timeout_factor; }));
-    t.push_back(choice<TieBreak>("decision.tie_break", "equal Q-values: lowest or highest action number",
-                                 {"lowest_action", "highest_action"}, [](Scenario& s) -> TieBreak& { return s.decision.tie_break; }));
-    t.push_back(choice<ConflictRule>("decision.conflict_rule",
-                                     "same next point: closer agent keeps it (ties: lower id), or lower id keeps it",
-                                     {"closer", "lower_id"}, [](Scenario& s) -> ConflictRule& { return s.decision.conflict_rule; }));
-    t.push_back(dbl("mcq.alpha", "MC-Q learning rate alpha", Range{0, 1, true, false},
-                    [](Scenario& s) -> double& { return s.mcq.alpha; }));
-    t.push_back(dbl("mcq.gamma", "MC-Q discount gamma", Range{0, 1}, [](Scenario& s) -> double& { return s.mcq.gamma; }));
-    t.push_back(dbl("mcq.w", "MC-Q cooperative weight w (5.2)", Range{0, 1}, [](Scenario& s) -> double& { return s.mcq.w; }));
-    t.push_back(dbl("mcq.backprop_below_rc", "m, Algorithm 3 back-propagation when r_c is below this", ge(0),
-                    [](Scenario& s) -> double& { return s.mcq.backprop_below_rc; }));
-    t.push_back(dbl("miq.p_start", "MI-Q exploration P_start", Range{0, 1}, [](Scenario& s) -> double& { return s.miq.p_start; }));
-    t.push_back(dbl("miq.p_stop", "MI-Q exploration P_stop", Range{0, 1}, [](Scenario& s) -> double& { return s.miq.p_stop; }));
-    t.push_back(dbl("miq.lambda_d", "MI-Q decay lambda_d per simulated tick", ge(0),
-                    [](Scenario& s) -> double& { return s.miq.lambda_d; }));
-    t.push_back(integer("mcq.episodes", "MC-Q N_T, maximum training episodes", Range{1, 1e9},
-                        [](Scenario& s) -> int& { return s.mcq.episodes; }));
-    t.push_back(integer("miq.episodes", "MI-Q N_T, maximum training episodes", Range{1, 1e9},
-                        [](Scenario& s) -> int& { return s.miq.episodes; }));
-    t.push_back(integer("training.stop_unchanged", "stop when T is unchanged for this many episodes; 0: never",
-                        Range{0, 1e9}, [](Scenario& s) -> int& { return s.training.stop_unchanged; }));
-    t.push_back(integer("training.checkpoint_every", "episodes between checkpoints with --save; 0: at the end",
-                        Range{0, 1e9}, [](Scenario& s) -> int& { return s.training.checkpoint_every; }));
-    t.push_back(choice<Transport>("network.transport", "shm_udp: shared memory and UDPv4; udp: UDPv4 only",
-                                  {"shm_udp", "udp"}, [](Scenario& s) -> Transport& { return s.network.transport; }));
-    t.push_back(text("network.peers", "comma-separated IPv4 initial peers; empty: multicast discovery",
-                     [](Scenario& s) -> std::string& { return s.network.peers; }));
-    t.push_back(text("network.discovery_server", "IP:PORT of a Fast DDS discovery server; empty: none",
-                     [](Scenario& s) -> std::string& { return s.network.discovery_server; }));
-    t.push_back(integer("network.max_initial_peers", "participants tried per peer address", Range{1, 120},
-                        [](Scenario& s) -> int& { return s.network.max_initial_peers; }));
-    t.push_back(dbl("network.deadline", "s of wall time before a silent process is called dead", gt(0),
-                    [](Scenario& s) -> double& { return s.network.deadline; }));
-    t.push_back(dbl("network.discovery_timeout", "s of wall time to wait for every process to appear", gt(0),
-                    [](Scenario& s) -> double& { return s.network.discovery_timeout; }));
-    t.push_back(dbl("record.fine_cell", "m, small-square side of the covered-area curve", gt(0),
-                    [](Scenario& s) -> double& { return s.record.fine_cell; }));
-    t.push_back(dbl("record.near_miss", "m, ticks with two agents closer than this are counted", ge(0),
-                    [](Scenario& s) -> double& { return s.record.near_miss; }));
+    t.push_back(dbl<In<&S::agents, &AgentsConfig::min_start_separation>>(
+        "agents.min_start_separation", "m, random starts are at least this far apart", closed(0, 1e4)));
+    t.push_back(dbl<Top<&S::sensing_radius>>("sensing.radius", "m, perceived radius r_s", left_open(0, 1e4)));
+    t.push_back(dbl<Top<&S::comm_radius>>("comm.radius", "m, communication distance r_c", closed(0, 1e6)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::dt>>("motion.dt", "s, time step", closed(1e-3, 5)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::v_max>>("motion.v_max", "m/s, |v_max|", closed(0.01, 100)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::d>>("motion.d", "m, avoidance distance d", left_open(0, 1000)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::h>>("motion.h", "bump function parameter h", open(0, 1)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::c_alpha>>("motion.c_alpha", "repulsion gain c^alpha", closed(0, 100)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::c1_gamma>>("motion.c1_gamma", "PD proportional gain c1^gamma",
+                                                             left_open(0, 100)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::c2_gamma>>("motion.c2_gamma", "PD derivative gain c2^gamma",
+                                                             closed(0, 100)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::epsilon>>("motion.epsilon", "m, reach tolerance (4.5)",
+                                                            left_open(0, 1000)));
+    t.push_back(choice<In<&S::motion, &MotionConfig::speed_limit>>(
+        "motion.speed_limit", "clamp: |v| <= v_max after (3.2); none: no limit", {"clamp", "none"}));
+    t.push_back(choice<In<&S::motion, &MotionConfig::bump_argument>>(
+        "motion.bump_argument", "sigma: rho_h(z/d_sigma); literal: rho_h(z/d)", {"sigma", "literal"}));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::r_ref>>("reward.r_ref", "maximum episodic reward", left_open(0, 1e6)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::c_r>>("reward.c_r", "repeat penalty growth c_r", closed(0, 2)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::c1_T>>("reward.c1_T", "R(T) = 0 above c1_T * T_min", left_open(1, 100)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::c2_T>>("reward.c2_T", "R(T) = r_ref at or below c2_T * T_min",
+                                                         left_open(1, 100)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::diagonal>>(
+        "reward.diagonal", "reward of a diagonal move to an uncovered point (a penalty)", closed(-100, 0)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::repeat>>("reward.repeat", "base of the repeat penalty",
+                                                           closed(-100, 0)));
+    t.push_back(choice<In<&S::reward, &RewardConfig::timing>>(
+        "reward.timing", "step reward looked up when the target is reached (arrival) or chosen (choice)",
+        {"arrival", "choice"}));
+    t.push_back(dbl<In<&S::episode, &EpisodeConfig::init_time>>("episode.init_time", "s added to T (thesis: 0.3)",
+                                                                closed(0, 60)));
+    t.push_back(dbl<In<&S::episode, &EpisodeConfig::timeout_factor>>(
+        "episode.timeout_factor", "stop once T > factor * N * T_min", left_open(0, 100)));
+    t.push_back(choice<In<&S::decision, &DecisionConfig::tie_break>>(
+        "decision.tie_break", "equal Q-values: lowest or highest action number", {"lowest_action", "highest_action"}));
+    t.push_back(choice<In<&S::decision, &DecisionConfig::conflict_rule>>(
+        "decision.conflict_rule", "same next point: closer agent keeps it (ties: lower id), or lower id keeps it",
+        {"closer", "lower_id"}));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::alpha>>("mcq.alpha", "MC-Q learning rate alpha", left_open(0, 1)));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::gamma>>("mcq.gamma", "MC-Q discount gamma", closed(0, 1)));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::w>>("mcq.w", "MC-Q cooperative weight w (5.2)", closed(0, 1)));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::backprop_below_rc>>(
+        "mcq.backprop_below_rc", "m, Algorithm 3 back-propagation when r_c is below this", closed(0, 1e6)));
+    t.push_back(dbl<In<&S::miq, &MiqConfig::p_start>>("miq.p_start", "MI-Q exploration P_start", closed(0, 1)));
+    t.push_back(dbl<In<&S::miq, &MiqConfig::p_stop>>("miq.p_stop", "MI-Q exploration P_stop", closed(0, 1)));
+    t.push_back(dbl<In<&S::miq, &MiqConfig::lambda_d>>("miq.lambda_d", "MI-Q decay lambda_d per simulated tick",
+                                                       closed(0, 1)));
+    t.push_back(integer<In<&S::mcq, &McqConfig::episodes>>("mcq.episodes", "MC-Q N_T, maximum training episodes",
+                                                           closed(1, 1e9)));
+    t.push_back(integer<In<&S::miq, &MiqConfig::episodes>>("miq.episodes", "MI-Q N_T, maximum training episodes",
+                                                           closed(1, 1e9)));
+    t.push_back(integer<In<&S::training, &TrainingConfig::stop_unchanged>>(
+        "training.stop_unchanged", "stop when T is unchanged for this many episodes; 0: never", closed(0, 1e9)));
+    t.push_back(integer<In<&S::training, &TrainingConfig::checkpoint_every>>(
+        "training.checkpoint_every", "episodes between checkpoints with --save; 0: at the end", closed(0, 1e9)));
+    t.push_back(choice<In<&S::network, &NetworkConfig::transport>>(
+        "network.transport", "shm_udp: shared memory and UDPv4; udp: UDPv4 only", {"shm_udp", "udp"}));
+    t.push_back(text<In<&S::network, &NetworkConfig::peers>>("network.peers",
+                                                             "comma-separated IPv4 initial peers; empty: multicast"));
+    t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
+        "network.discovery_server", "IP:PORT of a Fast DDS discovery server; empty: none"));
+    t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
+        "network.max_initial_peers", "participants tried per peer address", closed(1, 120)));
+    t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(
+        "network.deadline", "s of wall time before a silent process is called dead", closed(0.1, 3600)));
+    t.push_back(dbl<In<&S::network, &NetworkConfig::discovery_timeout>>(
+        "network.discovery_timeout", "s of wall time to wait for every process to appear", closed(0.1, 3600)));
+    t.push_back(dbl<In<&S::record, &RecordConfig::fine_cell>>(
+        "record.fine_cell", "m, small-square side of the covered-area curve", closed(1e-3, 1e4)));
+    t.push_back(dbl<In<&S::record, &RecordConfig::near_miss>>(
+        "record.near_miss", "m, ticks with two agents closer than this are counted", closed(0, 1e4)));
     return t;
   }();
   return table;
@@ -201,6 +233,28 @@ std::string show(const YAML::Node& n) {
   throw ScenarioError(where + ": key '" + key + "': " + what);
 }
 
+// The shortest decimal that reads back as the same double.
+std::string fmt(double v) {
+  char buf[32];
+  if (v == std::floor(v) && std::fabs(v) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int p = 1; p <= 17; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+std::string bounds_of(const Range& r) {
+  std::ostringstream need;
+  if (std::isfinite(r.lo)) need << (r.lo_open ? "> " : ">= ") << fmt(r.lo);
+  if (std::isfinite(r.lo) && std::isfinite(r.hi)) need << " and ";
+  if (std::isfinite(r.hi)) need << (r.hi_open ? "< " : "<= ") << fmt(r.hi);
+  return need.str();
+}
+
 double parse_double(const YAML::Node& n, const std::string& where, const std::string& key) {
   if (!n.IsScalar()) fail(where, key, "expected a number, got " + show(n));
   const std::string& s = n.Scalar();
@@ -215,36 +269,27 @@ double parse_double(const YAML::Node& n, const std::string& where, const std::st
 long long parse_integer(const YAML::Node& n, const std::string& where, const std::string& key) {
   if (!n.IsScalar()) fail(where, key, "expected an integer, got " + show(n));
   const std::string& s = n.Scalar();
-  char* end = nullptr;
-  errno = 0;
-  const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE)
-    fail(where, key, "expected an integer, got " + show(n));
-  return v;
+  const bool negative = !s.empty() && s[0] == '-';
+  std::uint64_t mag = 0;
+  if (!parse_decimal(negative ? s.substr(1) : s, mag) || mag > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
+    fail(where, key, "expected a decimal integer, got " + show(n));
+  return negative ? -static_cast<long long>(mag) : static_cast<long long>(mag);
 }
 
 void set_field(Scenario& s, const Field& f, const YAML::Node& n, const std::string& where) {
   const std::string key = f.key;
   switch (f.kind) {
     case Kind::Double:
-      f.dbl(s) = parse_double(n, where, key);
+      f.dbl.get(s) = parse_double(n, where, key);
       break;
-    case Kind::Int: {
-      const long long v = parse_integer(n, where, key);
-      if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
-        fail(where, key, "integer out of range: " + show(n));
-      f.integer(s) = static_cast<int>(v);
+    case Kind::Int:
+      f.integer.get(s) = static_cast<int>(parse_integer(n, where, key));
       break;
-    }
     case Kind::Seed: {
-      if (!n.IsScalar()) fail(where, key, "expected a non-negative integer, got " + show(n));
-      const std::string& str = n.Scalar();
-      char* end = nullptr;
-      errno = 0;
-      const unsigned long long v = std::strtoull(str.c_str(), &end, 0);
-      if (str.empty() || str[0] == '-' || end != str.c_str() + str.size() || errno == ERANGE)
-        fail(where, key, "expected a non-negative integer, got " + show(n));
-      f.seed(s) = v;
+      std::uint64_t v = 0;
+      if (!n.IsScalar() || !parse_decimal(n.Scalar(), v))
+        fail(where, key, "expected a non-negative decimal integer below 2^64, got " + show(n));
+      f.seed.get(s) = v;
       break;
     }
     case Kind::Choice: {
@@ -260,13 +305,13 @@ void set_field(Scenario& s, const Field& f, const YAML::Node& n, const std::stri
       fail(where, key, "unknown value " + show(n) + " (allowed: " + allowed + ")");
     }
     case Kind::String:
-      if (!n.IsScalar()) fail(where, key, "expected a string, got " + show(n));
-      f.str(s) = n.Scalar();
+      if (!n.IsScalar() && !n.IsNull()) fail(where, key, "expected a string, got " + show(n));
+      f.str.get(s) = n.IsNull() ? std::string() : n.Scalar();
       break;
     case Kind::Points: {
       std::vector<Vec2> pts;
       if (n.IsNull()) {
-        f.points(s).clear();
+        f.points.get(s).clear();
         break;
       }
       if (!n.IsSequence()) fail(where, key, "expected a list of [x, y] pairs, got " + show(n));
@@ -276,22 +321,29 @@ void set_field(Scenario& s, const Field& f, const YAML::Node& n, const std::stri
         if (!p.IsSequence() || p.size() != 2) fail(where, item, "expected [x, y], got " + show(p));
         pts.emplace_back(parse_double(p[0], where, item), parse_double(p[1], where, item));
       }
-      f.points(s) = std::move(pts);
+      f.points.get(s) = std::move(pts);
       break;
     }
   }
 }
 
 void walk(Scenario& s, const YAML::Node& node, const std::string& prefix, const std::string& file) {
+  std::set<std::string> seen;  // YAML forbids a key twice in one map; yaml-cpp keeps both
   for (auto it = node.begin(); it != node.end(); ++it) {
     const std::string where = mark_of(file, it->first.Mark());
     if (!it->first.IsScalar()) throw ScenarioError(where + ": keys must be plain names, got " + show(it->first));
     const std::string key = prefix.empty() ? it->first.Scalar() : prefix + "." + it->first.Scalar();
+    if (!seen.insert(it->first.Scalar()).second) {
+      const auto first = s.origin.find(key);
+      throw ScenarioError(where + ": key '" + key + "' given twice" +
+                          (first != s.origin.end() ? " (first at " + first->second + ")" : std::string()));
+    }
     if (const Field* f = find_field(key)) {
       set_field(s, *f, it->second, mark_of(file, it->second.Mark()));
       s.origin[key] = mark_of(file, it->second.Mark());
     } else if (is_section(key)) {
       if (!it->second.IsMap()) fail(where, key, "expected a section (a map of keys), got " + show(it->second));
+      s.origin[key] = where;
       walk(s, it->second, key, file);
     } else {
       throw ScenarioError(where + ": unknown key '" + key + "'");
@@ -313,31 +365,73 @@ Scenario load_yaml(const std::string& text, const std::string& file) {
   return s;
 }
 
-// The shortest decimal that reads back as the same double.
-std::string fmt(double v) {
-  char buf[32];
-  if (v == std::floor(v) && std::fabs(v) < 1e15) {
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-    return buf;
+bool ipv4(const std::string& a) {
+  int parts = 0;
+  std::size_t i = 0;
+  for (;;) {
+    const std::size_t j = a.find('.', i);
+    const std::string part = a.substr(i, j == std::string::npos ? std::string::npos : j - i);
+    if (part.empty() || part.size() > 3 || part.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoi(part) > 255)
+      return false;
+    ++parts;
+    if (j == std::string::npos) break;
+    i = j + 1;
   }
-  for (int p = 1; p <= 17; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
+  return parts == 4;
 }
 
 }  // namespace
 
+bool parse_decimal(const std::string& text, std::uint64_t& out) {
+  if (text.empty() || text.size() > 20 || text.find_first_not_of("0123456789") != std::string::npos) return false;
+  if (text.size() > 1 && text[0] == '0') return false;  // "010": octal in YAML 1.1, decimal in 1.2
+  std::uint64_t v = 0;
+  for (char c : text) {
+    const std::uint64_t d = static_cast<std::uint64_t>(c - '0');
+    if (v > (std::numeric_limits<std::uint64_t>::max() - d) / 10) return false;
+    v = v * 10 + d;
+  }
+  out = v;
+  return true;
+}
+
+std::vector<std::string> parse_peers(const std::string& peers) {
+  std::vector<std::string> out;
+  if (peers.empty()) return out;
+  std::size_t i = 0;
+  for (;;) {
+    const std::size_t j = peers.find(',', i);
+    const std::string peer = peers.substr(i, j == std::string::npos ? std::string::npos : j - i);
+    if (!ipv4(peer)) throw ScenarioError("'" + peer + "' is not an IPv4 address (a.b.c.d, comma-separated)");
+    out.push_back(peer);
+    if (j == std::string::npos) break;
+    i = j + 1;
+  }
+  return out;
+}
+
+bool parse_host_port(const std::string& text, std::string& ip, int& port) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos) return false;
+  const std::string host = text.substr(0, colon), p = text.substr(colon + 1);
+  std::uint64_t v = 0;
+  if (!ipv4(host) || !parse_decimal(p, v) || v < 1 || v > 65535) return false;
+  ip = host;
+  port = static_cast<int>(v);
+  return true;
+}
+
 Scenario load_scenario_string(const std::string& yaml, const std::string& name) { return load_yaml(yaml, name); }
 
 Scenario load_scenario_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path + ": cannot open scenario file: " + std::strerror(errno));
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  if (in.bad()) throw ScenarioError(path + ": cannot read scenario file");
-  return load_yaml(buf.str(), path);
+  std::string text;
+  try {
+    text = read_file(path, "scenario file", kMaxScenarioBytes);
+  } catch (const FileReadError& e) {
+    throw ScenarioError(e.what());
+  }
+  return load_yaml(text, path);
 }
 
 void apply_override(Scenario& s, const std::string& assignment) {
@@ -366,75 +460,71 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 }
 
 void Scenario::validate() const {
-  Scenario& self = const_cast<Scenario&>(*this);  // accessors are non-const; nothing is written
   auto where = [this](const std::string& key) {
     auto it = origin.find(key);
     return it == origin.end() ? std::string("default") : it->second;
   };
   for (const auto& f : fields()) {
     if (f.kind != Kind::Double && f.kind != Kind::Int) continue;
-    const double v = f.kind == Kind::Double ? f.dbl(self) : f.integer(self);
+    const double v = f.kind == Kind::Double ? f.dbl.cget(*this) : f.integer.cget(*this);
     const Range& r = f.range;
     const bool low_bad = r.lo_open ? !(v > r.lo) : !(v >= r.lo);
     const bool high_bad = r.hi_open ? !(v < r.hi) : !(v <= r.hi);
-    if (low_bad || high_bad) {
-      std::ostringstream need;
-      if (std::isfinite(r.lo)) need << (r.lo_open ? "> " : ">= ") << fmt(r.lo);
-      if (std::isfinite(r.lo) && std::isfinite(r.hi)) need << " and ";
-      if (std::isfinite(r.hi)) need << (r.hi_open ? "< " : "<= ") << fmt(r.hi);
-      fail(where(f.key), f.key, "value " + fmt(v) + " out of range (must be " + need.str() + ")");
-    }
+    if (low_bad || high_bad) fail(where(f.key), f.key, "value " + fmt(v) + " out of range (must be " + bounds_of(r) + ")");
   }
   if (!(reward.c1_T > reward.c2_T))
     fail(where("reward.c1_T"), "reward.c1_T",
          "value " + fmt(reward.c1_T) + " must be greater than reward.c2_T = " + fmt(reward.c2_T));
-  // r_s too large: a side of one γ cell would be the whole area, there is nothing to plan.
-  const int k = static_cast<int>(std::ceil(area.height / (std::sqrt(2.0) * sensing_radius)));
-  const int l = static_cast<int>(std::ceil(area.width / (std::sqrt(2.0) * sensing_radius)));
-  if (k < 2 || l < 2)
+  // (3.13) in doubles first: a huge area must not overflow the integer conversion.
+  const double kd = std::ceil(area.height / (std::sqrt(2.0) * sensing_radius));
+  const double ld = std::ceil(area.width / (std::sqrt(2.0) * sensing_radius));
+  const std::string size = fmt(area.width) + " x " + fmt(area.height) + " m area";
+  if (kd < 2 || ld < 2)
     fail(where("sensing.radius"), "sensing.radius",
-         "value " + fmt(sensing_radius) + " too large for a " + fmt(area.width) + " x " + fmt(area.height) +
-             " m area (gives a " + std::to_string(k) + " x " + std::to_string(l) +
+         "value " + fmt(sensing_radius) + " too large for a " + size + " (gives a " + fmt(kd) + " x " + fmt(ld) +
              " γ map; at least 2 x 2 is needed)");
-  if (static_cast<long long>(k) * l > Grid::kMaxCells)
+  if (kd * ld > Grid::kMaxCells)
     fail(where("sensing.radius"), "sensing.radius",
-         "value " + fmt(sensing_radius) + " too small: " + std::to_string(k) + " x " + std::to_string(l) +
+         "value " + fmt(sensing_radius) + " too small for a " + size + ": " + fmt(kd) + " x " + fmt(ld) +
              " γ cells exceed the limit of " + std::to_string(Grid::kMaxCells));
-  // network.peers: comma-separated dotted IPv4 addresses; discovery_server: IPv4:PORT.
-  auto ipv4 = [](const std::string& a) {
-    int parts = 0;
-    std::size_t i = 0;
-    while (i <= a.size()) {
-      const std::size_t j = a.find('.', i);
-      const std::string part = a.substr(i, j == std::string::npos ? std::string::npos : j - i);
-      if (part.empty() || part.size() > 3 || part.find_first_not_of("0123456789") != std::string::npos ||
-          std::stoi(part) > 255)
-        return false;
-      ++parts;
-      if (j == std::string::npos) break;
-      i = j + 1;
-    }
-    return parts == 4;
-  };
+  // (4.5): reaching a γ point means being at it. Within a twentieth of the smaller side of a
+  // γ cell, the path between γ points stays what T_min (4.8) assumes; a wider tolerance
+  // would let agents "reach" points they only pass near (T below T_min).
+  const double cell = std::min(area.width / ld, area.height / kd);
+  if (motion.epsilon > cell / 20)
+    fail(where("motion.epsilon"), "motion.epsilon",
+         "value " + fmt(motion.epsilon) + " too large for γ cells of " + fmt(cell) + " m (must be <= " +
+             fmt(cell / 20) + ", a twentieth of the cell side)");
+  // The time-out in ticks: an episode that could run longer is refused.
   {
-    std::size_t i = 0;
-    const std::string& peers = network.peers;
-    while (!peers.empty() && i <= peers.size()) {
-      const std::size_t j = peers.find(',', i);
-      const std::string peer = peers.substr(i, j == std::string::npos ? std::string::npos : j - i);
-      if (!ipv4(peer))
-        fail(where("network.peers"), "network.peers", "'" + peer + "' is not an IPv4 address (a.b.c.d, comma-separated)");
-      if (j == std::string::npos) break;
-      i = j + 1;
+    const Grid g(area.width, area.height, sensing_radius);
+    const double timeout = episode.timeout_factor * agents.count * t_min(g, agents.count, motion.v_max);
+    const double ticks = timeout / motion.dt;
+    if (ticks > static_cast<double>(kMaxEpisodeTicks)) {
+      const std::string key = origin.count("motion.dt") ? "motion.dt" : origin.count("motion.v_max") ? "motion.v_max"
+                              : origin.count("episode.timeout_factor") ? "episode.timeout_factor" : "motion.dt";
+      const double v = key == "motion.dt" ? motion.dt : key == "motion.v_max" ? motion.v_max : episode.timeout_factor;
+      fail(where(key), key,
+           "value " + fmt(v) + ": an episode could last " + fmt(std::ceil(ticks)) + " ticks (time-out " +
+               fmt(timeout) + " s over motion.dt = " + fmt(motion.dt) + " s), more than the limit of " +
+               std::to_string(kMaxEpisodeTicks));
     }
-    const std::string& ds = network.discovery_server;
-    if (!ds.empty()) {
-      const auto colon = ds.rfind(':');
-      const std::string port = colon == std::string::npos ? "" : ds.substr(colon + 1);
-      if (colon == std::string::npos || !ipv4(ds.substr(0, colon)) || port.empty() ||
-          port.find_first_not_of("0123456789") != std::string::npos || port.size() > 5 || std::stoi(port) > 65535)
-        fail(where("network.discovery_server"), "network.discovery_server", "'" + ds + "' is not IPv4:PORT");
-    }
+  }
+  // The covered-area curve's small squares: at most 2^28 bits.
+  if (std::ceil(area.width / record.fine_cell) * std::ceil(area.height / record.fine_cell) > double(1 << 28))
+    fail(where("record.fine_cell"), "record.fine_cell",
+         "value " + fmt(record.fine_cell) + " too small for a " + size + " (more than 2^28 squares)");
+  try {
+    parse_peers(network.peers);
+  } catch (const ScenarioError& e) {
+    fail(where("network.peers"), "network.peers", e.what());
+  }
+  {
+    std::string ip;
+    int port = 0;
+    if (!network.discovery_server.empty() && !parse_host_port(network.discovery_server, ip, port))
+      fail(where("network.discovery_server"), "network.discovery_server",
+           "'" + network.discovery_server + "' is not IPv4:PORT");
   }
   const auto& p = agents.initial_positions;
   if (!p.empty()) {
@@ -460,52 +550,65 @@ void Scenario::validate() const {
 
 std::vector<KeyInfo> scenario_keys() {
   std::vector<KeyInfo> out;
-  Scenario s;
+  const Scenario s;
   for (const auto& f : fields()) {
-    std::string v;
+    std::string v, b;
     switch (f.kind) {
-      case Kind::Double: v = fmt(f.dbl(s)); break;
-      case Kind::Int: v = std::to_string(f.integer(s)); break;
-      case Kind::Seed: v = std::to_string(f.seed(s)); break;
-      case Kind::Choice: v = f.choices[static_cast<std::size_t>(f.get_choice(s))]; break;
-      case Kind::Points: v = "random"; break;
-      case Kind::String: v = "\"" + f.str(s) + "\""; break;
+      case Kind::Double: v = fmt(f.dbl.cget(s)); b = bounds_of(f.range); break;
+      case Kind::Int: v = std::to_string(f.integer.cget(s)); b = bounds_of(f.range) + ", integer"; break;
+      case Kind::Seed: v = std::to_string(f.seed.cget(s)); b = ">= 0 and < 2^64, decimal"; break;
+      case Kind::Choice:
+        v = f.choices[static_cast<std::size_t>(f.get_choice(s))];
+        for (const char* c : f.choices) b += (b.empty() ? "" : " | ") + std::string(c);
+        break;
+      case Kind::Points: v = "random"; b = "N points in [0, m] x [0, n]"; break;
+      case Kind::String: v = "\"" + f.str.cget(s) + "\""; b = "text"; break;
     }
-    out.push_back({f.key, v, f.doc});
+    out.push_back({f.key, v, b, f.doc});
   }
   return out;
 }
 
-std::uint64_t scenario_hash(const Scenario& sc) {
-  Scenario& s = const_cast<Scenario&>(sc);
+std::vector<std::string> scenario_rules() {
+  return {
+      "reward.c1_T > reward.c2_T",
+      "the γ map (3.13) has at least 2 x 2 and at most " + std::to_string(Grid::kMaxCells) + " cells",
+      "motion.epsilon <= a twentieth of the smaller side of a γ cell (0.3125 m for the paper)",
+      "an episode's time-out, episode.timeout_factor * N * T_min / motion.dt, is at most " +
+          std::to_string(kMaxEpisodeTicks) + " ticks",
+      "the covered-area curve has at most 2^28 squares of record.fine_cell",
+      "agents.initial_positions: exactly agents.count points, inside the area",
+      "random starts: agents.count discs of diameter agents.min_start_separation cover at most a quarter of the area",
+      "network.peers: dotted IPv4 addresses, comma-separated; network.discovery_server: IPv4:PORT",
+  };
+}
+
+std::uint64_t scenario_hash(const Scenario& s) {
   std::uint64_t h = 0x5ce7a410ULL;
   auto mix = [&h](std::uint64_t v) { h = splitmix64(h ^ v); };
+  auto bits = [](double d) {
+    std::uint64_t b;
+    std::memcpy(&b, &d, sizeof b);
+    return b;
+  };
   for (const auto& f : fields()) {
-    // Learning parameters, training limits and recording do not change the world a Q-table
-    // was learned in; they stay out of the hash.
+    // Learning parameters, training limits, recording and the network do not change the
+    // world a Q-table was learned in; they stay out of the hash.
     const std::string key = f.key;
     if (key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0)
       continue;
     switch (f.kind) {
-      case Kind::Double: {
-        std::uint64_t b;
-        std::memcpy(&b, &f.dbl(s), sizeof b);
-        mix(b);
-        break;
-      }
-      case Kind::Int: mix(static_cast<std::uint64_t>(f.integer(s))); break;
+      case Kind::Double: mix(bits(f.dbl.cget(s))); break;
+      case Kind::Int: mix(static_cast<std::uint64_t>(f.integer.cget(s))); break;
       case Kind::Seed: break;  // the seed picks a run, not a scenario
       case Kind::Choice: mix(static_cast<std::uint64_t>(f.get_choice(s))); break;
       case Kind::String: break;  // only network.* so far, outside the hash
       case Kind::Points:
-        mix(f.points(s).size());
-        for (const auto& p : f.points(s)) {
-          std::uint64_t b[2];
-          std::memcpy(&b[0], &p.x(), 8);
-          std::memcpy(&b[1], &p.y(), 8);
-          mix(b[0]);
-          mix(b[1]);
+        mix(f.points.cget(s).size());
+        for (const auto& p : f.points.cget(s)) {
+          mix(bits(p.x()));
+          mix(bits(p.y()));
         }
         break;
     }

@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-#include <fstream>
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
+#include "uavcov/fileio.h"
 #include "uavcov/report.h"
 
 namespace uavcov {
@@ -47,8 +48,22 @@ std::size_t Team::memory_bytes() const {
   return n;
 }
 
-std::string agent_table_file(const std::string& dir, int agent) {
-  return dir + "/agent-" + std::to_string(agent) + ".qt";
+std::string agent_table_file(const std::string& dir, int agent, std::uint64_t episodes) {
+  return dir + "/agent-" + std::to_string(agent) + ".e" + std::to_string(episodes) + ".qt";
+}
+
+void remove_other_tables(const std::string& dir, int agent, const std::vector<std::uint64_t>& keep) {
+  namespace fs = std::filesystem;
+  const std::string prefix = "agent-" + std::to_string(agent) + ".e";
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || name.size() <= prefix.size() + 3 || name.substr(name.size() - 3) != ".qt") continue;
+    std::uint64_t e = 0;
+    if (!parse_decimal(name.substr(prefix.size(), name.size() - prefix.size() - 3), e)) continue;
+    if (std::find(keep.begin(), keep.end(), e) != keep.end()) continue;
+    fs::remove(it->path(), ec);
+  }
 }
 
 QTableHeader learner_header(const Learner& l, Algorithm algo, const Scenario& s, std::uint64_t episodes) {
@@ -77,30 +92,26 @@ QTableHeader Team::header(int i, std::uint64_t episodes) const {
   return learner_header(*learners_[static_cast<std::size_t>(i)], algo_, engine_->scenario(), episodes);
 }
 
-static std::string agent_file(const std::string& dir, int i) { return agent_table_file(dir, i); }
-
 void Team::save(const std::string& dir, std::uint64_t episodes) const {
   for (int i = 0; i < size(); ++i)
-    save_qtable(agent_file(dir, i), learners_[static_cast<std::size_t>(i)]->table(), header(i, episodes));
+    save_qtable(agent_table_file(dir, i, episodes), learners_[static_cast<std::size_t>(i)]->table(), header(i, episodes));
 }
 
-std::uint64_t Team::load(const std::string& dir) {
+void Team::load(const std::string& dir, std::uint64_t episodes) {
   std::vector<QTable> tables;
   std::vector<QTableHeader> headers(static_cast<std::size_t>(size()));
   for (int i = 0; i < size(); ++i) {
-    const QTableHeader want = header(i, 0);
-    tables.push_back(load_qtable(agent_file(dir, i), want, learners_[static_cast<std::size_t>(i)]->keys().words(),
+    const std::string file = agent_table_file(dir, i, episodes);
+    tables.push_back(load_qtable(file, header(i, 0), learners_[static_cast<std::size_t>(i)]->keys().words(),
                                  &headers[static_cast<std::size_t>(i)]));
-    if (headers[static_cast<std::size_t>(i)].episodes != headers[0].episodes)
-      throw QTableFileError(agent_file(dir, i) + ": holds " + std::to_string(headers[static_cast<std::size_t>(i)].episodes) +
-                            " episodes but agent-0.qt holds " + std::to_string(headers[0].episodes) +
-                            " (tables from different checkpoints)");
+    if (headers[static_cast<std::size_t>(i)].episodes != episodes)
+      throw QTableFileError(file + ": holds " + std::to_string(headers[static_cast<std::size_t>(i)].episodes) +
+                            " episodes, its name and training.json say " + std::to_string(episodes));
   }
   // Every file is good: only now replace the tables.
   for (int i = 0; i < size(); ++i)
     restore_learner(*learners_[static_cast<std::size_t>(i)], std::move(tables[static_cast<std::size_t>(i)]),
                     headers[static_cast<std::size_t>(i)]);
-  return headers.empty() ? 0 : headers[0].episodes;
 }
 
 EpisodeResult LocalRunner::run(const std::vector<Vec2>& starts, EpisodeMode mode) {
@@ -125,7 +136,7 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
   while (static_cast<int>(res.history.size()) < opt.max_episodes && !(res.converged = unchanged())) {
     TrainProgress p;
     if (algo == Algorithm::Miq)
-      p.exploration = s.miq.p_stop + (s.miq.p_start - s.miq.p_stop) * std::exp(-s.miq.lambda_d * ticks);
+      p.exploration = miq_exploration(s.miq, ticks);
     const EpisodeResult r = runner.run(starts, EpisodeMode::Learning);
     ticks += r.ticks;
     res.history.push_back(r.T);
@@ -149,44 +160,84 @@ TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, c
   return train(runner, engine.scenario(), team.algorithm(), starts, opt, std::move(history));
 }
 
-void save_training_json(const std::string& dir, Algorithm algo, const Scenario& s, const std::vector<double>& history) {
+void commit_checkpoint(const std::string& dir, Algorithm algo, const Scenario& s, const std::vector<double>& history) {
   nlohmann::json j;
-  j["format"] = "uavcov-checkpoint-1";
+  j["format"] = "uavcov-checkpoint-2";
   j["algo"] = algorithm_name(algo);
   j["scenario_hash"] = hex64(scenario_hash(s));
   j["agents"] = s.agents.count;
   j["episodes"] = history.size();
   j["history"] = history;
-  write_file_atomic(dir + "/training.json", j.dump() + "\n");
+  try {
+    write_file_atomic(dir + "/training.json", j.dump() + "\n");
+  } catch (const std::runtime_error& e) {
+    throw QTableFileError(e.what());
+  }
 }
 
 void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history) {
   team.save(dir, history.size());
-  save_training_json(dir, team.algorithm(), s, history);
+  commit_checkpoint(dir, team.algorithm(), s, history);
+  for (int i = 0; i < team.size(); ++i) remove_other_tables(dir, i, {history.size()});
+}
+
+CheckpointInfo read_checkpoint(const std::string& dir, Algorithm algo, const Scenario& s) {
+  const std::string path = dir + "/training.json";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(path, "checkpoint file", std::size_t{256} << 20));
+  } catch (const FileReadError& e) {
+    throw QTableFileError(std::string(e.what()) + " (no checkpoint here)");
+  } catch (const nlohmann::json::exception& e) {
+    throw QTableFileError(path + ": corrupt checkpoint: not JSON (" + e.what() + ")");
+  }
+  auto bad = [&](const std::string& field, const std::string& why) {
+    throw QTableFileError(path + ": corrupt checkpoint: field '" + field + "' " + why);
+  };
+  if (!j.is_object()) bad("(top)", "is not an object");
+  auto text = [&](const char* field) -> std::string {
+    if (!j.contains(field) || !j[field].is_string()) bad(field, "missing or not a string");
+    return j[field].get<std::string>();
+  };
+  if (text("format") != "uavcov-checkpoint-2") bad("format", "is not uavcov-checkpoint-2");
+  CheckpointInfo c;
+  const std::string a = text("algo");
+  if (a != "mcq" && a != "miq") bad("algo", "is '" + a + "'");
+  c.algo = parse_algorithm(a);
+  if (c.algo != algo)
+    throw QTableFileError(path + ": checkpoint is for algorithm " + a + ", expected " + algorithm_name(algo));
+  if (text("scenario_hash") != hex64(scenario_hash(s)))
+    throw QTableFileError(path + ": checkpoint is for another scenario (hash " + text("scenario_hash") + ", this one " +
+                          hex64(scenario_hash(s)) + ")");
+  if (!j.contains("agents") || !j["agents"].is_number_integer() || j["agents"].get<long long>() != s.agents.count)
+    bad("agents", "is not agents.count = " + std::to_string(s.agents.count));
+  if (!j.contains("history") || !j["history"].is_array()) bad("history", "missing or not a list");
+  if (!j.contains("episodes") || !j["episodes"].is_number_unsigned() ||
+      j["episodes"].get<std::uint64_t>() != j["history"].size())
+    bad("episodes", "is not the length of the history (" + std::to_string(j["history"].size()) + ")");
+  // Every T an episode of this scenario can have: whole ticks of motion.dt plus init_time,
+  // within the time-out.
+  const Grid g(s.area.width, s.area.height, s.sensing_radius);
+  const double timeout = s.episode.timeout_factor * s.agents.count * t_min(g, s.agents.count, s.motion.v_max);
+  const auto& h = j["history"];
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    const std::string field = "history[" + std::to_string(k) + "]";
+    if (!h[k].is_number()) bad(field, "is not a number");
+    const double T = h[k].get<double>();
+    const double ticks = (T - s.episode.init_time) / s.motion.dt;
+    if (!std::isfinite(T) || ticks < 0 || T > timeout + s.episode.init_time + s.motion.dt ||
+        std::fabs(ticks - std::round(ticks)) > 1e-6)
+      bad(field, "= " + h[k].dump() + " is no episode time of this scenario (whole ticks of " +
+                     std::to_string(s.motion.dt) + " s up to the time-out)");
+    c.history.push_back(T);
+  }
+  return c;
 }
 
 std::vector<double> load_checkpoint(const std::string& dir, Team& team, const Scenario& s) {
-  const std::string path = dir + "/training.json";
-  std::ifstream in(path);
-  if (!in) throw QTableFileError(path + ": no checkpoint here (cannot open training.json)");
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const std::exception& e) {
-    throw QTableFileError(path + ": corrupt checkpoint: " + e.what());
-  }
-  if (j.value("format", "") != "uavcov-checkpoint-1") throw QTableFileError(path + ": not a uavcov checkpoint");
-  if (j.value("algo", "") != algorithm_name(team.algorithm()))
-    throw QTableFileError(path + ": checkpoint is for algorithm " + j.value("algo", "?") + ", expected " +
-                          algorithm_name(team.algorithm()));
-  if (j.value("scenario_hash", "") != hex64(scenario_hash(s)))
-    throw QTableFileError(path + ": checkpoint is for another scenario");
-  std::vector<double> history = j.at("history").get<std::vector<double>>();
-  const std::uint64_t episodes = team.load(dir);
-  if (episodes != history.size())
-    throw QTableFileError(path + ": names " + std::to_string(history.size()) + " episodes but the Q-tables hold " +
-                          std::to_string(episodes));
-  return history;
+  CheckpointInfo c = read_checkpoint(dir, team.algorithm(), s);
+  team.load(dir, c.episodes());
+  return std::move(c.history);
 }
 
 }  // namespace uavcov

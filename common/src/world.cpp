@@ -44,6 +44,7 @@ void World::reset(const std::vector<Vec2>& starts) {
   tick_ = 0;
   round_ = 0;
   hash_ = 0x7a1ec70a11ULL;
+  finite_ = true;
   min_sep_ = std::numeric_limits<double>::infinity();
   min_sep_tick_ = 0;
   near_miss_ticks_ = 0;
@@ -199,6 +200,8 @@ void World::integrate() {
   }
   for (int i = 0; i < n_; ++i) {
     motion_.integrate(p_[i], v_[i], u_[i]);
+    finite_ = finite_ && std::isfinite(p_[i].x()) && std::isfinite(p_[i].y()) && std::isfinite(v_[i].x()) &&
+              std::isfinite(v_[i].y());
     mix(bits(p_[i].x()));
     mix(bits(p_[i].y()));
     mix(bits(v_[i].x()));

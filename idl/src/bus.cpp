@@ -1,6 +1,5 @@
 #include "uavcov/dds/bus.h"
 
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -14,7 +13,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
-#include <sstream>
+#include <spdlog/spdlog.h>
 
 namespace uavcov::dds {
 
@@ -22,22 +21,6 @@ using eprosima::fastrtps::Duration_t;
 using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
 using RC = eprosima::fastrtps::types::ReturnCode_t;
-
-namespace {
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, sep))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
-bool ipv4(const std::string& s) {
-  in_addr a;
-  return ::inet_pton(AF_INET, s.c_str(), &a) == 1;
-}
-}  // namespace
 
 Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
@@ -50,16 +33,22 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   udp->maxInitialPeersRange = static_cast<std::uint32_t>(net.max_initial_peers);
   pq.transport().user_transports.push_back(udp);
-  for (const std::string& peer : split(net.peers, ',')) {
-    if (!ipv4(peer)) throw DdsError("network.peers: '" + peer + "' is not an IPv4 address");
+  std::vector<std::string> peers;
+  try {
+    peers = parse_peers(net.peers);
+  } catch (const ScenarioError& e) {
+    throw DdsError(std::string("network.peers: ") + e.what());
+  }
+  for (const std::string& peer : peers) {
     Locator_t loc;
     IPLocator::setIPv4(loc, peer);
     pq.wire_protocol().builtin.initialPeersList.push_back(loc);
   }
   if (!net.discovery_server.empty()) {
-    const auto colon = net.discovery_server.rfind(':');
-    if (colon == std::string::npos || !ipv4(net.discovery_server.substr(0, colon)))
-      throw DdsError("network.discovery_server: '" + net.discovery_server + "' is not IP:PORT");
+    std::string ip;
+    int port = 0;
+    if (!parse_host_port(net.discovery_server, ip, port))
+      throw DdsError("network.discovery_server: '" + net.discovery_server + "' is not IPv4:PORT");
     // Fast DDS 2.9 reads the server list from this variable when the participant is made.
     ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
   }
@@ -69,9 +58,11 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw DdsError("cannot create the DDS publisher/subscriber");
   waitset_.attach_condition(guard_);
+  stop_handle_ = proc::add_stop_callback([this] { guard_.set_trigger_value(true); });
 }
 
 Bus::~Bus() {
+  proc::remove_stop_callback(stop_handle_);
   if (participant_) {
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
@@ -131,6 +122,26 @@ bool Bus::wait(double seconds) {
 void Bus::stop() {
   stopped_ = true;
   guard_.set_trigger_value(true);
+}
+
+bool Bus::stopped() const { return stopped_ || proc::stop_requested(); }
+
+void Bus::check_stop() const {
+  if (stopped()) throw proc::Stopped();
+}
+
+WaitWatch::WaitWatch(double deadline_s) : t0_(std::chrono::steady_clock::now()), deadline_(deadline_s) {}
+
+double WaitWatch::elapsed() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+}
+
+bool WaitWatch::expired() const { return elapsed() > deadline_; }
+
+void WaitWatch::note(const std::function<std::string()>& what) {
+  if (said_ || elapsed() < 1.0) return;
+  said_ = true;
+  spdlog::info("waiting {:.1f} s for {}", elapsed(), what());
 }
 
 int matched(fdds::DataWriter* w) {

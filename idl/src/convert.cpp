@@ -15,6 +15,10 @@ msg::Stamp stamp(std::uint64_t run, std::uint32_t episode, std::int32_t tick, st
   return s;
 }
 
+msg::RunMode mode_msg(EpisodeMode m) {
+  return m == EpisodeMode::Untrained ? msg::MODE_UNTRAINED : m == EpisodeMode::Learning ? msg::MODE_LEARNING : msg::MODE_GREEDY;
+}
+
 msg::GammaCell cell_msg(Cell c) {
   msg::GammaCell m;
   m.row(static_cast<std::int16_t>(c.row));
@@ -48,7 +52,7 @@ void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
   const DecisionRequest& r = t.request;
   out.agent(static_cast<std::int16_t>(t.agent));
   out.round(static_cast<std::int16_t>(r.round));
-  out.reason(static_cast<std::uint8_t>(r.reason));
+  out.reason(r.reason == DecisionReason::Reached ? msg::REASON_REACHED : msg::REASON_CONFLICT);
   out.x(r.position.x());
   out.y(r.position.y());
   std::array<std::int32_t, 10> cov{};
@@ -70,7 +74,8 @@ void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
 DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, std::vector<NeighbourView>& views,
                            std::vector<CellSet>& maps) {
   const char* what = "decision request";
-  if (m.reason() != 1 && m.reason() != 2) throw DdsError("decision request: reason " + std::to_string(m.reason()));
+  if (m.reason() != msg::REASON_REACHED && m.reason() != msg::REASON_CONFLICT)
+    throw DdsError("decision request: reason " + std::to_string(static_cast<std::uint32_t>(m.reason())));
   const auto& nb = m.neighbours();
   if (static_cast<int>(nb.size()) >= agents) throw DdsError("decision request: " + std::to_string(nb.size()) + " neighbours");
   maps.resize(nb.size(), CellSet(g.cells()));
@@ -83,7 +88,7 @@ DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int age
   DecisionRequest r;
   r.tick = m.header().tick();
   r.round = m.round();
-  r.reason = static_cast<DecisionReason>(m.reason());
+  r.reason = m.reason() == msg::REASON_REACHED ? DecisionReason::Reached : DecisionReason::Conflict;
   r.position = Vec2(m.x(), m.y());
   for (std::size_t a = 0; a < 10; ++a) r.coverings[a] = m.coverings()[a];
   r.arrival_coverings = m.arrival_coverings();
@@ -96,7 +101,9 @@ void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDe
   out.round(static_cast<std::int16_t>(round));
   out.action(static_cast<std::uint8_t>(d.action));
   out.target(cell_msg(d.target));
-  out.decision_case(static_cast<std::uint8_t>(d.kase));
+  out.decision_case(d.kase == DecisionCase::Restricted ? msg::CASE_RESTRICTED
+                    : d.kase == DecisionCase::Nearest  ? msg::CASE_NEAREST
+                                                       : msg::CASE_HOVER);
   out.restricted(d.restricted.bits());
   out.gamma_map(words_of(map));
 }
@@ -105,10 +112,13 @@ Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map) {
   const std::string what = "γ decision of agent " + std::to_string(m.header().sender());
   Decision d;
   if (m.action() < 1 || m.action() > 9) throw DdsError(what + ": action " + std::to_string(m.action()));
-  if (m.decision_case() < 1 || m.decision_case() > 3) throw DdsError(what + ": case " + std::to_string(m.decision_case()));
+  const auto kase = static_cast<std::uint32_t>(m.decision_case());
+  if (kase > static_cast<std::uint32_t>(msg::CASE_HOVER)) throw DdsError(what + ": case " + std::to_string(kase));
   d.action = m.action();
   d.target = cell_of(m.target(), g, what.c_str());
-  d.kase = static_cast<DecisionCase>(m.decision_case());
+  d.kase = m.decision_case() == msg::CASE_RESTRICTED ? DecisionCase::Restricted
+           : m.decision_case() == msg::CASE_NEAREST  ? DecisionCase::Nearest
+                                                     : DecisionCase::Hover;
   d.restricted = ActionSet(m.restricted());
   set_words(map, m.gamma_map(), what.c_str());
   return d;

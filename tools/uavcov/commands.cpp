@@ -9,25 +9,28 @@
 
 namespace uavcov::cli {
 
+const CLI::Validator kDecimal(
+    [](std::string& v) {
+      std::uint64_t x = 0;
+      return parse_decimal(v, x) ? std::string() : "'" + v + "' is not a decimal count (0, 1, 2, ...; no sign, no leading zero)";
+    },
+    "DECIMAL");
+
 void add_common(CLI::App* app, Common& c) {
   app->add_option("--scenario", c.scenario, "scenario YAML file (default: the thesis' settings)");
-  app->add_option("--seed", c.seed, "run seed (overrides the scenario's `seed`)");
+  app->add_option("--seed", c.seed, "run seed, decimal (overrides the scenario's `seed`)")->check(kDecimal);
   app->add_option("--set", c.sets, "KEY=VALUE override of any scenario key (repeatable)")->take_all();
   app->add_flag("--json", c.json, "print one JSON object on stdout");
+  app->add_option("--log-level", c.log.level, "trace | debug | info | warn | error | off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app->add_option("--log-file", c.log.file, "also write the log to this file (stderr then gets warnings and errors)");
 }
 
 Scenario Common::load() const {
   std::vector<std::string> all = sets;
-  if (seed) all.push_back("seed=" + std::to_string(*seed));
+  if (!seed.empty()) all.push_back("seed=" + seed);
   return load_scenario(scenario, all);
 }
-
-namespace {
-nlohmann::json scenario_json(const Scenario& s, const std::string& path) {
-  return {{"file", path.empty() ? "<defaults>" : path}, {"hash", hex64(scenario_hash(s))}, {"seed", s.seed},
-          {"comm_radius", s.comm_radius}, {"agents", s.agents.count}};
-}
-}  // namespace
 
 void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j) {
   const std::string traj = dir + "/trajectory.csv", cov = dir + "/coverage.csv", res = dir + "/episode.json";
@@ -85,11 +88,15 @@ int run_keys(bool json) {
   const auto keys = scenario_keys();
   if (json) {
     nlohmann::json j = nlohmann::json::array();
-    for (const auto& k : keys) j.push_back({{"key", k.key}, {"default", k.default_value}, {"doc", k.doc}});
-    std::cout << j.dump() << std::endl;
+    for (const auto& k : keys)
+      j.push_back({{"key", k.key}, {"default", k.default_value}, {"bounds", k.bounds}, {"doc", k.doc}});
+    std::cout << nlohmann::json{{"keys", j}, {"rules", scenario_rules()}}.dump() << std::endl;
     return 0;
   }
-  for (const auto& k : keys) std::printf("%-28s %-14s %s\n", k.key.c_str(), k.default_value.c_str(), k.doc.c_str());
+  for (const auto& k : keys)
+    std::printf("%-28s %-14s %-26s %s\n", k.key.c_str(), k.default_value.c_str(), k.bounds.c_str(), k.doc.c_str());
+  std::printf("\nrules between keys:\n");
+  for (const auto& r : scenario_rules()) std::printf("  %s\n", r.c_str());
   return 0;
 }
 

@@ -2,10 +2,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <vector>
 
+#include "uavcov/dds/process.h"
 #include "uavcov/engine.h"
 #include "uavcov/scenario.h"
 
@@ -14,12 +14,17 @@ namespace uavcov::cli {
 // Options every subcommand takes.
 struct Common {
   std::string scenario;              // --scenario FILE ("" = built-in paper defaults)
-  std::optional<std::uint64_t> seed; // --seed S overrides the scenario's seed
+  std::string seed;                  // --seed S (decimal) overrides the scenario's `seed`
   std::vector<std::string> sets;     // --set KEY=VALUE, in order
   bool json = false;                 // --json: one JSON object on stdout
+  proc::LogOptions log{"", ""};      // --log-level ("": info for processes, warn otherwise), --log-file
   Scenario load() const;
 };
 void add_common(CLI::App* app, Common& c);
+// A decimal count: no sign, no leading zero, no base prefix (seed and initial-condition
+// numbers typed by a user).
+extern const CLI::Validator kDecimal;
+
 // DIR/trajectory.csv, DIR/coverage.csv and DIR/episode.json (j, with a "files" entry added).
 // The episode must have been run with trajectory and coverage-curve records.
 void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j);
@@ -37,9 +42,10 @@ struct LaunchArgs {
   int episodes = 1;        // untrained episodes from that many initial conditions
   bool train = false;      // untrained, training, greedy test
   int train_episodes = 0;  // 0: N_T of the scenario
-  int domain = -1;         // -1: a fresh one from the pid
-  std::string out;         // DIR/result.json
-  std::string save, load;  // Q-tables (agents) and training.json (coordinator)
+  int domain = -1;         // -1: a fresh one from the lock files
+  std::string out;         // DIR/result.json and DIR/logs/
+  std::string save, load;  // checkpoint folders (agents' tables, coordinator's training.json)
+  bool progress_json = false;  // coordinator: progress as JSON lines on stdout (for launch)
 };
 int run_world_role(const Common& c, int domain);
 int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a);

@@ -1,18 +1,31 @@
 // uavcov: multi-UAV dynamic area coverage (see README.md).
 #include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include "commands.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/dds/process.h"
+#include "uavcov/fileio.h"
 #include "uavcov/persist.h"
 #include "uavcov/scenario.h"
 
 namespace {
-// Exit statuses: 0 success, 1 a run failed at run time, 2 bad input (usage, scenario).
-constexpr int kBadInput = 2;
+using namespace uavcov;
+
+// Errors keep one plain line on stderr ("uavcov: error: ..."), whatever the log level; a log
+// file gets it too.
+int fail(int status, const std::string& msg) {
+  std::fprintf(stderr, "uavcov: error: %s\n", msg.c_str());
+  proc::log_error_to_file(msg);
+  return status;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -33,7 +46,7 @@ int main(int argc, char** argv) {
   auto* episode = app.add_subcommand("episode", "one untrained episode");
   add_common(episode, common);
   episode->add_option("--algo", algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
-  episode->add_option("--init", init, "which initial condition of the seed (eval's run index)");
+  episode->add_option("--init", init, "which initial condition of the seed (eval's run index)")->check(kDecimal);
   episode->add_option("--out", out_dir, "folder for trajectory.csv, coverage.csv and episode.json");
 
   auto* eval = app.add_subcommand("eval", "K episodes from K initial conditions (untrained, or --trained): T mean and variance");
@@ -42,16 +55,18 @@ int main(int argc, char** argv) {
   eval->add_option("--inits", inits, "number of initial conditions K")->check(CLI::Range(1, 1000000));
 
   eval->add_flag("--trained", trained, "train per initial condition, then report the greedy runs");
-  eval->add_option("--episodes", train_args.episodes, "training episodes per initial condition (default N_T)");
+  eval->add_option("--episodes", train_args.episodes, "training episodes per initial condition (default N_T)")
+      ->check(CLI::Range(1, 1000000000));
 
   auto* train = app.add_subcommand("train", "train MC-Q or MI-Q from one initial condition, then a greedy test");
   add_common(train, common);
   train->add_option("--algo", train_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
-  train->add_option("--init", train_args.init, "which initial condition of the seed (fixed positions if given)");
+  train->add_option("--init", train_args.init, "which initial condition of the seed (fixed positions if given)")
+      ->check(kDecimal);
   train->add_option("--episodes", train_args.episodes, "maximum episodes (default: mcq.episodes / miq.episodes)")
       ->check(CLI::Range(1, 1000000000));
-  train->add_option("--save", train_args.save, "folder for the Q-tables and training.json (checkpoints too)");
-  train->add_option("--load", train_args.load, "start from the Q-tables in this folder");
+  train->add_option("--save", train_args.save, "checkpoint folder for the Q-tables and training.json");
+  train->add_option("--load", train_args.load, "start from the Q-tables of the checkpoint in this folder");
   train->add_option("--out", train_args.out, "folder for the untrained and trained episodes' files");
   train->add_option("--resume", train_args.resume, "continue the checkpoint in this folder (and save there)");
 
@@ -65,11 +80,12 @@ int main(int argc, char** argv) {
   launch->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   launch->add_flag("--train", launch_args.train, "untrained episode, training, greedy test (like `train`)");
-  launch->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
-  launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a fresh one)")->check(CLI::Range(0, 232));
-  launch->add_option("--out", launch_args.out, "folder for result.json");
-  launch->add_option("--save", launch_args.save, "folder for the agents' Q-tables and training.json (a checkpoint)");
-  launch->add_option("--load", launch_args.load, "the agents start from the Q-tables in this folder");
+  launch->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)")
+      ->check(CLI::Range(1, 1000000000));
+  launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a free one)")->check(CLI::Range(0, 232));
+  launch->add_option("--out", launch_args.out, "folder for result.json and logs/");
+  launch->add_option("--save", launch_args.save, "checkpoint folder: the agents' Q-tables and training.json");
+  launch->add_option("--load", launch_args.load, "the agents start from the checkpoint in this folder");
 
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
   add_common(world, common);
@@ -79,8 +95,8 @@ int main(int argc, char** argv) {
   agent->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   agent->add_option("--id", agent_id, "agent id 0..N-1")->required();
   agent->add_option("--algo", launch_args.algo, "mcq | miq")->check(CLI::IsMember({"mcq", "miq"}));
-  agent->add_option("--save", launch_args.save, "write DIR/agent-<id>.qt when the run is over");
-  agent->add_option("--load", launch_args.load, "start from DIR/agent-<id>.qt");
+  agent->add_option("--save", launch_args.save, "checkpoint folder: write DIR/agent-<id>.e<E>.qt when asked");
+  agent->add_option("--load", launch_args.load, "start from this agent's table of the checkpoint in DIR");
   auto* coordinator = app.add_subcommand("coordinator", "the episode lifecycle; prints the run's result");
   add_common(coordinator, common);
   coordinator->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
@@ -88,10 +104,13 @@ int main(int argc, char** argv) {
   coordinator->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");
-  coordinator->add_option("--save", launch_args.save, "write DIR/training.json (the agents write their tables)");
-  coordinator->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)");
+  coordinator->add_option("--save", launch_args.save, "checkpoint folder: commit DIR/training.json (the agents write their tables)");
+  coordinator->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)")
+      ->check(CLI::Range(1, 1000000000));
+  coordinator->add_flag("--progress-json", launch_args.progress_json, "progress as JSON lines on stdout (internal)")
+      ->group("");
 
-  auto* keys = app.add_subcommand("keys", "list every scenario key with its default");
+  auto* keys = app.add_subcommand("keys", "list every scenario key with its default and bounds");
   bool keys_json = false;
   keys->add_flag("--json", keys_json, "as JSON");
 
@@ -116,11 +135,8 @@ int main(int argc, char** argv) {
       if (s->get_group().empty()) continue;  // internal: not listed
       names += (names.empty() ? "" : ", ") + s->get_name();
     }
-    if (!known) {
-      std::fprintf(stderr, "uavcov: error: unknown subcommand '%s' (allowed: %s; see uavcov --help)\n", sub.c_str(),
-                   names.c_str());
-      return kBadInput;
-    }
+    if (!known)
+      return fail(proc::kExitBadInput, "unknown subcommand '" + sub + "' (allowed: " + names + "; see uavcov --help)");
   }
 
   try {
@@ -133,17 +149,31 @@ int main(int argc, char** argv) {
     std::string what = e.what();
     for (char& ch : what)
       if (ch == '\n') ch = ' ';
-    std::fprintf(stderr, "uavcov: error: %s (see uavcov --help)\n", what.c_str());
-    return kBadInput;
+    return fail(proc::kExitBadInput, what + " (see uavcov --help)");
   }
 
+  // The process roles and the launcher stop cleanly on SIGINT, SIGTERM and SIGHUP; the
+  // in-process commands keep the default action (they hold nothing to clean up).
+  const bool process = *launch || *world || *agent || *coordinator || *pong || (*bench && bench_dds);
+  std::unique_ptr<proc::SignalStop> signals;
   try {
+    std::string name = "uavcov";
+    if (*world) name = "world";
+    if (*agent) name = "agent " + std::to_string(agent_id);
+    if (*coordinator) name = "coordinator";
+    if (*launch) name = "launch";
+    proc::LogOptions log = common.log;
+    // In-process commands say nothing below a warning unless asked; processes say what they do.
+    if (log.level.empty()) log.level = process ? "info" : "warn";
+    proc::init_logging(name, log);
+    if (process) signals = std::make_unique<proc::SignalStop>();
+
     if (*episode) return run_episode(common, algo, init, out_dir);
     if (*eval) return trained ? run_eval_trained(common, algo, inits, train_args.episodes) : run_eval(common, algo, inits);
     if (*train) return run_train(common, train_args);
     if (*launch) {
       if (!positional_scenario.empty()) {
-        if (!common.scenario.empty()) throw uavcov::ScenarioError("launch: give the scenario once (positional or --scenario)");
+        if (!common.scenario.empty()) throw ScenarioError("launch: give the scenario once (positional or --scenario)");
         common.scenario = positional_scenario;
       }
       return run_launch(common, launch_args);
@@ -154,18 +184,24 @@ int main(int argc, char** argv) {
     if (*keys) return run_keys(keys_json);
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes) : run_bench(common, seconds);
     if (*pong) return run_pong(common, domain);
+  } catch (const proc::Stopped&) {
+    const int sig = proc::stop_signal();
+    spdlog::info("stopped by signal {} ({})", sig, sig > 0 ? strsignal(sig) : "?");
+    return 128 + (sig > 0 ? sig : SIGTERM);
+  } catch (const uavcov::dds::PeerSilent& e) {
+    return fail(proc::kExitSilent, std::string(e.what()) + " (silent: " + e.who() + ")");
   } catch (const uavcov::dds::DdsError& e) {
-    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
-    return 1;
-  } catch (const uavcov::QTableFileError& e) {
-    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
-    return kBadInput;
-  } catch (const uavcov::ScenarioError& e) {
-    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
-    return kBadInput;
+    return fail(proc::kExitFailed, e.what());
+  } catch (const QTableFileError& e) {
+    return fail(proc::kExitBadInput, e.what());
+  } catch (const ScenarioError& e) {
+    return fail(proc::kExitBadInput, e.what());
+  } catch (const FileReadError& e) {
+    return fail(proc::kExitBadInput, e.what());
+  } catch (const std::invalid_argument& e) {
+    return fail(proc::kExitBadInput, e.what());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavcov: error: %s\n", e.what());
-    return 1;
+    return fail(proc::kExitFailed, e.what());
   }
-  return kBadInput;
+  return proc::kExitBadInput;
 }

@@ -2,29 +2,32 @@
 // on this host and gathers the result.
 #include <fcntl.h>
 #include <signal.h>
+#include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "commands.h"
-#include "runtime.h"
+#include "progress.h"
+#include "uavcov/agent/agent_process.h"
+#include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/fileio.h"
 #include "uavcov/report.h"
+#include "uavcov/world/world_process.h"
 
 namespace uavcov::cli {
 namespace {
-
-volatile std::sig_atomic_t g_interrupted = 0;
-void on_signal(int) { g_interrupted = 1; }
-
 
 std::string hostname() {
   char buf[256] = {};
@@ -33,20 +36,28 @@ std::string hostname() {
 }
 
 struct Child {
-  std::string role;
+  std::string role;  // "world", "coordinator", "agent 2"
+  std::string log;   // its log file
   pid_t pid = -1;
-  int out_fd = -1;  // the coordinator's stdout
+  int out_fd = -1;   // the coordinator's stdout
   bool exited = false;
   int status = 0;
 };
 
-Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture) {
+Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log) {
   int pipefd[2] = {-1, -1};
   if (capture && ::pipe(pipefd) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
     ::setpgid(0, 0);
+    // The launcher blocks the stop signals for its own signal thread; the child starts
+    // with them unblocked, and gets SIGTERM when the launcher dies, however it dies.
+    sigset_t all;
+    sigfillset(&all);
+    ::sigprocmask(SIG_UNBLOCK, &all, nullptr);
+    proc::die_with_parent(parent);
     if (capture) {
       ::dup2(pipefd[1], 1);
       ::close(pipefd[0]);
@@ -65,6 +76,7 @@ Child spawn(const std::string& role, const std::vector<std::string>& args, bool 
   Child c;
   c.role = role;
   c.pid = pid;
+  c.log = log;
   if (capture) {
     ::close(pipefd[1]);
     c.out_fd = pipefd[0];
@@ -73,18 +85,20 @@ Child spawn(const std::string& role, const std::vector<std::string>& args, bool 
   return c;
 }
 
-void kill_all(std::vector<Child>& children) {
+// SIGTERM to every child still running (each stops cleanly: entities deleted, shared
+// memory released); SIGKILL to any still there after 3 s.
+void stop_all(std::vector<Child>& children) {
   for (auto& c : children)
     if (!c.exited) ::kill(-c.pid, SIGTERM);
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
   for (auto& c : children) {
     while (!c.exited) {
-      const pid_t r = ::waitpid(c.pid, &c.status, WNOHANG);
-      if (r == c.pid) {
+      if (::waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
         break;
       }
       if (std::chrono::steady_clock::now() > until) {
+        spdlog::warn("{} (pid {}) did not stop within 3 s of SIGTERM: killed", c.role, c.pid);
         ::kill(-c.pid, SIGKILL);
         ::waitpid(c.pid, &c.status, 0);
         c.exited = true;
@@ -101,6 +115,43 @@ std::string describe(int status) {
   return "stopped";
 }
 
+// The last error line a child logged, without its time/level/name prefix.
+std::string last_error(const std::string& log) {
+  std::ifstream in(log);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (line.find("] [error] [") != std::string::npos) last = line;
+  const auto p = last.find(" pid ");
+  const auto q = p == std::string::npos ? p : last.find("] ", p);
+  return q == std::string::npos ? last : last.substr(q + 2);
+}
+
+// 'T' when a process is stopped (SIGSTOP), its state letter otherwise.
+char state_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  std::getline(in, stat);
+  const auto p = stat.rfind(')');
+  return p == std::string::npos || p + 2 >= stat.size() ? '?' : stat[p + 2];
+}
+
+// The one line that says why a fleet failed: who went silent or died, and who said so.
+std::string blame(const std::vector<Child>& children, const Child& failed) {
+  const std::string err = last_error(failed.log);
+  const std::string head = failed.role + " (pid " + std::to_string(failed.pid) + ") " + describe(failed.status);
+  if (WIFEXITED(failed.status) && WEXITSTATUS(failed.status) == proc::kExitSilent) {
+    std::smatch m;
+    static const std::regex silent(R"(\(silent: ([^)]*)\))");
+    if (std::regex_search(err, m, silent)) {
+      std::string who = m[1];
+      for (const Child& c : children)
+        if (c.role == who && !c.exited && state_of(c.pid) == 'T') who += " (pid " + std::to_string(c.pid) + ", stopped)";
+      return who + " went silent: " + failed.role + " reported: " + err;
+    }
+  }
+  return head + (err.empty() ? std::string() : ": " + err);
+}
+
 }  // namespace
 
 std::string self_exe() {
@@ -114,66 +165,120 @@ std::string self_exe() {
 int run_world_role(const Common& c, int domain) { return runtime::run_world(c.load(), domain); }
 
 int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
-  return runtime::run_agent(c.load(), domain, id, parse_algorithm(a.algo), a.save, a.load);
+  runtime::AgentJob job;
+  job.id = id;
+  job.algo = parse_algorithm(a.algo);
+  job.save = a.save;
+  job.load = a.load;
+  const Scenario s = c.load();
+  if (!job.save.empty()) check_writable_folder(job.save, "--save");
+  return runtime::run_agent(s, domain, job);
 }
 
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
+  const Scenario s = c.load();
   runtime::CoordinatorJob job;
   job.algo = parse_algorithm(a.algo);
   job.episodes = a.episodes;
   job.train = a.train;
   job.train_episodes = a.train_episodes;
-  job.json = c.json;
   job.scenario_file = c.scenario;
   job.save = a.save;
-  return runtime::run_coordinator(c.load(), domain, job);
+  if (!job.save.empty()) check_writable_folder(job.save, "--save");
+  ProgressLine line(std::string(algorithm_name(job.algo)) + " over DDS", !a.progress_json && stderr_is_terminal());
+  if (a.progress_json) {
+    job.progress = [](const TrainProgress& p, int total) {
+      std::cout << nlohmann::json{{"progress", {{"episode", p.episode}, {"total", total}, {"T", p.T}, {"T_best", p.T_best}}}}
+                       .dump()
+                << std::endl;
+    };
+  } else if (line.on()) {
+    job.progress = [&line](const TrainProgress& p, int total) { line.update(p, total); };
+  }
+  const nlohmann::json j = runtime::run_coordinator(s, domain, job);
+  if (c.json || a.progress_json) {
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("coordinator: %d episodes over DDS in %.2f s\n", j["simulated_episodes"].get<int>(),
+                j["wall_s"].get<double>());
+  }
+  return 0;
 }
 
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
   parse_algorithm(a.algo);
+  // Folders a finished run will write to are checked now, not after the run.
+  if (!a.out.empty()) check_writable_folder(a.out, "--out");
+  if (!a.save.empty()) check_writable_folder(a.save, "--save");
+  if (!a.load.empty()) read_checkpoint(a.load, parse_algorithm(a.algo), s);
   const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
   const std::string exe = self_exe();
+  // Each process logs to a file of its own: DIR/logs with --out, else a folder removed
+  // after a run that succeeded (kept, and named, after one that failed).
+  const std::string logs = !a.out.empty() ? a.out + "/logs" : "/tmp/uavcov-launch-" + std::to_string(::getpid()) + "/logs";
+  std::filesystem::create_directories(logs);
   std::vector<std::string> shared;
   if (!common.scenario.empty()) shared.insert(shared.end(), {"--scenario", common.scenario});
   for (const auto& set : common.sets) shared.insert(shared.end(), {"--set", set});
-  if (common.seed) shared.insert(shared.end(), {"--seed", std::to_string(*common.seed)});
+  if (!common.seed.empty()) shared.insert(shared.end(), {"--seed", common.seed});
   shared.insert(shared.end(), {"--domain", std::to_string(domain)});
+  shared.insert(shared.end(), {"--log-level", common.log.level.empty() ? "info" : common.log.level});
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Child> children;
-  auto args = [&](std::vector<std::string> head) {
+  auto start = [&](const std::string& role, const std::string& file, std::vector<std::string> head, bool capture) {
     head.insert(head.begin(), exe);
     head.insert(head.end(), shared.begin(), shared.end());
-    return head;
+    const std::string log = logs + "/" + file + ".log";
+    head.insert(head.end(), {"--log-file", log});
+    children.push_back(spawn(role, head, capture, log));
   };
+  const bool show_progress = a.train && stderr_is_terminal();
   try {
-    children.push_back(spawn("world", args({"world"}), false));
+    start("world", "world", {"world"}, false);
     std::vector<std::string> coord = {"coordinator", "--json", "--algo", a.algo, "--episodes", std::to_string(a.episodes)};
     if (a.train) coord.push_back("--train");
+    if (show_progress) coord.push_back("--progress-json");
     if (a.train_episodes > 0) coord.insert(coord.end(), {"--train-episodes", std::to_string(a.train_episodes)});
     if (!a.save.empty()) coord.insert(coord.end(), {"--save", a.save});
-    children.push_back(spawn("coordinator", args(coord), true));
+    start("coordinator", "coordinator", coord, true);
     for (int i = 0; i < s.agents.count; ++i) {
       std::vector<std::string> agent = {"agent", "--id", std::to_string(i), "--algo", a.algo};
       if (!a.save.empty()) agent.insert(agent.end(), {"--save", a.save});
       if (!a.load.empty()) agent.insert(agent.end(), {"--load", a.load});
-      children.push_back(spawn("agent", args(agent), false));
+      start("agent " + std::to_string(i), "agent-" + std::to_string(i), agent, false);
     }
   } catch (...) {
-    kill_all(children);
+    stop_all(children);
     throw;
   }
+  spdlog::info("domain {}: {} processes started; logs in {}", domain, children.size(), logs);
 
-  std::string out;
-  Child* coordinator = &children[1];
-  int failed = -1;
-  while (!g_interrupted) {
+  std::string out, result_line;
+  ProgressLine line(std::string(a.algo) + " fleet", show_progress);
+  auto take_output = [&] {
     char buf[65536];
-    for (ssize_t n; (n = ::read(coordinator->out_fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<std::size_t>(n));
+    for (ssize_t n; (n = ::read(children[1].out_fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<std::size_t>(n));
+    for (std::size_t nl; (nl = out.find('\n')) != std::string::npos;) {
+      const std::string l = out.substr(0, nl);
+      out.erase(0, nl + 1);
+      if (l.rfind("{\"progress\":", 0) == 0) {
+        const auto p = nlohmann::json::parse(l)["progress"];
+        TrainProgress tp;
+        tp.episode = p["episode"];
+        tp.T = p["T"];
+        tp.T_best = p["T_best"];
+        line.update(tp, p["total"]);
+      } else if (!l.empty()) {
+        result_line = l;
+      }
+    }
+  };
+  int failed = -1;
+  while (!proc::stop_requested()) {
+    take_output();
     bool all = true;
     for (std::size_t k = 0; k < children.size(); ++k) {
       Child& c = children[k];
@@ -187,46 +292,55 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     if (failed >= 0 || all) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  for (char buf[65536]; ;) {
-    const ssize_t n = ::read(coordinator->out_fd, buf, sizeof buf);
-    if (n <= 0) break;
-    out.append(buf, static_cast<std::size_t>(n));
-  }
-  if (g_interrupted || failed >= 0) {
-    kill_all(children);
+  take_output();
+  if (!out.empty()) result_line = out;
+  if (proc::stop_requested() || failed >= 0) {
+    stop_all(children);
     if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
-    if (g_interrupted) {
-      std::fprintf(stderr, "uavcov launch: interrupted; stopped every process\n");
-      return 130;
+    if (proc::stop_requested()) {
+      const int sig = proc::stop_signal();
+      std::fprintf(stderr, "uavcov launch: %s; stopped every process\n", sig == SIGINT ? "interrupted" : strsignal(sig));
+      return 128 + sig;
     }
-    const Child& f = children[static_cast<std::size_t>(failed)];
-    std::string who = f.role;
-    if (f.role == "agent") who += " " + std::to_string(failed - 2);
-    std::fprintf(stderr, "uavcov launch: error: %s (pid %d) %s; stopped the other processes\n", who.c_str(), f.pid,
-                 describe(f.status).c_str());
-    return 1;
+    std::fprintf(stderr, "uavcov launch: error: %s; stopped the other processes (logs in %s)\n",
+                 blame(children, children[static_cast<std::size_t>(failed)]).c_str(), logs.c_str());
+    return proc::kExitFailed;
   }
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(out);
+    j = nlohmann::json::parse(result_line);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "uavcov launch: error: the coordinator printed no result (%s)\n", e.what());
-    return 1;
+    std::fprintf(stderr, "uavcov launch: error: the coordinator printed no result (%s; logs in %s)\n", e.what(),
+                 logs.c_str());
+    return proc::kExitFailed;
   }
   nlohmann::json procs = nlohmann::json::array();
   const std::string host = hostname();
   for (std::size_t k = 0; k < children.size(); ++k) {
-    nlohmann::json p = {{"role", children[k].role}, {"pid", children[k].pid}, {"host", host}};
-    if (children[k].role == "agent") p["id"] = static_cast<int>(k) - 2;
+    nlohmann::json p = {{"role", k < 2 ? children[k].role : "agent"}, {"pid", children[k].pid}, {"host", host},
+                        {"log", children[k].log}};
+    if (k >= 2) p["id"] = static_cast<int>(k) - 2;
     procs.push_back(p);
   }
   j["processes"] = procs;
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  int status = proc::kExitOk;
   if (!a.out.empty()) {
-    j["files"] = {{"result", a.out + "/result.json"}};
-    write_file_atomic(a.out + "/result.json", j.dump(2) + "\n");
+    j["files"] = {{"result", a.out + "/result.json"}, {"logs", logs}};
+    try {
+      write_file_atomic(a.out + "/result.json", j.dump(2) + "\n");
+    } catch (const std::exception& e) {
+      // The run is done: its result still reaches stdout.
+      std::fprintf(stderr, "uavcov launch: error: %s (the result follows on stdout)\n", e.what());
+      std::cout << j.dump() << std::endl;
+      return proc::kExitFailed;
+    }
+  } else {
+    std::error_code ec;
+    std::filesystem::remove_all(std::filesystem::path(logs).parent_path(), ec);
+    for (auto& p : j["processes"]) p.erase("log");
   }
   if (common.json) {
     std::cout << j.dump() << std::endl;
@@ -243,7 +357,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       std::printf("launch: %d processes over DDS (domain %d): T = %.2f s, hash %s\n", static_cast<int>(children.size()),
                   domain, j["T"].get<double>(), j["trajectory_hash"].get<std::string>().c_str());
   }
-  return 0;
+  return status;
 }
 
 }  // namespace uavcov::cli

@@ -3,10 +3,12 @@
 
 #include <chrono>
 #include <cstdio>
+#include <algorithm>
 #include <iostream>
 #include <stdexcept>
 
 #include "commands.h"
+#include "progress.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
 #include "uavcov/training.h"
@@ -15,29 +17,6 @@ namespace uavcov::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// A progress line on stderr, only when stderr is a terminal, at most 5 times a second.
-class Progress {
- public:
-  explicit Progress(std::string label) : label_(std::move(label)), on_(::isatty(2) == 1), t0_(Clock::now()) {}
-  void operator()(const TrainProgress& p) {
-    if (!on_) return;
-    const auto now = Clock::now();
-    if (now - last_ < std::chrono::milliseconds(200)) return;
-    last_ = now;
-    const double s = std::chrono::duration<double>(now - t0_).count();
-    std::fprintf(stderr, "\r%s episode %d  T %.1f s  best %.1f s  P_e %.3f  %.0f episodes/s   ", label_.c_str(), p.episode,
-                 p.T, p.T_best, p.exploration, s > 0 ? p.episode / s : 0.0);
-  }
-  ~Progress() {
-    if (on_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  std::string label_;
-  bool on_;
-  Clock::time_point t0_, last_{};
-};
 
 int episodes_for(const Scenario& s, Algorithm a, int override_episodes) {
   return override_episodes > 0 ? override_episodes : training_episodes(s, a);
@@ -59,15 +38,18 @@ int run_train(const Common& c, const TrainArgs& a) {
   if (!a.resume.empty()) {
     history = load_checkpoint(a.resume, team, s);
   } else if (!a.load.empty()) {
-    team.load(a.load);
+    team.load(a.load, read_checkpoint(a.load, algo, s).episodes());
   }
   const std::string save_dir = !a.resume.empty() ? a.resume : a.save;
+  // Folders the finished training writes to are checked now, not after it.
+  if (!save_dir.empty()) check_writable_folder(save_dir, "--save");
+  if (!a.out.empty()) check_writable_folder(a.out, "--out");
 
   TrainOptions opt;
   opt.max_episodes = episodes_for(s, algo, a.episodes);
   opt.stop_unchanged = s.training.stop_unchanged;
-  Progress progress(algorithm_name(algo));
-  opt.progress = [&](const TrainProgress& p) { progress(p); };
+  ProgressLine progress(algorithm_name(algo), stderr_is_terminal());
+  opt.progress = [&](const TrainProgress& p) { progress.update(p, opt.max_episodes); };
   if (!save_dir.empty()) {
     opt.checkpoint_every = s.training.checkpoint_every;
     opt.checkpoint = [&](int, const std::vector<double>& h) { save_checkpoint(save_dir, team, s, h); };
@@ -93,8 +75,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   j["q_memory_bytes"] = team.memory_bytes();
   j["wall_s"] = wall;
   j["init"] = a.init;
-  j["scenario"] = {{"file", c.scenario.empty() ? "<defaults>" : c.scenario}, {"hash", hex64(scenario_hash(s))},
-                   {"seed", s.seed}, {"comm_radius", s.comm_radius}};
+  j["scenario"] = scenario_json(s, c.scenario);
   if (!save_dir.empty()) j["saved"] = save_dir;
   if (c.json) {
     std::cout << j.dump() << std::endl;
@@ -113,7 +94,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   const Algorithm algo = parse_algorithm(algo_name);
   std::vector<double> Tu, Tt;
   nlohmann::json runs = nlohmann::json::array();
-  Progress progress(std::string(algorithm_name(algo)) + " eval");
+  ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", stderr_is_terminal());
   int covered = 0;
   for (int k = 0; k < inits; ++k) {
     Engine engine(s, algo);
@@ -132,7 +113,8 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
     TrainProgress p;
     p.episode = k + 1;
     p.T = r.final_episode.T;
-    progress(p);
+    p.T_best = *std::min_element(Tt.begin(), Tt.end());
+    progress.update(p, inits);
   }
   double mu, vu, mt, vt;
   mean_and_variance(Tu, mu, vu);
@@ -146,8 +128,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   j["untrained"] = {{"T_mean", mu}, {"T_var", vu}, {"T", Tu}};
   j["T"] = Tt;
   j["runs"] = runs;
-  j["scenario"] = {{"file", c.scenario.empty() ? "<defaults>" : c.scenario}, {"hash", hex64(scenario_hash(s))},
-                   {"seed", s.seed}, {"comm_radius", s.comm_radius}};
+  j["scenario"] = scenario_json(s, c.scenario);
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "uavcov/decision.h"
@@ -12,6 +13,13 @@
 #include "uavcov/world.h"
 
 namespace uavcov {
+
+// An episode that cannot be reported: the motion model produced a position that is not a
+// finite number. what() names the tick and the agent.
+class SimulationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct EpisodeOptions {
   bool trajectory = false;     // record every tick's positions and next γ points
@@ -94,7 +102,8 @@ class LocalFleet : public Fleet {
   std::vector<std::unique_ptr<Brain>>* brains_;
 };
 
-// One episode: the world's tick loop (world.h) with the agents behind `fleet`.
+// One episode: the world's tick loop (world.h) with the agents behind `fleet`. Throws
+// SimulationError if the motion model diverges (never reports a NaN position or T).
 EpisodeResult run_episode(const Scenario& s, const Grid& g, World& world, Fleet& fleet,
                           const std::vector<Vec2>& starts, const EpisodeOptions& opt = {});
 

@@ -21,7 +21,8 @@ constexpr Cell kNoCell{-1, -1};
 
 class Grid {
  public:
-  static constexpr int kMaxCells = 1 << 16;
+  // A state key stores index + 1 of a γ point in 16 bits (qtable.h): 65535 cells at most.
+  static constexpr int kMaxCells = (1 << 16) - 1;
 
   // (3.13): k = ceil(n / (sqrt 2 r_s)) rows, l = ceil(m / (sqrt 2 r_s)) columns.
   Grid(double width, double height, double sensing_radius);

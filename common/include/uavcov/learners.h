@@ -134,6 +134,10 @@ class McqLearner : public Learner {
   std::vector<double> xi_values_;
 };
 
+// (5.11) with READING.md 18's sign: P_e = P_stop + (P_start - P_stop) e^{-λ_d t}, t the
+// simulated ticks of the whole training so far. The one place it is computed.
+double miq_exploration(const MiqConfig& c, double training_ticks);
+
 class MiqLearner : public Learner {
  public:
   MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_t run_seed);
@@ -143,8 +147,7 @@ class MiqLearner : public Learner {
   void observe(const DecisionContext& ctx, const Decision& d) override;
   void end_episode(const EpisodeEnd& e) override;
 
-  // (5.11) with READING.md 18's sign: P_e = P_stop + (P_start - P_stop) e^{-λ_d t}, t the
-  // simulated ticks of the whole training so far.
+  // miq_exploration at the ticks trained before this episode plus `tick_in_episode`.
   double exploration(int tick_in_episode) const;
   std::uint64_t training_ticks() const { return ticks_; }
   void set_training_ticks(std::uint64_t t) { ticks_ = t; }

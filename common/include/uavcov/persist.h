@@ -38,12 +38,15 @@ struct QTableHeader {
 };
 
 constexpr std::uint32_t kQTableVersion = 1;
+// The largest Q-table file read (about 11 million entries of the paper's key size).
+constexpr std::size_t kMaxQTableBytes = std::size_t{2} << 30;
 
 void save_qtable(const std::string& path, const QTable& table, const QTableHeader& header);
 
 // Refuses (QTableFileError naming the path and the reason) a missing, truncated, corrupt or
-// foreign file, or one whose algorithm, agent, agent count, key size or scenario hash differ
-// from `expect`.
+// foreign file, one that is no regular file, one holding values that are not finite or
+// action sets beyond 1..9, or one whose algorithm, agent, agent count, key size or scenario
+// hash differ from `expect`.
 QTable load_qtable(const std::string& path, const QTableHeader& expect, int key_words, QTableHeader* got = nullptr);
 
 }  // namespace uavcov

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "uavcov/engine.h"
+#include "uavcov/fileio.h"
 #include "uavcov/eval.h"
 #include "uavcov/training.h"
 
@@ -19,10 +20,8 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g);
 // covered and trajectory_hash.
 nlohmann::json eval_json(const EvalResult& e);
 
-// Writes `text` to `path` through a temporary file in the same folder and a rename, so a
-// reader never sees a half-written file. Creates missing parent folders. Throws
-// std::runtime_error naming the path on failure.
-void write_file_atomic(const std::string& path, const std::string& text);
+// The scenario a result was computed in: file ("<defaults>" if none), hash, seed, r_c, N.
+nlohmann::json scenario_json(const Scenario& s, const std::string& file);
 
 // Fields: episodes, converged, T_untrained, T_final (the greedy test), T_best,
 // covered_final, history (T per training episode), final (the greedy episode).

@@ -6,6 +6,7 @@
 // with the same messages. Errors throw ScenarioError whose what() is one line naming the
 // place (file:line:col, or `--set KEY=VALUE`), the key and the offending value.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -149,17 +150,39 @@ void apply_override(Scenario& s, const std::string& assignment);
 // Load, apply overrides in order, validate. An empty path means the built-in defaults.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
 
-// Every key, its default value and its meaning, for `uavcov keys` and docs.
+// Every key, its default value, the values it admits and its meaning, for `uavcov keys` and
+// docs. `bounds` is the key's own range ("> 0 and <= 100", or the allowed names); rules that
+// tie keys together are in `scenario_rules()`.
 struct KeyInfo {
   std::string key;
   std::string default_value;
+  std::string bounds;
   std::string doc;
 };
 std::vector<KeyInfo> scenario_keys();
+// The rules validate() checks across keys, one sentence each.
+std::vector<std::string> scenario_rules();
+
+// The most simulated ticks an episode may take (its time-out over motion.dt): a scenario
+// that would allow more is refused.
+constexpr long long kMaxEpisodeTicks = 2'000'000;
+// The largest scenario file read.
+constexpr std::size_t kMaxScenarioBytes = 1 << 20;
+
+// A decimal count as typed by a user ("0", "42"; no sign, no leading zero, no base prefix):
+// false if `text` is not one or does not fit in 64 bits.
+bool parse_decimal(const std::string& text, std::uint64_t& out);
+
+// The one parser of network addresses (validate() and the DDS participant both use it):
+// network.peers as a list of dotted IPv4 addresses (an empty string: none). Throws
+// ScenarioError naming the item that is not one.
+std::vector<std::string> parse_peers(const std::string& peers);
+// network.discovery_server "a.b.c.d:PORT"; false if it is not that.
+bool parse_host_port(const std::string& text, std::string& ip, int& port);
 
 // A stable hash of the world a run happens in: every key except the seed, the learners'
-// parameters (mcq.*, miq.*), training.* and record.*. Identifies the scenario in Q-table
-// files and results.
+// parameters (mcq.*, miq.*), training.*, record.* and network.*. Identifies the scenario in
+// Q-table files and results.
 std::uint64_t scenario_hash(const Scenario& s);
 
 }  // namespace uavcov

@@ -13,9 +13,17 @@
 
 namespace uavcov {
 
-// One learner's table file: DIR/agent-<id>.qt, its header, and restoring a loaded table
-// (with MI-Q's tick count and generator). Team uses them; so does an agent process.
-std::string agent_table_file(const std::string& dir, int agent);
+// A checkpoint folder (docs/model.md, "Persistence"): every agent's table as of `episodes`
+// learning episodes in DIR/agent-<id>.e<episodes>.qt, and DIR/training.json naming that
+// episode count, written last: the commit marker. A checkpoint being written never touches
+// the files the committed training.json names, so a save that fails half-way (a full disk,
+// a kill) leaves the previous checkpoint whole. Older generations are removed after the
+// commit.
+std::string agent_table_file(const std::string& dir, int agent, std::uint64_t episodes);
+// Removes agent `agent`'s table files in DIR other than those of the `keep` episode counts.
+void remove_other_tables(const std::string& dir, int agent, const std::vector<std::uint64_t>& keep);
+// One learner's table header, and restoring a loaded table (with MI-Q's tick count and
+// generator). Team uses them; so does an agent process.
 QTableHeader learner_header(const Learner& l, Algorithm algo, const Scenario& s, std::uint64_t episodes);
 void restore_learner(Learner& l, QTable table, const QTableHeader& h);
 
@@ -30,10 +38,10 @@ class Team {
   std::size_t entries() const;
   std::size_t memory_bytes() const;
 
-  // DIR/agent-<i>.qt for every agent (see persist.h), each atomically.
+  // Every agent's table file of the checkpoint generation `episodes` in DIR, each atomically.
   void save(const std::string& dir, std::uint64_t episodes) const;
-  // Loads every agent's table from DIR (all or nothing); returns the episodes they hold.
-  std::uint64_t load(const std::string& dir);
+  // Loads every agent's table of the generation `episodes` from DIR (all or nothing).
+  void load(const std::string& dir, std::uint64_t episodes);
 
  private:
   QTableHeader header(int i, std::uint64_t episodes) const;
@@ -100,12 +108,22 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
 TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
                   std::vector<double> history = {});
 
-// A checkpoint: Q-tables plus DIR/training.json (algorithm, scenario hash, episodes, history),
-// written last so that a checkpoint is complete once its json names it.
+// DIR/training.json: what a committed checkpoint holds.
+struct CheckpointInfo {
+  Algorithm algo = Algorithm::Miq;
+  std::vector<double> history;  // T of every training episode; its size names the tables
+  std::uint64_t episodes() const { return history.size(); }
+};
+// A checkpoint of the whole team: its tables, then training.json, then older generations go.
 void save_checkpoint(const std::string& dir, const Team& team, const Scenario& s, const std::vector<double>& history);
-// training.json alone (the agent processes of a DDS run write their own tables).
-void save_training_json(const std::string& dir, Algorithm algo, const Scenario& s, const std::vector<double>& history);
-// Loads a checkpoint written by save_checkpoint; returns the history. Throws QTableFileError.
+// Commits a checkpoint whose tables are written (the agent processes of a fleet write their
+// own): training.json (algorithm, scenario hash, agents, episodes, history), atomically.
+void commit_checkpoint(const std::string& dir, Algorithm algo, const Scenario& s, const std::vector<double>& history);
+// Reads and checks DIR/training.json: format, algorithm, scenario hash, agent count, and a
+// history of T values an episode of this scenario can have (finite, whole ticks, within the
+// time-out). Throws QTableFileError naming the file and the field.
+CheckpointInfo read_checkpoint(const std::string& dir, Algorithm algo, const Scenario& s);
+// Loads a checkpoint written by save_checkpoint (or a fleet); returns the history.
 std::vector<double> load_checkpoint(const std::string& dir, Team& team, const Scenario& s);
 
 }  // namespace uavcov

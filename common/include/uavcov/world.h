@@ -83,6 +83,9 @@ class World {
   // A hash of the whole trajectory so far: every tick's positions, velocities and next γ
   // points, bit for bit.
   std::uint64_t hash() const { return hash_; }
+  // False once a position or velocity stopped being a finite number (a diverging motion
+  // model): the episode cannot be reported.
+  bool finite() const { return finite_; }
   int decisions() const { return decisions_; }
   int conflicts() const { return conflicts_; }
   int unresolved_conflicts() const { return unresolved_; }
@@ -129,6 +132,7 @@ class World {
   int min_sep_tick_ = 0;
   int near_miss_ticks_ = 0;
   std::uint64_t hash_ = 0;
+  bool finite_ = true;
   int decisions_ = 0, conflicts_ = 0, unresolved_ = 0;
 };
 

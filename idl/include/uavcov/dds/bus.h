@@ -16,11 +16,14 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <atomic>
+#include <chrono>
 #include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "uavcov/dds/process.h"
 #include "uavcov/scenario.h"
 
 namespace uavcov::dds {
@@ -30,6 +33,32 @@ namespace fdds = eprosima::fastdds::dds;
 class DdsError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// A process did not answer within network.deadline. `who()` names it ("agent 2", "world").
+class PeerSilent : public DdsError {
+ public:
+  PeerSilent(const std::string& what, std::string who) : DdsError(what), who_(std::move(who)) {}
+  const std::string& who() const { return who_; }
+
+ private:
+  std::string who_;
+};
+
+// A wait on other processes, against network.deadline: says (at info) once it has lasted a
+// second, and whether the deadline has passed.
+class WaitWatch {
+ public:
+  explicit WaitWatch(double deadline_s);
+  // Logs "waiting <s> for <what()>" once the wait passes 1 s.
+  void note(const std::function<std::string()>& what);
+  bool expired() const;
+  double elapsed() const;
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+  double deadline_;
+  bool said_ = false;
 };
 
 // Topic names.
@@ -55,10 +84,13 @@ class Bus {
   fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type);
   // A reader served by `listener` on Fast DDS's own thread, outside wait().
   fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener);
-  // Blocks until some reader has data, stop() is called, or `seconds` pass. False on timeout.
+  // Blocks until some reader has data, stop() is called or a stop signal arrives
+  // (process.h), or `seconds` pass. False on timeout.
   bool wait(double seconds);
   void stop();
-  bool stopped() const { return stopped_; }
+  bool stopped() const;
+  // Throws proc::Stopped once stopped: the role's loops call it where they wait.
+  void check_stop() const;
 
  private:
   fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
@@ -68,7 +100,8 @@ class Bus {
   std::vector<fdds::Topic*> topics_;
   fdds::WaitSet waitset_;
   fdds::GuardCondition guard_;
-  bool stopped_ = false;
+  std::atomic<bool> stopped_{false};
+  int stop_handle_ = 0;
 };
 
 // Takes every available sample of a reader into `f` (valid data only).

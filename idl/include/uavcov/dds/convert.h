@@ -8,13 +8,15 @@
 
 #include "uavcov/dds/bus.h"
 #include "uavcov/engine.h"
+#include "uavcov/training.h"
 #include "uavcov/world.h"
 
 namespace uavcov::dds {
 
 constexpr std::int16_t kSenderWorld = -1;
 constexpr std::int16_t kSenderCoordinator = -2;
-constexpr std::uint32_t kReadyEpisode = 0xFFFFFFFFu;
+
+msg::RunMode mode_msg(EpisodeMode m);
 
 msg::Stamp stamp(std::uint64_t run, std::uint32_t episode, std::int32_t tick, std::int16_t sender);
 msg::GammaCell cell_msg(Cell c);
