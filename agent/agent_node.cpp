@@ -211,7 +211,8 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   std::vector<msg::DecisionRequest> pending;
   std::vector<std::uint64_t> saved;  // checkpoint generations this agent wrote, newest last
   dds::RunFollower follower(control, status, static_cast<std::int16_t>(id), s.agents.count);
-  dds::WaitWatch idle(s.network.discovery_timeout);
+  dds::Heartbeats hb(bus, 0, s.network.deadline);
+  dds::WaitWatch discovery(s.network.discovery_timeout);
   for (;;) {
     // Ready only once every writer has matched its readers (see world_node.cpp).
     follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
@@ -225,7 +226,6 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]));
           episode = e.episode;
           in_episode = true;
-          idle = dds::WaitWatch(s.network.deadline);
         },
         [&](std::uint64_t want) {
           if (job.save.empty())
@@ -246,7 +246,6 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           done.kind(msg::STATUS_SAVED);
           done.learned(learned);
           status->write(&done);
-          idle = dds::WaitWatch(s.network.deadline);
         });
     if (!on) {
       spdlog::info("run over");
@@ -276,7 +275,6 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
       dds::decision_msg(d, brain->map(), m.round(), out);
       decisions->write(&out);
-      idle = dds::WaitWatch(s.network.deadline);
       pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
     }
     dds::drain<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m) {
@@ -305,16 +303,16 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       done.q_entries(learner->table().size());
       done.q_checksum(mcq ? mcq->checksum_with_pending() : table_checksum(learner->table()));
       status->write(&done);
-      idle = dds::WaitWatch(s.network.deadline);
     });
     bus.check_stop();
-    if (idle.expired()) {
-      const bool started = run != 0;
-      throw dds::PeerSilent(std::string("nothing from the world or the coordinator for ") +
-                                (started ? "network.deadline = " + std::to_string(s.network.deadline)
-                                         : "network.discovery_timeout = " + std::to_string(s.network.discovery_timeout)) +
-                                " s",
-                            started ? "world, coordinator" : "coordinator");
+    hb.beat();
+    if (run != 0) {
+      hb.check(dds::kSenderWorld, in_episode ? "in episode " + std::to_string(episode) : std::string("between episodes"));
+      hb.check(dds::kSenderCoordinator, in_episode ? "in episode " + std::to_string(episode) : std::string("between episodes"));
+    } else if (discovery.expired()) {
+      throw dds::PeerSilent("no run started within network.discovery_timeout = " +
+                                std::to_string(s.network.discovery_timeout) + " s",
+                            "coordinator");
     }
     bus.wait(0.1);
   }

@@ -53,7 +53,7 @@ TEST_CASE("property: 100 initial conditions at every r_c cover the area within b
   }
 }
 
-TEST_CASE("same scenario and seed give the same trajectory hash; other seeds do not", "[engine][determinism]") {
+TEST_CASE("same scenario and seed give the same trajectory hash, other seeds do not", "[engine][determinism]") {
   const Scenario s = test::paper(20);
   Engine a(s, Algorithm::Mcq), b(s, Algorithm::Mcq);
   std::set<std::uint64_t> hashes;

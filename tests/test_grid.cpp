@@ -20,7 +20,7 @@ TEST_CASE("(3.13) gives k rows from n and l columns from m", "[grid]") {
   CHECK(exact.rows() == 2);
 }
 
-TEST_CASE("centres and (4.2)-(4.3) round trip; row 0 is the top", "[grid]") {
+TEST_CASE("centres and (4.2)-(4.3) round trip, row 0 is the top", "[grid]") {
   const Grid g(50, 50, 4.5);
   CHECK(g.centre(Cell{0, 0}) == Vec2(3.125, 46.875));
   CHECK(g.centre(Cell{7, 7}) == Vec2(46.875, 3.125));

@@ -5,7 +5,7 @@
 #include <set>
 
 #include "uavcov/coordinator/coordinator_process.h"
-#include "uavcov/dds/convert.h"
+#include "uavcov/dds/follower.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
 #include "uavcov/training.h"
@@ -19,7 +19,8 @@ std::string name_of(int sender) { return sender < 0 ? std::string("world") : "ag
 class DdsRunner : public EpisodeRunner {
  public:
   DdsRunner(dds::Bus& bus, const Scenario& s, std::uint64_t run)
-      : bus_(bus), s_(s), grid_(s.area.width, s.area.height, s.sensing_radius), run_(run) {
+      : bus_(bus), hb_(bus, dds::kSenderCoordinator, s.network.deadline), s_(s),
+        grid_(s.area.width, s.area.height, s.sensing_radius), run_(run) {
     control_ = bus.writer(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
     reward_ = bus.writer(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
     report_ = bus.reader(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
@@ -48,6 +49,7 @@ class DdsRunner : public EpisodeRunner {
                        dds::matched(reward_) >= n && dds::matched(report_) >= 1 && dds::matched(status_) >= n + 1;
       if (all) return;
       bus_.check_stop();
+      hb_.beat();
       watch.note([&] { return missing().empty() ? std::string("topic matching") : missing(); });
       if (watch.expired()) {
         const std::string who = missing();
@@ -76,6 +78,7 @@ class DdsRunner : public EpisodeRunner {
     bool have = false;
     dds::WaitWatch watch(s_.network.deadline);
     while (!have) {
+      hb_.beat(run_, episode_);
       dds::drain<msg::EpisodeReport>(report_, [&](const msg::EpisodeReport& m) {
         if (m.header().run() != run_ || m.header().episode() != episode_) return;
         r = dds::result_of(m, s_, grid_, starts, nb);
@@ -83,12 +86,14 @@ class DdsRunner : public EpisodeRunner {
       });
       if (have) break;
       bus_.check_stop();
-      // The world is silent only if it reports nothing; a long episode keeps it busy, and it
-      // gives up itself when an agent stops answering.
+      // A long episode keeps the world busy: it is silent only when its heartbeat stops (it
+      // gives up itself, naming the agent, when an agent stops answering).
       watch.note([&] { return "the world's report of episode " + std::to_string(episode_); });
-      if (watch.expired())
-        throw dds::PeerSilent("no episode report from the world for episode " + std::to_string(episode_) + " within " +
-                                  std::to_string(s_.network.deadline) + " s",
+      if (hb_.heard(dds::kSenderWorld))
+        hb_.check(dds::kSenderWorld, "waiting for the report of episode " + std::to_string(episode_));
+      else if (watch.expired())
+        throw dds::PeerSilent("no heartbeat and no report from the world for episode " + std::to_string(episode_) +
+                                  " within network.deadline",
                               "world");
       bus_.wait(0.05);
     }
@@ -149,7 +154,8 @@ class DdsRunner : public EpisodeRunner {
   void await_agents(msg::StatusKind kind, const std::string& what, const std::function<void(const msg::AgentStatus&)>& f) {
     const int n = s_.agents.count;
     std::set<int> done;
-    dds::WaitWatch watch(s_.network.deadline);
+    // An agent's answer may wait on its neighbours' ξ answers: one second more than theirs.
+    dds::WaitWatch watch(dds::Heartbeats::relay_deadline(s_.network.deadline));
     auto missing = [&] {
       std::string m;
       for (int i = 0; i < n; ++i)
@@ -164,16 +170,18 @@ class DdsRunner : public EpisodeRunner {
       });
       if (static_cast<int>(done.size()) == n) break;
       bus_.check_stop();
+      hb_.beat(run_, episode_);
       watch.note([&] { return missing() + " to " + what; });
       if (watch.expired())
-        throw dds::PeerSilent(missing() + " did not " + what + " within network.deadline = " +
-                                  std::to_string(s_.network.deadline) + " s",
+        throw dds::PeerSilent(missing() + " did not " + what + " within network.deadline + 1 = " +
+                                  std::to_string(s_.network.deadline + 1) + " s",
                               missing());
       bus_.wait(0.05);
     }
   }
 
   dds::Bus& bus_;
+  dds::Heartbeats hb_;
   const Scenario& s_;
   Grid grid_;
   std::uint64_t run_;

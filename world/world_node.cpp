@@ -19,9 +19,9 @@ std::string agent_list(const std::vector<int>& ids) {
 
 class DdsFleet : public Fleet {
  public:
-  DdsFleet(dds::Bus& bus, const Scenario& s, const Grid& g, std::vector<dds::fdds::DataWriter*> req,
+  DdsFleet(dds::Bus& bus, dds::Heartbeats& hb, const Scenario& s, const Grid& g, std::vector<dds::fdds::DataWriter*> req,
            dds::fdds::DataReader* dec, dds::fdds::DataWriter* report)
-      : bus_(bus), s_(s), g_(g), req_(std::move(req)), dec_(dec), report_(report),
+      : bus_(bus), hb_(hb), s_(s), g_(g), req_(std::move(req)), dec_(dec), report_(report),
         maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
 
   void begin(std::uint64_t run, std::uint32_t episode) {
@@ -50,7 +50,8 @@ class DdsFleet : public Fleet {
         if (!maps[k]) ids.push_back(tasks[k].agent);
       return ids;
     };
-    dds::WaitWatch watch(s_.network.deadline);
+    // An agent's answer may wait on its neighbours' ξ answers: one second more than theirs.
+    dds::WaitWatch watch(dds::Heartbeats::relay_deadline(s_.network.deadline));
     while (got < tasks.size()) {
       dds::drain<msg::GammaDecision>(dec_, [&](const msg::GammaDecision& d) {
         const auto& h = d.header();
@@ -67,6 +68,7 @@ class DdsFleet : public Fleet {
       });
       if (got == tasks.size()) break;
       bus_.check_stop();
+      hb_.beat(run_, episode_, tick);
       watch.note([&] {
         return "agent(s) " + agent_list(missing()) + " to decide (episode " + std::to_string(episode_) + " tick " +
                std::to_string(tick) + ")";
@@ -77,13 +79,13 @@ class DdsFleet : public Fleet {
         for (int i : ids) who += (who.empty() ? "" : ", ") + ("agent " + std::to_string(i));
         throw dds::PeerSilent("agent(s) " + agent_list(ids) + " did not answer the decision request of episode " +
                                   std::to_string(episode_) + " tick " + std::to_string(tick) +
-                                  " within network.deadline = " + std::to_string(s_.network.deadline) + " s",
+                                  " within network.deadline + 1 = " + std::to_string(s_.network.deadline + 1) + " s",
                               who);
       }
       bus_.wait(0.05);
     }
   }
-  void end_tick() override {}
+  void end_tick() override { hb_.beat(run_, episode_); }
   void finish(const EpisodeResult& r, const World& w) override {
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
@@ -93,6 +95,7 @@ class DdsFleet : public Fleet {
 
  private:
   dds::Bus& bus_;
+  dds::Heartbeats& hb_;
   const Scenario& s_;
   const Grid& g_;
   std::vector<dds::fdds::DataWriter*> req_;  // one per agent: each hears only its own requests
@@ -118,9 +121,10 @@ int run_world(const Scenario& s, int domain) {
 
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   World world(s, grid);
-  DdsFleet fleet(bus, s, grid, requests, decisions, reports);
+  dds::Heartbeats hb(bus, dds::kSenderWorld, s.network.deadline);
+  DdsFleet fleet(bus, hb, s, grid, requests, decisions, reports);
   dds::RunFollower follower(control, status, dds::kSenderWorld, s.agents.count);
-  dds::WaitWatch idle(s.network.discovery_timeout);
+  dds::WaitWatch discovery(s.network.discovery_timeout);
   bool matched_before = false;
   for (;;) {
     // Ready only once every writer has matched every reader it will write to: samples of a
@@ -137,19 +141,18 @@ int run_world(const Scenario& s, int domain) {
       const EpisodeResult r = run_episode(s, grid, world, fleet, e.starts);
       spdlog::debug("episode {}: T = {} s ({}), {} ticks, {} rounds", e.episode, r.T,
                     r.covered ? "covered" : "time-out", r.ticks, r.rounds);
-      idle = dds::WaitWatch(s.network.deadline);
     });
     if (!on) {
       spdlog::info("run over after {} episodes", follower.next_episode());
       return 0;
     }
     bus.check_stop();
-    if (idle.expired()) {
-      const bool started = follower.run() != 0;
-      throw dds::PeerSilent(std::string("no episode control from the coordinator for ") +
-                                (started ? "network.deadline = " + std::to_string(s.network.deadline)
-                                         : "network.discovery_timeout = " + std::to_string(s.network.discovery_timeout)) +
-                                " s",
+    hb.beat(follower.run(), follower.next_episode());
+    if (follower.run() != 0) {
+      hb.check(dds::kSenderCoordinator, "waiting for episode " + std::to_string(follower.next_episode()));
+    } else if (discovery.expired()) {
+      throw dds::PeerSilent("no run started within network.discovery_timeout = " +
+                                std::to_string(s.network.discovery_timeout) + " s",
                             "coordinator");
     }
     bus.wait(0.1);

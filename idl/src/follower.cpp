@@ -1,8 +1,49 @@
 #include "uavcov/dds/follower.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace uavcov::dds {
+
+Heartbeats::Heartbeats(Bus& bus, std::int16_t self, double deadline) : self_(self), deadline_(deadline) {
+  if (self == kSenderWorld || self == kSenderCoordinator)
+    writer_ = bus.writer(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()));
+  reader_ = bus.reader(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()), nullptr);
+}
+
+void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tick) {
+  const auto now = std::chrono::steady_clock::now();
+  if (writer_ && now - sent_ >= std::chrono::milliseconds(250)) {
+    msg::Heartbeat h;
+    h.header(stamp(run, episode, tick, self_));
+    writer_->write(&h);
+    sent_ = now;
+  }
+  drain<msg::Heartbeat>(reader_, [&](const msg::Heartbeat& h) {
+    if (h.header().sender() == kSenderWorld) {
+      world_ = now;
+      heard_world_ = true;
+    } else if (h.header().sender() == kSenderCoordinator) {
+      coordinator_ = now;
+      heard_coordinator_ = true;
+    }
+  });
+}
+
+bool Heartbeats::heard(std::int16_t sender) const {
+  return sender == kSenderWorld ? heard_world_ : sender == kSenderCoordinator && heard_coordinator_;
+}
+
+void Heartbeats::check(std::int16_t sender, const std::string& doing) {
+  if (!heard(sender)) return;
+  const auto last = sender == kSenderWorld ? world_ : coordinator_;
+  const double age = std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count();
+  if (age <= stale_after(deadline_)) return;
+  const std::string who = sender == kSenderWorld ? "world" : "coordinator";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f", age);
+  throw PeerSilent("no heartbeat from the " + who + " for " + buf + " s (network.deadline + 2 s) while " + doing, who);
+}
 
 void RunFollower::announce(bool matched) {
   const auto now = std::chrono::steady_clock::now();

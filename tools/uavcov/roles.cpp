@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iostream>
 #include <regex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -152,6 +153,54 @@ std::string blame(const std::vector<Child>& children, const Child& failed) {
   return head + (err.empty() ? std::string() : ": " + err);
 }
 
+// The shared-memory files of Fast DDS that the launcher's children use. A child that dies
+// without deleting its entities (SIGKILL, a crash) leaves its segments and port files in
+// /dev/shm, and `fastdds shm clean` does not find them (DDS-NOTES.md 13): the launcher notes
+// every /dev/shm file its children map or hold open while they run, and once they are all
+// gone it removes those that no process on the host maps or holds any more.
+class ShmTracker {
+ public:
+  void sample(pid_t pid) {
+    const std::string proc = "/proc/" + std::to_string(pid);
+    collect(proc, paths_);
+  }
+  // Returns the files removed.
+  int release() {
+    std::set<std::string> in_use;
+    std::error_code ec;
+    for (std::filesystem::directory_iterator it("/proc", ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+      collect(it->path().string(), in_use);
+    }
+    int removed = 0;
+    auto remove = [&](const std::string& p) {
+      if (in_use.count(p) || !std::filesystem::exists(p, ec)) return false;
+      if (::unlink(p.c_str()) != 0) return false;
+      ++removed;
+      return true;
+    };
+    for (const std::string& p : paths_)
+      if (remove(p)) remove("/dev/shm/sem." + p.substr(9) + "_mutex");  // a port's named mutex goes with it
+    return removed;
+  }
+
+ private:
+  static void collect(const std::string& proc, std::set<std::string>& out) {
+    std::ifstream maps(proc + "/maps");
+    for (std::string line; std::getline(maps, line);) {
+      const auto p = line.find("/dev/shm/");
+      if (p != std::string::npos) out.insert(line.substr(p, line.find(" (deleted)") == std::string::npos ? std::string::npos : line.find(" (deleted)") - p));
+    }
+    std::error_code ec;
+    for (std::filesystem::directory_iterator it(proc + "/fd", ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string target = std::filesystem::read_symlink(it->path(), ec).string();
+      if (!ec && target.rfind("/dev/shm/", 0) == 0) out.insert(target);
+    }
+  }
+  std::set<std::string> paths_;
+};
+
 }  // namespace
 
 std::string self_exe() {
@@ -277,8 +326,23 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     }
   };
   int failed = -1;
+  ShmTracker shm;
+  auto last_sample = std::chrono::steady_clock::now() - std::chrono::hours(1);
+  auto sample = [&] {
+    // Often while the processes make their endpoints, then once a second.
+    const auto now = std::chrono::steady_clock::now();
+    const auto every = now - t0 < std::chrono::seconds(5) ? std::chrono::milliseconds(100) : std::chrono::milliseconds(1000);
+    if (now - last_sample < every) return;
+    last_sample = now;
+    for (const Child& c : children)
+      if (!c.exited) shm.sample(c.pid);
+  };
+  auto release_shm = [&] {
+    if (const int n = shm.release(); n > 0) spdlog::info("removed {} shared-memory files the stopped processes left", n);
+  };
   while (!proc::stop_requested()) {
     take_output();
+    sample();
     bool all = true;
     for (std::size_t k = 0; k < children.size(); ++k) {
       Child& c = children[k];
@@ -295,18 +359,22 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   take_output();
   if (!out.empty()) result_line = out;
   if (proc::stop_requested() || failed >= 0) {
+    for (const Child& c : children)
+      if (!c.exited) shm.sample(c.pid);
+    const std::string why = failed >= 0 ? blame(children, children[static_cast<std::size_t>(failed)]) : std::string();
     stop_all(children);
     if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
+    release_shm();
     if (proc::stop_requested()) {
       const int sig = proc::stop_signal();
       std::fprintf(stderr, "uavcov launch: %s; stopped every process\n", sig == SIGINT ? "interrupted" : strsignal(sig));
       return 128 + sig;
     }
-    std::fprintf(stderr, "uavcov launch: error: %s; stopped the other processes (logs in %s)\n",
-                 blame(children, children[static_cast<std::size_t>(failed)]).c_str(), logs.c_str());
+    std::fprintf(stderr, "uavcov launch: error: %s; stopped the other processes (logs in %s)\n", why.c_str(), logs.c_str());
     return proc::kExitFailed;
   }
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
+  release_shm();
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(result_line);

@@ -69,6 +69,7 @@ constexpr const char* kTopicDecision = "uavcov_gamma_decision";
 constexpr const char* kTopicReport = "uavcov_episode_report";
 constexpr const char* kTopicReward = "uavcov_episodic_reward";
 constexpr const char* kTopicStatus = "uavcov_agent_status";
+constexpr const char* kTopicHeartbeat = "uavcov_heartbeat";
 constexpr const char* kTopicXiQuery = "uavcov_xi_query";    // + "_<asked agent>"
 constexpr const char* kTopicXiAnswer = "uavcov_xi_answer";  // + "_<asking agent>"
 inline std::string agent_topic(const char* base, int agent) { return std::string(base) + "_" + std::to_string(agent); }

@@ -17,6 +17,40 @@ struct EpisodeStart {
   std::vector<Vec2> starts;
 };
 
+// The heartbeats of the world and the coordinator (docs/architecture.md, "Faults and
+// deadlines"): each beats every 0.25 s from its main loop; every process hears them and
+// knows how long ago each one last showed progress.
+//
+// The deadlines are layered so that the process next to a silent one speaks first and names
+// it: a wait for a direct answer (a ξ answer) lasts network.deadline; a wait for an answer
+// that may itself wait on a peer (the world's wait for decisions, the coordinator's for
+// statuses) one second more; a heartbeat is stale two seconds after network.deadline.
+class Heartbeats {
+ public:
+  // `self`: the sender of this process's heartbeats (kSenderWorld, kSenderCoordinator), or
+  // 0 for a process that only listens.
+  Heartbeats(Bus& bus, std::int16_t self, double deadline);
+  // Sends a heartbeat if 0.25 s passed since the last (a no-op for listeners), then takes
+  // the heartbeats heard. Call it from every loop of the main thread.
+  void beat(std::uint64_t run = 0, std::uint32_t episode = 0, std::int32_t tick = -1);
+  // Throws PeerSilent if `sender` (world or coordinator) has been heard and has stayed
+  // silent longer than the stale limit; `doing` says what this process waits for.
+  void check(std::int16_t sender, const std::string& doing);
+  // A heartbeat of the sender has been heard.
+  bool heard(std::int16_t sender) const;
+  static double stale_after(double deadline) { return deadline + 2.0; }
+  static double relay_deadline(double deadline) { return deadline + 1.0; }
+  static double direct_deadline(double deadline) { return deadline; }
+
+ private:
+  fdds::DataWriter* writer_ = nullptr;
+  fdds::DataReader* reader_;
+  std::int16_t self_;
+  double deadline_;
+  std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{};
+  bool heard_world_ = false, heard_coordinator_ = false;
+};
+
 class RunFollower {
  public:
   RunFollower(fdds::DataReader* control, fdds::DataWriter* status, std::int16_t self, int agents)
