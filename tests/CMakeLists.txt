@@ -20,13 +20,24 @@ add_executable(uavcov_tests
   test_cli.cpp
   test_dds.cpp
   test_convert.cpp
+  test_fileio.cpp
+  test_golden.cpp
+  test_report.cpp
+  test_follower.cpp
 )
 target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds Catch2::Catch2 nlohmann_json::nlohmann_json)
 target_compile_definitions(uavcov_tests PRIVATE
   UAVCOV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   UAVCOV_BIN="$<TARGET_FILE:uavcov>")
 add_dependencies(uavcov_tests uavcov)
-catch_discover_tests(uavcov_tests)
+# A test case whose name matches nothing must fail, not pass quietly (--warn NoTests).
+# Test cases tagged [serial] watch host-wide state (/dev/shm, processes): they run alone.
+catch_discover_tests(uavcov_tests TEST_SPEC "~[serial]" EXTRA_ARGS --warn NoTests)
+# CTest splits a name at ';' and treats '[' ']' as list brackets: test names use neither.
+add_test(NAME test_names_are_plain
+         COMMAND bash -c "! $<TARGET_FILE:uavcov_tests> --list-test-names-only | grep -n '[][;]'")
+add_test(NAME serial_host_state COMMAND uavcov_tests "[serial]" --warn NoTests)
+set_tests_properties(serial_host_state PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 
 # Three network namespaces as three hosts (root only; skipped otherwise).
 add_test(NAME netns_multihost

@@ -3,9 +3,13 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <fstream>
+
 #include "helpers.h"
+#include "uavcov/scenario.h"
 
 namespace {
 using Run = uavcov::test::Shell;
@@ -56,28 +60,83 @@ TEST_CASE("uavcov eval --json gives mean / variance and every run", "[cli]") {
   CHECK(j["min_separation"].get<double>() > 0);
 }
 
-TEST_CASE("uavcov episode --out writes the trajectory and coverage files", "[cli]") {
+TEST_CASE("uavcov episode --out writes the trajectory and coverage files of that episode", "[cli]") {
   const std::string dir = "/tmp/uavcov-cli-test-" + std::to_string(::getpid());
-  const Run r = run("episode --out " + dir);
+  const Run r = run("episode --json --out " + dir);
   REQUIRE(r.status == 0);
-  FILE* f = std::fopen((dir + "/trajectory.csv").c_str(), "r");
-  REQUIRE(f != nullptr);
-  char line[256];
-  REQUIRE(std::fgets(line, sizeof line, f) != nullptr);
-  CHECK(std::string(line) == "tick,time,agent,x,y,target_row,target_col\n");
-  std::fclose(f);
-  f = std::fopen((dir + "/coverage.csv").c_str(), "r");
-  REQUIRE(f != nullptr);
-  std::fclose(f);
+  const auto j = nlohmann::json::parse(r.out);
+  std::ifstream ej(dir + "/episode.json");
+  CHECK(nlohmann::json::parse(ej) == j);
+  CHECK(j["files"]["trajectory"] == dir + "/trajectory.csv");
+  std::ifstream traj(dir + "/trajectory.csv");
+  std::string line;
+  REQUIRE(std::getline(traj, line));
+  CHECK(line == "tick,time,agent,x,y,target_row,target_col");
+  int rows = 0;
+  std::string last;
+  while (std::getline(traj, line)) {
+    ++rows;
+    last = line;
+  }
+  CHECK(rows == j["ticks"].get<int>() * 3);  // every tick, every agent
+  CHECK(last.rfind(std::to_string(j["ticks"].get<int>() - 1) + ",", 0) == 0);
+  // Each agent's first row is its start.
+  std::ifstream again(dir + "/trajectory.csv");
+  std::getline(again, line);
+  std::getline(again, line);
+  char x[64], y[64];
+  REQUIRE(std::sscanf(line.c_str(), "0,0,0,%63[^,],%63[^,],", x, y) == 2);
+  CHECK(std::stod(x) == j["agents"][0]["start"][0].get<double>());
+  CHECK(std::stod(y) == j["agents"][0]["start"][1].get<double>());
+  std::ifstream cov(dir + "/coverage.csv");
+  REQUIRE(std::getline(cov, line));
+  CHECK(line == "tick,time,covered_area_m2,covered_fraction");
+  int crows = 0;
+  double prev = 0, area = 0;
+  while (std::getline(cov, line)) {
+    ++crows;
+    double t, tm, f;
+    REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf", &t, &tm, &area, &f) == 4);
+    REQUIRE(area >= prev);
+    prev = area;
+  }
+  CHECK(crows == j["ticks"].get<int>());
+  CHECK(area >= 0.98 * 2500);
   std::system(("rm -rf " + dir).c_str());
+}
+
+TEST_CASE("uavcov keys lists every key with default and bounds, and docs/keys.md is its output", "[cli][docs]") {
+  const Run md = run("keys --markdown");
+  REQUIRE(md.status == 0);
+  std::ifstream in(uavcov::test::source_dir() + "/docs/keys.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(doc == md.out);  // regenerate with: build/uavcov keys --markdown > docs/keys.md
+  const Run js = run("keys --json");
+  REQUIRE(js.status == 0);
+  const auto j = nlohmann::json::parse(js.out);
+  const auto keys = uavcov::scenario_keys();
+  REQUIRE(j["keys"].size() == keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    CHECK(j["keys"][i]["key"] == keys[i].key);
+    CHECK(j["keys"][i]["bounds"] == keys[i].bounds);
+  }
+  const Run plain = run("keys");
+  CHECK(plain.out.find("motion.dt                    0.5") != std::string::npos);
+  CHECK(plain.out.find("rules between keys:") != std::string::npos);
 }
 
 TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli][bad-input]") {
   const std::string bad = "/tmp/uavcov-bad-" + std::to_string(::getpid()) + ".yaml";
+  const std::string dup = "/tmp/uavcov-dup-" + std::to_string(::getpid()) + ".yaml";
+  const std::string fifo = "/tmp/uavcov-fifo-" + std::to_string(::getpid());
   {
     FILE* f = std::fopen(bad.c_str(), "w");
     std::fputs("area:\n  width: 50\ncomm:\n  radius: -3\n", f);
     std::fclose(f);
+    f = std::fopen(dup.c_str(), "w");
+    std::fputs("comm: {radius: 50, radius: 20}\n", f);
+    std::fclose(f);
+    ::mkfifo(fifo.c_str(), 0600);
   }
   struct Case {
     std::string args, message;
@@ -98,6 +157,25 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
       {"episode --set agents.initial_positions=[[1,1],[2,2],[80,3]]",
        "uavcov: error: --set agents.initial_positions=[[1,1],[2,2],[80,3]]: key 'agents.initial_positions[2]': "
        "value [80, 3] outside the area [0, 50] x [0, 50]\n"},
+      {"episode --scenario /tmp", "uavcov: error: /tmp: cannot read scenario file: it is a directory\n"},
+      {"episode --scenario " + fifo, "uavcov: error: " + fifo + ": cannot read scenario file: it is a FIFO\n"},
+      {"episode --scenario /dev/zero", "uavcov: error: /dev/zero: cannot read scenario file: it is a character device\n"},
+      {"episode --scenario /proc/self/mem", "uavcov: error: /proc/self/mem: cannot read scenario file: Input/output error\n"},
+      {"episode --scenario " + dup, "uavcov: error: " + dup + ":1:20: key 'comm.radius' given twice (first at " + dup + ":1:16)\n"},
+      {"episode --seed -1",
+       "uavcov: error: --seed: '-1' is not a decimal count (0, 1, 2, ...; no sign, no leading zero) (see uavcov --help)\n"},
+      {"episode --init -1",
+       "uavcov: error: --init: '-1' is not a decimal count (0, 1, 2, ...; no sign, no leading zero) (see uavcov --help)\n"},
+      {"train --seed 010",
+       "uavcov: error: --seed: '010' is not a decimal count (0, 1, 2, ...; no sign, no leading zero) (see uavcov --help)\n"},
+      {"launch --train --train-episodes 0",
+       "uavcov: error: --train-episodes: Value 0 not in range 1 to 1000000000 (see uavcov --help)\n"},
+      {"launch --train --train-episodes -5",
+       "uavcov: error: --train-episodes: Value -5 not in range 1 to 1000000000 (see uavcov --help)\n"},
+      {"train --load /tmp", "uavcov: error: /tmp/training.json: cannot open checkpoint file: No such file or directory (no checkpoint here)\n"},
+      {"train --resume " + bad, "uavcov: error: " + bad + "/training.json: cannot open checkpoint file: Not a directory (no checkpoint here)\n"},
+      {"launch --out " + bad, "uavcov: error: --out " + bad + ": cannot create folder: Not a directory\n"},
+      {"train --save " + bad + "/x", "uavcov: error: --save " + bad + "/x: cannot create folder: Not a directory\n"},
   };
   for (const auto& c : cases) {
     INFO(c.args);
@@ -106,4 +184,6 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
     CHECK(r.out == c.message);
   }
   std::remove(bad.c_str());
+  std::remove(dup.c_str());
+  std::remove(fifo.c_str());
 }

@@ -8,6 +8,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <set>
 #include <cstdio>
 #include <string>
 #include <thread>
@@ -190,4 +193,126 @@ TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + " ' | wc -l");
   CHECK(left.out == "0\n");
+}
+
+namespace {
+std::set<std::string> shm_files() {
+  std::set<std::string> s;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm")) s.insert(e.path().filename().string());
+  return s;
+}
+std::string new_files(const std::set<std::string>& before) {
+  std::string out;
+  for (const auto& f : shm_files())
+    if (!before.count(f)) out += f + " ";
+  return out;
+}
+int fleet_processes(int domain) {
+  return std::stoi(sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " (world|agent|coordinator) .*--domain " +
+                      std::to_string(domain) + " ' | wc -l")
+                       .out);
+}
+}  // namespace
+
+TEST_CASE("a fleet that fails or is killed leaves no file of its own in /dev/shm", "[dds][faults][serial]") {
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const auto before = shm_files();
+  {  // an agent killed: the launcher removes what the dead process left
+    const int d = domain_for(10);
+    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --domain " + std::to_string(d) +
+                     " > /dev/null 2>&1 & L=$!; sleep 2; pkill -KILL -f '^" + bin + " agent --id 1 .*--domain " +
+                     std::to_string(d) + " '; wait $L; echo $?");
+    CHECK(o.out == "1\n");
+    CHECK(new_files(before) == "");
+  }
+  {  // the launcher killed: its children stop within two seconds, cleanly
+    const int d = domain_for(11);
+    sh("timeout 60 " + bin + " launch " + file + " --train --domain " + std::to_string(d) +
+                     " > /dev/null 2>&1 & sleep 2; pkill -KILL -f '^" + bin + " launch .*--domain " + std::to_string(d) +
+                     "$'; sleep 2; echo done");
+    CHECK(fleet_processes(d) == 0);
+    CHECK(new_files(before) == "");
+  }
+  {  // SIGHUP (the terminal closed) is a stop like SIGTERM
+    const int d = domain_for(12);
+    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --domain " + std::to_string(d) +
+                     " > /dev/null 2>&1 & L=$!; sleep 2; kill -HUP $L; wait $L; echo $?");
+    CHECK(o.out == "129\n");
+    CHECK(fleet_processes(d) == 0);
+    CHECK(new_files(before) == "");
+  }
+  {  // a role started by hand stops on SIGTERM, deletes its entities and exits 143
+    const int d = domain_for(13);
+    const Out o = sh("timeout 60 " + bin + " agent --id 0 --scenario " + file + " --domain " + std::to_string(d) +
+                     " --log-level off & A=$!; sleep 1.5; kill -TERM $A; wait $A; echo $?");
+    CHECK(o.out == "143\n");
+    CHECK(new_files(before) == "");
+  }
+}
+
+TEST_CASE("after a stall the launcher names the process that went silent", "[dds][faults]") {
+  const int d = domain_for(14);
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string log = "/tmp/uavcov-stall-" + std::to_string(::getpid()) + ".log";
+  const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --set network.deadline=1 --domain " +
+                   std::to_string(d) + " > /dev/null 2> " + log + " & L=$!; sleep 2; pkill -STOP -f '^" + bin +
+                   " agent --id 2 .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
+  CHECK(o.out == "1\n");
+  const Out err = sh("grep 'launch: error' " + log);
+  CHECK_THAT(err.out, Catch::Matchers::Contains("uavcov launch: error: agent 2 (pid") &&
+                          Catch::Matchers::Contains(", stopped) went silent: world reported: agent(s) 2 did not answer"));
+  CHECK(fleet_processes(d) == 0);
+  std::remove(log.c_str());
+}
+
+TEST_CASE("launch --out collects every process's log, each line with time, level, role and pid", "[dds][logging]") {
+  const int d = domain_for(15);
+  const std::string dir = "/tmp/uavcov-logs-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir).c_str());
+  launch(test::paper_file(50) + " --out " + dir, d);
+  for (const char* f : {"world", "coordinator", "agent-0", "agent-1", "agent-2", "launch"}) {
+    INFO(f);
+    if (std::string(f) == "launch") continue;  // the launcher logs to its own stderr
+    const Out lines = sh("cat " + dir + "/logs/" + f + ".log");
+    CHECK_FALSE(lines.out.empty());
+  }
+  const Out c = sh("cat " + dir + "/logs/coordinator.log");
+  CHECK_THAT(c.out, Catch::Matchers::Contains("] [info] [coordinator pid ") && Catch::Matchers::Contains("agent 2 joined") &&
+                        Catch::Matchers::Contains("run over"));
+  const Out a = sh("cat " + dir + "/logs/agent-1.log");
+  CHECK_THAT(a.out, Catch::Matchers::Contains("] [info] [agent 1 pid "));
+  std::ifstream res(dir + "/result.json");
+  const auto j = nlohmann::json::parse(res);
+  CHECK(j["files"]["logs"] == dir + "/logs");
+  CHECK(j["processes"][2]["log"] == dir + "/logs/agent-0.log");
+  std::system(("rm -rf " + dir).c_str());
+}
+
+TEST_CASE("a result whose --out cannot be written at the end still reaches stdout", "[dds][bad-input]") {
+  const int d = domain_for(16);
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string dir = "/tmp/uavcov-lost-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir).c_str());
+  // The folder is fine at the start; during the run it is replaced by a file.
+  const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --train-episodes 400 --out " + dir +
+                   " --domain " + std::to_string(d) + " --json 2> " + dir + ".err & L=$!; sleep 1.5; rm -rf " + dir +
+                   "; touch " + dir + "; wait $L; echo status $?");
+  CHECK_THAT(o.out, Catch::Matchers::EndsWith("status 1\n"));
+  const auto first = o.out.substr(0, o.out.find('\n'));
+  const auto j = nlohmann::json::parse(first);
+  CHECK(j["episodes"].get<int>() > 0);
+  CHECK(j.contains("T_final"));
+  const Out err = sh("cat " + dir + ".err");
+  CHECK_THAT(err.out, Catch::Matchers::Contains("(the result follows on stdout)"));
+  std::system(("rm -rf " + dir + " " + dir + ".err").c_str());
+}
+
+TEST_CASE("launch --train shows a progress line on a terminal", "[dds][cli]") {
+  const int d = domain_for(17);
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  // `script` runs the launcher on a pseudo-terminal.
+  const Out o = sh("timeout 90 script -qec '" + bin + " launch " + file + " --train --train-episodes 300 --domain " +
+                   std::to_string(d) + "' /dev/null");
+  CHECK_THAT(o.out, Catch::Matchers::Contains("miq fleet episode ") && Catch::Matchers::Contains("/300") &&
+                        Catch::Matchers::Contains("episodes/s  ETA") && Catch::Matchers::Contains("trained T ="));
 }

@@ -112,3 +112,29 @@ TEST_CASE("coverage recorder counts squares inside the disc exactly", "[engine]"
   c.add(Vec2(0.5, 0.5));  // its own square only (neighbours are exactly 1 m away: inside)
   CHECK(c.covered() == 4 + 3);
 }
+
+TEST_CASE("the time-out ends an episode uncovered with R = 0", "[engine][timeout]") {
+  // timeout_factor 0.3: T > 0.3 N T_min = 118.1 s stops the episode, below T_min itself.
+  const Scenario s = test::with(test::paper(50), {"episode.timeout_factor=0.3"});
+  Engine e(s, Algorithm::Miq);
+  const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
+  CHECK_FALSE(r.covered);
+  CHECK(r.R == 0.0);
+  CHECK(r.T > 0.3 * 3 * r.T_min);
+  CHECK(r.T == Approx(0.3 * 3 * r.T_min).margin(s.motion.dt));
+  CHECK(r.ticks == static_cast<int>(r.T / s.motion.dt) + 1);
+  std::set<int> cells;
+  for (const auto& a : r.agents)
+    for (const Visit& v : a.visits) cells.insert(e.grid().index(v.cell));
+  CHECK(cells.size() < 64);
+}
+
+TEST_CASE("a diverging motion model is refused, never reported", "[engine][bad-input]") {
+  // No speed limit, huge gains and a long step: positions grow without bound within ticks.
+  const Scenario s = test::with(test::paper(50), {"motion.speed_limit=none", "motion.c1_gamma=100", "motion.dt=5",
+                                                  "episode.timeout_factor=100"});
+  Engine e(s, Algorithm::Miq);
+  CHECK_THROWS_AS(e.run(initial_positions(s, s.seed, 0)), SimulationError);
+  CHECK_THROWS_WITH(e.run(initial_positions(s, s.seed, 0)),
+                    Catch::Matchers::Contains("position or velocity is not a finite number"));
+}

@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <sys/wait.h>
@@ -139,5 +141,48 @@ TEST_CASE("a save killed at any moment leaves the old file intact", "[persist]")
     if (is_new) save_qtable(p, old_table, header());
   }
   CHECK(killed_mid_write > 0);  // at least one kill landed during a save
+  std::system(("rm -rf " + d).c_str());
+}
+
+namespace {
+// Re-signs a tampered file: recomputes the trailing FNV-1a-64 as the writer does.
+void resign(std::vector<char>& b) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (std::size_t i = 0; i + 8 < b.size(); ++i) {
+    h ^= static_cast<unsigned char>(b[i]);
+    h *= 0x100000001b3ULL;
+  }
+  std::memcpy(&b[b.size() - 8], &h, 8);
+}
+constexpr std::size_t kHeader = 8 + 6 * 4 + 3 * 8 + 4 * 8 + 8;
+}  // namespace
+
+TEST_CASE("a re-signed Q-table holding NaN, infinity or impossible action sets is refused", "[persist][bad-input]") {
+  const std::string d = tmpdir(), p = d + "/a.qt";
+  save_qtable(p, sample(10, 1.0), header());
+  const auto good = bytes(p);
+  const std::size_t q0 = kHeader + 2 * 8;  // entry 0: two key words, then q[0]
+  for (double bad : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    auto b = good;
+    std::memcpy(&b[q0 + 3 * 8], &bad, 8);
+    resign(b);
+    put(p, b);
+    CHECK(load_error(p) == p + ": corrupt Q-table file (entry 0 holds a value that is not a finite number)");
+  }
+  auto b = good;
+  const std::size_t allowed0 = q0 + 9 * 8 + 9 * 4 + 9 * 2;
+  b[allowed0] = 1;  // bit 0: "action 0"
+  resign(b);
+  put(p, b);
+  CHECK(load_error(p) == p + ": corrupt Q-table file (entry 0: action sets beyond actions 1..9)");
+  // An entry count that cannot fit is refused before anything is allocated.
+  b = good;
+  const std::uint64_t huge = 1ULL << 60;
+  std::memcpy(&b[kHeader - 8], &huge, 8);
+  resign(b);
+  put(p, b);
+  CHECK_THAT(load_error(p), Contains("corrupt Q-table file (1152921504606846976 entries"));
+  // Not a file at all.
+  CHECK(load_error(d) == d + ": cannot read Q-table file: it is a directory");
   std::system(("rm -rf " + d).c_str());
 }

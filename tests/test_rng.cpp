@@ -11,7 +11,7 @@ TEST_CASE("splitmix64 matches its reference values", "[rng]") {
   CHECK(splitmix64(0x9E3779B97F4A7C15ULL) == 0x6E789E6AA1B965F4ULL);
 }
 
-TEST_CASE("Rng is deterministic, uniform() is in [0, 1), below() is in range", "[rng]") {
+TEST_CASE("Rng is deterministic, uniform() lies in 0 to 1 (1 excluded), below() is in range", "[rng]") {
   Rng a(42), b(42), c(43);
   bool differs = false;
   for (int i = 0; i < 1000; ++i) {

@@ -3,6 +3,8 @@
 #include "helpers.h"
 #include "uavcov/scenario.h"
 
+#include <fstream>
+
 using namespace uavcov;
 using Catch::Matchers::Contains;
 
@@ -91,7 +93,7 @@ TEST_CASE("wrong types are refused with the place and the value", "[scenario][ba
         "bad.yaml:1:23: key 'motion.speed_limit': unknown value 'fast' (allowed: clamp, none)");
   CHECK(error_of("agents: {initial_positions: [[1, 2, 3]]}\n") ==
         "bad.yaml:1:29: key 'agents.initial_positions[0]': expected [x, y], got [1, 2, 3]");
-  CHECK(error_of("seed: -4\n") == "bad.yaml:1:7: key 'seed': expected a non-negative decimal integer below 2^64, got '-4'");
+  CHECK(error_of("seed: -4\n") == "bad.yaml:1:7: key 'seed': expected a decimal integer from 0 to 2^64 - 1 without leading zeros, got '-4'");
   CHECK(error_of("", {"comm.radius=[1]"}) ==
         "--set comm.radius=[1]: key 'comm.radius': expected a number, got [1]");
   CHECK(error_of("- 1\n- 2\n") == "bad.yaml:1:1: the scenario must be a map of keys, got [1, 2]");
@@ -153,4 +155,108 @@ TEST_CASE("the scenario hash follows the simulation / not the seed", "[scenario]
   CHECK(scenario_hash(a) == scenario_hash(b));
   b.comm_radius = 20;
   CHECK(scenario_hash(a) != scenario_hash(b));
+}
+
+TEST_CASE("a key given twice is refused, naming both places", "[scenario][bad-input]") {
+  CHECK(error_of("comm: {radius: 50, radius: 20}\n") ==
+        "bad.yaml:1:20: key 'comm.radius' given twice (first at bad.yaml:1:16)");
+  CHECK(error_of("seed: 1\nseed: 2\n") == "bad.yaml:2:1: key 'seed' given twice (first at bad.yaml:1:7)");
+  CHECK(error_of("motion: {dt: 0.5}\nmotion: {v_max: 2}\n") ==
+        "bad.yaml:2:1: key 'motion' given twice (first at bad.yaml:1:1)");
+}
+
+TEST_CASE("values inside a plain range that make no physical sense are refused", "[scenario][bad-input]") {
+  CHECK(error_of("", {"motion.d=1e155"}) ==
+        "--set motion.d=1e155: key 'motion.d': value 1e+155 out of range (must be > 0 and <= 1000)");
+  CHECK(error_of("", {"motion.epsilon=5"}) ==
+        "--set motion.epsilon=5: key 'motion.epsilon': value 5 too large for γ cells of 6.25 m (must be <= 0.3125, "
+        "a twentieth of the cell side)");
+  CHECK(error_of("", {"motion.dt=1e-9"}) ==
+        "--set motion.dt=1e-9: key 'motion.dt': value 1e-09 out of range (must be >= 0.001 and <= 5)");
+  CHECK(error_of("", {"motion.v_max=1e-300"}) ==
+        "--set motion.v_max=1e-300: key 'motion.v_max': value 1e-300 out of range (must be >= 0.01 and <= 100)");
+  CHECK(error_of("", {"episode.init_time=1e300"}) ==
+        "--set episode.init_time=1e300: key 'episode.init_time': value 1e+300 out of range (must be >= 0 and <= 60)");
+  CHECK(error_of("", {"area.width=1e300"}) ==
+        "--set area.width=1e300: key 'area.width': value 1e+300 out of range (must be > 0 and <= 100000)");
+  // Inside every key's range, together too long: the episode's ticks are bounded.
+  CHECK(error_of("", {"motion.dt=0.001", "motion.v_max=0.01"}) ==
+        "--set motion.dt=0.001: key 'motion.dt': value 0.001: an episode could last 39375000 ticks (time-out "
+        "39375 s over motion.dt = 0.001 s), more than the limit of 2000000");
+  // The largest area at the smallest r_s: too many γ cells (the double check cannot overflow).
+  CHECK_THAT(error_of("", {"area.width=100000", "area.height=100000", "sensing.radius=1"}),
+             Contains("key 'sensing.radius': value 1 too small for a 100000 x 100000 m area"));
+  CHECK(error_of("", {"reward.c_r=50"}) ==
+        "--set reward.c_r=50: key 'reward.c_r': value 50 out of range (must be >= 0 and <= 2)");
+}
+
+TEST_CASE("integers are decimal: no octal, no sign on a seed, no overflow", "[scenario][bad-input]") {
+  CHECK(error_of("seed: 010\n") ==
+        "bad.yaml:1:7: key 'seed': expected a decimal integer from 0 to 2^64 - 1 without leading zeros, got '010'");
+  CHECK(error_of("seed: 0x10\n").find("expected a decimal integer") != std::string::npos);
+  CHECK(error_of("seed: 18446744073709551616\n").find("expected a decimal integer") != std::string::npos);
+  CHECK(load_scenario_string("seed: 18446744073709551615\n").seed == 18446744073709551615ULL);
+  CHECK(error_of("agents: {count: 012}\n") == "bad.yaml:1:17: key 'agents.count': expected a decimal integer, got '012'");
+  CHECK(error_of("agents: {count: 99999999999}\n") ==
+        "bad.yaml:1:17: key 'agents.count': expected a decimal integer, got '99999999999'");
+  std::uint64_t v = 0;
+  CHECK(parse_decimal("0", v));
+  CHECK(v == 0);
+  CHECK_FALSE(parse_decimal("-1", v));
+  CHECK_FALSE(parse_decimal("+1", v));
+  CHECK_FALSE(parse_decimal(" 1", v));
+  CHECK_FALSE(parse_decimal("", v));
+}
+
+TEST_CASE("the scenario hash follows every key of the world and none of the others", "[scenario]") {
+  const Scenario base;
+  const std::uint64_t h = scenario_hash(base);
+  for (const KeyInfo& k : scenario_keys()) {
+    INFO(k.key);
+    const bool outside = k.key == "seed" || k.key.rfind("mcq.", 0) == 0 || k.key.rfind("miq.", 0) == 0 ||
+                         k.key.rfind("training.", 0) == 0 || k.key.rfind("record.", 0) == 0 ||
+                         k.key.rfind("network.", 0) == 0;
+    // A value other than the default, inside the key's bounds.
+    std::string v;
+    if (k.key == "agents.initial_positions") v = "[[1,1],[2,2],[3,3]]";
+    else if (k.bounds.find(" | ") != std::string::npos) v = k.bounds.substr(k.bounds.rfind(" | ") + 3);
+    else if (k.key == "network.peers") v = "10.0.0.1";
+    else if (k.key == "network.discovery_server") v = "10.0.0.1:11811";
+    else if (k.key == "agents.count") v = "4";
+    else if (k.key == "seed") v = "7";
+    Scenario s = base;
+    if (!v.empty()) {
+      apply_override(s, k.key + "=" + v);
+    } else {  // a number: the first of these that the key's bounds and the rules admit
+      const double d = std::stod(k.default_value);
+      for (double x : {d + 1, d * 0.5, d * 0.9, d * 1.1, 0.5}) {
+        if (x == d) continue;
+        Scenario t = base;
+        apply_override(t, k.key + "=" + (k.bounds.find("integer") != std::string::npos ? std::to_string(static_cast<long long>(x)) : std::to_string(x)));
+        try {
+          t.validate();
+        } catch (const ScenarioError&) {
+          continue;
+        }
+        s = t;
+        break;
+      }
+    }
+    REQUIRE_NOTHROW(s.validate());
+    REQUIRE(s.origin.count(k.key) == 1);
+    if (outside)
+      CHECK(scenario_hash(s) == h);
+    else
+      CHECK(scenario_hash(s) != h);
+  }
+}
+
+TEST_CASE("every key has a default, bounds and a meaning", "[scenario]") {
+  for (const KeyInfo& k : scenario_keys()) {
+    INFO(k.key);
+    CHECK_FALSE(k.default_value.empty());
+    CHECK_FALSE(k.bounds.empty());
+    CHECK_FALSE(k.doc.empty());
+  }
+  CHECK_FALSE(scenario_rules().empty());
 }

@@ -1,12 +1,15 @@
 #include <catch2/catch.hpp>
+#include <fstream>
 #include <set>
 #include <unistd.h>
 
 #include "helpers.h"
 #include "uavcov/eval.h"
+#include "uavcov/report.h"
 #include "uavcov/training.h"
 
 using namespace uavcov;
+using Catch::Matchers::Contains;
 
 namespace {
 Scenario fixed_start() { return load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {}); }
@@ -92,4 +95,121 @@ TEST_CASE("a checkpoint and --resume continue a training exactly", "[training][p
     CHECK_THROWS_AS(load_checkpoint(dir, t3, other.scenario()), QTableFileError);
     std::system(("rm -rf " + dir).c_str());
   }
+}
+
+TEST_CASE("after a time-out the learners get R = 0: MI-Q learns nothing, MC-Q's terminal tuple is 0", "[training][timeout]") {
+  const Scenario s = test::with(fixed_start(), {"episode.timeout_factor=0.3", "training.stop_unchanged=0"});
+  {
+    Engine e(s, Algorithm::Miq);
+    Team team(e, Algorithm::Miq, s.seed);
+    TrainOptions o;
+    o.max_episodes = 5;
+    o.stop_unchanged = 0;
+    const TrainResult r = train(e, team, s.agents.initial_positions, o);
+    CHECK_FALSE(r.final_episode.covered);
+    for (int i = 0; i < 3; ++i) {
+      const QTable& t = team.learner(i).table();
+      REQUIRE(t.size() > 0);
+      for (std::int32_t k = 0; k < static_cast<std::int32_t>(t.size()); ++k)
+        for (int a = 1; a <= 9; ++a) REQUIRE(t.row(k).at(a) == 0.0);  // max(Q, R) with R = 0
+    }
+  }
+  {
+    Engine e(s, Algorithm::Mcq);
+    Team team(e, Algorithm::Mcq, s.seed);
+    team.set_training(true);
+    const EpisodeResult r = e.run(s.agents.initial_positions);  // one learning episode
+    REQUIRE_FALSE(r.covered);
+    for (int i = 0; i < 3; ++i) {
+      auto& l = static_cast<McqLearner&>(team.learner(i));
+      REQUIRE_FALSE(l.memory().empty());
+      // α = 1: ξ = r + γ·0 = R(T) = 0 for the terminal tuple, and its neighbours' ξ as well.
+      const auto& t = l.memory().back();
+      CHECK(t.next == kTerminal);
+      CHECK(l.table().row(t.s).at(t.a) == 0.0);
+    }
+  }
+}
+
+namespace {
+std::string checkpoint_error(const std::string& dir, const Scenario& s, Algorithm a) {
+  try {
+    read_checkpoint(dir, a, s);
+  } catch (const QTableFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+void write_text(const std::string& path, const std::string& text) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  std::fputs(text.c_str(), f);
+  std::fclose(f);
+}
+}  // namespace
+
+TEST_CASE("training.json is checked: format, scenario, agents, and a history an episode can have", "[training][persist][bad-input]") {
+  const Scenario s = test::with(fixed_start(), {"training.stop_unchanged=0"});
+  const std::string dir = "/tmp/uavcov-ckjson-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+  const std::string path = dir + "/training.json";
+  commit_checkpoint(dir, Algorithm::Miq, s, {182.0, 175.5});
+  CHECK(read_checkpoint(dir, Algorithm::Miq, s).history == std::vector<double>{182.0, 175.5});
+  const std::string hash = hex64(scenario_hash(s));
+  auto with_history = [&](const std::string& h, const std::string& episodes) {
+    write_text(path, R"({"format":"uavcov-checkpoint-2","algo":"miq","scenario_hash":")" + hash +
+                         R"(","agents":3,"episodes":)" + episodes + R"(,"history":)" + h + "}");
+  };
+  with_history("[182.0,-1e308]", "2");
+  CHECK(checkpoint_error(dir, s, Algorithm::Miq) ==
+        path + ": corrupt checkpoint: field 'history[1]' = -1e+308 is no episode time of this scenario (whole ticks of "
+               "0.500000 s up to the time-out)");
+  with_history("[182.25]", "1");  // not a whole tick
+  CHECK_THAT(checkpoint_error(dir, s, Algorithm::Miq), Contains("field 'history[0]' = 182.25 is no episode time"));
+  with_history("[182.0]", "2");
+  CHECK(checkpoint_error(dir, s, Algorithm::Miq) ==
+        path + ": corrupt checkpoint: field 'episodes' is not the length of the history (1)");
+  with_history("[\"x\"]", "1");
+  CHECK(checkpoint_error(dir, s, Algorithm::Miq) == path + ": corrupt checkpoint: field 'history[0]' is not a number");
+  write_text(path, "{\"format\": ");
+  CHECK_THAT(checkpoint_error(dir, s, Algorithm::Miq), Contains(path + ": corrupt checkpoint: not JSON"));
+  write_text(path, "[]");
+  CHECK(checkpoint_error(dir, s, Algorithm::Miq) == path + ": corrupt checkpoint: field '(top)' is not an object");
+  commit_checkpoint(dir, Algorithm::Mcq, s, {182.0});
+  CHECK(checkpoint_error(dir, s, Algorithm::Miq) == path + ": checkpoint is for algorithm mcq, expected miq");
+  CHECK_THAT(checkpoint_error(dir, test::with(s, {"comm.radius=20"}), Algorithm::Mcq),
+             Contains(path + ": checkpoint is for another scenario"));
+  std::system(("rm -rf " + path + " && mkdir " + path).c_str());
+  CHECK(checkpoint_error(dir, s, Algorithm::Mcq) ==
+        path + ": cannot read checkpoint file: it is a directory (no checkpoint here)");
+  std::system(("rm -rf " + dir).c_str());
+}
+
+TEST_CASE("a checkpoint save that fails half-way leaves the previous checkpoint whole", "[training][persist]") {
+  const Scenario s = test::with(fixed_start(), {"training.stop_unchanged=0"});
+  const std::string dir = "/tmp/uavcov-ckfail-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir).c_str());
+  Engine e(s, Algorithm::Miq);
+  Team team(e, Algorithm::Miq, s.seed);
+  TrainOptions o;
+  o.stop_unchanged = 0;
+  o.max_episodes = 20;
+  const TrainResult first = train(e, team, s.agents.initial_positions, o);
+  save_checkpoint(dir, team, s, first.history);
+  std::vector<QTable> at20;
+  for (int i = 0; i < 3; ++i) at20.push_back(team.learner(i).table());
+  o.max_episodes = 40;
+  const TrainResult more = train(e, team, s.agents.initial_positions, o, first.history);
+  // The disk "fills" at agent 1's table: its file cannot be written.
+  std::system(("mkdir -p " + agent_table_file(dir, 1, 40)).c_str());
+  CHECK_THROWS_AS(save_checkpoint(dir, team, s, more.history), QTableFileError);
+  Engine e2(s, Algorithm::Miq);
+  Team back(e2, Algorithm::Miq, s.seed);
+  CHECK(load_checkpoint(dir, back, s) == first.history);
+  for (int i = 0; i < 3; ++i) CHECK(back.learner(i).table() == at20[static_cast<std::size_t>(i)]);
+  // Once the disk has room again the next save commits, and the older generation goes.
+  std::system(("rm -rf " + agent_table_file(dir, 1, 40)).c_str());
+  save_checkpoint(dir, team, s, more.history);
+  CHECK(load_checkpoint(dir, back, s) == more.history);
+  CHECK_FALSE(std::ifstream(agent_table_file(dir, 0, 20)).good());
+  std::system(("rm -rf " + dir).c_str());
 }

@@ -117,30 +117,14 @@ void write_file_atomic(const std::string& path, const std::string& data) {
   sync_folder(dir);
 }
 
-void replace_folder(const std::string& staging, const std::string& target) {
-  const fs::path t(target);
-  const std::string parent = t.has_parent_path() ? t.parent_path().string() : std::string(".");
-  std::error_code ec;
-  if (!fs::exists(target, ec)) {
-    if (std::rename(staging.c_str(), target.c_str()) != 0)
-      throw std::runtime_error(target + ": cannot move " + staging + " into place: " + err());
-  } else {
-    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0)
-      throw std::runtime_error(target + ": cannot exchange with " + staging + ": " + err());
-    fs::remove_all(staging, ec);  // now the old content
-    if (ec) throw std::runtime_error(staging + ": cannot remove the replaced folder: " + ec.message());
-  }
-  sync_folder(parent);
-}
-
 void check_writable_folder(const std::string& dir, const std::string& what) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(what + " " + dir + ": cannot create folder: " + ec.message());
-  if (!fs::is_directory(dir, ec)) throw std::runtime_error(what + " " + dir + ": not a folder");
+  if (ec) throw std::invalid_argument(what + " " + dir + ": cannot create folder: " + ec.message());
+  if (!fs::is_directory(dir, ec)) throw std::invalid_argument(what + " " + dir + ": not a folder");
   const std::string probe = dir + "/.uavcov-probe." + std::to_string(::getpid());
   Fd fd(::open(probe.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-  if (fd.get() < 0) throw std::runtime_error(what + " " + dir + ": cannot write there: " + err());
+  if (fd.get() < 0) throw std::invalid_argument(what + " " + dir + ": cannot write there: " + err());
   ::unlink(probe.c_str());
 }
 

@@ -288,7 +288,7 @@ void set_field(Scenario& s, const Field& f, const YAML::Node& n, const std::stri
     case Kind::Seed: {
       std::uint64_t v = 0;
       if (!n.IsScalar() || !parse_decimal(n.Scalar(), v))
-        fail(where, key, "expected a non-negative decimal integer below 2^64, got " + show(n));
+        fail(where, key, "expected a decimal integer from 0 to 2^64 - 1 without leading zeros, got " + show(n));
       f.seed.get(s) = v;
       break;
     }

@@ -60,7 +60,7 @@ int run_train(const Common& c, const TrainArgs& a);
 int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);
 int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir);
 int run_eval(const Common& c, const std::string& algo, int inits);
-int run_keys(bool json);
+int run_keys(bool json, bool markdown);
 int run_bench(const Common& c, double seconds);
 
 }  // namespace uavcov::cli

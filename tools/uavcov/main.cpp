@@ -111,8 +111,9 @@ int main(int argc, char** argv) {
       ->group("");
 
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default and bounds");
-  bool keys_json = false;
+  bool keys_json = false, keys_markdown = false;
   keys->add_flag("--json", keys_json, "as JSON");
+  keys->add_flag("--markdown", keys_markdown, "as the Markdown reference of docs/keys.md");
 
   auto* bench = app.add_subcommand("bench", "episodes per second on one core; --dds: the distributed runtime's cost");
   add_common(bench, common);
@@ -181,7 +182,7 @@ int main(int argc, char** argv) {
     if (*world) return run_world_role(common, domain);
     if (*agent) return run_agent_role(common, domain, agent_id, launch_args);
     if (*coordinator) return run_coordinator_role(common, domain, launch_args);
-    if (*keys) return run_keys(keys_json);
+    if (*keys) return run_keys(keys_json, keys_markdown);
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes) : run_bench(common, seconds);
     if (*pong) return run_pong(common, domain);
   } catch (const proc::Stopped&) {

@@ -24,17 +24,11 @@ std::string read_file(const std::string& path, const std::string& what, std::siz
 // Creates missing parent folders. Throws std::runtime_error naming the path.
 void write_file_atomic(const std::string& path, const std::string& data);
 
-// Replaces the folder `target` by the complete folder `staging` (same parent) in one step:
-// an atomic exchange of the two names (renameat2 RENAME_EXCHANGE), then the old content is
-// removed. A reader of `target` sees the old folder or the new one, never a mix. `staging`
-// is gone afterwards. Throws std::runtime_error naming the folders.
-void replace_folder(const std::string& staging, const std::string& target);
-
 // fsync of a folder (after files in it were renamed into place).
 void sync_folder(const std::string& dir);
 
 // A folder that can be written: created if missing, and a file can be made and removed in
-// it. Throws std::runtime_error naming the folder and the reason. `what` names its use
+// it. Throws std::invalid_argument (bad input) naming the folder and the reason. `what` names its use
 // ("--out", "--save").
 void check_writable_folder(const std::string& dir, const std::string& what);
 
