@@ -219,6 +219,9 @@ TEST_CASE("the scenario hash follows every key of the world and none of the othe
     // A value other than the default, inside the key's bounds.
     std::string v;
     if (k.key == "agents.initial_positions") v = "[[1,1],[2,2],[3,3]]";
+    else if (k.key == "faults.links") v = "[{loss: 0.5}]";
+    else if (k.key == "faults.partitions") v = "[{groups: [[0], [1, 2]]}]";
+    else if (k.key == "faults.processes") v = "[{agent: 1, kill: {episode: 0, time: 10}}]";
     else if (k.bounds.find(" | ") != std::string::npos) v = k.bounds.substr(k.bounds.rfind(" | ") + 3);
     else if (k.key == "network.peers") v = "10.0.0.1";
     else if (k.key == "network.discovery_server") v = "10.0.0.1:11811";

@@ -75,7 +75,11 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
                                 std::to_string(n) + " agents");
   EpisodeResult r;
   r.T_min = t_min(grid, n, sc.motion.v_max);
-  world.reset(starts);
+  r.episode = opt.episode;
+  // Who takes part: the caller's mask (a fleet's coordinator knows of processes that died),
+  // else the scripted process faults'.
+  world.reset(starts, opt.episode,
+              opt.alive.empty() && !sc.faults.processes.empty() ? ProcessSchedule(sc).alive_mask(n, opt.episode) : opt.alive);
   fleet.start(world);
 
   std::unique_ptr<CoverageRecorder> curve;
@@ -87,6 +91,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   std::vector<const CellSet*> maps;
   for (;;) {
     world.sense();
+    for (int i : world.killed_now()) fleet.killed(i, world);
     if (opt.trajectory)
       for (int i = 0; i < n; ++i) r.positions.push_back(world.positions()[i]);
     if (curve) {
@@ -97,7 +102,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
       r.covered = true;
       break;
     }
-    if (world.timed_out()) break;
+    if (world.timed_out() || world.living() == 0) break;
     // Round 0 asks the agents that reached their γ point; later rounds re-plan conflicts
     // (arbitrate() also finds those of links that appeared this tick).
     for (const std::vector<DecisionTask>* tasks = &world.decision_tasks();;) {
@@ -105,6 +110,10 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
         ++r.rounds;
         fleet.decide(*tasks, decisions, maps);
         for (std::size_t k = 0; k < tasks->size(); ++k) {
+          if (decisions[k].lost) {
+            world.lose((*tasks)[k].agent, static_cast<LossCause>(decisions[k].lost_cause));
+            continue;
+          }
           if (is_diagonal(decisions[k].action)) ++r.diagonal_moves;
           world.submit((*tasks)[k].agent, decisions[k], *maps[k]);
         }
@@ -138,6 +147,12 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   r.decisions = world.decisions();
   r.conflicts = world.conflicts();
   r.unresolved_conflicts = world.unresolved_conflicts();
+  r.lost_agents = world.lost();
+  if (world.living() != n) r.alive_at_end = world.alive_mask();
+  r.lost_exchanges = world.lost_exchanges();
+  r.delayed_exchanges = world.delayed_exchanges();
+  r.lost_positions = world.lost_positions();
+  r.delayed_positions = world.delayed_positions();
   r.agents.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     r.agents[i].start = starts[i];
@@ -171,6 +186,7 @@ void LocalFleet::end_tick() {
 
 void LocalFleet::finish(const EpisodeResult& r, const World& w) {
   for (std::size_t i = 0; i < brains_->size(); ++i) {
+    if (!w.alive(static_cast<int>(i))) continue;  // a lost UAV does not learn from this episode
     const auto& nb = w.neighbours(static_cast<int>(i));
     EpisodeEnd end;
     end.R = r.R;

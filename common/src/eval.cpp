@@ -51,8 +51,11 @@ EvalResult summarize(std::vector<EpisodeResult> runs) {
 
 EvalResult evaluate(Engine& engine, std::uint64_t seed, int inits) {
   std::vector<EpisodeResult> runs;
-  for (int k = 0; k < inits; ++k)
-    runs.push_back(engine.run(initial_positions(engine.scenario(), seed, static_cast<std::uint64_t>(k))));
+  for (int k = 0; k < inits; ++k) {
+    EpisodeOptions opt;
+    opt.episode = k;  // as a fleet numbers the episodes of `launch --episodes K`
+    runs.push_back(engine.run(initial_positions(engine.scenario(), seed, static_cast<std::uint64_t>(k)), opt));
+  }
   return summarize(std::move(runs));
 }
 

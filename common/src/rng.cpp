@@ -13,6 +13,15 @@ std::uint64_t derive_seed(std::uint64_t parent, std::uint64_t stream, std::uint6
   return splitmix64(splitmix64(splitmix64(parent) ^ stream) + index);
 }
 
+double keyed_uniform(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t d) {
+  std::uint64_t x = splitmix64(seed);
+  x = splitmix64(x ^ a);
+  x = splitmix64(x ^ b);
+  x = splitmix64(x ^ c);
+  x = splitmix64(x ^ d);
+  return static_cast<double>(x >> 11) * 0x1.0p-53;
+}
+
 Rng::Rng(std::uint64_t seed) {
   std::uint64_t x = seed;
   for (auto& s : s_) {

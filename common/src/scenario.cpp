@@ -9,6 +9,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <functional>
 #include <type_traits>
 
 #include "uavcov/fileio.h"
@@ -32,7 +33,7 @@ Range closed(double lo, double hi) { return Range{lo, hi, false, false}; }
 Range left_open(double lo, double hi) { return Range{lo, hi, true, false}; }
 Range open(double lo, double hi) { return Range{lo, hi, true, true}; }
 
-enum class Kind { Double, Int, Seed, Choice, Points, String };
+enum class Kind { Double, Int, Seed, Choice, Points, String, Custom };
 
 // Typed access to one member of a Scenario, by pointers to members: a section and a field
 // (`Scenario::motion`, `MotionConfig::dt`), or a field of the Scenario itself.
@@ -75,6 +76,10 @@ struct Field {
   std::vector<const char*> choices;
   int (*get_choice)(const Scenario&) = nullptr;
   void (*set_choice)(Scenario&, int) = nullptr;
+  // Custom (structured) keys: parse a YAML node, show the value, feed the hash.
+  void (*parse)(Scenario&, const YAML::Node&, const std::string& where) = nullptr;
+  std::string (*show_value)(const Scenario&) = nullptr;
+  void (*hash)(const Scenario&, const std::function<void(std::uint64_t)>& mix) = nullptr;
 };
 
 template <typename A>
@@ -99,6 +104,154 @@ template <typename A>
 Field choice(const char* key, const char* doc, std::vector<const char*> names) {
   Field f{key, Kind::Choice, doc, {}, {}, {}, {}, {}, {}, std::move(names), &choice_get<A>, &choice_set<A>};
   return f;
+}
+
+// ------------------------------------------------------------------ faults.* (docs/faults.md)
+[[noreturn]] void fail(const std::string& where, const std::string& key, const std::string& what);
+std::string show(const YAML::Node& n);
+std::string mark_of(const std::string& file, const YAML::Mark& m);
+double parse_double(const YAML::Node& n, const std::string& where, const std::string& key);
+long long parse_integer(const YAML::Node& n, const std::string& where, const std::string& key);
+
+// The place of a node inside a key's value: the file position for YAML, the --set text otherwise.
+std::string at(const YAML::Node& n, const std::string& where) {
+  const auto colon = where.find(':');
+  if (where.rfind("--set ", 0) == 0 || colon == std::string::npos || n.Mark().line < 0) return where;
+  return mark_of(where.substr(0, colon), n.Mark());
+}
+
+// A list of maps whose keys are all among `allowed`.
+void check_map(const YAML::Node& n, const std::string& where, const std::string& item,
+               const std::vector<std::string>& allowed) {
+  if (!n.IsMap()) fail(at(n, where), item, "expected a map, got " + show(n));
+  std::set<std::string> seen;
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string k = it->first.Scalar();
+    if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
+      std::string names;
+      for (const auto& a : allowed) names += (names.empty() ? "" : ", ") + a;
+      fail(at(it->first, where), item, "unknown key '" + k + "' (allowed: " + names + ")");
+    }
+    if (!seen.insert(k).second) fail(at(it->first, where), item, "key '" + k + "' given twice");
+  }
+}
+
+FaultWindow parse_window(const YAML::Node& n, const std::string& where, const std::string& item) {
+  FaultWindow w;
+  if (n["start"]) w.start = parse_double(n["start"], at(n["start"], where), item + ".start");
+  if (n["end"]) w.end = parse_double(n["end"], at(n["end"], where), item + ".end");
+  if (n["episode"]) w.episode = static_cast<int>(parse_integer(n["episode"], at(n["episode"], where), item + ".episode"));
+  if (w.start < 0) fail(at(n["start"], where), item + ".start", "value " + std::to_string(w.start) + " is negative");
+  if (!(w.end > w.start)) fail(at(n["end"], where), item + ".end", "the window ends before it starts");
+  if (n["episode"] && w.episode < 0) fail(at(n["episode"], where), item + ".episode", "must be >= 0");
+  return w;
+}
+
+template <typename T, typename F>
+std::vector<T> parse_list(const YAML::Node& n, const std::string& where, const std::string& key, F one) {
+  std::vector<T> out;
+  if (n.IsNull()) return out;
+  if (!n.IsSequence()) fail(where, key, "expected a list, got " + show(n));
+  for (std::size_t i = 0; i < n.size(); ++i) out.push_back(one(n[i], key + "[" + std::to_string(i) + "]"));
+  return out;
+}
+
+void parse_links(Scenario& s, const YAML::Node& n, const std::string& where) {
+  s.faults.links = parse_list<LinkFault>(n, where, "faults.links", [&](const YAML::Node& e, const std::string& item) {
+    check_map(e, where, item, {"from", "to", "loss", "delay", "start", "end", "episode"});
+    LinkFault f;
+    if (e["from"]) f.from = static_cast<int>(parse_integer(e["from"], at(e["from"], where), item + ".from"));
+    if (e["to"]) f.to = static_cast<int>(parse_integer(e["to"], at(e["to"], where), item + ".to"));
+    if (e["loss"]) f.loss = parse_double(e["loss"], at(e["loss"], where), item + ".loss");
+    if (e["delay"]) f.delay = parse_double(e["delay"], at(e["delay"], where), item + ".delay");
+    if (!e["loss"] && !e["delay"]) fail(at(e, where), item, "needs loss or delay");
+    if (!(f.loss >= 0 && f.loss <= 1)) fail(at(e["loss"], where), item + ".loss", "must be >= 0 and <= 1");
+    if (!(f.delay >= 0 && f.delay <= 60)) fail(at(e["delay"], where), item + ".delay", "must be >= 0 and <= 60 s");
+    f.when = parse_window(e, where, item);
+    return f;
+  });
+}
+
+void parse_partitions(Scenario& s, const YAML::Node& n, const std::string& where) {
+  s.faults.partitions = parse_list<PartitionFault>(n, where, "faults.partitions", [&](const YAML::Node& e, const std::string& item) {
+    check_map(e, where, item, {"groups", "start", "end", "episode"});
+    PartitionFault p;
+    const YAML::Node g = e["groups"];
+    if (!g || !g.IsSequence() || g.size() < 1) fail(at(e, where), item + ".groups", "expected a list of groups of agent ids");
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      const std::string gi = item + ".groups[" + std::to_string(k) + "]";
+      if (!g[k].IsSequence()) fail(at(g[k], where), gi, "expected a list of agent ids, got " + show(g[k]));
+      std::vector<int> ids;
+      for (std::size_t m = 0; m < g[k].size(); ++m)
+        ids.push_back(static_cast<int>(parse_integer(g[k][m], at(g[k][m], where), gi)));
+      p.groups.push_back(ids);
+    }
+    p.when = parse_window(e, where, item);
+    return p;
+  });
+}
+
+void parse_processes(Scenario& s, const YAML::Node& n, const std::string& where) {
+  s.faults.processes = parse_list<ProcessFault>(n, where, "faults.processes", [&](const YAML::Node& e, const std::string& item) {
+    check_map(e, where, item, {"agent", "role", "kill", "restart", "stall"});
+    ProcessFault f;
+    if (e["agent"] && e["role"]) fail(at(e, where), item, "give agent or role, not both");
+    if (e["agent"]) {
+      f.agent = static_cast<int>(parse_integer(e["agent"], at(e["agent"], where), item + ".agent"));
+    } else if (e["role"]) {
+      const std::string r = e["role"].IsScalar() ? e["role"].Scalar() : "";
+      if (r == "world") f.role = FaultRole::World;
+      else if (r == "coordinator") f.role = FaultRole::Coordinator;
+      else fail(at(e["role"], where), item + ".role", "unknown role " + show(e["role"]) + " (allowed: world, coordinator)");
+    } else {
+      fail(at(e, where), item, "needs agent or role");
+    }
+    int kinds = 0;
+    for (const char* k : {"kill", "restart", "stall"}) kinds += e[k] ? 1 : 0;
+    if (kinds != 1) fail(at(e, where), item, "needs exactly one of kill, restart, stall");
+    const char* kind = e["kill"] ? "kill" : e["restart"] ? "restart" : "stall";
+    f.kind = e["kill"] ? ProcessFaultKind::Kill : e["restart"] ? ProcessFaultKind::Restart : ProcessFaultKind::Stall;
+    const YAML::Node d = e[kind];
+    const std::string ki = item + "." + kind;
+    check_map(d, where, ki, f.kind == ProcessFaultKind::Stall ? std::vector<std::string>{"episode", "time", "seconds"}
+                                                                : std::vector<std::string>{"episode", "time"});
+    if (!d["episode"]) fail(at(d, where), ki, "needs episode");
+    f.episode = static_cast<int>(parse_integer(d["episode"], at(d["episode"], where), ki + ".episode"));
+    if (f.episode < 0) fail(at(d["episode"], where), ki + ".episode", "must be >= 0");
+    if (d["time"]) f.time = parse_double(d["time"], at(d["time"], where), ki + ".time");
+    if (f.time < 0) fail(at(d["time"], where), ki + ".time", "must be >= 0");
+    if (f.kind == ProcessFaultKind::Restart && d["time"]) fail(at(d["time"], where), ki + ".time", "a restart happens at the start of its episode");
+    if (f.kind == ProcessFaultKind::Stall) {
+      if (!d["seconds"]) fail(at(d, where), ki, "needs seconds");
+      f.seconds = parse_double(d["seconds"], at(d["seconds"], where), ki + ".seconds");
+      if (!(f.seconds > 0 && f.seconds <= 3600)) fail(at(d["seconds"], where), ki + ".seconds", "must be > 0 and <= 3600");
+    }
+    if (f.role != FaultRole::Agent && f.kind != ProcessFaultKind::Kill)
+      fail(at(e, where), item, "the world and the coordinator can only be killed");
+    return f;
+  });
+}
+
+std::string show_window(const FaultWindow& w) {
+  std::string s;
+  if (w.start > 0) s += ", start: " + std::to_string(w.start);
+  if (std::isfinite(w.end)) s += ", end: " + std::to_string(w.end);
+  if (w.episode >= 0) s += ", episode: " + std::to_string(w.episode);
+  return s;
+}
+
+void hash_window(const FaultWindow& w, const std::function<void(std::uint64_t)>& mix) {
+  std::uint64_t a, b;
+  std::memcpy(&a, &w.start, 8);
+  std::memcpy(&b, &w.end, 8);
+  mix(a);
+  mix(b);
+  mix(static_cast<std::uint64_t>(w.episode));
+}
+std::uint64_t dbits(double d) {
+  std::uint64_t b;
+  std::memcpy(&b, &d, 8);
+  return b;
 }
 
 using S = Scenario;
@@ -190,6 +343,96 @@ const std::vector<Field>& fields() {
         "network.deadline", "s of wall time before a silent process is called dead", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::discovery_timeout>>(
         "network.discovery_timeout", "s of wall time to wait for every process to appear", closed(0.1, 3600)));
+    t.push_back(dbl<In<&S::network, &NetworkConfig::liveliness>>(
+        "network.liveliness", "s: an agent process unheard this long (DDS liveliness) is lost", closed(0.1, 3600)));
+    t.push_back(dbl<In<&S::network, &NetworkConfig::test_loss>>(
+        "network.test_loss", "fraction of RTPS data messages Fast DDS's test UDP transport drops (UDP only)", closed(0, 0.9)));
+    {
+      Field f{"faults.links", Kind::Custom, "[{from, to, loss, delay, start, end, episode}]: lost or late exchanges", {}, {},
+              {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.parse = &parse_links;
+      f.show_value = [](const Scenario& s) {
+        std::string o;
+        for (const auto& l : s.faults.links)
+          o += (o.empty() ? "" : ", ") + std::string("{from: ") + std::to_string(l.from) + ", to: " + std::to_string(l.to) +
+               ", loss: " + std::to_string(l.loss) + ", delay: " + std::to_string(l.delay) + show_window(l.when) + "}";
+        return "[" + o + "]";
+      };
+      f.hash = [](const Scenario& s, const std::function<void(std::uint64_t)>& mix) {
+        mix(s.faults.links.size());
+        for (const auto& l : s.faults.links) {
+          mix(static_cast<std::uint64_t>(l.from));
+          mix(static_cast<std::uint64_t>(l.to));
+          mix(dbits(l.loss));
+          mix(dbits(l.delay));
+          hash_window(l.when, mix);
+        }
+      };
+      t.push_back(f);
+    }
+    {
+      Field f{"faults.partitions", Kind::Custom, "[{groups: [[ids], ...], start, end, episode}]: no exchange across groups",
+              {}, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.parse = &parse_partitions;
+      f.show_value = [](const Scenario& s) {
+        std::string o;
+        for (const auto& p : s.faults.partitions) {
+          std::string g;
+          for (const auto& grp : p.groups) {
+            std::string ids;
+            for (int i : grp) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
+            g += (g.empty() ? "" : ", ") + ("[" + ids + "]");
+          }
+          o += (o.empty() ? "" : ", ") + ("{groups: [" + g + "]" + show_window(p.when) + "}");
+        }
+        return "[" + o + "]";
+      };
+      f.hash = [](const Scenario& s, const std::function<void(std::uint64_t)>& mix) {
+        mix(s.faults.partitions.size());
+        for (const auto& p : s.faults.partitions) {
+          mix(p.groups.size());
+          for (const auto& g : p.groups) {
+            mix(g.size());
+            for (int i : g) mix(static_cast<std::uint64_t>(i));
+          }
+          hash_window(p.when, mix);
+        }
+      };
+      t.push_back(f);
+    }
+    {
+      Field f{"faults.processes", Kind::Custom,
+              "[{agent | role, kill | restart | stall: {episode, time, seconds}}]: processes that die, return or stall",
+              {}, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.parse = &parse_processes;
+      f.show_value = [](const Scenario& s) {
+        std::string o;
+        for (const auto& p : s.faults.processes) {
+          const std::string who = p.role == FaultRole::Agent ? "agent: " + std::to_string(p.agent)
+                                  : p.role == FaultRole::World ? std::string("role: world") : std::string("role: coordinator");
+          const char* k = p.kind == ProcessFaultKind::Kill ? "kill" : p.kind == ProcessFaultKind::Restart ? "restart" : "stall";
+          o += (o.empty() ? "" : ", ") + ("{" + who + ", " + k + ": {episode: " + std::to_string(p.episode) +
+                                          ", time: " + std::to_string(p.time) +
+                                          (p.kind == ProcessFaultKind::Stall ? ", seconds: " + std::to_string(p.seconds) : "") + "}}");
+        }
+        return "[" + o + "]";
+      };
+      f.hash = [](const Scenario& s, const std::function<void(std::uint64_t)>& mix) {
+        mix(s.faults.processes.size());
+        for (const auto& p : s.faults.processes) {
+          mix(static_cast<std::uint64_t>(p.role));
+          mix(static_cast<std::uint64_t>(p.agent));
+          mix(static_cast<std::uint64_t>(p.kind));
+          mix(static_cast<std::uint64_t>(p.episode));
+          mix(dbits(p.time));
+          mix(dbits(p.seconds));
+        }
+      };
+      t.push_back(f);
+    }
+    t.push_back(choice<In<&S::faults, &FaultsConfig::lost_cells>>(
+        "faults.lost_cells", "γ cells only a lost UAV knew: recover (covered again by the living) or keep",
+        {"recover", "keep"}));
     t.push_back(dbl<In<&S::record, &RecordConfig::fine_cell>>(
         "record.fine_cell", "m, small-square side of the covered-area curve", closed(1e-3, 1e4)));
     t.push_back(dbl<In<&S::record, &RecordConfig::near_miss>>(
@@ -307,6 +550,9 @@ void set_field(Scenario& s, const Field& f, const YAML::Node& n, const std::stri
     case Kind::String:
       if (!n.IsScalar() && !n.IsNull()) fail(where, key, "expected a string, got " + show(n));
       f.str.get(s) = n.IsNull() ? std::string() : n.Scalar();
+      break;
+    case Kind::Custom:
+      f.parse(s, n, where);
       break;
     case Kind::Points: {
       std::vector<Vec2> pts;
@@ -526,6 +772,44 @@ void Scenario::validate() const {
       fail(where("network.discovery_server"), "network.discovery_server",
            "'" + network.discovery_server + "' is not IPv4:PORT");
   }
+  // faults.*: agents that exist, windows and groups that make sense.
+  {
+    const int n = agents.count;
+    auto agent_ok = [n](int a) { return a >= 0 && a < n; };
+    for (std::size_t i = 0; i < faults.links.size(); ++i) {
+      const LinkFault& l = faults.links[i];
+      const std::string item = "faults.links[" + std::to_string(i) + "]";
+      if (l.from != -1 && !agent_ok(l.from))
+        fail(where("faults.links"), item + ".from", "agent " + std::to_string(l.from) + " does not exist (agents.count = " + std::to_string(n) + ")");
+      if (l.to != -1 && !agent_ok(l.to))
+        fail(where("faults.links"), item + ".to", "agent " + std::to_string(l.to) + " does not exist (agents.count = " + std::to_string(n) + ")");
+      if (l.from != -1 && l.from == l.to) fail(where("faults.links"), item, "a link from agent " + std::to_string(l.from) + " to itself");
+    }
+    for (std::size_t i = 0; i < faults.partitions.size(); ++i) {
+      const std::string item = "faults.partitions[" + std::to_string(i) + "].groups";
+      std::set<int> seen;
+      for (const auto& g : faults.partitions[i].groups)
+        for (int a : g) {
+          if (!agent_ok(a)) fail(where("faults.partitions"), item, "agent " + std::to_string(a) + " does not exist (agents.count = " + std::to_string(n) + ")");
+          if (!seen.insert(a).second) fail(where("faults.partitions"), item, "agent " + std::to_string(a) + " is in two groups");
+        }
+    }
+    for (std::size_t i = 0; i < faults.processes.size(); ++i) {
+      const ProcessFault& f = faults.processes[i];
+      const std::string item = "faults.processes[" + std::to_string(i) + "]";
+      if (f.role == FaultRole::Agent && !agent_ok(f.agent))
+        fail(where("faults.processes"), item + ".agent", "agent " + std::to_string(f.agent) + " does not exist (agents.count = " + std::to_string(n) + ")");
+      if (f.kind == ProcessFaultKind::Restart) {
+        bool killed_before = false;
+        for (const ProcessFault& k : faults.processes)
+          killed_before = killed_before || (k.kind == ProcessFaultKind::Kill && k.role == FaultRole::Agent &&
+                                            k.agent == f.agent && k.episode < f.episode);
+        if (!killed_before)
+          fail(where("faults.processes"), item + ".restart",
+               "agent " + std::to_string(f.agent) + " is not killed in an episode before " + std::to_string(f.episode));
+      }
+    }
+  }
   const auto& p = agents.initial_positions;
   if (!p.empty()) {
     if (static_cast<int>(p.size()) != agents.count)
@@ -563,6 +847,7 @@ std::vector<KeyInfo> scenario_keys() {
         break;
       case Kind::Points: v = "random"; b = "N points in [0, m] x [0, n]"; break;
       case Kind::String: v = "\"" + f.str.cget(s) + "\""; b = "text"; break;
+      case Kind::Custom: v = f.show_value(s); b = "a list (docs/faults.md)"; break;
     }
     out.push_back({f.key, v, b, f.doc});
   }
@@ -580,6 +865,8 @@ std::vector<std::string> scenario_rules() {
       "agents.initial_positions: exactly agents.count points, inside the area",
       "random starts: agents.count discs of diameter agents.min_start_separation cover at most a quarter of the area",
       "network.peers: dotted IPv4 addresses, comma-separated; network.discovery_server: IPv4:PORT",
+      "faults.*: agent ids below agents.count, no link from an agent to itself, an agent in one partition group at "
+      "most, windows that end after they start, a restart only after a kill of that agent in an earlier episode",
   };
 }
 
@@ -604,6 +891,7 @@ std::uint64_t scenario_hash(const Scenario& s) {
       case Kind::Seed: break;  // the seed picks a run, not a scenario
       case Kind::Choice: mix(static_cast<std::uint64_t>(f.get_choice(s))); break;
       case Kind::String: break;  // only network.* so far, outside the hash
+      case Kind::Custom: f.hash(s, mix); break;
       case Kind::Points:
         mix(f.points.cget(s).size());
         for (const auto& p : f.points.cget(s)) {

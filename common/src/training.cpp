@@ -6,30 +6,41 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "uavcov/faults.h"
 #include "uavcov/fileio.h"
 #include "uavcov/report.h"
 
 namespace uavcov {
 
-Team::Team(Engine& engine, Algorithm algo, std::uint64_t run_seed) : engine_(&engine), algo_(algo) {
-  const Scenario& s = engine.scenario();
-  std::vector<const McqLearner*> mcq;
-  for (int i = 0; i < s.agents.count; ++i) {
-    std::unique_ptr<Learner> l;
-    if (algo == Algorithm::Mcq) {
-      auto m = std::make_unique<McqLearner>(engine.scenario(), engine.grid(), i);
-      mcq.push_back(m.get());
-      l = std::move(m);
-    } else {
-      l = std::make_unique<MiqLearner>(engine.scenario(), engine.grid(), i, run_seed);
-    }
+Team::Team(Engine& engine, Algorithm algo, std::uint64_t run_seed) : engine_(&engine), algo_(algo), run_seed_(run_seed) {
+  for (int i = 0; i < engine.scenario().agents.count; ++i) {
+    std::unique_ptr<Learner> l = make(i);
     learners_.push_back(l.get());
     engine.set_policy(i, std::move(l));
   }
-  if (algo == Algorithm::Mcq) {
-    peers_ = std::make_unique<InProcessPeers>(mcq);
-    for (auto* l : learners_) static_cast<McqLearner*>(l)->set_peers(peers_.get());
-  }
+  link_peers();
+}
+
+std::unique_ptr<Learner> Team::make(int i) {
+  if (algo_ == Algorithm::Mcq) return std::make_unique<McqLearner>(engine_->scenario(), engine_->grid(), i);
+  return std::make_unique<MiqLearner>(engine_->scenario(), engine_->grid(), i, run_seed_);
+}
+
+void Team::link_peers() {
+  if (algo_ != Algorithm::Mcq) return;
+  std::vector<const McqLearner*> mcq;
+  for (auto* l : learners_) mcq.push_back(static_cast<const McqLearner*>(l));
+  peers_ = std::make_unique<InProcessPeers>(mcq);
+  for (auto* l : learners_) static_cast<McqLearner*>(l)->set_peers(peers_.get());
+}
+
+void Team::restart(int i) {
+  const bool training = learners_[static_cast<std::size_t>(i)]->training();
+  std::unique_ptr<Learner> l = make(i);
+  l->set_training(training);
+  learners_[static_cast<std::size_t>(i)] = l.get();
+  engine_->set_policy(i, std::move(l));
+  link_peers();
 }
 
 void Team::set_training(bool on) {
@@ -116,8 +127,17 @@ void Team::load(const std::string& dir, std::uint64_t episodes) {
 
 EpisodeResult LocalRunner::run(const std::vector<Vec2>& starts, EpisodeMode mode) {
   if (mode == EpisodeMode::Untrained) throw std::logic_error("LocalRunner: the team's learners are installed");
+  const int episode = next_++;
+  const Scenario& s = engine_->scenario();
+  if (!s.faults.processes.empty()) {
+    const ProcessSchedule schedule(s);
+    for (int i = 0; i < team_->size(); ++i)
+      if (schedule.restarts_at(i, episode)) team_->restart(i);
+  }
   team_->set_training(mode == EpisodeMode::Learning);
-  return engine_->run(starts);
+  EpisodeOptions opt;
+  opt.episode = episode;
+  return engine_->run(starts, opt);
 }
 
 TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, const std::vector<Vec2>& starts,
@@ -156,7 +176,7 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
 
 TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,
                   std::vector<double> history) {
-  LocalRunner runner(engine, team);
+  LocalRunner runner(engine, team, static_cast<int>(history.size()) + 1);
   return train(runner, engine.scenario(), team.algorithm(), starts, opt, std::move(history));
 }
 

@@ -1,5 +1,6 @@
 #include "uavcov/world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -30,17 +31,30 @@ World::World(const Scenario& s, const Grid& g)
       p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), last_reached_(n_), arrival_coverings_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
       visits_(n_), shared_map_(n_, CellSet(g.cells())), staged_map_(n_, CellSet(g.cells())), staged_next_(n_),
       staged_hover_(n_), staged_(n_), views_(n_), loser_(n_),
-      linked_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ > 0 ? n_ - 1 : 0) / 2) {
+      linked_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ > 0 ? n_ - 1 : 0) / 2),
+      s_(&s),
+      filter_(s),
+      schedule_(s),
+      recover_cells_(s.faults.lost_cells == LostCells::Recover),
+      alive_(static_cast<std::size_t>(n_), 1),
+      kill_at_(static_cast<std::size_t>(n_), -1) {
+  has_kills_ = false;
+  for (const ProcessFault& f : s.faults.processes)
+    has_kills_ = has_kills_ || (f.role == FaultRole::Agent && f.kind == ProcessFaultKind::Kill);
   for (int i = 0; i < n_; ++i) {
     nbr_[i].reserve(n_);
     views_[i].reserve(n_);
   }
   tasks_.reserve(n_);
   reached_.reserve(n_);
+  if (filter_.max_delay_ticks() > 0) {
+    versions_.resize(static_cast<std::size_t>(n_));
+    p_hist_.assign(static_cast<std::size_t>(filter_.max_delay_ticks() + 1), std::vector<Vec2>(static_cast<std::size_t>(n_)));
+  }
 }
 
 
-void World::reset(const std::vector<Vec2>& starts) {
+void World::reset(const std::vector<Vec2>& starts, int episode, const std::vector<char>& alive) {
   tick_ = 0;
   round_ = 0;
   hash_ = 0x7a1ec70a11ULL;
@@ -50,7 +64,13 @@ void World::reset(const std::vector<Vec2>& starts) {
   near_miss_ticks_ = 0;
   decisions_ = conflicts_ = unresolved_ = 0;
   covered_cells_ = 0;
+  episode_ = episode;
+  filter_.begin_episode(episode);
+  lost_.clear();
+  killed_now_.clear();
+  lost_exchanges_ = delayed_exchanges_ = lost_positions_ = delayed_positions_ = 0;
   std::fill(coverings_.begin(), coverings_.end(), 0);
+  living_ = 0;
   for (int i = 0; i < n_; ++i) {
     p_[i] = starts[i];
     v_[i] = Vec2::Zero();
@@ -59,18 +79,63 @@ void World::reset(const std::vector<Vec2>& starts) {
     hovering_[i] = 0;
     shared_map_[i].clear();
     visits_[i].clear();
+    alive_[static_cast<std::size_t>(i)] = alive.empty() ? 1 : alive[static_cast<std::size_t>(i)];
+    living_ += alive_[static_cast<std::size_t>(i)];
+    kill_at_[static_cast<std::size_t>(i)] = has_kills_ ? schedule_.kill_tick(i, episode) : -1;
+    if (!versions_.empty()) {
+      versions_[static_cast<std::size_t>(i)].clear();
+      versions_[static_cast<std::size_t>(i)].push_back(Version{-1, current_[i], next_[i], shared_map_[i]});
+    }
   }
   std::fill(linked_.begin(), linked_.end(), 0);
 }
 
+void World::lose(int i, LossCause cause) {
+  if (!alive_[static_cast<std::size_t>(i)]) return;
+  alive_[static_cast<std::size_t>(i)] = 0;
+  --living_;
+  lost_.push_back(LostAgent{i, episode_, tick_, cause});
+  for (auto& l : nbr_) l.erase(std::remove(l.begin(), l.end(), i), l.end());
+  nbr_[i].clear();
+  staged_[i] = 0;
+  reached_.erase(std::remove(reached_.begin(), reached_.end(), i), reached_.end());
+  if (recover_cells_) recount_coverage();
+}
+
+void World::recount_coverage() {
+  // What the living know: the maps they shared and the points they reached themselves. The
+  // rest of what the lost UAV covered went down with it.
+  CellSet known(grid_.cells());
+  for (int j = 0; j < n_; ++j) {
+    if (!alive_[static_cast<std::size_t>(j)]) continue;
+    known.unite(shared_map_[j]);
+    for (const Visit& v : visits_[j]) known.set(grid_.index(v.cell));
+  }
+  for (int c = 0; c < grid_.cells(); ++c)
+    if (!known.test(c)) coverings_[static_cast<std::size_t>(c)] = 0;
+  covered_cells_ = known.count();
+}
+
 void World::sense() {
   reached_.clear();
+  killed_now_.clear();
+  if (has_kills_)
+    for (int i = 0; i < n_; ++i)
+      if (kill_at_[static_cast<std::size_t>(i)] == tick_ && alive_[static_cast<std::size_t>(i)]) {
+        lose(i, LossCause::Scripted);
+        killed_now_.push_back(i);
+      }
   for (int i = 0; i < n_; ++i) nbr_[i].clear();
   bool near = false;
   std::size_t pair = 0;
   new_links_ = tick_ == 0;
+  const bool everyone = living_ == n_;
   for (int i = 0; i < n_; ++i) {
     for (int j = i + 1; j < n_; ++j, ++pair) {
+      if (!everyone && (!alive_[static_cast<std::size_t>(i)] || !alive_[static_cast<std::size_t>(j)])) {
+        linked_[pair] = 0;
+        continue;
+      }
       const double d2 = (p_[j] - p_[i]).squaredNorm();
       const char linked = d2 <= rc2_;
       new_links_ = new_links_ || (linked && !linked_[pair]);
@@ -87,9 +152,10 @@ void World::sense() {
     }
   }
   near_miss_ticks_ += near;
+  if (!p_hist_.empty()) p_hist_[static_cast<std::size_t>(tick_) % p_hist_.size()] = p_;
   // nbr_[i] is in increasing id order: j < i were appended while visiting j, before j > i.
   for (int i = 0; i < n_; ++i) {
-    if (hovering_[i]) continue;
+    if (hovering_[i] || !alive_[static_cast<std::size_t>(i)]) continue;
     if ((p_[i] - grid_.centre(next_[i])).squaredNorm() < eps2_) {
       // Reaching again the point it last reached is staying there (action 1 while blocked,
       // case 2): the agent decides again but has not covered the point once more.
@@ -106,10 +172,45 @@ void World::sense() {
   }
 }
 
+const World::Version& World::version_at(int j, int tick) const {
+  const auto& v = versions_[static_cast<std::size_t>(j)];
+  // The newest version recorded at or before `tick` (the first one is from the reset).
+  auto it = std::upper_bound(v.begin(), v.end(), tick, [](int t, const Version& x) { return t < x.tick; });
+  return it == v.begin() ? v.front() : *(it - 1);
+}
+
+void World::record_version(int j) {
+  auto& v = versions_[static_cast<std::size_t>(j)];
+  if (!v.empty() && v.back().tick == tick_)
+    v.back() = Version{tick_, current_[j], next_[j], shared_map_[j]};
+  else
+    v.push_back(Version{tick_, current_[j], next_[j], shared_map_[j]});
+  // Keep the newest version older than any delay can reach back to, and all after it.
+  const int oldest = tick_ - filter_.max_delay_ticks();
+  while (v.size() > 1 && v[1].tick <= oldest) v.pop_front();
+}
+
 DecisionTask World::make_task(int i, DecisionReason why) {
   auto& views = views_[i];
   views.clear();
-  for (int j : nbr_[i]) views.push_back(NeighbourView{j, current_[j], next_[j], &shared_map_[j]});
+  if (!filter_.active()) {
+    for (int j : nbr_[i]) views.push_back(NeighbourView{j, current_[j], next_[j], &shared_map_[j]});
+  } else {
+    for (int j : nbr_[i]) {
+      const LinkFilter::Verdict v = filter_.exchange(LinkFilter::Kind::Decision, tick_, round_, j, i);
+      if (v.lost) {
+        ++lost_exchanges_;
+        continue;
+      }
+      if (v.delay_ticks > 0 && !versions_.empty()) {
+        ++delayed_exchanges_;
+        const Version& old = version_at(j, tick_ - v.delay_ticks);
+        views.push_back(NeighbourView{j, old.current, old.next, &old.map});
+      } else {
+        views.push_back(NeighbourView{j, current_[j], next_[j], &shared_map_[j]});
+      }
+    }
+  }
   DecisionTask t;
   t.agent = i;
   t.request.tick = tick_;
@@ -134,6 +235,7 @@ const std::vector<DecisionTask>& World::decision_tasks() {
 }
 
 void World::submit(int i, const Decision& d, const CellSet& map) {
+  if (!alive_[static_cast<std::size_t>(i)]) return;  // lost while deciding
   staged_[i] = 1;
   staged_next_[i] = d.target;
   staged_hover_[i] = d.kase == DecisionCase::Hover;
@@ -151,6 +253,7 @@ const std::vector<DecisionTask>& World::arbitrate() {
     next_[i] = staged_next_[i];
     hovering_[i] = staged_hover_[i];
     shared_map_[i] = staged_map_[i];
+    if (!versions_.empty()) record_version(i);
   }
   tasks_.clear();
   // A conflict needs two neighbours with the same next γ point: it can only appear where a
@@ -194,14 +297,34 @@ void World::integrate() {
   mix(static_cast<std::uint64_t>(tick_));
   for (int i = 0; i < n_; ++i) mix(static_cast<std::uint64_t>(grid_.index(next_[i])) << 1 | hovering_[i]);
   for (int i = 0; i < n_; ++i) {
+    if (!alive_[static_cast<std::size_t>(i)]) continue;
     Vec2 f = Vec2::Zero();
-    for (int j : nbr_[i]) f += motion_.pair_force(p_[j] - p_[i]);
+    if (!filter_.active()) {
+      for (int j : nbr_[i]) f += motion_.pair_force(p_[j] - p_[i]);
+    } else {
+      for (int j : nbr_[i]) {
+        const LinkFilter::Verdict v = filter_.exchange(LinkFilter::Kind::Position, tick_, 0, j, i);
+        if (v.lost) {
+          ++lost_positions_;
+          continue;
+        }
+        Vec2 pj = p_[j];
+        if (v.delay_ticks > 0 && !p_hist_.empty()) {
+          ++delayed_positions_;
+          const int t = std::max(0, tick_ - v.delay_ticks);
+          pj = p_hist_[static_cast<std::size_t>(t) % p_hist_.size()][static_cast<std::size_t>(j)];
+        }
+        f += motion_.pair_force(pj - p_[i]);
+      }
+    }
     u_[i] = motion_.config().c_alpha * f + motion_.tracking(p_[i], v_[i], grid_.centre(next_[i]));
   }
   for (int i = 0; i < n_; ++i) {
-    motion_.integrate(p_[i], v_[i], u_[i]);
-    finite_ = finite_ && std::isfinite(p_[i].x()) && std::isfinite(p_[i].y()) && std::isfinite(v_[i].x()) &&
-              std::isfinite(v_[i].y());
+    if (alive_[static_cast<std::size_t>(i)]) {
+      motion_.integrate(p_[i], v_[i], u_[i]);
+      finite_ = finite_ && std::isfinite(p_[i].x()) && std::isfinite(p_[i].y()) && std::isfinite(v_[i].x()) &&
+                std::isfinite(v_[i].y());
+    }
     mix(bits(p_[i].x()));
     mix(bits(p_[i].y()));
     mix(bits(v_[i].x()));

@@ -59,7 +59,9 @@ int run_train(const Common& c, const TrainArgs& a) {
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!save_dir.empty()) save_checkpoint(save_dir, team, s, r.history);
   if (!a.out.empty()) {
-    const EpisodeResult trained = engine.run(starts, records);  // the greedy test again, with records
+    EpisodeOptions again = records;
+    again.episode = r.final_episode.episode;
+    const EpisodeResult trained = engine.run(starts, again);  // the greedy test again, with records
     if (trained.hash != r.final_episode.hash) throw std::logic_error("greedy test episode not reproducible");
     nlohmann::json ju = episode_json(untrained, engine.grid()), jt = episode_json(trained, engine.grid());
     write_episode_files(a.out + "/untrained", untrained, s, ju);

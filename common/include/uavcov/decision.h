@@ -57,6 +57,9 @@ struct Decision {
   Cell target;               // the next γ point
   DecisionCase kase = DecisionCase::Restricted;
   ActionSet restricted;      // A'_i at the decision (empty in cases 2 and 3)
+  // Set by a fleet whose agent died or went silent instead of answering (faults.h).
+  bool lost = false;
+  std::uint8_t lost_cause = 0;  // a LossCause
 };
 
 // Everything the case-1 policy may use: the agent's state (4.1) and A'_i.

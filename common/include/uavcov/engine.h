@@ -22,6 +22,8 @@ class SimulationError : public std::runtime_error {
 };
 
 struct EpisodeOptions {
+  int episode = 0;             // the run's episode number (faults.h: which faults apply)
+  std::vector<char> alive;     // agents taking part (empty: all); see ProcessSchedule
   bool trajectory = false;     // record every tick's positions and next γ points
   bool coverage_curve = false; // record the fine-grid covered area per tick (Fig. 6.2)
   // Called every tick after the decisions settled, before the motion step (tests, tools).
@@ -47,6 +49,12 @@ struct EpisodeResult {
   int rounds = 0;            // decision rounds: the world's synchronisation points with agents
   int repeat_visits = 0;     // reaches of already covered γ points
   int diagonal_moves = 0;    // decisions taking a diagonal action
+  int episode = 0;           // the run's episode number
+  // Injected faults (faults.h): the UAVs lost in this episode, and the exchanges the link
+  // filter lost or delayed (decision views; positions for the repulsion).
+  std::vector<LostAgent> lost_agents;
+  std::vector<char> alive_at_end;  // who was alive when the episode ended (empty: everyone)
+  long lost_exchanges = 0, delayed_exchanges = 0, lost_positions = 0, delayed_positions = 0;
   std::vector<AgentResult> agents;
   // Optional records, one entry per tick 0..ticks-1.
   std::vector<Vec2> positions;        // ticks x N, row-major
@@ -80,11 +88,14 @@ class Fleet {
   // Episode start: agent i starts on w.current(i).
   virtual void start(const World& w) = 0;
   // One round's tasks; for task k, decisions[k] and the map the agent shares after it
-  // (valid until the next call).
+  // (valid until the next call). A fleet that loses an agent while waiting sets
+  // decisions[k].lost (and maps[k] may be null): the world then loses it.
   virtual void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
                       std::vector<const CellSet*>& maps) = 0;
   // The tick's decisions are settled.
   virtual void end_tick() = 0;
+  // A scripted kill removed agent i at the start of this tick (a fleet tells its process).
+  virtual void killed(int agent, const World& w) { (void)agent; (void)w; }
   // The episode is over: R(T) (in r.R) reaches every agent with its final neighbours.
   virtual void finish(const EpisodeResult& r, const World& w) = 0;
 };

@@ -19,9 +19,15 @@ namespace stream {
 constexpr std::uint64_t kInitialPositions = 0x1a17'0000'0000'0001ULL;
 constexpr std::uint64_t kAgent = 0x1a17'0000'0000'0002ULL;
 constexpr std::uint64_t kRun = 0x1a17'0000'0000'0003ULL;
+constexpr std::uint64_t kFaults = 0x1a17'0000'0000'0004ULL;  // injected link losses (faults.h)
 }  // namespace stream
 
 std::uint64_t derive_seed(std::uint64_t parent, std::uint64_t stream, std::uint64_t index);
+
+// A uniform double in [0, 1) that depends only on its key (a counter-based draw): splitmix64
+// chained over the seed and the parts. Any process computes the same number for the same
+// key, in any order; the injected faults draw this way.
+double keyed_uniform(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t d);
 
 class Rng {
  public:

@@ -8,6 +8,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -110,7 +111,57 @@ struct NetworkConfig {
   std::string discovery_server;  // "IP:PORT" of a Fast DDS discovery server ("" = none)
   int max_initial_peers = 32;    // participants tried per peer address
   double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
+  double liveliness = 1.0;       // s: an agent process unheard this long (DDS liveliness lease) is lost
+  double test_loss = 0.0;        // fraction of RTPS data messages dropped by Fast DDS's test UDP transport
   double discovery_timeout = 30.0;  // s of wall time to wait for every process to appear
+};
+
+// Injected faults (docs/faults.md). Times are simulated seconds of an episode; `episode` is
+// the run's episode number (-1: every episode). Episodes are numbered as the coordinator
+// numbers them: a training run is the untrained episode 0, learning episodes 1..E and the
+// greedy test E + 1; an evaluation of K initial conditions is episodes 0..K-1.
+struct FaultWindow {
+  double start = 0;                                         // s, first affected time (inclusive)
+  double end = std::numeric_limits<double>::infinity();     // s, first unaffected time
+  int episode = -1;
+  bool covers(int ep, double t) const { return (episode < 0 || episode == ep) && t >= start && t < end; }
+};
+// One entry of faults.links: exchanges on the link from -> to (-1: every agent) are lost
+// with probability `loss` and arrive `delay` seconds late.
+struct LinkFault {
+  int from = -1, to = -1;
+  double loss = 0;
+  double delay = 0;
+  FaultWindow when;
+};
+// faults.partitions: no exchange between agents of different groups (an agent in no group
+// is in a group of its own).
+struct PartitionFault {
+  std::vector<std::vector<int>> groups;
+  FaultWindow when;
+};
+enum class FaultRole { Agent, World, Coordinator };
+enum class ProcessFaultKind { Kill, Restart, Stall };
+// faults.processes: a process dies (SIGKILL itself) at `time` of `episode`, is started again
+// for `episode` (restart), or sleeps `seconds` of wall time from `time` of `episode` (stall).
+struct ProcessFault {
+  FaultRole role = FaultRole::Agent;
+  int agent = -1;
+  ProcessFaultKind kind = ProcessFaultKind::Kill;
+  int episode = 0;
+  double time = 0;
+  double seconds = 0;
+};
+// What happens to the γ cells only a lost UAV knew: `recover` (they must be covered again:
+// the information went down with it) or `keep` (they stay covered).
+enum class LostCells { Recover, Keep };
+struct FaultsConfig {
+  std::vector<LinkFault> links;
+  std::vector<PartitionFault> partitions;
+  std::vector<ProcessFault> processes;
+  LostCells lost_cells = LostCells::Recover;
+  bool any_link_faults() const { return !links.empty() || !partitions.empty(); }
+  bool empty() const { return links.empty() && partitions.empty() && processes.empty(); }
 };
 
 struct RecordConfig {
@@ -133,6 +184,7 @@ struct Scenario {
   TrainingConfig training;
   RecordConfig record;
   NetworkConfig network;
+  FaultsConfig faults;
 
   // Where each key was last set: "file:line:col", "--set KEY=VALUE"; absent keys are defaults.
   std::map<std::string, std::string> origin;

@@ -42,11 +42,17 @@ class Team {
   void save(const std::string& dir, std::uint64_t episodes) const;
   // Loads every agent's table of the generation `episodes` from DIR (all or nothing).
   void load(const std::string& dir, std::uint64_t episodes);
+  // Agent i comes back as a new process would: a fresh learner, an empty Q-table (its MI-Q
+  // generator seeded as at the start).
+  void restart(int i);
 
  private:
   QTableHeader header(int i, std::uint64_t episodes) const;
+  std::unique_ptr<Learner> make(int i);
+  void link_peers();
   Engine* engine_;
   Algorithm algo_;
+  std::uint64_t run_seed_;
   std::vector<Learner*> learners_;
   std::unique_ptr<InProcessPeers> peers_;
 };
@@ -90,14 +96,18 @@ class EpisodeRunner {
   virtual EpisodeResult run(const std::vector<Vec2>& starts, EpisodeMode mode) = 0;
 };
 
+// Episodes are numbered from `next_episode` on (the untrained baseline of a training run is
+// episode 0, so training starts at 1; docs/faults.md). A scripted restart gives the agent a
+// fresh learner at the start of its episode.
 class LocalRunner : public EpisodeRunner {
  public:
-  LocalRunner(Engine& e, Team& t) : engine_(&e), team_(&t) {}
+  LocalRunner(Engine& e, Team& t, int next_episode = 1) : engine_(&e), team_(&t), next_(next_episode) {}
   EpisodeResult run(const std::vector<Vec2>& starts, EpisodeMode mode) override;
 
  private:
   Engine* engine_;
   Team* team_;
+  int next_;
 };
 
 // Trains from `starts` through `runner`, continuing `history` (resume) if given. The

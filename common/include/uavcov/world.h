@@ -17,11 +17,20 @@
 //      closer to it (decision.conflict_rule = closer; ties and lower_id: the lower id); the
 //      other re-plans in the next round. Rounds repeat until no conflict is left.
 //   3. integrate():  u = u^α + u^γ from p(t), v(t) for all agents at once, then (3.2).
+//
+// Injected faults (faults.h): the link filter decides, per exchange, whether a neighbour's
+// view reaches a decision and whether its position reaches the repulsion, and how late; a
+// lost UAV (a scripted kill at the start of its tick's sense(), or a process that died or
+// went silent, through lose()) leaves the physics, the neighbour sets and the link filter,
+// its target is free, and with faults.lost_cells = recover the γ cells only it knew are
+// uncovered again.
 #pragma once
 #include <cstdint>
+#include <deque>
 #include <vector>
 
 #include "uavcov/decision.h"
+#include "uavcov/faults.h"
 #include "uavcov/grid.h"
 #include "uavcov/motion.h"
 #include "uavcov/scenario.h"
@@ -43,13 +52,29 @@ class World {
  public:
   World(const Scenario& s, const Grid& g);
 
-  // Tick 0: positions at `starts`, zero velocities, each agent's current and next γ point
-  // the one closest to its start (initial action 1).
-  void reset(const std::vector<Vec2>& starts);
+  // Tick 0 of episode `episode`: positions at `starts`, zero velocities, each agent's current
+  // and next γ point the one closest to its start (initial action 1). `alive[i] == 0`: agent
+  // i does not take part (lost earlier; empty: everyone does).
+  void reset(const std::vector<Vec2>& starts, int episode = 0, const std::vector<char>& alive = {});
 
   void sense();
   bool covered() const { return covered_cells_ == grid_.cells(); }
   bool timed_out() const { return time() > timeout_; }
+  // Agent i is lost now (its process died or went silent): out of the physics, the links and
+  // this tick's decisions.
+  void lose(int agent, LossCause cause);
+  bool alive(int i) const { return alive_[static_cast<std::size_t>(i)] != 0; }
+  const std::vector<char>& alive_mask() const { return alive_; }
+  int living() const { return living_; }
+  const std::vector<LostAgent>& lost() const { return lost_; }
+  // The agents this tick's sense() removed by a scripted kill.
+  const std::vector<int>& killed_now() const { return killed_now_; }
+  // Exchanges the link filter lost or delayed in this episode: decision views, and
+  // positions for the repulsion.
+  long lost_exchanges() const { return lost_exchanges_; }
+  long delayed_exchanges() const { return delayed_exchanges_; }
+  long lost_positions() const { return lost_positions_; }
+  long delayed_positions() const { return delayed_positions_; }
   // The agents that reached their next γ point in this tick's sense().
   const std::vector<int>& reached() const { return reached_; }
 
@@ -92,6 +117,15 @@ class World {
 
  private:
   DecisionTask make_task(int agent, DecisionReason why);
+  // j's shared state (γ points, map) at the end of tick `tick` (delayed exchanges).
+  struct Version {
+    int tick;
+    Cell current, next;
+    CellSet map;
+  };
+  const Version& version_at(int j, int tick) const;
+  void record_version(int j);
+  void recount_coverage();
   // A multiply-rotate mix: order-sensitive, cheap enough for every tick, and the same on
   // every host. It detects any difference in the trajectory; it is no cryptographic hash.
   void mix(std::uint64_t v) {
@@ -134,6 +168,22 @@ class World {
   std::uint64_t hash_ = 0;
   bool finite_ = true;
   int decisions_ = 0, conflicts_ = 0, unresolved_ = 0;
+
+  // Faults.
+  const Scenario* s_;
+  LinkFilter filter_;
+  ProcessSchedule schedule_;
+  bool recover_cells_;
+  bool has_kills_;
+  int episode_ = 0;
+  std::vector<char> alive_;
+  int living_ = 0;
+  std::vector<int> kill_at_;  // this episode's scripted kill tick per agent, -1: none
+  std::vector<int> killed_now_;
+  std::vector<LostAgent> lost_;
+  std::vector<std::deque<Version>> versions_;  // only with delayed exchanges
+  std::vector<std::vector<Vec2>> p_hist_;      // positions of the last max_delay + 1 ticks
+  long lost_exchanges_ = 0, delayed_exchanges_ = 0, lost_positions_ = 0, delayed_positions_ = 0;
 };
 
 }  // namespace uavcov
