@@ -269,7 +269,13 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
         continue;
       }
       const DecisionRequest req = dds::request_of(m, grid, s.agents.count, views, maps);
-      brain->policy().commit();  // the deferred updates of earlier ticks (none for MI-Q)
+      // The deferred updates of earlier ticks (none for MI-Q). MC-Q's updates of this tick stay
+      // deferred, as in-process until the tick's end: a neighbour asking at this tick must not
+      // see them, and a conflict re-plan later in the tick redoes them.
+      if (mcq != nullptr && brain == &learning)
+        mcq->commit_before_tick(h.tick());
+      else
+        brain->policy().commit();
       const Decision d = brain->decide(req);
       msg::GammaDecision out;
       out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));

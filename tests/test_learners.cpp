@@ -4,6 +4,7 @@
 
 #include "helpers.h"
 #include "uavcov/learners.h"
+#include "uavcov/training.h"
 
 using namespace uavcov;
 using uavcov::test::set_of;
@@ -160,6 +161,127 @@ TEST_CASE("Algorithm 3 propagates a negative reward back to the first state with
       CHECK(q(1) == 0.0);
       CHECK(q(0) == 0.0);
     }
+  }
+}
+
+namespace {
+// One decision of a tick without the tick's end: a conflict re-plan comes in the same tick.
+void observe_only(Feeder& f, Policy& p, int tick, Cell current, int action, ActionSet restricted, int arrival,
+                  DecisionReason why) {
+  DecisionContext c = f.ctx(current, why, arrival);
+  c.tick = tick;
+  c.restricted = restricted;
+  Decision d;
+  d.action = action;
+  d.kase = DecisionCase::Restricted;
+  d.restricted = restricted;
+  d.target = apply_action(current, action);
+  p.observe(c, d);
+}
+}  // namespace
+
+TEST_CASE("a conflict re-plan points the tuple completed at that reach at the re-planned state", "[learners][mcq]") {
+  for (bool same_key : {true, false}) {
+    const Scenario s = scenario({"mcq.w=1", "agents.count=2"});
+    McqLearner l(s, g, 0);
+    CellSet theirs(g.cells());
+    Feeder f;
+    f.nb = {NeighbourView{1, Cell{0, 0}, Cell{0, 1}, &theirs}};
+    observe_only(f, l, 0, Cell{3, 3}, 2, set_of({2, 4}), 0, DecisionReason::Reached);  // s0: right
+    l.commit();
+    const auto k0 = f.key(l, Cell{3, 3});
+    f.map.set(g.index(Cell{3, 3}));
+    f.map.set(g.index(Cell{3, 4}));
+    const auto k1 = f.key(l, Cell{3, 4});
+    l.table().row(l.table().insert(k1.data())).at(8) = -1.0;  // s1: down once gave -1
+    // Tick 5, round 0: (3,4) reached, right (3,5) chosen from A' = {2, 8}. The neighbour
+    // chooses (3,5) too and keeps it: round 1 re-plans down from A' = {8}.
+    observe_only(f, l, 5, Cell{3, 4}, 2, set_of({2, 8}), 0, DecisionReason::Reached);
+    if (!same_key) f.map.set(g.index(Cell{0, 7}));  // the winner's map, fused at the re-plan
+    const auto k1r = f.key(l, Cell{3, 4});
+    f.nb[0].next = Cell{3, 5};
+    observe_only(f, l, 5, Cell{3, 4}, 8, set_of({8}), 0, DecisionReason::Conflict);
+    const std::int32_t r0 = l.table().find(k0.data()), r1 = l.table().find(k1.data()), r1r = l.table().find(k1r.data());
+    REQUIRE(r1r >= 0);
+    CHECK(l.table().row(r0).at(2) == 0.0);  // the redone update is deferred to the tick's end
+    l.commit();
+    // No tuple refers to the discarded decision (s1, 2): s' is the re-planned state, A^p = {8}.
+    REQUIRE(l.memory().size() == 1);
+    const auto& t = l.memory()[0];
+    CHECK(t.next == r1r);
+    CHECK(ActionSet(t.next_allowed) == set_of({8}));
+    const QRow& q0 = l.table().row(r0);
+    CHECK(q0.next[1] == r1r);
+    CHECK(ActionSet(q0.next_allowed[1]) == set_of({8}));
+    // Q(s0, 2) = w (0 + γ max_{8} Q(s1')): -0.8 on the same key; 0 on the new key (unvisited).
+    CHECK(q0.at(2) == Approx(same_key ? -0.8 : 0.0));
+    // The discarded A' {2, 8} is not the row's: only the re-plan's {8} is.
+    CHECK(ActionSet(l.table().row(r1).allowed) == (same_key ? set_of({8}) : ActionSet()));
+    CHECK(ActionSet(l.table().row(r1r).allowed) == set_of({8}));
+    // The decision in flight is the re-plan's: the episode's terminal tuple is (s1', 8).
+    EpisodeEnd e;
+    e.R = 10;
+    l.end_episode(e);
+    l.commit();
+    REQUIRE(l.memory().size() == 2);
+    CHECK(l.memory()[1].s == r1r);
+    CHECK(l.memory()[1].a == 8);
+  }
+}
+
+TEST_CASE("a conflict re-plan redoes the update and Algorithm 3's chain from the values before them", "[learners][mcq]") {
+  // α = 0.5: a redo on top of the first update would give another value.
+  const Scenario s = scenario({"mcq.w=1", "mcq.alpha=0.5", "comm.radius=20", "agents.count=2"});
+  McqLearner l(s, g, 0);
+  REQUIRE(l.back_propagates());
+  CellSet theirs(g.cells());
+  Feeder f;
+  f.nb = {NeighbourView{1, Cell{0, 0}, Cell{0, 1}, &theirs}};
+  observe_only(f, l, 0, Cell{3, 3}, 2, set_of({2, 4, 6}), 0, DecisionReason::Reached);  // s0: 3 actions
+  l.commit();
+  f.map.set(g.index(Cell{3, 4}));
+  f.decide(l, Cell{3, 4}, 2, DecisionCase::Nearest, ActionSet(), 0);  // s1: case 2, r = 0
+  f.map.set(g.index(Cell{3, 5}));
+  const auto k2 = f.key(l, Cell{3, 5});
+  l.table().row(l.table().insert(k2.data())).at(8) = -1.0;
+  // (s1, 2) reached a point covered once: r = -0.2, Algorithm 3 on. Round 0 chooses 2.
+  observe_only(f, l, 9, Cell{3, 5}, 2, set_of({2, 8}), 1, DecisionReason::Reached);
+  f.nb[0].next = Cell{3, 6};
+  observe_only(f, l, 9, Cell{3, 5}, 8, set_of({8}), 1, DecisionReason::Conflict);
+  l.commit();
+  const auto& m = l.memory();
+  REQUIRE(m.size() == 2);
+  auto q = [&](std::size_t k) { return l.table().row(m[k].s).at(m[k].a); };
+  // Q(s1, 2) = 0 + 0.5 (-0.2 + 0.8 max_{8} Q(s2) - 0) = -0.5 (on top of the first update's
+  // -0.1 it would be -0.55); the chain: Q(s0, 2) = 0.5 (0 + 0.8 (-0.5)) = -0.2.
+  CHECK(q(1) == Approx(-0.5));
+  CHECK(q(0) == Approx(-0.2));
+  CHECK(ActionSet(m[1].next_allowed) == set_of({8}));
+}
+
+TEST_CASE("MC-Q training: every tuple's s' and A^p are those of the decision carried out next", "[learners][mcq]") {
+  // From the fixed start about two decisions per episode lose a conflict (READING.md 12).
+  for (int rc : {50, 20, 10}) {
+    const Scenario s = test::with(load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {}),
+                                  {"comm.radius=" + std::to_string(rc)});
+    Engine e(s, Algorithm::Mcq);
+    Team team(e, Algorithm::Mcq, s.seed);
+    int conflicts = 0, checked = 0;
+    for (int episode = 0; episode < 60; ++episode) {
+      const EpisodeResult r = e.run(s.agents.initial_positions);
+      conflicts += r.conflicts;
+      for (int i = 0; i < team.size(); ++i) {
+        const auto& m = dynamic_cast<McqLearner&>(team.learner(i)).memory();
+        for (std::size_t k = 0; k + 1 < m.size(); ++k) {
+          ++checked;
+          CHECK(m[k].next == m[k + 1].s);
+          CHECK(m[k].next_allowed == m[k + 1].allowed);
+          CHECK(ActionSet(m[k].next_allowed).has(m[k + 1].a));
+        }
+      }
+    }
+    CHECK(conflicts > 20);
+    CHECK(checked > 1000);
   }
 }
 

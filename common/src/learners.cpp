@@ -40,6 +40,8 @@ void McqLearner::reset_episode() {
   for (const Write& w : writes_) apply(w);  // the previous episode's terminal updates
   writes_.clear();
   in_flight_ = false;
+  linked_ = false;
+  prior_.clear();
   memory_.clear();
   ++now_.episode;
   now_.tick = 0;
@@ -84,6 +86,8 @@ void McqLearner::commit_before(XiWhen when) {
   writes_.resize(keep);
 }
 
+void McqLearner::commit_before_tick(std::int32_t tick) { commit_before(XiWhen{now_.episode, tick}); }
+
 std::uint64_t McqLearner::checksum_with_pending() const {
   std::lock_guard<std::mutex> lock(mu_);
   QTable copy = table_;
@@ -106,7 +110,7 @@ bool McqLearner::xi_committed(const std::uint64_t* key, int action, double rewar
   return true;
 }
 
-void McqLearner::update(std::size_t k, const int* neighbours, int count) {
+void McqLearner::update(std::size_t k, const int* neighbours, int count, Pass pass) {
   const Tuple t = memory_[k];
   double xi_i;
   std::vector<std::uint64_t> key;
@@ -120,7 +124,16 @@ void McqLearner::update(std::size_t k, const int* neighbours, int count) {
         if (ap.has(a)) m = std::max(m, value(t.next, a));
       return m;
     }();
-    const double q = value(t.s, t.a);
+    double q = value(t.s, t.a);
+    if (pass == Pass::Record) {
+      prior_.push_back(Prior{t.s, t.a, q});
+    } else if (pass == Pass::Redo) {
+      for (const Prior& p : prior_)  // the first record of (s, a): its value before the chain
+        if (p.row == t.s && p.a == t.a) {
+          q = p.q;
+          break;
+        }
+    }
     xi_i = xi_5_1(s_->mcq, q, t.r, next_max);
     key.assign(table_.key(t.s), table_.key(t.s) + table_.key_words());
   }
@@ -134,11 +147,16 @@ void McqLearner::update(std::size_t k, const int* neighbours, int count) {
   writes_.push_back(Write{t.s, t.a, s_->mcq.w * xi_i + s_->mcq.w * sum, t.next, t.next_allowed, now_});  // (5.2)
 }
 
-void McqLearner::back_propagate(std::size_t k, const int* neighbours, int count) {
+void McqLearner::back_propagate(std::size_t k, const int* neighbours, int count, Pass pass) {
   for (std::size_t i = k; i-- > 0;) {
-    update(i, neighbours, count);
+    update(i, neighbours, count, pass);
     if (ActionSet(memory_[i].allowed).size() > 1) break;
   }
+}
+
+void McqLearner::update_completed(std::size_t k, const int* neighbours, int count, Pass pass) {
+  update(k, neighbours, count, pass);
+  if (backprop_ && memory_[k].r < 0) back_propagate(k, neighbours, count, pass);
 }
 
 void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
@@ -146,16 +164,24 @@ void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
   now_.tick = ctx.tick;
   nb_ids_.clear();
   for (int j = 0; j < ctx.neighbour_count; ++j) nb_ids_.push_back(ctx.neighbours[j].id);
+  const int nb_count = static_cast<int>(nb_ids_.size());
+  // A conflict re-plan discards the decision in flight: its target was never reached (its
+  // A' was computed before the winner's choice was known). Nothing of it may stay.
+  const bool replan = ctx.reason == DecisionReason::Conflict && in_flight_;
 
   // The state s' reached: its row (none in case 3) and A^p, the actions possible there.
   std::int32_t row = kTerminal;
   ActionSet possible;
-  if (d.kase != DecisionCase::Hover) {
+  {
     std::lock_guard<std::mutex> lock(mu_);
-    keys_.build(ctx, key_.data());
-    row = table_.insert(key_.data());
-    possible = d.kase == DecisionCase::Restricted ? d.restricted : ActionSet(static_cast<std::uint16_t>(1U << d.action));
-    table_.row(row).allowed |= possible.bits();
+    if (replan) table_.row(flight_.s).allowed = flight_row_allowed_;  // the discarded A' is not the row's
+    if (d.kase != DecisionCase::Hover) {
+      keys_.build(ctx, key_.data());
+      row = table_.insert(key_.data());
+      possible = d.kase == DecisionCase::Restricted ? d.restricted : ActionSet(static_cast<std::uint16_t>(1U << d.action));
+      flight_row_allowed_ = table_.row(row).allowed;
+      table_.row(row).allowed |= possible.bits();
+    }
   }
   if (ctx.reason == DecisionReason::Reached && in_flight_) {
     // The decision in flight is complete: (s, a, r, s') into the memory, then (5.1)-(5.2).
@@ -164,11 +190,22 @@ void McqLearner::observe(const DecisionContext& ctx, const Decision& d) {
     t.next = row;
     t.next_allowed = possible.bits();
     memory_.push_back(t);
-    update(memory_.size() - 1, nb_ids_.data(), static_cast<int>(nb_ids_.size()));
-    if (backprop_ && t.r < 0) back_propagate(memory_.size() - 1, nb_ids_.data(), static_cast<int>(nb_ids_.size()));
+    prior_.clear();
+    update_completed(memory_.size() - 1, nb_ids_.data(), nb_count, Pass::Record);
+    linked_ = true;
+  } else if (replan && linked_) {
+    // The tuple completed with the discarded decision's state: its s' is the re-planned
+    // state and A^p the re-plan's A' (the action that lost is not among them), and its
+    // update is made again in this tick, deferred and tagged like every other.
+    Tuple& t = memory_.back();
+    t.next = row;
+    t.next_allowed = possible.bits();
+    update_completed(memory_.size() - 1, nb_ids_.data(), nb_count, Pass::Redo);
+  } else if (ctx.reason == DecisionReason::Reached) {
+    linked_ = false;  // the episode's first reach: no tuple before it
   }
-  // A conflict re-plan replaces the decision in flight: its target was never reached.
   in_flight_ = d.kase != DecisionCase::Hover;
+  if (!in_flight_) linked_ = false;  // case 3: the tuple's s' is terminal, nothing follows it
   if (in_flight_) {
     const int covered_before = (*ctx.coverings)[static_cast<std::size_t>(d.action)];
     flight_ = Tuple{row, d.action, step_reward(s_->reward, d.action, covered_before), kTerminal, 0, possible.bits()};

@@ -89,6 +89,10 @@ class McqLearner : public Learner {
   bool xi_at(XiWhen when, const std::uint64_t* key, int action, double reward, double& out);
   // Applies the deferred updates made before `when`.
   void commit_before(XiWhen when);
+  // Applies the deferred updates of this episode's earlier ticks (an agent process, before it
+  // decides at `tick`): those of `tick` itself stay deferred, as in-process until the tick's
+  // end, because a conflict re-plan later in the tick may redo them.
+  void commit_before_tick(std::int32_t tick);
   // The table checksum with every deferred update applied (without applying them).
   std::uint64_t checksum_with_pending() const;
   // Whether Algorithm 3's back-propagation is on (r_c < mcq.backprop_below_rc).
@@ -114,11 +118,17 @@ class McqLearner : public Learner {
     XiWhen when;
   };
   double value(std::int32_t row, int action) const override;
+  // How an update treats Q(s, a) before it: Plain reads it; Record also keeps it in prior_
+  // (the update of a completed tuple, which a conflict re-plan may redo); Redo reads it from
+  // prior_, i.e. the redone update replaces the first one as if that had never been made.
+  enum class Pass : std::uint8_t { Plain, Record, Redo };
   // (5.1) + (5.2) for memory_[k]; the result is deferred until commit().
-  void update(std::size_t k, const int* neighbours, int count);
+  void update(std::size_t k, const int* neighbours, int count, Pass pass = Pass::Plain);
   // Algorithm 3: re-update the tuples before k, newest first, until one whose state offered
   // more than one action has been updated.
-  void back_propagate(std::size_t k, const int* neighbours, int count);
+  void back_propagate(std::size_t k, const int* neighbours, int count, Pass pass = Pass::Plain);
+  // The update of memory_[k] (Algorithm 3 too when its reward is negative).
+  void update_completed(std::size_t k, const int* neighbours, int count, Pass pass);
 
   void apply(const Write& w);
   const PeerTables* peers_ = nullptr;
@@ -127,6 +137,18 @@ class McqLearner : public Learner {
   mutable std::mutex mu_;       // table_ and writes_, for xi_at from another thread
   bool in_flight_ = false;
   Tuple flight_{};
+  // The row's allowed bits before the decision in flight added its A': restored when a
+  // conflict re-plan discards that decision.
+  std::uint16_t flight_row_allowed_ = 0;
+  // memory_.back()'s s' and A^p are the decision in flight's state and A': when a conflict
+  // re-plan discards that decision, the tuple is pointed at the re-plan and updated again.
+  bool linked_ = false;
+  struct Prior {
+    std::int32_t row;
+    int a;
+    double q;
+  };
+  std::vector<Prior> prior_;  // Q before the linked tuple's update (and its Algorithm 3 chain)
   std::vector<Tuple> memory_;
   std::vector<Write> writes_;
   std::vector<int> nb_ids_;
