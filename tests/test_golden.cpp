@@ -75,7 +75,8 @@ TEST_CASE("training from the fixed start is pinned: episodes, trained T, hash, Q
     const char* tables;
   } trained[] = {
       {Algorithm::Miq, 4000, 139.5, "79ffad0f21990bab", "e9a67bcc17af3a80,a2b45afc0a8adc5b,fa73f9a5ac6dc3c2"},
-      {Algorithm::Mcq, 52, 165.0, "3eab06e4bd1db09d", "42e424308e50bb01,9de80f80902d74dd,d1f860a458383628"},
+      // MC-Q after the conflict re-plan fix (issue 8): 52 episodes / 165.0 s before it.
+      {Algorithm::Mcq, 940, 139.0, "eac92a8d56f7ca51", "120aec213e55bce8,15e567d22c14b03e,a044f8fa18bdb202"},
   };
   for (const Want& w : trained) {
     INFO(algorithm_name(w.algo));
