@@ -74,7 +74,9 @@ TEST_CASE("training from the fixed start is pinned: episodes, trained T, hash, Q
     const char* hash;
     const char* tables;
   } trained[] = {
-      {Algorithm::Miq, 4000, 139.5, "79ffad0f21990bab", "e9a67bcc17af3a80,a2b45afc0a8adc5b,fa73f9a5ac6dc3c2"},
+      // MI-Q after a conflict re-plan stopped crediting the discarded decision (issue 8):
+      // same T, other trajectory and tables (was 79ffad0f21990bab).
+      {Algorithm::Miq, 4000, 139.5, "97bdebeadbcdf98a", "f1b62606cc38c7bd,f73f567349941dc9,4b3f0ec68dee41e5"},
       // MC-Q after the conflict re-plan fix (issue 8): 52 episodes / 165.0 s before it.
       {Algorithm::Mcq, 940, 139.0, "eac92a8d56f7ca51", "120aec213e55bce8,15e567d22c14b03e,a044f8fa18bdb202"},
   };

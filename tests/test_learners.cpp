@@ -353,3 +353,23 @@ TEST_CASE("MI-Q explores only inside the prioritised subset and exploits the bes
     CHECK(l.select(c) == 3);
   }
 }
+
+TEST_CASE("MI-Q never credits a decision that a conflict re-plan discarded", "[learners][miq]") {
+  const Scenario s = scenario({"miq.p_start=0", "miq.p_stop=0"});
+  MiqLearner l(s, g, 0, 1);
+  Feeder f;
+  const auto k0 = f.key(l, Cell{3, 3});
+  f.decide(l, Cell{3, 3}, 2, DecisionCase::Restricted, set_of({2, 4}));                  // round 0: right
+  f.decide(l, Cell{3, 3}, 4, DecisionCase::Restricted, set_of({4}), 0, DecisionReason::Conflict);  // lost it: up
+  REQUIRE(l.memory().size() == 1);
+  CHECK(l.memory()[0].second == 4);
+  f.map.set(g.index(Cell{2, 3}));
+  f.decide(l, Cell{2, 3}, 2, DecisionCase::Restricted, set_of({2}), 0);
+  REQUIRE(l.memory().size() == 2);
+  EpisodeEnd e;
+  e.R = 50;
+  l.end_episode(e);
+  const QRow& r0 = l.table().row(l.table().find(k0.data()));
+  CHECK(r0.at(4) == 50.0);
+  CHECK(r0.at(2) == 0.0);  // the discarded "right" earned nothing
+}

@@ -248,7 +248,10 @@ void McqLearner::end_episode(const EpisodeEnd& e) {
 MiqLearner::MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_t run_seed)
     : Learner(s, g, agent), rng_(derive_seed(run_seed, stream::kAgent, static_cast<std::uint64_t>(agent))) {}
 
-void MiqLearner::reset_episode() { memory_.clear(); }
+void MiqLearner::reset_episode() {
+  memory_.clear();
+  in_flight_ = false;
+}
 
 double miq_exploration(const MiqConfig& c, double training_ticks) {
   return c.p_stop + (c.p_start - c.p_stop) * std::exp(-c.lambda_d * training_ticks);
@@ -275,7 +278,12 @@ int MiqLearner::select(const DecisionContext& ctx) {
 }
 
 void MiqLearner::observe(const DecisionContext& ctx, const Decision& d) {
-  if (!training_ || d.kase == DecisionCase::Hover) return;
+  if (!training_) return;
+  // A conflict re-plan discards the decision in flight (as in MC-Q): it was never carried
+  // out, so it must not be credited with R(T).
+  if (ctx.reason == DecisionReason::Conflict && in_flight_ && !memory_.empty()) memory_.pop_back();
+  in_flight_ = d.kase != DecisionCase::Hover;
+  if (d.kase == DecisionCase::Hover) return;
   keys_.build(ctx, key_.data());
   const std::int32_t row = table_.insert(key_.data());
   table_.row(row).allowed |= d.kase == DecisionCase::Restricted ? d.restricted.bits()

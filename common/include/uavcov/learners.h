@@ -172,6 +172,8 @@ class MiqLearner : public Learner {
   // miq_exploration at the ticks trained before this episode plus `tick_in_episode`.
   double exploration(int tick_in_episode) const;
   std::uint64_t training_ticks() const { return ticks_; }
+  // This episode's (row, action) pairs that (5.10) will credit with R(T).
+  const std::vector<std::pair<std::int32_t, int>>& memory() const { return memory_; }
   void set_training_ticks(std::uint64_t t) { ticks_ = t; }
   Rng& rng() { return rng_; }
   // (5.10) with the row renewal rule, for one (s, a): Q <- max(Q, R); when R is a new
@@ -181,6 +183,7 @@ class MiqLearner : public Learner {
  private:
   Rng rng_;
   std::uint64_t ticks_ = 0;
+  bool in_flight_ = false;  // memory_.back() is the decision in flight
   std::vector<std::pair<std::int32_t, int>> memory_;
 };
 
