@@ -1,11 +1,15 @@
 // `uavcov agent --id I` (agent_process.h).
 #include <spdlog/spdlog.h>
 
+#include <signal.h>
+
 #include <atomic>
 #include <memory>
+#include <thread>
 
 #include "uavcov/agent/agent_process.h"
 #include "uavcov/dds/follower.h"
+#include "uavcov/faults.h"
 #include "uavcov/learners.h"
 #include "uavcov/persist.h"
 #include "uavcov/training.h"
@@ -84,10 +88,14 @@ class DdsPeers : public PeerTables {
         return who;
       };
       watch.note([&] { return silent() + " to answer a ξ query"; });
-      if (watch.expired())
-        throw dds::PeerSilent(silent() + " did not answer the ξ queries of agent " + std::to_string(id_) +
-                                  " within network.deadline",
-                              silent());
+      if (watch.expired()) {
+        // A neighbour that died or stalled meanwhile: its experience is not heard (5.2 sums
+        // over those that answer); the world loses it when it next has to decide.
+        spdlog::warn("{} did not answer the ξ queries of this update within network.deadline: counted as not "
+                     "experienced",
+                     silent());
+        return;
+      }
       answer_->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50'000'000));
     }
   }
@@ -180,7 +188,9 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
-  auto* decisions = bus.writer(dds::kTopicDecision, dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
+  // Its own decision topic, whose liveliness tells the world that this process lives.
+  auto* decisions = bus.writer(dds::agent_topic(dds::kTopicDecision, id),
+                               dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()), s.network.liveliness);
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
 
   Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break));
@@ -206,6 +216,8 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
 
   std::uint32_t episode = 0;
   bool in_episode = false;
+  const ProcessSchedule schedule(s);
+  ProcessSchedule::Stall stall;
   std::vector<NeighbourView> views;
   std::vector<CellSet> maps;
   std::vector<msg::DecisionRequest> pending;
@@ -220,7 +232,12 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
                       (!peers || (peers->matched() && server->matched())));
     const bool on = follower.poll(
         [&](const dds::EpisodeStart& e) {
-          if (e.episode == 0) spdlog::info("run {:016x} started", follower.run());
+          if (!e.takes_part(id)) {  // lost earlier in the run: this episode goes on without us
+            in_episode = false;
+            return;
+          }
+          if (run == 0) spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
+          stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};
           brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
           learner->set_training(e.mode == EpisodeMode::Learning);
           brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]));
@@ -268,6 +285,18 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
         pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));  // stale
         continue;
       }
+      if (m.reason() == msg::REASON_KILLED) {
+        spdlog::warn("scripted kill (faults.processes): agent {} ends itself at episode {} tick {}", id, h.episode(),
+                     h.tick());
+        spdlog::default_logger()->flush();
+        ::raise(SIGKILL);
+      }
+      if (stall.tick >= 0 && h.tick() >= stall.tick) {
+        spdlog::warn("scripted stall (faults.processes): {} s of wall time at episode {} tick {}", stall.seconds,
+                     h.episode(), h.tick());
+        std::this_thread::sleep_for(std::chrono::duration<double>(stall.seconds));
+        stall = ProcessSchedule::Stall{};
+      }
       const DecisionRequest req = dds::request_of(m, grid, s.agents.count, views, maps);
       // The deferred updates of earlier ticks (none for MI-Q). MC-Q's updates of this tick stay
       // deferred, as in-process until the tick's end: a neighbour asking at this tick must not
@@ -286,6 +315,12 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     dds::drain<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m) {
       const auto& h = m.header();
       if (h.run() != run || h.episode() != episode || !in_episode) return;  // stale
+      bool learner_now = false;
+      for (std::int16_t a : m.learners()) learner_now = learner_now || a == id;
+      if (!learner_now) {  // lost in this episode: it does not learn from it
+        in_episode = false;
+        return;
+      }
       const auto nb = dds::neighbours_of(m.final_neighbours(), s.agents.count, "episodic reward");
       EpisodeEnd end;
       end.R = m.R();

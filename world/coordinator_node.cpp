@@ -1,12 +1,15 @@
 // `uavcov coordinator`: the episode lifecycle over DDS (coordinator_process.h).
 #include <spdlog/spdlog.h>
 
+#include <signal.h>
+
 #include <chrono>
 #include <set>
 
 #include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/follower.h"
 #include "uavcov/eval.h"
+#include "uavcov/faults.h"
 #include "uavcov/report.h"
 #include "uavcov/training.h"
 
@@ -20,7 +23,9 @@ class DdsRunner : public EpisodeRunner {
  public:
   DdsRunner(dds::Bus& bus, const Scenario& s, std::uint64_t run)
       : bus_(bus), hb_(bus, dds::kSenderCoordinator, s.network.deadline), s_(s),
-        grid_(s.area.width, s.area.height, s.sensing_radius), run_(run) {
+        grid_(s.area.width, s.area.height, s.sensing_radius), schedule_(s), run_(run),
+        alive_(static_cast<std::size_t>(s.agents.count), 1), ready_(static_cast<std::size_t>(s.agents.count), 0),
+        t0_(Clock::now()) {
     control_ = bus.writer(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
     reward_ = bus.writer(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
     report_ = bus.reader(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
@@ -61,8 +66,26 @@ class DdsRunner : public EpisodeRunner {
     }
   }
 
+  // A resumed run: the world's and coordinator's scripted kills and the stalls happened in
+  // the run it resumes and are not repeated (docs/faults.md); episodes continue from `next`.
+  void resume_at(std::uint32_t next) {
+    process_faults_ = false;
+    episode_ = next;
+  }
+
   EpisodeResult run(const std::vector<Vec2>& starts, EpisodeMode mode) override {
     const int n = s_.agents.count;
+    const int ep = static_cast<int>(episode_);
+    if (process_faults_ && schedule_.role_kill_episode(FaultRole::Coordinator) == ep) {
+      spdlog::warn("scripted kill (faults.processes): the coordinator ends itself before episode {}", ep);
+      spdlog::default_logger()->flush();
+      ::raise(SIGKILL);
+    }
+    take_part(ep);
+    std::vector<std::int16_t> alive;
+    for (int i = 0; i < n; ++i)
+      if (alive_[static_cast<std::size_t>(i)]) alive.push_back(static_cast<std::int16_t>(i));
+    if (alive.empty()) throw dds::DdsError("no agent is left to fly episode " + std::to_string(ep));
     msg::EpisodeControl c;
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
     c.command(msg::CONTROL_START);
@@ -70,6 +93,8 @@ class DdsRunner : public EpisodeRunner {
     std::vector<double> v;
     for (const Vec2& p : starts) v.insert(v.end(), {p.x(), p.y()});
     c.starts(v);
+    c.alive(alive);
+    c.process_faults(process_faults_);
     control_->write(&c);
 
     // The world's report.
@@ -85,9 +110,10 @@ class DdsRunner : public EpisodeRunner {
         have = true;
       });
       if (have) break;
+      take_statuses();
       bus_.check_stop();
       // A long episode keeps the world busy: it is silent only when its heartbeat stops (it
-      // gives up itself, naming the agent, when an agent stops answering).
+      // loses an agent itself when the agent stops answering).
       watch.note([&] { return "the world's report of episode " + std::to_string(episode_); });
       if (hb_.heard(dds::kSenderWorld))
         hb_.check(dds::kSenderWorld, "waiting for the report of episode " + std::to_string(episode_));
@@ -97,14 +123,22 @@ class DdsRunner : public EpisodeRunner {
                               "world");
       bus_.wait(0.05);
     }
+    for (const LostAgent& l : r.lost_agents) lost(l);
     spdlog::debug("episode {}: T = {} s ({}), R = {}", episode_, r.T, r.covered ? "covered" : "time-out", r.R);
-    // R(T) (4.7) to the whole team.
+    // R(T) (4.7) to the whole team; those alive at the end learn.
+    std::vector<std::int16_t> learners;
+    for (int i = 0; i < n; ++i)
+      if (alive_[static_cast<std::size_t>(i)]) learners.push_back(static_cast<std::int16_t>(i));
+    if (static_cast<int>(learners.size()) != n) {
+      r.alive_at_end = alive_;
+    }
     msg::EpisodicReward w;
     w.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderCoordinator));
     w.R(r.R);
     w.T(r.T);
     w.ticks(r.ticks);
     w.final_neighbours(dds::neighbours_msg(nb));
+    w.learners(learners);
     reward_->write(&w);
     q_checksums_.assign(static_cast<std::size_t>(n), 0);
     await_agents(msg::STATUS_LEARNED, "confirm the episodic reward of episode " + std::to_string(episode_),
@@ -119,6 +153,11 @@ class DdsRunner : public EpisodeRunner {
   // Every agent saves its table as of `learned` learning episodes into the checkpoint
   // folder it was started with; then the checkpoint is committed (training.json, last).
   void checkpoint(const std::string& dir, Algorithm algo, const std::vector<double>& history) {
+    for (int i = 0; i < s_.agents.count; ++i)
+      if (!alive_[static_cast<std::size_t>(i)]) {
+        spdlog::warn("checkpoint of {} episodes skipped: agent {} is lost, its table went with it", history.size(), i);
+        return;
+      }
     msg::EpisodeControl c;
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
     c.command(msg::CONTROL_CHECKPOINT);
@@ -131,6 +170,11 @@ class DdsRunner : public EpisodeRunner {
                                          std::to_string(st.learned()) + " learning episodes, expected " +
                                          std::to_string(history.size()));
                  });
+    for (int i = 0; i < s_.agents.count; ++i)
+      if (!alive_[static_cast<std::size_t>(i)]) {
+        spdlog::warn("checkpoint of {} episodes not committed: agent {} was lost while saving", history.size(), i);
+        return;
+      }
     commit_checkpoint(dir, algo, s_, history);
     spdlog::info("checkpoint of {} episodes committed in {}", history.size(), dir);
   }
@@ -148,34 +192,98 @@ class DdsRunner : public EpisodeRunner {
   std::uint32_t episodes() const { return episode_; }
   long total_ticks() const { return total_ticks_; }
   const std::vector<std::uint64_t>& q_checksums() const { return q_checksums_; }
+  // Every UAV lost during the run, with the wall time the coordinator learnt of it.
+  const nlohmann::json& lost_log() const { return lost_log_; }
 
  private:
-  // Waits for a status of `kind` about the current episode from every agent.
+  void lost(const LostAgent& l) {
+    if (!alive_[static_cast<std::size_t>(l.agent)]) return;
+    alive_[static_cast<std::size_t>(l.agent)] = 0;
+    ready_[static_cast<std::size_t>(l.agent)] = 0;
+    const double wall = std::chrono::duration<double>(Clock::now() - t0_).count();
+    spdlog::warn("agent {} lost in episode {} at tick {} ({})", l.agent, l.episode, l.tick, loss_cause_name(l.cause));
+    lost_log_.push_back({{"agent", l.agent}, {"episode", l.episode}, {"tick", l.tick}, {"cause", loss_cause_name(l.cause)},
+                         {"wall_s", wall}});
+  }
+
+  // Status samples outside the current wait: a lost agent's new process announcing itself.
+  void take_statuses(const std::function<void(const msg::AgentStatus&)>& current = {}) {
+    dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
+      const int who = st.header().sender();
+      if (who < 0 || who >= s_.agents.count) return;
+      if (st.kind() == msg::STATUS_READY) {
+        if (!alive_[static_cast<std::size_t>(who)] && !ready_[static_cast<std::size_t>(who)])
+          spdlog::info("agent {} is back (a new process): it rejoins at the next episode", who);
+        ready_[static_cast<std::size_t>(who)] = 1;
+        return;
+      }
+      if (current) current(st);
+    });
+  }
+
+  // Who flies episode `ep`: the living, and the lost whose new process has announced itself
+  // (a scripted restart is waited for, up to network.discovery_timeout).
+  void take_part(int ep) {
+    take_statuses();
+    for (int i = 0; i < s_.agents.count; ++i) {
+      if (alive_[static_cast<std::size_t>(i)]) continue;
+      if (schedule_.restarts_at(i, ep)) {
+        dds::WaitWatch watch(s_.network.discovery_timeout);
+        while (!ready_[static_cast<std::size_t>(i)]) {
+          take_statuses();
+          bus_.check_stop();
+          hb_.beat(run_, episode_);
+          watch.note([&] { return "agent " + std::to_string(i) + "'s new process (restart at episode " + std::to_string(ep) + ")"; });
+          if (watch.expired())
+            throw dds::PeerSilent("agent " + std::to_string(i) + " was to restart at episode " + std::to_string(ep) +
+                                      " and did not join within network.discovery_timeout",
+                                  "agent " + std::to_string(i));
+          bus_.wait(0.05);
+        }
+      }
+      if (ready_[static_cast<std::size_t>(i)]) {
+        spdlog::info("agent {} rejoins at episode {}", i, ep);
+        alive_[static_cast<std::size_t>(i)] = 1;
+        ready_[static_cast<std::size_t>(i)] = 0;
+      }
+    }
+  }
+
+  // Waits for a status of `kind` about the current episode from every living agent; one
+  // that does not answer in time is lost.
   void await_agents(msg::StatusKind kind, const std::string& what, const std::function<void(const msg::AgentStatus&)>& f) {
     const int n = s_.agents.count;
     std::set<int> done;
     // An agent's answer may wait on its neighbours' ξ answers: one second more than theirs.
     dds::WaitWatch watch(dds::Heartbeats::relay_deadline(s_.network.deadline));
-    auto missing = [&] {
-      std::string m;
+    auto pending = [&] {
+      std::vector<int> ids;
       for (int i = 0; i < n; ++i)
-        if (!done.count(i)) m += (m.empty() ? "" : ", ") + name_of(i);
+        if (alive_[static_cast<std::size_t>(i)] && !done.count(i)) ids.push_back(i);
+      return ids;
+    };
+    auto names = [&] {
+      std::string m;
+      for (int i : pending()) m += (m.empty() ? "" : ", ") + name_of(i);
       return m;
     };
-    while (static_cast<int>(done.size()) < n) {
-      dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
+    while (!pending().empty()) {
+      take_statuses([&](const msg::AgentStatus& st) {
         const auto& h = st.header();
-        if (st.kind() != kind || h.run() != run_ || h.episode() != episode_ || h.sender() < 0 || h.sender() >= n) return;
-        if (done.insert(h.sender()).second) f(st);
+        if (st.kind() != kind || h.run() != run_ || h.episode() != episode_) return;
+        if (alive_[static_cast<std::size_t>(h.sender())] && done.insert(h.sender()).second) f(st);
       });
-      if (static_cast<int>(done.size()) == n) break;
+      if (pending().empty()) break;
       bus_.check_stop();
       hb_.beat(run_, episode_);
-      watch.note([&] { return missing() + " to " + what; });
-      if (watch.expired())
-        throw dds::PeerSilent(missing() + " did not " + what + " within network.deadline + 1 = " +
-                                  std::to_string(s_.network.deadline + 1) + " s",
-                              missing());
+      watch.note([&] { return names() + " to " + what; });
+      if (watch.expired()) {
+        for (int i : pending()) {
+          spdlog::warn("agent {} did not {} within network.deadline + 1 s", i, what);
+          lost(LostAgent{i, static_cast<int>(episode_), -1, LossCause::Silent});
+        }
+        break;
+      }
       bus_.wait(0.05);
     }
   }
@@ -184,10 +292,15 @@ class DdsRunner : public EpisodeRunner {
   dds::Heartbeats hb_;
   const Scenario& s_;
   Grid grid_;
+  ProcessSchedule schedule_;
   std::uint64_t run_;
   std::uint32_t episode_ = 0;
+  bool process_faults_ = true;
   long total_ticks_ = 0;
   std::vector<std::uint64_t> q_checksums_;
+  std::vector<char> alive_, ready_;
+  nlohmann::json lost_log_ = nlohmann::json::array();
+  Clock::time_point t0_;
   dds::fdds::DataWriter* control_;
   dds::fdds::DataWriter* reward_;
   dds::fdds::DataReader* report_;
@@ -224,7 +337,13 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
     }
   } else {
     const auto starts = initial_positions(s, s.seed, job.init);
+    std::vector<double> history;
+    if (!job.resume.empty()) history = read_checkpoint(job.resume, job.algo, s).history;
     const EpisodeResult untrained = runner.run(starts, EpisodeMode::Untrained);
+    if (!job.resume.empty()) {
+      runner.resume_at(static_cast<std::uint32_t>(history.size()) + 1);
+      spdlog::info("resuming the checkpoint of {} episodes in {}", history.size(), job.resume);
+    }
     TrainOptions opt;
     opt.max_episodes = job.train_episodes > 0 ? job.train_episodes : training_episodes(s, job.algo);
     opt.stop_unchanged = s.training.stop_unchanged;
@@ -233,7 +352,7 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
       opt.checkpoint_every = s.training.checkpoint_every;
       opt.checkpoint = [&](int, const std::vector<double>& h) { runner.checkpoint(job.save, job.algo, h); };
     }
-    const TrainResult r = train(runner, s, job.algo, starts, opt);
+    const TrainResult r = train(runner, s, job.algo, starts, opt, history);
     j = train_json(r, untrained.T, runner.grid());
     if (!job.save.empty()) {
       runner.checkpoint(job.save, job.algo, r.history);
@@ -252,6 +371,8 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
   j["simulated_episodes"] = runner.episodes();
   j["simulated_ticks"] = runner.total_ticks();
   j["scenario"] = scenario_json(s, job.scenario_file);
+  j["faults"] = faults_json(s);
+  j["lost_agents_detected"] = runner.lost_log();
   if (!j.contains("ticks")) j["ticks"] = runner.total_ticks();
   return j;
 }

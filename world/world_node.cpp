@@ -1,15 +1,19 @@
 // `uavcov world`: the World of common/ driven over DDS. It owns simulated time and asks the
 // agent processes only at ticks where some agent must decide (lookahead), and waits for
-// exactly those answers before simulating on.
+// exactly those answers before simulating on. An agent whose process dies (DDS liveliness)
+// or stays silent past the deadline is lost (faults.h): the episode goes on without it.
+#include <signal.h>
 #include <spdlog/spdlog.h>
 
 #include "uavcov/dds/follower.h"
 #include "uavcov/engine.h"
+#include "uavcov/faults.h"
 #include "uavcov/world.h"
 #include "uavcov/world/world_process.h"
 
 namespace uavcov::runtime {
 namespace {
+using Clock = std::chrono::steady_clock;
 
 std::string agent_list(const std::vector<int>& ids) {
   std::string s;
@@ -19,14 +23,18 @@ std::string agent_list(const std::vector<int>& ids) {
 
 class DdsFleet : public Fleet {
  public:
-  DdsFleet(dds::Bus& bus, dds::Heartbeats& hb, const Scenario& s, const Grid& g, std::vector<dds::fdds::DataWriter*> req,
-           dds::fdds::DataReader* dec, dds::fdds::DataWriter* report)
-      : bus_(bus), hb_(hb), s_(s), g_(g), req_(std::move(req)), dec_(dec), report_(report),
-        maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
+  DdsFleet(dds::Bus& bus, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world,
+           std::vector<dds::fdds::DataWriter*> req, std::vector<dds::fdds::DataReader*> dec, dds::fdds::DataWriter* report)
+      : bus_(bus), hb_(hb), s_(s), g_(g), world_(world), schedule_(s), req_(std::move(req)), dec_(std::move(dec)),
+        report_(report), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
 
-  void begin(std::uint64_t run, std::uint32_t episode) {
+  void begin(std::uint64_t run, const dds::EpisodeStart& e) {
     run_ = run;
-    episode_ = episode;
+    episode_ = e.episode;
+    kill_tick_ = e.process_faults && schedule_.role_kill_episode(FaultRole::World) == static_cast<int>(e.episode)
+                     ? schedule_.role_kill_tick(FaultRole::World)
+                     : -1;
+    checked_ = Clock::now();
   }
   void start(const World&) override {}
 
@@ -43,29 +51,43 @@ class DdsFleet : public Fleet {
     }
     decisions.assign(tasks.size(), Decision{});
     maps.assign(tasks.size(), nullptr);
+    std::vector<char> done(tasks.size(), 0);
     std::size_t got = 0;
     auto missing = [&] {
       std::vector<int> ids;
       for (std::size_t k = 0; k < tasks.size(); ++k)
-        if (!maps[k]) ids.push_back(tasks[k].agent);
+        if (!done[k]) ids.push_back(tasks[k].agent);
       return ids;
+    };
+    auto lose = [&](std::size_t k, LossCause cause, const std::string& why) {
+      spdlog::warn("agent {} lost at episode {} tick {}: {}; the episode goes on without it", tasks[k].agent, episode_,
+                   tick, why);
+      decisions[k].lost = true;
+      decisions[k].lost_cause = static_cast<std::uint8_t>(cause);
+      done[k] = 1;
+      ++got;
     };
     // An agent's answer may wait on its neighbours' ξ answers: one second more than theirs.
     dds::WaitWatch watch(dds::Heartbeats::relay_deadline(s_.network.deadline));
     while (got < tasks.size()) {
-      dds::drain<msg::GammaDecision>(dec_, [&](const msg::GammaDecision& d) {
-        const auto& h = d.header();
-        if (h.run() != run_ || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
-        if (h.sender() < 0 || h.sender() >= s_.agents.count || slot[static_cast<std::size_t>(h.sender())] < 0)
-          throw dds::DdsError("γ decision from agent " + std::to_string(h.sender()) + " that was not asked at tick " +
-                              std::to_string(tick));
-        const auto k = static_cast<std::size_t>(slot[static_cast<std::size_t>(h.sender())]);
-        if (maps[k] != nullptr) return;  // a duplicate
-        CellSet& buf = maps_[static_cast<std::size_t>(h.sender())];
-        decisions[k] = dds::decision_of(d, g_, buf);
-        maps[k] = &buf;
-        ++got;
-      });
+      for (std::size_t k = 0; k < tasks.size(); ++k) {
+        if (done[k]) continue;
+        const int a = tasks[k].agent;
+        dds::drain<msg::GammaDecision>(dec_[static_cast<std::size_t>(a)], [&](const msg::GammaDecision& d) {
+          const auto& h = d.header();
+          if (done[k] || h.run() != run_ || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;
+          if (h.sender() != a)
+            throw dds::DdsError("γ decision on agent " + std::to_string(a) + "'s topic from sender " +
+                                std::to_string(h.sender()));
+          CellSet& buf = maps_[static_cast<std::size_t>(a)];
+          decisions[k] = dds::decision_of(d, g_, buf);
+          maps[k] = &buf;
+          done[k] = 1;
+          ++got;
+        });
+        if (!done[k] && !dds::writer_alive(dec_[static_cast<std::size_t>(a)]))
+          lose(k, LossCause::Died, "its process stopped asserting its liveliness (network.liveliness)");
+      }
       if (got == tasks.size()) break;
       bus_.check_stop();
       hb_.beat(run_, episode_, tick);
@@ -74,18 +96,45 @@ class DdsFleet : public Fleet {
                std::to_string(tick) + ")";
       });
       if (watch.expired()) {
-        const auto ids = missing();
-        std::string who;
-        for (int i : ids) who += (who.empty() ? "" : ", ") + ("agent " + std::to_string(i));
-        throw dds::PeerSilent("agent(s) " + agent_list(ids) + " did not answer the decision request of episode " +
-                                  std::to_string(episode_) + " tick " + std::to_string(tick) +
-                                  " within network.deadline + 1 = " + std::to_string(s_.network.deadline + 1) + " s",
-                              who);
+        for (std::size_t k = 0; k < tasks.size(); ++k)
+          if (!done[k])
+            lose(k, LossCause::Silent,
+                 "it did not answer the decision request within network.deadline + 1 = " +
+                     std::to_string(s_.network.deadline + 1) + " s");
+        break;
       }
       bus_.wait(0.05);
     }
   }
-  void end_tick() override { hb_.beat(run_, episode_); }
+  void end_tick() override {
+    hb_.beat(run_, episode_);
+    if (kill_tick_ >= 0 && world_.tick() >= kill_tick_) {
+      spdlog::warn("scripted kill (faults.processes): the world ends itself at episode {} tick {}", episode_,
+                   world_.tick());
+      spdlog::default_logger()->flush();
+      ::raise(SIGKILL);
+    }
+    // Agents that died between their decisions: looked at ten times a second.
+    const auto now = Clock::now();
+    if (now - checked_ < std::chrono::milliseconds(100)) return;
+    checked_ = now;
+    for (int i = 0; i < s_.agents.count; ++i)
+      if (world_.alive(i) && !dds::writer_alive(dec_[static_cast<std::size_t>(i)])) {
+        spdlog::warn("agent {} lost at episode {} tick {}: its process stopped asserting its liveliness; the episode "
+                     "goes on without it",
+                     i, episode_, world_.tick());
+        world_.lose(i, LossCause::Died);
+      }
+  }
+  void killed(int agent, const World& w) override {
+    // Tell the process: it ends itself (SIGKILL), as the fault script says.
+    spdlog::info("scripted kill (faults.processes): agent {} at episode {} tick {}", agent, episode_, w.tick());
+    msg::DecisionRequest m;
+    m.header(dds::stamp(run_, episode_, w.tick(), dds::kSenderWorld));
+    m.agent(static_cast<std::int16_t>(agent));
+    m.reason(msg::REASON_KILLED);
+    req_[static_cast<std::size_t>(agent)]->write(&m);
+  }
   void finish(const EpisodeResult& r, const World& w) override {
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
@@ -98,12 +147,16 @@ class DdsFleet : public Fleet {
   dds::Heartbeats& hb_;
   const Scenario& s_;
   const Grid& g_;
+  World& world_;
+  ProcessSchedule schedule_;
   std::vector<dds::fdds::DataWriter*> req_;  // one per agent: each hears only its own requests
-  dds::fdds::DataReader* dec_;
+  std::vector<dds::fdds::DataReader*> dec_;  // one per agent, with its liveliness
   dds::fdds::DataWriter* report_;
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;
   std::uint32_t episode_ = 0;
+  int kill_tick_ = -1;
+  Clock::time_point checked_{};
 };
 
 }  // namespace
@@ -111,10 +164,13 @@ class DdsFleet : public Fleet {
 int run_world(const Scenario& s, int domain) {
   dds::Bus bus(domain, s.network, "uavcov world");
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* decisions = bus.reader(dds::kTopicDecision, dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
+  std::vector<dds::fdds::DataReader*> decisions;
   std::vector<dds::fdds::DataWriter*> requests;
-  for (int i = 0; i < s.agents.count; ++i)
+  for (int i = 0; i < s.agents.count; ++i) {
+    decisions.push_back(bus.reader(dds::agent_topic(dds::kTopicDecision, i),
+                                   dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()), s.network.liveliness));
     requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
+  }
   auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
   auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
   spdlog::info("on domain {}: waiting for {} agents and the coordinator", domain, s.agents.count);
@@ -122,25 +178,29 @@ int run_world(const Scenario& s, int domain) {
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   World world(s, grid);
   dds::Heartbeats hb(bus, dds::kSenderWorld, s.network.deadline);
-  DdsFleet fleet(bus, hb, s, grid, requests, decisions, reports);
+  DdsFleet fleet(bus, hb, s, grid, world, requests, decisions, reports);
   dds::RunFollower follower(control, status, dds::kSenderWorld, s.agents.count);
   dds::WaitWatch discovery(s.network.discovery_timeout);
-  bool matched_before = false;
+  bool matched_before = false, started = false;
   for (;;) {
     // Ready only once every writer has matched every reader it will write to: samples of a
     // VOLATILE topic written before that would be lost for a late reader.
-    bool matched_all = dds::matched(decisions) >= s.agents.count && dds::matched(reports) >= 1 &&
-                       dds::matched(status) >= 1 && dds::matched(control) >= 1;
+    bool matched_all = dds::matched(reports) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1;
+    for (auto* r : decisions) matched_all = matched_all && dds::matched(r) >= 1;
     for (auto* w : requests) matched_all = matched_all && dds::matched(w) >= 1;
     if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
     matched_before = matched_before || matched_all;
     follower.announce(matched_all);
     const bool on = follower.poll([&](const dds::EpisodeStart& e) {
-      if (e.episode == 0) spdlog::info("run {:016x} started", follower.run());
-      fleet.begin(follower.run(), e.episode);
-      const EpisodeResult r = run_episode(s, grid, world, fleet, e.starts);
-      spdlog::debug("episode {}: T = {} s ({}), {} ticks, {} rounds", e.episode, r.T,
-                    r.covered ? "covered" : "time-out", r.ticks, r.rounds);
+      if (!started) spdlog::info("run {:016x} started", follower.run());
+      started = true;
+      fleet.begin(follower.run(), e);
+      EpisodeOptions opt;
+      opt.episode = static_cast<int>(e.episode);
+      opt.alive = e.alive;
+      const EpisodeResult r = run_episode(s, grid, world, fleet, e.starts, opt);
+      spdlog::debug("episode {}: T = {} s ({}), {} ticks, {} rounds, {} lost", e.episode, r.T,
+                    r.covered ? "covered" : "time-out", r.ticks, r.rounds, r.lost_agents.size());
     });
     if (!on) {
       spdlog::info("run over after {} episodes", follower.next_episode());

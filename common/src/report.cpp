@@ -1,5 +1,6 @@
 #include "uavcov/report.h"
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -39,7 +40,56 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
                       {"visited", visited}});
   }
   j["agents"] = agents;
+  j["episode"] = r.episode;
+  j["lost_agents"] = lost_agents_json(r.lost_agents);
+  j["lost_exchanges"] = r.lost_exchanges;
+  j["delayed_exchanges"] = r.delayed_exchanges;
+  j["lost_positions"] = r.lost_positions;
+  j["delayed_positions"] = r.delayed_positions;
   return j;
+}
+
+nlohmann::json lost_agents_json(const std::vector<LostAgent>& lost) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const LostAgent& l : lost)
+    a.push_back({{"agent", l.agent}, {"episode", l.episode}, {"tick", l.tick}, {"cause", loss_cause_name(l.cause)}});
+  return a;
+}
+
+nlohmann::json faults_json(const Scenario& s) {
+  const FaultsConfig& f = s.faults;
+  if (f.empty()) return nullptr;
+  auto window = [](const FaultWindow& w) {
+    nlohmann::json j = {{"start", w.start}};
+    if (std::isfinite(w.end)) j["end"] = w.end;
+    if (w.episode >= 0) j["episode"] = w.episode;
+    return j;
+  };
+  nlohmann::json links = nlohmann::json::array(), parts = nlohmann::json::array(), procs = nlohmann::json::array();
+  for (const LinkFault& l : f.links) {
+    nlohmann::json j = window(l.when);
+    if (l.from >= 0) j["from"] = l.from;
+    if (l.to >= 0) j["to"] = l.to;
+    j["loss"] = l.loss;
+    j["delay"] = l.delay;
+    links.push_back(j);
+  }
+  for (const PartitionFault& p : f.partitions) {
+    nlohmann::json j = window(p.when);
+    j["groups"] = p.groups;
+    parts.push_back(j);
+  }
+  for (const ProcessFault& p : f.processes) {
+    nlohmann::json j;
+    if (p.role == FaultRole::Agent) j["agent"] = p.agent;
+    else j["role"] = p.role == FaultRole::World ? "world" : "coordinator";
+    const char* k = p.kind == ProcessFaultKind::Kill ? "kill" : p.kind == ProcessFaultKind::Restart ? "restart" : "stall";
+    j[k] = {{"episode", p.episode}, {"time", p.time}};
+    if (p.kind == ProcessFaultKind::Stall) j[k]["seconds"] = p.seconds;
+    procs.push_back(j);
+  }
+  return {{"links", links}, {"partitions", parts}, {"processes", procs},
+          {"lost_cells", f.lost_cells == LostCells::Recover ? "recover" : "keep"}};
 }
 
 nlohmann::json scenario_json(const Scenario& s, const std::string& file) {
@@ -60,7 +110,12 @@ nlohmann::json eval_json(const EvalResult& e) {
     runs.push_back({{"T", r.T}, {"covered", r.covered}, {"trajectory_hash", hex64(r.hash)}, {"ticks", r.ticks},
                     {"rounds", r.rounds},
                     {"min_separation", r.min_separation},
-                    {"min_separation_tick", r.min_separation_tick}});
+                    {"min_separation_tick", r.min_separation_tick},
+                    {"lost_agents", lost_agents_json(r.lost_agents)},
+                    {"lost_exchanges", r.lost_exchanges},
+                    {"delayed_exchanges", r.delayed_exchanges},
+                    {"lost_positions", r.lost_positions},
+                    {"delayed_positions", r.delayed_positions}});
   }
   j["T"] = T;
   j["runs"] = runs;
@@ -77,6 +132,17 @@ nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& 
   j["covered_final"] = r.final_episode.covered;
   j["history"] = r.history;
   j["final"] = episode_json(r.final_episode, g);
+  nlohmann::json faults = nlohmann::json::array();
+  std::vector<LostAgent> lost;
+  for (const EpisodeFaults& f : r.faults) {
+    faults.push_back({{"episode", f.episode}, {"lost_exchanges", f.lost_exchanges}, {"delayed_exchanges", f.delayed_exchanges},
+                      {"lost_positions", f.lost_positions}, {"delayed_positions", f.delayed_positions},
+                      {"lost_agents", lost_agents_json(f.lost_agents)}});
+    lost.insert(lost.end(), f.lost_agents.begin(), f.lost_agents.end());
+  }
+  lost.insert(lost.end(), r.final_episode.lost_agents.begin(), r.final_episode.lost_agents.end());
+  j["faults_per_episode"] = faults;
+  j["lost_agents"] = lost_agents_json(lost);
   return j;
 }
 

@@ -158,6 +158,8 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
     if (algo == Algorithm::Miq)
       p.exploration = miq_exploration(s.miq, ticks);
     const EpisodeResult r = runner.run(starts, EpisodeMode::Learning);
+    EpisodeFaults f;
+    if (episode_faults(r, f)) res.faults.push_back(std::move(f));
     ticks += r.ticks;
     res.history.push_back(r.T);
     res.T_best = res.history.size() == 1 ? r.T : std::min(res.T_best, r.T);
@@ -172,6 +174,19 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
   res.episodes = static_cast<int>(res.history.size());
   res.final_episode = runner.run(starts, EpisodeMode::Greedy);
   return res;
+}
+
+bool episode_faults(const EpisodeResult& r, EpisodeFaults& out) {
+  if (r.lost_exchanges == 0 && r.delayed_exchanges == 0 && r.lost_positions == 0 && r.delayed_positions == 0 &&
+      r.lost_agents.empty())
+    return false;
+  out.episode = r.episode;
+  out.lost_exchanges = r.lost_exchanges;
+  out.delayed_exchanges = r.delayed_exchanges;
+  out.lost_positions = r.lost_positions;
+  out.delayed_positions = r.delayed_positions;
+  out.lost_agents = r.lost_agents;
+  return true;
 }
 
 TrainResult train(Engine& engine, Team& team, const std::vector<Vec2>& starts, const TrainOptions& opt,

@@ -5,12 +5,14 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <spdlog/spdlog.h>
@@ -25,14 +27,31 @@ using RC = eprosima::fastrtps::types::ReturnCode_t;
 Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name(name);
-  pq.wire_protocol().builtin.discovery_config.leaseDuration = Duration_t(5, 0);
-  pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = Duration_t(1, 0);
+  // The participant lease is how a dead process is noticed (docs/faults.md): network.liveliness,
+  // announced four times per lease.
+  {
+    const double l = net.liveliness, a = net.liveliness / 4;
+    const auto ls = static_cast<std::int32_t>(l), as = static_cast<std::int32_t>(a);
+    pq.wire_protocol().builtin.discovery_config.leaseDuration = Duration_t(ls, static_cast<std::uint32_t>((l - ls) * 1e9));
+    pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+        Duration_t(as, static_cast<std::uint32_t>((a - as) * 1e9));
+  }
   pq.transport().use_builtin_transports = false;
-  if (net.transport == Transport::ShmUdp)
-    pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->maxInitialPeersRange = static_cast<std::uint32_t>(net.max_initial_peers);
-  pq.transport().user_transports.push_back(udp);
+  if (net.test_loss > 0) {
+    // Fast DDS's test transport: UDPv4 that drops a fraction of the RTPS DATA (and DATA_FRAG)
+    // messages; reliable QoS must recover them. Shared memory would bypass it: UDP only.
+    auto t = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+    t->dropDataMessagesPercentage = static_cast<std::uint8_t>(std::lround(net.test_loss * 100));
+    t->dropDataFragMessagesPercentage = t->dropDataMessagesPercentage;
+    t->maxInitialPeersRange = static_cast<std::uint32_t>(net.max_initial_peers);
+    pq.transport().user_transports.push_back(t);
+  } else {
+    if (net.transport == Transport::ShmUdp)
+      pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->maxInitialPeersRange = static_cast<std::uint32_t>(net.max_initial_peers);
+    pq.transport().user_transports.push_back(udp);
+  }
   std::vector<std::string> peers;
   try {
     peers = parse_peers(net.peers);
@@ -79,7 +98,20 @@ fdds::Topic* Bus::topic(const std::string& name, fdds::TypeSupport& type) {
   return t;
 }
 
-fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
+namespace {
+template <typename Q>
+void set_liveliness(Q& q, double seconds) {
+  if (seconds <= 0) return;
+  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  const auto s = static_cast<std::int32_t>(seconds);
+  q.liveliness().lease_duration = Duration_t(s, static_cast<std::uint32_t>((seconds - s) * 1e9));
+  const double a = seconds / 4;
+  const auto as = static_cast<std::int32_t>(a);
+  q.liveliness().announcement_period = Duration_t(as, static_cast<std::uint32_t>((a - as) * 1e9));
+}
+}  // namespace
+
+fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type, double liveliness) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;  // copy the defaults, then set every policy
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
@@ -87,24 +119,27 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
   q.history().depth = 1024;
   q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
+  set_liveliness(q, liveliness);
   fdds::DataWriter* w = publisher_->create_datawriter(topic(name, type), q);
   if (!w) throw DdsError("cannot create a writer on " + name);
   return w;
 }
 
-fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type) {
-  fdds::DataReader* r = reader(name, type, nullptr);
+fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, double liveliness) {
+  fdds::DataReader* r = reader(name, type, nullptr, liveliness);
   r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
   waitset_.attach_condition(r->get_statuscondition());
   return r;
 }
 
-fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, fdds::DataReaderListener* listener) {
+fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, fdds::DataReaderListener* listener,
+                              double liveliness) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1024;
+  set_liveliness(q, liveliness);
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
                                                       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (!r) throw DdsError("cannot create a reader on " + name);
@@ -154,6 +189,14 @@ int matched(fdds::DataReader* r) {
   fdds::SubscriptionMatchedStatus st;
   r->get_subscription_matched_status(st);
   return st.current_count;
+}
+
+bool writer_alive(fdds::DataReader* r) {
+  fdds::LivelinessChangedStatus st;
+  r->get_liveliness_changed_status(st);
+  // A writer counts as alive until its lease lapses (not_alive) or it is unmatched; before
+  // its first assertion Fast DDS counts it neither alive nor not alive.
+  return st.not_alive_count == 0 && matched(r) > 0;
 }
 
 int reserve_domain() {

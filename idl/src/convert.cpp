@@ -74,7 +74,7 @@ void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
 DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, std::vector<NeighbourView>& views,
                            std::vector<CellSet>& maps) {
   const char* what = "decision request";
-  if (m.reason() != msg::REASON_REACHED && m.reason() != msg::REASON_CONFLICT)
+  if (m.reason() != msg::REASON_REACHED && m.reason() != msg::REASON_CONFLICT)  // REASON_KILLED is handled by the agent
     throw DdsError("decision request: reason " + std::to_string(static_cast<std::uint32_t>(m.reason())));
   const auto& nb = m.neighbours();
   if (static_cast<int>(nb.size()) >= agents) throw DdsError("decision request: " + std::to_string(nb.size()) + " neighbours");
@@ -173,6 +173,13 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
       visits.insert(visits.end(), {static_cast<std::int32_t>(i), v.cell.row, v.cell.col, v.tick, v.earlier_coverings});
     }
   out.visits(std::move(visits));
+  std::vector<std::int32_t> lost;
+  for (const LostAgent& l : r.lost_agents) lost.insert(lost.end(), {l.agent, l.tick, static_cast<std::int32_t>(l.cause)});
+  out.lost_agents(std::move(lost));
+  out.lost_exchanges(static_cast<std::int32_t>(r.lost_exchanges));
+  out.delayed_exchanges(static_cast<std::int32_t>(r.delayed_exchanges));
+  out.lost_positions(static_cast<std::int32_t>(r.lost_positions));
+  out.delayed_positions(static_cast<std::int32_t>(r.delayed_positions));
 }
 
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
@@ -206,6 +213,19 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
     r.repeat_visits += v[k + 4] > 0;
   }
   final_neighbours = neighbours_of(m.final_neighbours(), n, "episode report");
+  const auto& lost = m.lost_agents();
+  if (lost.size() % 3 != 0) throw DdsError("episode report: lost agents list of " + std::to_string(lost.size()) + " values");
+  for (std::size_t k = 0; k < lost.size(); k += 3) {
+    if (lost[k] < 0 || lost[k] >= n || lost[k + 2] < 1 || lost[k + 2] > 3 || lost[k + 1] < 0 || lost[k + 1] >= r.ticks)
+      throw DdsError("episode report: lost agent entry (" + std::to_string(lost[k]) + ", " + std::to_string(lost[k + 1]) +
+                     ", " + std::to_string(lost[k + 2]) + ")");
+    r.lost_agents.push_back(LostAgent{lost[k], static_cast<int>(m.header().episode()), lost[k + 1], static_cast<LossCause>(lost[k + 2])});
+  }
+  r.episode = static_cast<int>(m.header().episode());
+  r.lost_exchanges = m.lost_exchanges();
+  r.delayed_exchanges = m.delayed_exchanges();
+  r.lost_positions = m.lost_positions();
+  r.delayed_positions = m.delayed_positions();
   return r;
 }
 

@@ -57,9 +57,18 @@ void RunFollower::announce(bool matched) {
 
 bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
                        const std::function<void(std::uint64_t)>& on_checkpoint) {
+  auto named = [&](const msg::EpisodeControl& c) {
+    if (self_ < 0) return true;  // the world takes part in every episode
+    for (std::int16_t a : c.alive())
+      if (a == self_) return true;
+    return false;
+  };
   drain<msg::EpisodeControl>(control_, [&](const msg::EpisodeControl& c) {
     const auto& h = c.header();
-    if (run_ == 0 && c.command() == msg::CONTROL_START && h.episode() == 0 && h.run() != 0) run_ = h.run();
+    if (run_ == 0 && c.command() == msg::CONTROL_START && h.run() != 0 && named(c)) {
+      run_ = h.run();
+      next_ = h.episode();
+    }
     if (run_ == 0 || h.run() != run_ || over_) return;  // another run, or before ours
     switch (c.command()) {
       case msg::CONTROL_RUN_OVER:
@@ -74,7 +83,7 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
         throw DdsError("episode control from the coordinator: command " +
                        std::to_string(static_cast<std::uint32_t>(c.command())));
     }
-    if (h.episode() != next_) return;  // a repeat
+    if (h.episode() < next_) return;  // a repeat
     if (static_cast<std::uint32_t>(c.mode()) > static_cast<std::uint32_t>(msg::MODE_GREEDY))
       throw DdsError("episode control from the coordinator: mode " + std::to_string(static_cast<std::uint32_t>(c.mode())));
     const auto& v = c.starts();
@@ -83,6 +92,13 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
                      std::to_string(agents_) + " agents");
     EpisodeStart e;
     e.episode = h.episode();
+    e.process_faults = c.process_faults();
+    e.alive.assign(static_cast<std::size_t>(agents_), 0);
+    for (std::int16_t a : c.alive()) {
+      if (a < 0 || a >= agents_)
+        throw DdsError("episode control from the coordinator: alive agent " + std::to_string(a) + " does not exist");
+      e.alive[static_cast<std::size_t>(a)] = 1;
+    }
     e.mode = c.mode() == msg::MODE_UNTRAINED ? EpisodeMode::Untrained
              : c.mode() == msg::MODE_LEARNING ? EpisodeMode::Learning
                                               : EpisodeMode::Greedy;
@@ -92,7 +108,7 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
         throw DdsError("episode control from the coordinator: start of agent " + std::to_string(i) + " is not finite");
       e.starts.emplace_back(x, y);
     }
-    ++next_;
+    next_ = h.episode() + 1;
     on_start(e);
   });
   return !over_;

@@ -52,6 +52,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   j["algo"] = algorithm_name(algo);
   j["init"] = init;
   j["scenario"] = scenario_json(s, c.scenario);
+  j["faults"] = faults_json(s);
   if (!out_dir.empty()) write_episode_files(out_dir, r, s, j);
   if (c.json) {
     std::cout << j.dump() << std::endl;
@@ -73,6 +74,7 @@ int run_eval(const Common& c, const std::string& algo_name, int inits) {
   j["algo"] = algorithm_name(algo);
   j["T_min"] = e.runs.empty() ? 0.0 : e.runs.front().T_min;
   j["scenario"] = scenario_json(s, c.scenario);
+  j["faults"] = faults_json(s);
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {

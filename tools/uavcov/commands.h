@@ -45,6 +45,8 @@ struct LaunchArgs {
   int domain = -1;         // -1: a fresh one from the lock files
   std::string out;         // DIR/result.json and DIR/logs/
   std::string save, load;  // checkpoint folders (agents' tables, coordinator's training.json)
+  std::string resume;      // continue the checkpoint in this folder (and save there)
+  int checkpoint_every = 0;  // --checkpoint-every K: training.checkpoint_every
   bool progress_json = false;  // coordinator: progress as JSON lines on stdout (for launch)
 };
 int run_world_role(const Common& c, int domain);

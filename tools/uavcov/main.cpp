@@ -86,6 +86,10 @@ int main(int argc, char** argv) {
   launch->add_option("--out", launch_args.out, "folder for result.json and logs/");
   launch->add_option("--save", launch_args.save, "checkpoint folder: the agents' Q-tables and training.json");
   launch->add_option("--load", launch_args.load, "the agents start from the checkpoint in this folder");
+  launch->add_option("--resume", launch_args.resume, "continue the fleet checkpoint in this folder (and save there)");
+  launch->add_option("--checkpoint-every", launch_args.checkpoint_every,
+                     "with --save/--resume: a checkpoint every K training episodes (training.checkpoint_every)")
+      ->check(CLI::Range(1, 1000000000));
 
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
   add_common(world, common);
@@ -105,6 +109,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");
   coordinator->add_option("--save", launch_args.save, "checkpoint folder: commit DIR/training.json (the agents write their tables)");
+  coordinator->add_option("--resume", launch_args.resume, "continue the checkpoint in this folder (the agents --load it)");
   coordinator->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)")
       ->check(CLI::Range(1, 1000000000));
   coordinator->add_flag("--progress-json", launch_args.progress_json, "progress as JSON lines on stdout (internal)")

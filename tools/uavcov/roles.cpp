@@ -23,6 +23,7 @@
 #include "uavcov/agent/agent_process.h"
 #include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/faults.h"
 #include "uavcov/fileio.h"
 #include "uavcov/report.h"
 #include "uavcov/world/world_process.h"
@@ -150,6 +151,13 @@ std::string blame(const std::vector<Child>& children, const Child& failed) {
       return who + " went silent: " + failed.role + " reported: " + err;
     }
   }
+  if (err.empty()) {
+    std::ifstream in(failed.log);
+    std::string l, text;
+    while (std::getline(in, l)) text += l;
+    if (text.find("scripted kill (faults.processes)") != std::string::npos)
+      return head + " (scripted: faults.processes); a checkpoint is continued with launch --train --resume DIR";
+  }
   return head + (err.empty() ? std::string() : ": " + err);
 }
 
@@ -232,7 +240,9 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   job.train = a.train;
   job.train_episodes = a.train_episodes;
   job.scenario_file = c.scenario;
-  job.save = a.save;
+  job.save = a.save.empty() ? a.resume : a.save;
+  job.resume = a.resume;
+  if (!job.resume.empty() && !job.train) throw std::invalid_argument("--resume: only with --train");
   if (!job.save.empty()) check_writable_folder(job.save, "--save");
   ProgressLine line(std::string(algorithm_name(job.algo)) + " over DDS", !a.progress_json && stderr_is_terminal());
   if (a.progress_json) {
@@ -261,6 +271,15 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   if (!a.out.empty()) check_writable_folder(a.out, "--out");
   if (!a.save.empty()) check_writable_folder(a.save, "--save");
   if (!a.load.empty()) read_checkpoint(a.load, parse_algorithm(a.algo), s);
+  if (!a.resume.empty()) {
+    if (!a.train) throw std::invalid_argument("--resume: only with --train");
+    if (!a.load.empty()) throw std::invalid_argument("--resume: give --resume or --load, not both");
+    check_writable_folder(a.resume, "--resume");
+    read_checkpoint(a.resume, parse_algorithm(a.algo), s);
+  }
+  const std::string save = a.save.empty() ? a.resume : a.save;
+  if (a.checkpoint_every > 0 && save.empty()) throw std::invalid_argument("--checkpoint-every: needs --save or --resume");
+  const ProcessSchedule schedule(s);
   const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
   const std::string exe = self_exe();
   // Each process logs to a file of its own: DIR/logs with --out, else a folder removed
@@ -273,16 +292,28 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   if (!common.seed.empty()) shared.insert(shared.end(), {"--seed", common.seed});
   shared.insert(shared.end(), {"--domain", std::to_string(domain)});
   shared.insert(shared.end(), {"--log-level", common.log.level.empty() ? "info" : common.log.level});
+  if (a.checkpoint_every > 0) shared.insert(shared.end(), {"--set", "training.checkpoint_every=" + std::to_string(a.checkpoint_every)});
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Child> children;
-  auto start = [&](const std::string& role, const std::string& file, std::vector<std::string> head, bool capture) {
+  std::vector<Child> gone;  // agent processes that died and were started again
+  auto command = [&](const std::string& file, std::vector<std::string> head) {
     head.insert(head.begin(), exe);
     head.insert(head.end(), shared.begin(), shared.end());
-    const std::string log = logs + "/" + file + ".log";
-    head.insert(head.end(), {"--log-file", log});
-    children.push_back(spawn(role, head, capture, log));
+    head.insert(head.end(), {"--log-file", logs + "/" + file + ".log"});
+    return head;
+  };
+  auto start = [&](const std::string& role, const std::string& file, std::vector<std::string> head, bool capture) {
+    children.push_back(spawn(role, command(file, head), capture, logs + "/" + file + ".log"));
+  };
+  // A restarted agent starts with an empty table, as in-process (Team::restart).
+  auto agent_args = [&](int i, bool fresh) {
+    std::vector<std::string> agent = {"agent", "--id", std::to_string(i), "--algo", a.algo};
+    if (!save.empty()) agent.insert(agent.end(), {"--save", save});
+    if (!fresh && !a.load.empty()) agent.insert(agent.end(), {"--load", a.load});
+    if (!fresh && !a.resume.empty()) agent.insert(agent.end(), {"--load", a.resume});
+    return agent;
   };
   const bool show_progress = a.train && stderr_is_terminal();
   try {
@@ -291,14 +322,10 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     if (a.train) coord.push_back("--train");
     if (show_progress) coord.push_back("--progress-json");
     if (a.train_episodes > 0) coord.insert(coord.end(), {"--train-episodes", std::to_string(a.train_episodes)});
-    if (!a.save.empty()) coord.insert(coord.end(), {"--save", a.save});
+    if (!save.empty()) coord.insert(coord.end(), {"--save", save});
+    if (!a.resume.empty()) coord.insert(coord.end(), {"--resume", a.resume});
     start("coordinator", "coordinator", coord, true);
-    for (int i = 0; i < s.agents.count; ++i) {
-      std::vector<std::string> agent = {"agent", "--id", std::to_string(i), "--algo", a.algo};
-      if (!a.save.empty()) agent.insert(agent.end(), {"--save", a.save});
-      if (!a.load.empty()) agent.insert(agent.end(), {"--load", a.load});
-      start("agent " + std::to_string(i), "agent-" + std::to_string(i), agent, false);
-    }
+    for (int i = 0; i < s.agents.count; ++i) start("agent " + std::to_string(i), "agent-" + std::to_string(i), agent_args(i, false), false);
   } catch (...) {
     stop_all(children);
     throw;
@@ -340,6 +367,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   auto release_shm = [&] {
     if (const int n = shm.release(); n > 0) spdlog::info("removed {} shared-memory files the stopped processes left", n);
   };
+  std::vector<int> respawns(static_cast<std::size_t>(s.agents.count), 0);
+  std::chrono::steady_clock::time_point done_at{};  // the world and the coordinator ended well
   while (!proc::stop_requested()) {
     take_output();
     sample();
@@ -349,11 +378,53 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       if (c.exited) continue;
       if (::waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
-        if (!(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0) && failed < 0) failed = static_cast<int>(k);
+        const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
+        if (k >= 2 && !ok && done_at == std::chrono::steady_clock::time_point{}) {
+          // A UAV process that dies does not end the run: the world loses the UAV and the
+          // episode goes on (docs/faults.md). A scripted restart starts a new process, which
+          // rejoins at its episode.
+          const int id = static_cast<int>(k) - 2;
+          const bool scripted = last_error(c.log).empty() && [&] {
+            std::ifstream in(c.log);
+            std::string l, text;
+            while (std::getline(in, l)) text += l;
+            return text.find("scripted kill (faults.processes)") != std::string::npos;
+          }();
+          if (scripted)
+            spdlog::info("{} (pid {}) ended itself as the fault script says", c.role, c.pid);
+          else
+            spdlog::warn("{} (pid {}) {}: the world carries on without it", c.role, c.pid, describe(c.status));
+          int restarts = 0;
+          for (const ProcessFault& f : s.faults.processes)
+            restarts += f.role == FaultRole::Agent && f.agent == id && f.kind == ProcessFaultKind::Restart;
+          if (scripted && respawns[static_cast<std::size_t>(id)] < restarts) {
+            ++respawns[static_cast<std::size_t>(id)];
+            gone.push_back(c);
+            const std::string file = "agent-" + std::to_string(id) + "-restart" + std::to_string(respawns[static_cast<std::size_t>(id)]);
+            children[k] = spawn(c.role, command(file, agent_args(id, true)), false, logs + "/" + file + ".log");
+            spdlog::info("{} started again (pid {}) for its scripted restart", c.role, children[k].pid);
+            all = false;
+            continue;
+          }
+        } else if (!ok && failed < 0) {
+          failed = static_cast<int>(k);
+        }
       }
       all = all && c.exited;
     }
     if (failed >= 0 || all) break;
+    // The world and the coordinator are done: an agent that cannot end (stopped, stalled) is
+    // stopped after two seconds.
+    if (children[0].exited && children[1].exited) {
+      const auto now = std::chrono::steady_clock::now();
+      if (done_at == std::chrono::steady_clock::time_point{}) done_at = now;
+      if (now - done_at > std::chrono::seconds(2)) {
+        for (std::size_t k = 2; k < children.size(); ++k)
+          if (!children[k].exited) spdlog::warn("{} (pid {}) still runs after the run ended: stopped", children[k].role, children[k].pid);
+        stop_all(children);
+        break;
+      }
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   take_output();
@@ -387,10 +458,13 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   const std::string host = hostname();
   for (std::size_t k = 0; k < children.size(); ++k) {
     nlohmann::json p = {{"role", k < 2 ? children[k].role : "agent"}, {"pid", children[k].pid}, {"host", host},
-                        {"log", children[k].log}};
+                        {"log", children[k].log}, {"ended", describe(children[k].status)}};
     if (k >= 2) p["id"] = static_cast<int>(k) - 2;
     procs.push_back(p);
   }
+  for (const Child& c : gone)
+    procs.push_back({{"role", "agent"}, {"id", std::stoi(c.role.substr(6))}, {"pid", c.pid}, {"host", host},
+                     {"log", c.log}, {"ended", describe(c.status)}});
   j["processes"] = procs;
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -20,6 +20,9 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g);
 // covered and trajectory_hash.
 nlohmann::json eval_json(const EvalResult& e);
 
+// What a run was asked to inject (faults.*) as JSON lists, or null for an unfaulted scenario.
+nlohmann::json faults_json(const Scenario& s);
+nlohmann::json lost_agents_json(const std::vector<LostAgent>& lost);
 // The scenario a result was computed in: file ("<defaults>" if none), hash, seed, r_c, N.
 nlohmann::json scenario_json(const Scenario& s, const std::string& file);
 

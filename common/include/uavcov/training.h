@@ -75,13 +75,23 @@ struct TrainOptions {
 // N_T of the scenario for an algorithm: mcq.episodes or miq.episodes.
 inline int training_episodes(const Scenario& s, Algorithm a) { return a == Algorithm::Mcq ? s.mcq.episodes : s.miq.episodes; }
 
+// What injected faults did in one episode (only episodes where they did something).
+struct EpisodeFaults {
+  int episode = 0;
+  long lost_exchanges = 0, delayed_exchanges = 0, lost_positions = 0, delayed_positions = 0;
+  std::vector<LostAgent> lost_agents;
+};
+
 struct TrainResult {
   int episodes = 0;
   bool converged = false;        // stopped because T was unchanged
   std::vector<double> history;   // T of every training episode
   double T_best = 0;
   EpisodeResult final_episode;   // the greedy test episode
+  std::vector<EpisodeFaults> faults;  // per training episode where faults acted (this run's part)
 };
+// The faults of an episode, if any acted (false: nothing to record).
+bool episode_faults(const EpisodeResult& r, EpisodeFaults& out);
 
 enum class EpisodeMode : std::uint8_t {
   Untrained = 0,  // the untrained policies (all-zero Q-tables, no exploration)

@@ -65,7 +65,7 @@ class WaitWatch {
 constexpr const char* kTopicControl = "uavcov_episode_control";
 constexpr const char* kTopicRequest = "uavcov_decision_request";  // one topic per agent: + "_<id>"
 inline std::string request_topic(int agent) { return std::string(kTopicRequest) + "_" + std::to_string(agent); }
-constexpr const char* kTopicDecision = "uavcov_gamma_decision";
+constexpr const char* kTopicDecision = "uavcov_gamma_decision";  // one topic per agent: + "_<id>"
 constexpr const char* kTopicReport = "uavcov_episode_report";
 constexpr const char* kTopicReward = "uavcov_episodic_reward";
 constexpr const char* kTopicStatus = "uavcov_agent_status";
@@ -81,10 +81,14 @@ class Bus {
   Bus(const Bus&) = delete;
   Bus& operator=(const Bus&) = delete;
 
-  fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type);
-  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type);
+  // `liveliness` > 0: AUTOMATIC liveliness with this lease (s) on the writer (asserted by
+  // Fast DDS while the process lives) and on the matching reader, which then sees the
+  // writer's process die within about that time (docs/faults.md).
+  fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type, double liveliness = 0);
+  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, double liveliness = 0);
   // A reader served by `listener` on Fast DDS's own thread, outside wait().
-  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener);
+  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener,
+                           double liveliness = 0);
   // Blocks until some reader has data, stop() is called or a stop signal arrives
   // (process.h), or `seconds` pass. False on timeout.
   bool wait(double seconds);
@@ -122,6 +126,9 @@ int drain(fdds::DataReader* r, const std::function<void(const T&)>& f) {
 // Matched remote endpoints.
 int matched(fdds::DataWriter* w);
 int matched(fdds::DataReader* r);
+// Whether the (single) writer a reader with liveliness matched is still alive: false once
+// its lease lapsed or it is no longer matched.
+bool writer_alive(fdds::DataReader* r);
 
 // A DDS domain id no other uavcov run on this host holds: the first of 1..200, starting
 // from a hash of the pid, whose lock file /tmp/uavcov-domain-<D>.lock this process can

@@ -15,6 +15,9 @@ struct EpisodeStart {
   std::uint32_t episode = 0;
   EpisodeMode mode = EpisodeMode::Untrained;
   std::vector<Vec2> starts;
+  std::vector<char> alive;       // per agent: takes part in this episode
+  bool process_faults = true;    // the world's and coordinator's kills and the stalls apply
+  bool takes_part(int agent) const { return alive[static_cast<std::size_t>(agent)] != 0; }
 };
 
 // The heartbeats of the world and the coordinator (docs/architecture.md, "Faults and
@@ -59,11 +62,14 @@ class RunFollower {
   // Announces readiness every 200 ms while no run has started and `matched` holds (every
   // writer of the caller has matched its readers).
   void announce(bool matched);
-  // Takes the episode controls of the run; calls `on_start` for the next episode's start and
+  // Takes the episode controls of the run; calls `on_start` for each new episode start and
   // `on_checkpoint(learned)` for a checkpoint request. Rules: the run id is that of the first
-  // start of episode 0 heard; controls of other runs are dropped; a start of an episode other
-  // than the next one is a repeat (dropped); nothing after "run over" counts. Returns false
-  // once the coordinator has ended the run. Throws DdsError on a malformed control.
+  // start heard in which this process takes part (the world always does; an agent, when the
+  // start's alive list names it: at episode 0, or later for an agent that rejoins after a
+  // restart); controls of other runs are dropped; episode numbers only grow, a start of an
+  // earlier or the same episode is a repeat (dropped); nothing after "run over" counts.
+  // Returns false once the coordinator has ended the run. Throws DdsError on a malformed
+  // control.
   bool poll(const std::function<void(const EpisodeStart&)>& on_start,
             const std::function<void(std::uint64_t learned)>& on_checkpoint = {});
 

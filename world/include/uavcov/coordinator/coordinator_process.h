@@ -22,6 +22,7 @@ struct CoordinatorJob {
   std::uint64_t init = 0;
   std::string scenario_file;
   std::string save;        // checkpoint folder (with --train): training.json; the agents write their tables there
+  std::string resume;      // continue the checkpoint in this folder (the agents --load it); saves there too
   // After every training episode (the progress line of launch and coordinator).
   std::function<void(const TrainProgress&, int max_episodes)> progress;
 };
