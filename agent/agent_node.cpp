@@ -240,7 +240,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};
           brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
           learner->set_training(e.mode == EpisodeMode::Learning);
-          brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]));
+          brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]), static_cast<int>(e.episode));
           episode = e.episode;
           in_episode = true;
         },

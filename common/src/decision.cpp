@@ -92,12 +92,12 @@ int step_towards(const Grid& g, Cell current, Cell goal, const NeighbourView* nb
 Brain::Brain(const Grid& g, int id, std::unique_ptr<Policy> policy)
     : grid_(&g), id_(id), policy_(std::move(policy)), map_(g.cells()) {}
 
-void Brain::reset(Cell initial) {
+void Brain::reset(Cell initial, int episode) {
   map_.clear();
   current_ = initial;
   next_ = initial;
   hovering_ = false;
-  policy_->reset_episode();
+  policy_->reset_episode(episode);
 }
 
 Decision Brain::decide(const DecisionRequest& req) {

@@ -166,7 +166,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
 
 
 void LocalFleet::start(const World& w) {
-  for (std::size_t i = 0; i < brains_->size(); ++i) (*brains_)[i]->reset(w.current(static_cast<int>(i)));
+  for (std::size_t i = 0; i < brains_->size(); ++i) (*brains_)[i]->reset(w.current(static_cast<int>(i)), w.episode());
 }
 
 void LocalFleet::decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,

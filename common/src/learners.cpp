@@ -35,7 +35,7 @@ double xi_5_1(const McqConfig& c, double q, double r, double next_max) {
 McqLearner::McqLearner(const Scenario& s, const Grid& g, int agent)
     : Learner(s, g, agent), backprop_(s.comm_radius < s.mcq.backprop_below_rc) {}
 
-void McqLearner::reset_episode() {
+void McqLearner::reset_episode(int episode) {
   std::lock_guard<std::mutex> lock(mu_);
   for (const Write& w : writes_) apply(w);  // the previous episode's terminal updates
   writes_.clear();
@@ -43,7 +43,9 @@ void McqLearner::reset_episode() {
   linked_ = false;
   prior_.clear();
   memory_.clear();
-  ++now_.episode;
+  // XiWhen's episode is the run's episode number, which every agent of a fleet shares (a
+  // restarted agent's learner included).
+  now_.episode = static_cast<std::uint32_t>(episode);
   now_.tick = 0;
 }
 
@@ -248,7 +250,7 @@ void McqLearner::end_episode(const EpisodeEnd& e) {
 MiqLearner::MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_t run_seed)
     : Learner(s, g, agent), rng_(derive_seed(run_seed, stream::kAgent, static_cast<std::uint64_t>(agent))) {}
 
-void MiqLearner::reset_episode() {
+void MiqLearner::reset_episode(int) {
   memory_.clear();
   in_flight_ = false;
 }

@@ -92,7 +92,8 @@ struct EpisodeEnd {
 class Policy {
  public:
   virtual ~Policy() = default;
-  virtual void reset_episode() {}
+  // The start of the run's episode `episode` (the number every process of a fleet shares).
+  virtual void reset_episode(int episode) { (void)episode; }
   // Case 1: choose from ctx.restricted.
   virtual int select(const DecisionContext& ctx) = 0;
   // Told of every decision, all three cases, after it is made (learners record it).
@@ -145,9 +146,9 @@ class Brain {
  public:
   Brain(const Grid& g, int id, std::unique_ptr<Policy> policy);
 
-  // Start of an episode: an empty map, the initial γ point closest to the start position,
-  // initial action 1 (READING.md 15).
-  void reset(Cell initial);
+  // Start of the run's episode `episode`: an empty map, the initial γ point closest to the
+  // start position, initial action 1 (READING.md 15).
+  void reset(Cell initial, int episode = 0);
   Decision decide(const DecisionRequest& req);
 
   int id() const { return id_; }

@@ -75,7 +75,7 @@ class McqLearner : public Learner {
   McqLearner(const Scenario& s, const Grid& g, int agent);
   void set_peers(const PeerTables* peers) { peers_ = peers; }
 
-  void reset_episode() override;
+  void reset_episode(int episode) override;
   int select(const DecisionContext& ctx) override;
   void observe(const DecisionContext& ctx, const Decision& d) override;
   void commit() override;
@@ -133,7 +133,7 @@ class McqLearner : public Learner {
   void apply(const Write& w);
   const PeerTables* peers_ = nullptr;
   bool backprop_;
-  XiWhen now_{0xffffffffu, 0};  // the episode count (first episode 0) and the current tick
+  XiWhen now_{0, 0};  // the run episode (reset_episode) and the current tick
   mutable std::mutex mu_;       // table_ and writes_, for xi_at from another thread
   bool in_flight_ = false;
   Tuple flight_{};
@@ -164,7 +164,7 @@ class MiqLearner : public Learner {
  public:
   MiqLearner(const Scenario& s, const Grid& g, int agent, std::uint64_t run_seed);
 
-  void reset_episode() override;
+  void reset_episode(int episode) override;
   int select(const DecisionContext& ctx) override;
   void observe(const DecisionContext& ctx, const Decision& d) override;
   void end_episode(const EpisodeEnd& e) override;

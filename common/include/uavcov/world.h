@@ -88,6 +88,7 @@ class World {
   void integrate();
 
   int tick() const { return tick_; }
+  int episode() const { return episode_; }
   double time() const { return tick_ * dt_; }
   double timeout() const { return timeout_; }
   int agents() const { return n_; }
