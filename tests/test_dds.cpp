@@ -25,6 +25,27 @@
 using namespace uavcov;
 
 namespace {
+using Out = test::Shell;
+Out sh(const std::string& cmd);
+std::set<std::string> shm_files() {
+  std::set<std::string> s;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm")) s.insert(e.path().filename().string());
+  return s;
+}
+std::string new_files(const std::set<std::string>& before) {
+  std::string out;
+  for (const auto& f : shm_files())
+    if (!before.count(f)) out += f + " ";
+  return out;
+}
+int fleet_processes(int domain) {
+  return std::stoi(sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " (world|agent|coordinator) .*--domain " +
+                      std::to_string(domain) + " ' | wc -l")
+                       .out);
+}
+}  // namespace
+
+namespace {
 // A domain no other test (or launch) on this host holds, for the life of this test process.
 int domain_for(int) { return uavcov::dds::reserve_domain(); }
 
@@ -163,24 +184,38 @@ TEST_CASE("a late agent process is waited for, not skipped", "[dds]") {
   std::system(("rm -rf " + dir).c_str());
 }
 
-TEST_CASE("launch stops every process and says which one died", "[dds][faults]") {
+TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within about a second", "[dds][faults]") {
   const int domain = domain_for(6);
-  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
-  const std::string log = "/tmp/uavcov-died-" + std::to_string(::getpid()) + ".log";
-  // A long training; agent 1 is killed after two seconds.
-  const std::string cmd = "timeout 60 " + std::string(UAVCOV_BIN) + " launch " + file + " --train --domain " +
-                          std::to_string(domain) + " > /dev/null 2> " + log + " & L=$!; sleep 2; " +
-                          "pkill -KILL -f '^" + std::string(UAVCOV_BIN) + " agent --id 1 .*--domain " +
-                          std::to_string(domain) + " '; wait $L; echo $?";
-  const Out o = sh(cmd);
-  CHECK(o.out == "1\n");
-  const Out err = sh("cat " + log);
-  CHECK_THAT(err.out, Catch::Matchers::Contains("uavcov launch: error: agent 1 (pid") &&
-                          Catch::Matchers::Contains("was killed by signal Killed; stopped the other processes"));
-  // Nothing of this run is left behind.
-  const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + " ' | wc -l");
-  CHECK(left.out == "0\n");
-  std::remove(log.c_str());
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string dir = "/tmp/uavcov-died-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+  // A training; agent 1 is killed (SIGKILL) after two seconds.
+  const Out o = sh("timeout 120 " + bin + " launch " + file + " --train --train-episodes 400 --json --out " + dir +
+                   " --domain " + std::to_string(domain) + " > " + dir + "/out.json 2> " + dir + "/err.log & L=$!; sleep 2; " +
+                   "pkill -KILL -f '^" + bin + " agent --id 1 .*--domain " + std::to_string(domain) + " '; wait $L; echo $?");
+  CHECK(o.out == "0\n");
+  std::ifstream in(dir + "/out.json");
+  const auto j = nlohmann::json::parse(in);
+  REQUIRE(j["lost_agents_detected"].size() == 1);
+  CHECK(j["lost_agents_detected"][0]["agent"] == 1);
+  CHECK(j["lost_agents_detected"][0]["cause"] == "died");
+  CHECK(j["episodes"] == 400);  // the others trained on
+  // Seen by the world within about a second of the kill (network.liveliness = 1 s).
+  auto stamp_of = [](const std::string& line) {
+    int h, m;
+    double sec;
+    REQUIRE(std::sscanf(line.c_str(), "[%*d-%*d-%*d %d:%d:%lf]", &h, &m, &sec) == 3);
+    return h * 3600 + m * 60 + sec;
+  };
+  const Out killed = sh("grep 'was killed by signal Killed' " + dir + "/err.log | head -1");
+  const Out seen = sh("grep 'agent 1 lost' " + dir + "/logs/world.log | head -1");
+  REQUIRE_FALSE(killed.out.empty());
+  REQUIRE_FALSE(seen.out.empty());
+  const double delay = stamp_of(seen.out) - stamp_of(killed.out);
+  INFO("detected after " << delay << " s");
+  CHECK(delay < 2.5);
+  CHECK(fleet_processes(domain) == 0);
+  std::system(("rm -rf " + dir).c_str());
 }
 
 TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
@@ -195,34 +230,16 @@ TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
   CHECK(left.out == "0\n");
 }
 
-namespace {
-std::set<std::string> shm_files() {
-  std::set<std::string> s;
-  for (const auto& e : std::filesystem::directory_iterator("/dev/shm")) s.insert(e.path().filename().string());
-  return s;
-}
-std::string new_files(const std::set<std::string>& before) {
-  std::string out;
-  for (const auto& f : shm_files())
-    if (!before.count(f)) out += f + " ";
-  return out;
-}
-int fleet_processes(int domain) {
-  return std::stoi(sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " (world|agent|coordinator) .*--domain " +
-                      std::to_string(domain) + " ' | wc -l")
-                       .out);
-}
-}  // namespace
 
 TEST_CASE("a fleet that fails or is killed leaves no file of its own in /dev/shm", "[dds][faults][serial]") {
   const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   const auto before = shm_files();
-  {  // an agent killed: the launcher removes what the dead process left
+  {  // an agent killed (the fleet carries on): the launcher removes what the dead process left
     const int d = domain_for(10);
-    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --domain " + std::to_string(d) +
+    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --train-episodes 300 --domain " + std::to_string(d) +
                      " > /dev/null 2>&1 & L=$!; sleep 2; pkill -KILL -f '^" + bin + " agent --id 1 .*--domain " +
                      std::to_string(d) + " '; wait $L; echo $?");
-    CHECK(o.out == "1\n");
+    CHECK(o.out == "0\n");
     CHECK(new_files(before) == "");
   }
   {  // the launcher killed: its children stop within two seconds, cleanly
@@ -250,19 +267,38 @@ TEST_CASE("a fleet that fails or is killed leaves no file of its own in /dev/shm
   }
 }
 
-TEST_CASE("after a stall the launcher names the process that went silent", "[dds][faults]") {
-  const int d = domain_for(14);
+TEST_CASE("a stopped agent is lost and the fleet goes on, a stopped world is named and stops it", "[dds][faults]") {
   const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
-  const std::string log = "/tmp/uavcov-stall-" + std::to_string(::getpid()) + ".log";
-  const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --set network.deadline=1 --domain " +
-                   std::to_string(d) + " > /dev/null 2> " + log + " & L=$!; sleep 2; pkill -STOP -f '^" + bin +
-                   " agent --id 2 .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
-  CHECK(o.out == "1\n");
-  const Out err = sh("grep 'launch: error' " + log);
-  CHECK_THAT(err.out, Catch::Matchers::Contains("uavcov launch: error: agent 2 (pid") &&
-                          Catch::Matchers::Contains(", stopped) went silent: world reported: agent(s) 2 did not answer"));
-  CHECK(fleet_processes(d) == 0);
-  std::remove(log.c_str());
+  {
+    const int d = domain_for(14);
+    const std::string out = "/tmp/uavcov-stall-" + std::to_string(::getpid()) + ".json";
+    const Out o = sh("timeout 90 " + bin + " launch " + file + " --train --train-episodes 300 --json --set network.deadline=1 --domain " +
+                     std::to_string(d) + " > " + out + " 2> /dev/null & L=$!; sleep 2; pkill -STOP -f '^" + bin +
+                     " agent --id 2 .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
+    CHECK(o.out == "0\n");
+    std::ifstream in(out);
+    const auto j = nlohmann::json::parse(in);
+    REQUIRE(j["lost_agents_detected"].size() == 1);
+    CHECK(j["lost_agents_detected"][0]["agent"] == 2);
+    // SIGSTOP stops Fast DDS's threads too: its liveliness lapses as if it had died.
+    CHECK(j["lost_agents_detected"][0]["cause"] == "died");
+    CHECK(fleet_processes(d) == 0);  // the stopped process was ended after the run
+    std::remove(out.c_str());
+  }
+  {
+    const int d = domain_for(18);
+    const std::string log = "/tmp/uavcov-stallw-" + std::to_string(::getpid()) + ".log";
+    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --set network.deadline=1 --domain " +
+                     std::to_string(d) + " > /dev/null 2> " + log + " & L=$!; sleep 2; pkill -STOP -f '^" + bin +
+                     " world .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
+    CHECK(o.out == "1\n");
+    const Out err = sh("grep 'launch: error' " + log);
+    CHECK_THAT(err.out, Catch::Matchers::Contains("uavcov launch: error: world (pid") &&
+                            Catch::Matchers::Contains(", stopped) went silent: ") &&
+                            Catch::Matchers::Contains("no heartbeat from the world"));
+    CHECK(fleet_processes(d) == 0);
+    std::remove(log.c_str());
+  }
 }
 
 TEST_CASE("launch --out collects every process's log, each line with time, level, role and pid", "[dds][logging]") {
@@ -315,4 +351,147 @@ TEST_CASE("launch --train shows a progress line on a terminal", "[dds][cli]") {
                    std::to_string(d) + "' /dev/null");
   CHECK_THAT(o.out, Catch::Matchers::Contains("miq fleet episode ") && Catch::Matchers::Contains("/300") &&
                         Catch::Matchers::Contains("episodes/s  ETA") && Catch::Matchers::Contains("trained T ="));
+}
+
+TEST_CASE("faulted runs over DDS are bit-identical to in-process: losses, delays, partitions, a lost UAV", "[dds][faults]") {
+  const std::string dir = test::source_dir() + "/scenarios/faults/";
+  for (const char* f : {"agent-loss", "loss30", "delay3", "partition"}) {
+    INFO(f);
+    const Scenario s = load_scenario(dir + f + ".yaml", {});
+    Engine e(s, Algorithm::Miq);
+    const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
+    const auto j = launch(dir + f + ".yaml", domain_for(20));
+    CHECK(j["trajectory_hash"] == hex64(r.hash));
+    CHECK(j["T"].get<double>() == r.T);
+    CHECK(j["lost_exchanges"] == r.lost_exchanges);
+    CHECK(j["delayed_positions"] == r.delayed_positions);
+    CHECK(j["lost_agents"] == lost_agents_json(r.lost_agents));
+    CHECK(j["faults"] == faults_json(s));
+  }
+  // Several episodes with every link fault at once.
+  const std::string links = "faults.links=[{loss: 0.3}, {from: 0, to: 2, delay: 2, start: 10, end: 60}]";
+  const std::string parts = "faults.partitions=[{groups: [[0], [1, 2]], start: 20, end: 80}]";
+  const std::string all = dir + "loss30.yaml --set '" + links + "' --set '" + parts + "' --episodes 3";
+  const Scenario s = load_scenario(dir + "loss30.yaml", {links, parts});
+  Engine e(s, Algorithm::Miq);
+  const EvalResult ev = evaluate(e, s.seed, 3);
+  const auto j = launch(all, domain_for(21));
+  for (int k = 0; k < 3; ++k) CHECK(j["runs"][k]["trajectory_hash"] == hex64(ev.runs[static_cast<std::size_t>(k)].hash));
+}
+
+TEST_CASE("a scripted loss and restart during training is bit-identical over DDS, both learners", "[dds][faults]") {
+  const std::string file = test::source_dir() + "/scenarios/faults/restart.yaml";
+  for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
+    INFO(algorithm_name(algo));
+    const Scenario s = load_scenario(file, {});
+    Engine e(s, algo);
+    Team team(e, algo, s.seed);
+    TrainOptions o;
+    o.max_episodes = 20;
+    o.stop_unchanged = s.training.stop_unchanged;
+    const TrainResult r = train(e, team, s.agents.initial_positions, o);
+    const auto j = launch(file + " --algo " + algorithm_name(algo) + " --train --train-episodes 20", domain_for(22));
+    CHECK(j["history"].get<std::vector<double>>() == r.history);
+    CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
+    CHECK(j["q_checksums"] == checksums(team));
+    REQUIRE(j["lost_agents"].size() == 1);
+    CHECK(j["lost_agents"][0]["episode"] == 5);
+    CHECK(j["lost_agents"][0]["cause"] == "scripted");
+    // The launcher started agent 1 again: two processes for it in the list.
+    int agent1 = 0;
+    for (const auto& p : j["processes"]) agent1 += p.value("id", -1) == 1;
+    CHECK(agent1 == 2);
+  }
+}
+
+TEST_CASE("a scripted stall shorter than the deadline changes nothing, a longer one loses the agent", "[dds][faults]") {
+  const std::string file = test::source_dir() + "/scenarios/paper/rc50.yaml";
+  const Scenario s = test::paper(50);
+  Engine e(s, Algorithm::Miq);
+  const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
+  const auto short_stall =
+      launch(file + " --set network.deadline=3 --set 'faults.processes=[{agent: 2, stall: {episode: 0, time: 20, seconds: 1}}]'",
+             domain_for(23));
+  CHECK(short_stall["trajectory_hash"] == hex64(r.hash));  // a stall is wall time only: in-process it does nothing
+  CHECK(short_stall["lost_agents"].empty());
+  const auto long_stall =
+      launch(file + " --set network.deadline=1 --set 'faults.processes=[{agent: 2, stall: {episode: 0, time: 20, seconds: 4}}]'",
+             domain_for(24));
+  REQUIRE(long_stall["lost_agents"].size() == 1);
+  CHECK(long_stall["lost_agents"][0]["agent"] == 2);
+  CHECK(long_stall["lost_agents"][0]["cause"] == "silent");
+  CHECK(long_stall["covered"] == true);
+}
+
+TEST_CASE("kill -9 of the coordinator during training loses no completed episode: resume equals a run that never crashed",
+          "[dds][faults][persist]") {
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  for (const char* algo : {"miq", "mcq"}) {
+    INFO(algo);
+    const int d = domain_for(25);
+    const std::string dir = "/tmp/uavcov-crash-" + std::to_string(::getpid()) + algo;
+    std::system(("rm -rf " + dir).c_str());
+    const std::string common = file + " --algo " + algo + " --train --train-episodes 300 --set training.stop_unchanged=0";
+    // The coordinator dies at some moment of the training (checkpoints every 25 episodes).
+    const Out crash = sh("timeout 120 " + bin + " launch " + common + " --save " + dir + " --checkpoint-every 25 --domain " +
+                         std::to_string(d) + " > /dev/null 2> " + dir + ".err & L=$!; sleep 3; pkill -KILL -f '^" + bin +
+                         " coordinator .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
+    CHECK(crash.out == "1\n");
+    const Out line = sh("grep 'launch: error' " + dir + ".err");
+    CHECK_THAT(line.out, Catch::Matchers::Contains("coordinator (pid") && Catch::Matchers::Contains("was killed by signal Killed"));
+    const Out ck = sh("cat " + dir + "/training.json");
+    REQUIRE_FALSE(ck.out.empty());
+    const auto saved = nlohmann::json::parse(ck.out);
+    const int at = saved["episodes"].get<int>();
+    CHECK(at > 0);
+    CHECK(at % 25 == 0);
+    const auto resumed = launch(common + " --resume " + dir, domain_for(26));
+    const Out straight = sh(bin + " train --json --scenario " + file + " --algo " + algo +
+                            " --episodes 300 --set training.stop_unchanged=0");
+    REQUIRE(straight.status == 0);
+    const auto s = nlohmann::json::parse(straight.out);
+    CHECK(resumed["history"] == s["history"]);  // every episode once: none lost, none twice
+    CHECK(resumed["q_checksums"] == s["q_checksums"]);
+    CHECK(resumed["final"]["trajectory_hash"] == s["final"]["trajectory_hash"]);
+    std::system(("rm -rf " + dir + " " + dir + ".err").c_str());
+  }
+}
+
+TEST_CASE("a scripted coordinator crash stops the fleet with one line, and --resume continues it", "[dds][faults][persist]") {
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/faults/coordinator-crash.yaml";
+  const std::string dir = "/tmp/uavcov-scripted-crash-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir).c_str());
+  const int d = domain_for(27);
+  const Out crash = sh("timeout 120 " + bin + " launch " + file + " --train --train-episodes 60 --save " + dir +
+                       " --domain " + std::to_string(d) + " > /dev/null 2> " + dir + ".err; echo $?");
+  CHECK(crash.out == "1\n");
+  const Out line = sh("grep 'launch: error' " + dir + ".err");
+  CHECK_THAT(line.out, Catch::Matchers::Contains("coordinator (pid") &&
+                           Catch::Matchers::Contains("(scripted: faults.processes); a checkpoint is continued with launch --train --resume DIR"));
+  const auto saved = nlohmann::json::parse(sh("cat " + dir + "/training.json").out);
+  CHECK(saved["episodes"] == 20);  // killed before episode 30: the checkpoint of 20 is the last complete one
+  const auto resumed = launch(file + " --train --train-episodes 60 --resume " + dir, domain_for(28));
+  const Out straight = sh(bin + " train --json --scenario " + file + " --episodes 60");
+  const auto s = nlohmann::json::parse(straight.out);
+  CHECK(resumed["history"] == s["history"]);
+  CHECK(resumed["q_checksums"] == s["q_checksums"]);
+  std::system(("rm -rf " + dir + " " + dir + ".err").c_str());
+}
+
+TEST_CASE("RTPS data messages dropped by the test transport are recovered: results stay bit-identical", "[dds][faults]") {
+  const Scenario s = load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {});
+  Engine e(s, Algorithm::Miq);
+  Team team(e, Algorithm::Miq, s.seed);
+  TrainOptions o;
+  o.max_episodes = 30;
+  o.stop_unchanged = s.training.stop_unchanged;
+  const TrainResult r = train(e, team, s.agents.initial_positions, o);
+  for (const char* p : {"0.1", "0.3"}) {
+    INFO("test_loss " << p);
+    const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --train --train-episodes 30 --set network.test_loss=" + p,
+                          domain_for(29));
+    CHECK(j["history"].get<std::vector<double>>() == r.history);
+    CHECK(j["q_checksums"] == checksums(team));
+    CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
+  }
 }

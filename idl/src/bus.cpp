@@ -195,8 +195,9 @@ bool writer_alive(fdds::DataReader* r) {
   fdds::LivelinessChangedStatus st;
   r->get_liveliness_changed_status(st);
   // A writer counts as alive until its lease lapses (not_alive) or it is unmatched; before
-  // its first assertion Fast DDS counts it neither alive nor not alive.
-  return st.not_alive_count == 0 && matched(r) > 0;
+  // its first assertion Fast DDS counts it neither alive nor not alive. A restarted process's
+  // new writer is alive while the dead one's may still be counted as not alive.
+  return st.alive_count > 0 || (st.not_alive_count == 0 && matched(r) > 0);
 }
 
 int reserve_domain() {

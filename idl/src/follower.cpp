@@ -13,6 +13,13 @@ Heartbeats::Heartbeats(Bus& bus, std::int16_t self, double deadline) : self_(sel
 
 void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tick) {
   const auto now = std::chrono::steady_clock::now();
+  // This process itself was stalled (a scripted stall, a stopped process): it gives the
+  // others a fresh deadline instead of blaming them for its own silence.
+  if (called_ != std::chrono::steady_clock::time_point{} && now - called_ > std::chrono::seconds(1)) {
+    if (heard_world_) world_ = now;
+    if (heard_coordinator_) coordinator_ = now;
+  }
+  called_ = now;
   if (writer_ && now - sent_ >= std::chrono::milliseconds(250)) {
     msg::Heartbeat h;
     h.header(stamp(run, episode, tick, self_));

@@ -293,6 +293,15 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   shared.insert(shared.end(), {"--domain", std::to_string(domain)});
   shared.insert(shared.end(), {"--log-level", common.log.level.empty() ? "info" : common.log.level});
   if (a.checkpoint_every > 0) shared.insert(shared.end(), {"--set", "training.checkpoint_every=" + std::to_string(a.checkpoint_every)});
+  // Fast DDS 2.9.1: a restarted process's shared-memory reader may match and yet receive
+  // nothing (DDS-NOTES.md 3; seen here in about a third of MC-Q restarts). A fleet with
+  // scripted restarts runs over UDP only.
+  bool restarts = false;
+  for (const ProcessFault& f : s.faults.processes) restarts = restarts || f.kind == ProcessFaultKind::Restart;
+  if (restarts && s.network.transport == Transport::ShmUdp) {
+    spdlog::info("faults.processes restarts an agent: the fleet runs over UDP only (network.transport=udp)");
+    shared.insert(shared.end(), {"--set", "network.transport=udp"});
+  }
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
 
   const auto t0 = std::chrono::steady_clock::now();

@@ -50,7 +50,7 @@ class Heartbeats {
   fdds::DataReader* reader_;
   std::int16_t self_;
   double deadline_;
-  std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{};
+  std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{}, called_{};
   bool heard_world_ = false, heard_coordinator_ = false;
 };
 
