@@ -480,15 +480,18 @@ TEST_CASE("a scripted coordinator crash stops the fleet with one line, and --res
 
 TEST_CASE("RTPS data messages dropped by the test transport are recovered: results stay bit-identical", "[dds][faults]") {
   const Scenario s = load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {});
-  Engine e(s, Algorithm::Miq);
-  Team team(e, Algorithm::Miq, s.seed);
-  TrainOptions o;
-  o.max_episodes = 30;
-  o.stop_unchanged = s.training.stop_unchanged;
-  const TrainResult r = train(e, team, s.agents.initial_positions, o);
-  for (const char* p : {"0.1", "0.3"}) {
+  // Each dropped message costs a heartbeat period (50 ms) to recover: at 30 % an episode
+  // takes seconds, so the training is short.
+  for (const auto& [p, episodes] : std::vector<std::pair<const char*, int>>{{"0.1", 10}, {"0.3", 4}}) {
     INFO("test_loss " << p);
-    const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --train --train-episodes 30 --set network.test_loss=" + p,
+    Engine e(s, Algorithm::Miq);
+    Team team(e, Algorithm::Miq, s.seed);
+    TrainOptions o;
+    o.max_episodes = episodes;
+    o.stop_unchanged = s.training.stop_unchanged;
+    const TrainResult r = train(e, team, s.agents.initial_positions, o);
+    const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --train --train-episodes " +
+                              std::to_string(episodes) + " --set network.test_loss=" + p,
                           domain_for(29));
     CHECK(j["history"].get<std::vector<double>>() == r.history);
     CHECK(j["q_checksums"] == checksums(team));

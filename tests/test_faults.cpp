@@ -119,7 +119,7 @@ TEST_CASE("the link filter is deterministic, counter-based and does what each fa
   CHECK(keyed_uniform(1, 2, 3, 4, 5) != keyed_uniform(1, 2, 3, 4, 6));
 }
 
-TEST_CASE("a lost UAV leaves the physics and the links; the living complete the coverage", "[faults]") {
+TEST_CASE("a lost UAV leaves the physics and the links, the living complete the coverage", "[faults]") {
   const Scenario plain = test::paper(50);
   const EpisodeResult base = episode(plain);
   for (const char* cells : {"recover", "keep"}) {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <iostream>
+#include <limits>
 #include <stdexcept>
 
 #include "commands.h"
@@ -99,6 +100,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   nlohmann::json runs = nlohmann::json::array();
   ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", stderr_is_terminal());
   int covered = 0;
+  double min_sep = std::numeric_limits<double>::infinity();
   for (int k = 0; k < inits; ++k) {
     Engine engine(s, algo);
     const auto starts = initial_positions(s, s.seed, static_cast<std::uint64_t>(k));
@@ -111,6 +113,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
     Tu.push_back(u.T);
     Tt.push_back(r.final_episode.T);
     covered += r.final_episode.covered;
+    min_sep = std::min(min_sep, r.final_episode.min_separation);
     runs.push_back({{"T_untrained", u.T}, {"T_trained", r.final_episode.T}, {"episodes", r.episodes},
                     {"converged", r.converged}, {"T_best", r.T_best}});
     TrainProgress p;
@@ -128,6 +131,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   j["T_mean"] = mt;
   j["T_var"] = vt;
   j["covered_fraction"] = inits > 0 ? static_cast<double>(covered) / inits : 0.0;
+  j["min_separation"] = min_sep;
   j["untrained"] = {{"T_mean", mu}, {"T_var", vu}, {"T", Tu}};
   j["T"] = Tt;
   j["runs"] = runs;
