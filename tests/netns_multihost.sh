@@ -3,8 +3,9 @@
 # as three hosts. The world and the coordinator run on host 0, agents 0 and 1 on host 1,
 # agent 2 on host 2, over UDP only. The result must equal the in-process run bit for bit:
 # an untrained episode (trajectory hash) and a short MI-Q training (history, test episode,
-# Q-tables), an MC-Q training (neighbours' ξ queries cross hosts), and an episode discovered
-# through unicast initial peers and through a Fast DDS discovery server. Needs root; exits 77
+# Q-tables), an MC-Q training (neighbours' ξ queries cross hosts), a faulted episode (link
+# losses, a delay, a partition, a lost UAV), and an episode discovered through unicast
+# initial peers and through a Fast DDS discovery server. Needs root; exits 77
 # (skipped) without it.
 #   netns_multihost.sh UAVCOV_BIN SOURCE_DIR
 set -u
@@ -50,7 +51,7 @@ for i in 0 1 2; do
 done
 
 scenario="$src/scenarios/paper/fixed-start.yaml"
-common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20)
+common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20 --log-level warn)
 on() { local host=$1; shift; ip netns exec "${tag}h$host" timeout 120 "$@"; }
 
 run_fleet() {  # $1: domain, rest: coordinator arguments (--algo first if any)
@@ -92,7 +93,21 @@ wait
 for f in "j['history']" "j['final']['trajectory_hash']" "j['q_checksums']"; do
   check "MC-Q training $f" "$(field "$work/local-mcq.json" "$f")" "$(field "$work/net-mcq.json" "$f")"
 done
-# 4. Without multicast discovery: unicast initial peers, then a Fast DDS discovery server.
+# 4. A faulted run: link losses, a delay, a partition and agent 1 (on host 1) lost 40 s in:
+#    the world's link filter and the lost UAV give the same bits on three hosts.
+faults=(--set "faults.links=[{loss: 0.3}, {from: 0, to: 2, delay: 2, start: 10, end: 60}]"
+        --set "faults.partitions=[{groups: [[0], [1, 2]], start: 20, end: 80}]"
+        --set "faults.processes=[{agent: 1, kill: {episode: 0, time: 40}}]")
+saved=("${common[@]}")
+common+=("${faults[@]}")
+"$bin" episode "${common[@]}" --json > "$work/local-faulted.json" || exit 1
+run_fleet "$domain" > "$work/net-faulted.json" || { echo "FAIL: the faulted multi-host episode did not finish"; exit 1; }
+wait
+for f in "j['trajectory_hash']" "j['T']" "j['lost_agents']" "j['lost_exchanges']" "j['delayed_positions']"; do
+  check "faulted episode $f" "$(field "$work/local-faulted.json" "$f")" "$(field "$work/net-faulted.json" "$f")"
+done
+common=("${saved[@]}")
+# 5. Without multicast discovery: unicast initial peers, then a Fast DDS discovery server.
 for how in peers server; do
   if [ "$how" = peers ]; then
     common=(--scenario "$scenario" --set network.transport=udp --set "network.peers=$net.1,$net.2,$net.3")

@@ -85,13 +85,14 @@ struct FleetFigure {
   long rounds = 0;
 };
 
-FleetFigure fleet(const Common& c, int agents, double side, int episodes) {
+FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {}) {
   const std::string exe = self_exe();
   std::string cmd = "timeout 600 " + exe + " launch --json --episodes " + std::to_string(episodes);
   if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
   for (const auto& s : c.sets) cmd += " --set '" + s + "'";
   cmd += " --set agents.count=" + std::to_string(agents) + " --set area.width=" + std::to_string(side) +
          " --set area.height=" + std::to_string(side);
+  for (const auto& e : extra) cmd += " --set '" + e + "'";
   FILE* f = popen(cmd.c_str(), "r");
   if (!f) throw std::runtime_error("bench --dds: cannot start launch");
   std::string out;
@@ -147,6 +148,13 @@ int run_bench_dds(const Common& c, int episodes) {
   figs.push_back(fleet(c, 3, s.area.width, episodes));
   figs.push_back(fleet(c, 10, 100, std::max(1, episodes / 2)));
   figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
+  // The cost of a lossy network: the N = 3 fleet over UDP only, then with Fast DDS's test
+  // transport dropping 10 % and 30 % of the RTPS data messages (reliable QoS recovers them;
+  // the results are bit-identical, tests/test_dds.cpp).
+  std::vector<std::pair<double, FleetFigure>> lossy;
+  for (double p : {0.0, 0.1, 0.3})
+    lossy.emplace_back(p, fleet(c, 3, s.area.width, std::max(1, episodes / 4),
+                                {"network.transport=udp", "network.test_loss=" + std::to_string(p)}));
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples}};
@@ -161,6 +169,14 @@ int run_bench_dds(const Common& c, int episodes) {
                   {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
   }
   j["fleets"] = fl;
+  nlohmann::json tl = nlohmann::json::array();
+  const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);
+  for (const auto& [p, f] : lossy) {
+    const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
+    tl.push_back({{"test_loss", p}, {"episodes", f.episodes}, {"ticks", f.ticks}, {"wall_us_per_tick", per_tick},
+                  {"tick_to_udp_tick", per_tick / base}, {"tick_to_round_trip", per_tick / rt.p50_us}});
+  }
+  j["transport_loss"] = tl;
   if (c.json) {
     std::cout << j.dump() << std::endl;
     return 0;
@@ -176,6 +192,11 @@ int run_bench_dds(const Common& c, int episodes) {
                 f["wall_us_per_round"].get<double>(), f["tick_to_round_trip"].get<double>(),
                 f["round_to_round_trip"].get<double>());
   std::printf("target: <= 0.5 x the round trip per simulated tick at N = 3: %.3f\n", fl[0]["tick_to_round_trip"].get<double>());
+  std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
+  std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");
+  for (const auto& t : tl)
+    std::printf("%-10.2f %9d %10ld %14.1f %16.2f\n", t["test_loss"].get<double>(), t["episodes"].get<int>(),
+                t["ticks"].get<long>(), t["wall_us_per_tick"].get<double>(), t["tick_to_udp_tick"].get<double>());
   return 0;
 }
 
