@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <thread>
 
@@ -22,8 +23,9 @@ namespace {
 class DdsPeers : public PeerTables {
  public:
   // A query topic per asked agent and an answer topic per asker: nobody hears the others'.
-  DdsPeers(dds::Bus& bus, int id, int agents, double deadline, const std::atomic<std::uint64_t>& run)
-      : bus_(bus), id_(id), deadline_(deadline), run_(run) {
+  DdsPeers(dds::Bus& bus, int id, int agents, double deadline, const std::atomic<std::uint64_t>& run,
+           const dds::SharedMembers& members, dds::Rejections& rejected)
+      : bus_(bus), id_(id), deadline_(deadline), run_(run), members_(members), rejected_(rejected) {
     for (int j = 0; j < agents; ++j)
       query_.push_back(j == id ? nullptr
                                : bus.writer(dds::agent_topic(dds::kTopicXiQuery, j),
@@ -67,12 +69,21 @@ class DdsPeers : public PeerTables {
       msg::XiAnswer a;
       dds::fdds::SampleInfo info;
       while (answer_->take_next_sample(&a, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data || a.to() != id_ || a.header().run() != run_) continue;
+        if (!info.valid_data) continue;
+        const dds::Prefix from = dds::prefix_of(info);
+        const std::string who = "sender " + std::to_string(a.header().sender()) + " (participant " + dds::show(from) + ")";
         for (int k = 0; k < count; ++k) {
           if (ids[static_cast<std::size_t>(k)] != a.query()) continue;
-          if (a.header().sender() != neighbours[k])
-            throw dds::DdsError("ξ answer " + std::to_string(a.query()) + " from agent " +
-                                std::to_string(a.header().sender()) + ", asked agent " + std::to_string(neighbours[k]));
+          // Only the neighbour asked answers, from its own participant, with a number.
+          if (a.header().sender() != neighbours[k] || !members_.is(dds::Members::agent(neighbours[k]), from) ||
+              a.to() != id_ || a.header().run() != run_) {
+            rejected_.add("ξ answer", who, "not the answer of agent " + std::to_string(neighbours[k]) + " of this run");
+            continue;
+          }
+          if (!std::isfinite(a.xi())) {
+            rejected_.add("ξ answer", who, "ξ is not a finite number");
+            continue;
+          }
           experienced[static_cast<std::size_t>(k)] = a.experienced();
           out[static_cast<std::size_t>(k)] = a.xi();
           ids[static_cast<std::size_t>(k)] = 0;
@@ -106,6 +117,8 @@ class DdsPeers : public PeerTables {
   int id_;
   double deadline_;
   const std::atomic<std::uint64_t>& run_;
+  const dds::SharedMembers& members_;
+  dds::Rejections& rejected_;
   int words_ = 0;
   mutable std::uint64_t count_ = 0;
   std::vector<dds::fdds::DataWriter*> query_;  // by asked agent
@@ -116,7 +129,9 @@ class DdsPeers : public PeerTables {
 // the table as of the asker's moment (McqLearner::xi_at), while this agent decides.
 class XiServer : public dds::fdds::DataReaderListener {
  public:
-  XiServer(int id, McqLearner& l, const std::atomic<std::uint64_t>& run) : id_(id), learner_(l), run_(run) {}
+  XiServer(int id, McqLearner& l, const std::atomic<std::uint64_t>& run, const dds::SharedMembers& members,
+           dds::Rejections& rejected)
+      : id_(id), learner_(l), run_(run), members_(members), rejected_(rejected) {}
   void set_writers(std::vector<dds::fdds::DataWriter*> w) { answer_ = std::move(w); }
   bool matched() const {
     for (auto* w : answer_)
@@ -127,19 +142,27 @@ class XiServer : public dds::fdds::DataReaderListener {
     msg::XiQuery q;
     dds::fdds::SampleInfo info;
     while (reader->take_next_sample(&q, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
       const int asker = q.header().sender();
-      if (!info.valid_data || q.to() != id_ || run_ == 0 || q.header().run() != run_ || asker < 0 ||
-          asker >= static_cast<int>(answer_.size()) || answer_[static_cast<std::size_t>(asker)] == nullptr)
+      const dds::Prefix from = dds::prefix_of(info);
+      const std::string who = "sender " + std::to_string(asker) + " (participant " + dds::show(from) + ")";
+      if (run_ == 0 || q.header().run() != run_) continue;  // before our run, or another
+      if (asker < 0 || asker >= static_cast<int>(answer_.size()) || answer_[static_cast<std::size_t>(asker)] == nullptr ||
+          !members_.is(dds::Members::agent(asker), from) || q.to() != id_) {
+        rejected_.add("ξ query", who, "not a neighbour of this run");
         continue;
+      }
       msg::XiAnswer a;
       a.header(dds::stamp(run_, 0, q.header().tick(), static_cast<std::int16_t>(id_)));
       a.to(q.header().sender());
       a.query(q.query());
       double xi = 0;
       bool experienced = false;
-      if (static_cast<int>(q.key().size()) != learner_.keys().words() || q.action() < 1 || q.action() > 9) {
-        spdlog::error("malformed ξ query from agent {} (key of {} words, action {}): answered 'not experienced'", asker,
-                      q.key().size(), static_cast<int>(q.action()));
+      if (static_cast<int>(q.key().size()) != learner_.keys().words() || q.action() < 1 || q.action() > 9 ||
+          !std::isfinite(q.reward())) {
+        rejected_.add("ξ query", who, "key of " + std::to_string(q.key().size()) + " words, action " +
+                                          std::to_string(q.action()) + ", or a reward that is not a number");
+        continue;
       } else {
         experienced = learner_.xi_at(XiWhen{q.learner_episode(), q.learner_tick()}, q.key().data(), q.action(),
                                      q.reward(), xi);
@@ -154,6 +177,8 @@ class XiServer : public dds::fdds::DataReaderListener {
   int id_;
   McqLearner& learner_;
   const std::atomic<std::uint64_t>& run_;
+  const dds::SharedMembers& members_;
+  dds::Rejections& rejected_;
   std::vector<dds::fdds::DataWriter*> answer_;  // by asker
 };
 }  // namespace
@@ -191,17 +216,20 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   // Its own decision topic, whose liveliness tells the world that this process lives.
   auto* decisions = bus.writer(dds::agent_topic(dds::kTopicDecision, id),
                                dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()), s.network.liveliness);
-  auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  auto* status = bus.writer(dds::agent_topic(dds::kTopicStatus, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  auto* join = bus.writer(dds::kTopicJoin, dds::fdds::TypeSupport(new msg::JoinPubSubType()));
+  dds::Rejections rejected;
+  dds::SharedMembers members(s.agents.count);
 
   Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break));
   std::unique_ptr<DdsPeers> peers;
   std::unique_ptr<XiServer> server;
   McqLearner* mcq = dynamic_cast<McqLearner*>(learner);
   if (mcq != nullptr) {
-    peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, s.network.deadline, run);
+    peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, s.network.deadline, run, members, rejected);
     peers->set_words(mcq->keys().words());
     mcq->set_peers(peers.get());
-    server = std::make_unique<XiServer>(id, *mcq, run);
+    server = std::make_unique<XiServer>(id, *mcq, run, members, rejected);
     std::vector<dds::fdds::DataWriter*> answers;
     for (int j = 0; j < s.agents.count; ++j)
       answers.push_back(j == id ? nullptr
@@ -220,14 +248,20 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   ProcessSchedule::Stall stall;
   std::vector<NeighbourView> views;
   std::vector<CellSet> maps;
-  std::vector<msg::DecisionRequest> pending;
+  struct Pending {
+    msg::DecisionRequest m;
+    dds::Prefix from;
+  };
+  std::vector<Pending> pending;
   std::vector<std::uint64_t> saved;  // checkpoint generations this agent wrote, newest last
-  dds::RunFollower follower(control, status, static_cast<std::int16_t>(id), s.agents.count);
-  dds::Heartbeats hb(bus, 0, s.network.deadline);
+  dds::RunFollower follower(control, join, static_cast<std::int16_t>(id), s.agents.count, bus.prefix(),
+                            dds::contract_of(s, "agent " + std::to_string(id), algorithm_name(algo)), rejected);
+  dds::Heartbeats hb(bus, 0, s.network.deadline, &follower.members());
   dds::WaitWatch discovery(s.network.discovery_timeout);
   for (;;) {
     // Ready only once every writer has matched its readers (see world_node.cpp).
-    follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1 &&
+    follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(join) >= 1 &&
+                      dds::matched(control) >= 1 &&
                       dds::matched(requests) >= 1 && dds::matched(rewards) >= 1 &&
                       (!peers || (peers->matched() && server->matched())));
     const bool on = follower.poll(
@@ -237,6 +271,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
             return;
           }
           if (run == 0) spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
+          members.set(follower.members());
           stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};
           brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
           learner->set_training(e.mode == EpisodeMode::Learning);
@@ -265,20 +300,41 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           status->write(&done);
         });
     if (!on) {
-      spdlog::info("run over");
+      spdlog::info("run over{}", rejected.total() > 0 ? "; refused " + std::to_string(rejected.total()) + " samples: " + rejected.json() : "");
       return 0;
     }
     run = follower.run();
     // Requests of an episode whose start has not reached us yet wait (the world may hear the
     // coordinator before we do); requests of older episodes or runs are dropped.
-    dds::drain<msg::DecisionRequest>(requests, [&](const msg::DecisionRequest& m) {
-      if (m.agent() == id && (run == 0 || m.header().run() == run)) pending.push_back(m);
+    dds::drain_info<msg::DecisionRequest>(requests, [&](const msg::DecisionRequest& m, const dds::fdds::SampleInfo& info) {
+      // Kept only from the world's participant: nobody else may ask this agent (a flood of
+      // requests from elsewhere is refused and counted, never queued).
+      const dds::Prefix from = dds::prefix_of(info);
+      if (run != 0 && !follower.members().is(dds::Members::world(), from)) {
+        rejected.add("decision request", "sender " + std::to_string(m.header().sender()) + " (participant " +
+                                             dds::show(from) + ")",
+                     "not the world of this run");
+        return;
+      }
+      if (m.agent() != id || (run != 0 && m.header().run() != run)) return;
+      // Before the run's start reached us, the world is not known yet: keep a bounded few.
+      if (pending.size() >= 64) {
+        rejected.add("decision request", "participant " + dds::show(from), "more than 64 waiting for their episode");
+        return;
+      }
+      pending.push_back(Pending{m, from});
     });
     for (std::size_t k = 0; k < pending.size();) {
-      const msg::DecisionRequest& m = pending[k];
+      const msg::DecisionRequest& m = pending[k].m;
       const auto& h = m.header();
       if (run == 0 || h.episode() >= follower.next_episode()) {  // its episode has not started here yet
         ++k;
+        continue;
+      }
+      // Now the world is known: a request kept before the start from someone else goes.
+      if (!follower.members().is(dds::Members::world(), pending[k].from)) {
+        rejected.add("decision request", "participant " + dds::show(pending[k].from), "not the world of this run");
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
         continue;
       }
       if (h.run() != run || h.episode() != episode || !in_episode) {
@@ -297,7 +353,14 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
         std::this_thread::sleep_for(std::chrono::duration<double>(stall.seconds));
         stall = ProcessSchedule::Stall{};
       }
-      const DecisionRequest req = dds::request_of(m, grid, s.agents.count, views, maps);
+      DecisionRequest req;
+      try {
+        req = dds::request_of(m, grid, s.agents.count, id, views, maps);
+      } catch (const dds::DdsError& e) {  // the world's own request, malformed: refused, and the world hears nothing
+        rejected.add("decision request", "the world (participant " + dds::show(pending[k].from) + ")", e.what());
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+        continue;
+      }
       // The deferred updates of earlier ticks (none for MI-Q). MC-Q's updates of this tick stay
       // deferred, as in-process until the tick's end: a neighbour asking at this tick must not
       // see them, and a conflict re-plan later in the tick redoes them.
@@ -312,16 +375,36 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       decisions->write(&out);
       pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
     }
-    dds::drain<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m) {
+    dds::drain_info<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m, const dds::fdds::SampleInfo& info) {
       const auto& h = m.header();
+      const dds::Prefix from = dds::prefix_of(info);
+      const std::string who = "sender " + std::to_string(h.sender()) + " (participant " + dds::show(from) + ")";
+      if (run == 0) return;
+      if (!follower.members().is(dds::Members::coordinator(), from)) {
+        rejected.add("episodic reward", who, "not the coordinator of this run");
+        return;
+      }
       if (h.run() != run || h.episode() != episode || !in_episode) return;  // stale
+      std::vector<std::vector<int>> nb;
       bool learner_now = false;
-      for (std::int16_t a : m.learners()) learner_now = learner_now || a == id;
+      try {
+        dds::check_finite(m.R(), "episodic reward: R");
+        dds::check_finite(m.T(), "episodic reward: T");
+        if (m.R() < 0 || m.R() > s.reward.r_ref) throw dds::DdsError("episodic reward: R outside 0..r_ref");
+        dds::check_range(m.ticks(), 1, kMaxEpisodeTicks + 1, "episodic reward: ticks");
+        for (std::int16_t a : m.learners()) {
+          dds::check_range(a, 0, s.agents.count - 1, "episodic reward: learner");
+          learner_now = learner_now || a == id;
+        }
+        nb = dds::neighbours_of(m.final_neighbours(), s.agents.count, "episodic reward");
+      } catch (const dds::DdsError& e) {
+        rejected.add("episodic reward", who, e.what());
+        return;
+      }
       if (!learner_now) {  // lost in this episode: it does not learn from it
         in_episode = false;
         return;
       }
-      const auto nb = dds::neighbours_of(m.final_neighbours(), s.agents.count, "episodic reward");
       EpisodeEnd end;
       end.R = m.R();
       end.T = m.T();
@@ -343,6 +426,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       done.learned(learned);
       done.q_entries(learner->table().size());
       done.q_checksum(mcq ? mcq->checksum_with_pending() : table_checksum(learner->table()));
+      done.rejected(rejected.json());
       status->write(&done);
     });
     bus.check_stop();

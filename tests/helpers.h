@@ -1,5 +1,8 @@
 #pragma once
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <initializer_list>
@@ -25,6 +28,30 @@ inline ActionSet set_of(std::initializer_list<int> actions) {
   ActionSet s;
   for (int a : actions) s.add(a);
   return s;
+}
+
+// A DDS domain for a test's fleet: locked against the other tests of this host (a lock of
+// their own, held for this test process's life) and free of any uavcov launch now (its lock
+// is taken and released: `launch --domain D` takes it again).
+inline int free_domain() {
+  const int start = 20 + static_cast<int>(::getpid() % 150);
+  for (int k = 0; k < 180; ++k) {
+    const int d = 20 + (start - 20 + k) % 180;
+    const std::string mine = "/tmp/uavcov-test-domain-" + std::to_string(d) + ".lock";
+    const int fd = ::open(mine.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd < 0) continue;
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd);
+      continue;
+    }
+    const std::string real = "/tmp/uavcov-domain-" + std::to_string(d) + ".lock";
+    const int rfd = ::open(real.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    const bool free_now = rfd >= 0 && ::flock(rfd, LOCK_EX | LOCK_NB) == 0;
+    if (rfd >= 0) ::close(rfd);
+    if (free_now) return d;  // the test lock stays held: no other test takes d
+    ::close(fd);
+  }
+  throw std::runtime_error("no free DDS domain for a test");
 }
 
 // Runs a shell command; its exit status and standard output.

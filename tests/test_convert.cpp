@@ -2,6 +2,8 @@
 // field, never turned into state.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "helpers.h"
 #include "uavcov/dds/convert.h"
 
@@ -68,13 +70,29 @@ TEST_CASE("a malformed decision request or report is refused", "[convert][bad-in
   std::vector<CellSet> maps;
   msg::DecisionRequest r;
   r.header(uavcov::dds::stamp(7, 0, 3, -1));
+  r.agent(0);
+  r.x(10);
+  r.y(10);
   r.reason(static_cast<msg::RequestReason>(5));  // a hostile peer can send any number
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, views, maps); }) == "decision request: reason 5");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: reason 5");
   r.reason(msg::REASON_REACHED);
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }).empty());
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 1, views, maps); }) == "decision request: addressed to agent 0");
   msg::NeighbourInfo n;
   n.id(7);
   r.neighbours({n});
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, views, maps); }) == "decision request: neighbour id 7");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: neighbour id 7");
+  n.id(0);  // itself
+  r.neighbours({n});
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: neighbour id 0");
+  r.neighbours({});
+  r.x(std::nan(""));
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: x is not a finite number");
+  r.x(1e300);
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: position far outside the area");
+  r.x(10);
+  r.header(uavcov::dds::stamp(7, 0, -5, -1));
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: tick = -5 outside 0..2000000");
 
   CHECK(error_of([&] { uavcov::dds::neighbours_of({1, 2, 0}, 3, "episode report"); }) ==
         "episode report: final neighbours list too short");
@@ -82,6 +100,15 @@ TEST_CASE("a malformed decision request or report is refused", "[convert][bad-in
   CHECK(uavcov::dds::neighbours_of({1, 2, 0, 1, 0}, 3, "x") == std::vector<std::vector<int>>{{2}, {}, {0}});
 
   msg::EpisodeReport rep;
+  rep.T(0);
+  rep.ticks(1);
+  CHECK_THAT(error_of([&] {
+               msg::EpisodeReport bad = rep;
+               bad.T(-1e308);
+               std::vector<std::vector<int>> x;
+               uavcov::dds::result_of(bad, Scenario{}, g, {Vec2(1, 1), Vec2(2, 2), Vec2(3, 3)}, x);
+             }),
+             Contains("is not its tick count's time"));
   rep.visits({0, 1, 1, 4});
   rep.final_neighbours({0, 0, 0});
   std::vector<std::vector<int>> nb;

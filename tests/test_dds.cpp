@@ -13,10 +13,14 @@
 #include <set>
 #include <cstdio>
 #include <string>
+#include <atomic>
+#include <cmath>
 #include <thread>
 
 #include "helpers.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/dds/convert.h"
+#include "uavcov/dds/trust.h"
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
@@ -47,7 +51,9 @@ int fleet_processes(int domain) {
 
 namespace {
 // A domain no other test (or launch) on this host holds, for the life of this test process.
-int domain_for(int) { return uavcov::dds::reserve_domain(); }
+// A domain for this test's own fleet: one no other test holds (test locks) and no launch
+// holds now (its lock is free: `launch --domain D` takes it).
+int domain_for(int) { return uavcov::test::free_domain(); }
 
 using Out = test::Shell;
 Out sh(const std::string& cmd) { return test::shell(cmd); }
@@ -313,7 +319,7 @@ TEST_CASE("launch --out collects every process's log, each line with time, level
     CHECK_FALSE(lines.out.empty());
   }
   const Out c = sh("cat " + dir + "/logs/coordinator.log");
-  CHECK_THAT(c.out, Catch::Matchers::Contains("] [info] [coordinator pid ") && Catch::Matchers::Contains("agent 2 joined") &&
+  CHECK_THAT(c.out, Catch::Matchers::Contains("] [info] [coordinator pid ") && Catch::Matchers::Contains("agent 2 (pid ") &&
                         Catch::Matchers::Contains("run over"));
   const Out a = sh("cat " + dir + "/logs/agent-1.log");
   CHECK_THAT(a.out, Catch::Matchers::Contains("] [info] [agent 1 pid "));
@@ -497,4 +503,248 @@ TEST_CASE("RTPS data messages dropped by the test transport are recovered: resul
     CHECK(j["q_checksums"] == checksums(team));
     CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
   }
+}
+
+namespace {
+// A hostile participant on the fleet's domain, without security: it reads every topic it
+// can (the run id, the members table, the ticks of the requests) and forges, with the right
+// run id, each sample an attacker would (issue 10's list), for as long as the run lasts.
+class Intruder {
+ public:
+  Intruder(int domain, int agents) : bus_(domain, NetworkConfig{}, "uavcov intruder"), n_(agents) {
+    using namespace uavcov::dds;
+    control_r_ = bus_.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+    control_w_ = bus_.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+    report_w_ = bus_.writer(kTopicReport, fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
+    reward_w_ = bus_.writer(kTopicReward, fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
+    join_w_ = bus_.writer(kTopicJoin, fdds::TypeSupport(new msg::JoinPubSubType()));
+    beat_w_ = bus_.writer(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()));
+    for (int i = 0; i < agents; ++i) {
+      req_r_.push_back(bus_.reader(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
+      req_w_.push_back(bus_.writer(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
+      // With the agents' liveliness QoS, so that the world's readers match it.
+      dec_w_.push_back(bus_.writer(agent_topic(kTopicDecision, i), fdds::TypeSupport(new msg::GammaDecisionPubSubType()), 1.0));
+      status_w_.push_back(bus_.writer(agent_topic(kTopicStatus, i), fdds::TypeSupport(new msg::AgentStatusPubSubType())));
+      xiq_w_.push_back(bus_.writer(agent_topic(kTopicXiQuery, i), fdds::TypeSupport(new msg::XiQueryPubSubType())));
+      xia_w_.push_back(bus_.writer(agent_topic(kTopicXiAnswer, i), fdds::TypeSupport(new msg::XiAnswerPubSubType())));
+    }
+  }
+  void start() {
+    thread_ = std::thread([this] { loop(); });
+  }
+  void stop() {
+    done_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  ~Intruder() { stop(); }
+  long forged() const { return forged_; }
+
+ private:
+  void loop() {
+    using namespace uavcov::dds;
+    // Before the run: a start with a made-up run id (nobody may adopt it).
+    msg::EpisodeControl early;
+    early.header(stamp(0x1234, 0, -1, kSenderCoordinator));
+    early.command(msg::CONTROL_START);
+    early.starts(std::vector<double>(2 * static_cast<std::size_t>(n_), 1.0));
+    control_w_->write(&early);
+    std::uint64_t run = 0;
+    std::uint32_t episode = 0;
+    std::vector<int> tick(static_cast<std::size_t>(n_), 0);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (!done_ && std::chrono::steady_clock::now() < until) {
+      drain<msg::EpisodeControl>(control_r_, [&](const msg::EpisodeControl& c) {
+        if (c.header().run() != 0x1234 && c.header().run() != 0) {
+          run = c.header().run();
+          if (c.command() == msg::CONTROL_START) episode = c.header().episode();
+        }
+      });
+      for (int i = 0; i < n_; ++i)
+        drain<msg::DecisionRequest>(req_r_[static_cast<std::size_t>(i)],
+                                    [&](const msg::DecisionRequest& r) { tick[static_cast<std::size_t>(i)] = r.header().tick(); });
+      if (run == 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        continue;
+      }
+      for (int i = 0; i < n_; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        // An answer to the world's request before the real agent's.
+        msg::GammaDecision d;
+        d.header(stamp(run, episode, tick[k], static_cast<std::int16_t>(i)));
+        d.action(1);
+        d.target(cell_msg(Cell{0, 0}));
+        d.decision_case(msg::CASE_HOVER);
+        d.gamma_map(std::vector<std::uint64_t>(1, ~0ULL));
+        dec_w_[k]->write(&d);
+        // A decision from an agent that does not exist.
+        d.header(stamp(run, episode, tick[k], 8));
+        dec_w_[k]->write(&d);
+        // A "learned" status.
+        msg::AgentStatus st;
+        st.header(stamp(run, episode, -1, static_cast<std::int16_t>(i)));
+        st.kind(msg::STATUS_LEARNED);
+        st.q_checksum(0xdead);
+        status_w_[k]->write(&st);
+        // Requests with a bogus tick and NaN / huge positions, one with a neighbour map of
+        // the wrong size, and a flood of future-episode requests.
+        msg::DecisionRequest r;
+        r.header(stamp(run, episode, 99999, kSenderWorld));
+        r.agent(static_cast<std::int16_t>(i));
+        r.x(std::nan(""));
+        r.y(1e300);
+        req_w_[k]->write(&r);
+        msg::NeighbourInfo nb;
+        nb.id(static_cast<std::int16_t>((i + 1) % n_));
+        nb.gamma_map(std::vector<std::uint64_t>(7, 0));
+        r.header(stamp(run, episode, tick[k], kSenderWorld));
+        r.x(10);
+        r.y(10);
+        r.neighbours({nb});
+        req_w_[k]->write(&r);
+        r.neighbours({});
+        for (int f = 0; f < 5; ++f) {
+          r.header(stamp(run, episode + 5 + static_cast<std::uint32_t>(f), 0, kSenderWorld));
+          req_w_[k]->write(&r);
+        }
+        // MC-Q's ξ exchange: a query and an answer as another agent.
+        msg::XiQuery q;
+        q.header(stamp(run, 0, tick[k], static_cast<std::int16_t>((i + 1) % n_)));
+        q.to(static_cast<std::int16_t>(i));
+        q.action(2);
+        xiq_w_[k]->write(&q);
+        msg::XiAnswer a;
+        a.header(stamp(run, 0, tick[k], static_cast<std::int16_t>((i + 1) % n_)));
+        a.to(static_cast<std::int16_t>(i));
+        a.query(1);
+        a.experienced(true);
+        a.xi(1e9);
+        xia_w_[k]->write(&a);
+      }
+      // A report, a reward, a run over, a start with NaN starts, a join claiming agent 1,
+      // the world's heartbeat.
+      msg::EpisodeReport rep;
+      rep.header(stamp(run, episode, 10, kSenderWorld));
+      rep.T(5.0);
+      rep.ticks(11);
+      rep.covered(true);
+      report_w_->write(&rep);
+      msg::EpisodicReward w;
+      w.header(stamp(run, episode, 10, kSenderCoordinator));
+      w.R(64);
+      w.T(5);
+      w.ticks(11);
+      reward_w_->write(&w);
+      msg::EpisodeControl over;
+      over.header(stamp(run, episode, -1, kSenderCoordinator));
+      over.command(msg::CONTROL_RUN_OVER);
+      control_w_->write(&over);
+      msg::EpisodeControl nan;
+      nan.header(stamp(run, episode + 1, -1, kSenderCoordinator));
+      nan.command(msg::CONTROL_START);
+      nan.starts(std::vector<double>(2 * static_cast<std::size_t>(n_), std::nan("")));
+      control_w_->write(&nan);
+      msg::Join j;
+      join_msg(contract_of(Scenario{}, "agent 1", "miq"), 1, j);
+      join_w_->write(&j);
+      msg::Heartbeat hb;
+      hb.header(stamp(run, episode, 0, kSenderWorld));
+      beat_w_->write(&hb);
+      forged_ += 1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  uavcov::dds::Bus bus_;
+  int n_;
+  uavcov::dds::fdds::DataReader* control_r_;
+  uavcov::dds::fdds::DataWriter *control_w_, *report_w_, *reward_w_, *join_w_, *beat_w_;
+  std::vector<uavcov::dds::fdds::DataReader*> req_r_;
+  std::vector<uavcov::dds::fdds::DataWriter*> req_w_, dec_w_, status_w_, xiq_w_, xia_w_;
+  std::atomic<bool> done_{false};
+  std::atomic<long> forged_{0};
+  std::thread thread_;
+};
+}  // namespace
+
+TEST_CASE("a hostile participant's forgeries are refused and counted: the result is bit-identical to an undisturbed run",
+          "[dds][trust]") {
+  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
+    INFO(algorithm_name(algo));
+    const Scenario s = load_scenario(file, {});
+    Engine e(s, algo);
+    Team team(e, algo, s.seed);
+    TrainOptions o;
+    o.max_episodes = 150;
+    o.stop_unchanged = s.training.stop_unchanged;
+    const TrainResult r = train(e, team, s.agents.initial_positions, o);
+    const int d = domain_for(30);
+    Intruder intruder(d, 3);
+    intruder.start();
+    const auto j = launch(file + " --algo " + algorithm_name(algo) + " --train --train-episodes 150", d);
+    intruder.stop();
+    CHECK(intruder.forged() > 10);
+    CHECK(j["history"].get<std::vector<double>>() == r.history);
+    CHECK(j["q_checksums"] == checksums(team));
+    CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
+    // Every kind of forgery was refused, by the process it was aimed at.
+    const std::string rejected = j["rejected"].dump();
+    INFO(rejected);
+    for (const char* kind : {"γ decision from sender 0", "γ decision from sender 8", "agent status from sender 1",
+                             "decision request from sender -1", "episode report from sender -1",
+                             "episode control from sender -2", "join from agent 1"})
+      CHECK(rejected.find(kind) != std::string::npos);
+    if (algo == Algorithm::Mcq) CHECK(rejected.find("ξ") != std::string::npos);
+  }
+}
+
+TEST_CASE("processes that cannot form one fleet are refused within seconds, naming who and what", "[dds][trust]") {
+  const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
+  auto fleet = [&](const std::string& world, const std::string& a0, const std::string& a1, const std::string& a2,
+                   const std::string& extra = "") {
+    const int d = domain_for(31);
+    const std::string dd = " --domain " + std::to_string(d) + " --log-level off";
+    const std::string cmd = "(timeout 30 " + bin + " world --scenario " + file + world + dd + " & timeout 30 " + bin +
+                            " agent --id 0 --scenario " + file + a0 + dd + " & timeout 30 " + bin + " agent --scenario " +
+                            file + a1 + dd + " & timeout 30 " + bin + " agent --id 2 --scenario " + file + a2 + dd +
+                            (extra.empty() ? std::string() : " & timeout 30 " + bin + " agent " + extra + " --scenario " + file + dd) +
+                            " & sleep 0.5; S=$(date +%s.%N); timeout 30 " + bin + " coordinator --scenario " + file + dd +
+                            " 2>&1; echo \"status $? after $(echo \"$(date +%s.%N) - $S\" | bc) s\"; sleep 1; pkill -f '" + dd +
+                            "'; wait) 2>&1";
+    return sh(cmd).out;
+  };
+  std::string o = fleet(" --set comm.radius=20", "", " --id 1", "");
+  CHECK_THAT(o, Catch::Matchers::Contains("world (pid") &&
+                    Catch::Matchers::Contains("runs another scenario: key comm.radius = 20 there, 50 here") &&
+                    Catch::Matchers::Contains("status 2"));
+  o = fleet("", " --seed 2", " --id 1", "");
+  CHECK_THAT(o, Catch::Matchers::Contains("agent 0 (pid") && Catch::Matchers::Contains("key seed = 2 there, 1 here"));
+  o = fleet("", "", " --id 1 --algo mcq", "");
+  CHECK_THAT(o, Catch::Matchers::Contains("agent 1 (pid") && Catch::Matchers::Contains("runs --algo mcq, the coordinator --algo miq"));
+  o = fleet("", "", " --id 1 --set decision.tie_break=highest_action", "");
+  CHECK_THAT(o, Catch::Matchers::Contains("key decision.tie_break = highest_action there, lowest_action here"));
+  // Two processes as agent 1: whichever joins second is refused and named, by the
+  // coordinator before the run, or by itself when it sees the run fly the other one.
+  o = fleet("", "", " --id 1", "", "--id 1");
+  CHECK_THAT(o, Catch::Matchers::Contains("two processes claim agent 1"));
+  // Refused within seconds, not after the discovery time-out.
+  const auto pos = o.find("after ");
+  REQUIRE(pos != std::string::npos);
+  CHECK(std::stod(o.substr(pos + 6)) < 10.0);
+}
+
+TEST_CASE("a busy domain is refused: a second launch on it, a second coordinator on it", "[dds][trust]") {
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const int d = domain_for(32);
+  const Out o = sh("(timeout 60 " + bin + " launch " + file + " --train --train-episodes 200 --domain " + std::to_string(d) +
+                   " > /dev/null 2>&1 & sleep 1; timeout 30 " + bin + " launch " + file + " --domain " + std::to_string(d) +
+                   " 2>&1; echo \"status $?\"; wait)");
+  CHECK_THAT(o.out, Catch::Matchers::Contains("--domain " + std::to_string(d) + ": another uavcov run on this host holds it") &&
+                        Catch::Matchers::Contains("status 2"));
+  // By hand, a second coordinator hears the first one's heartbeat.
+  const int e = domain_for(33);
+  const std::string dd = " --domain " + std::to_string(e) + " --log-level off";
+  const Out c = sh("(timeout 20 " + bin + " coordinator --scenario " + file + dd + " & sleep 1; timeout 20 " + bin +
+                   " coordinator --scenario " + file + dd + " 2>&1; echo \"status $?\"; pkill -f '" + dd + "'; wait) 2>/dev/null");
+  CHECK_THAT(c.out, Catch::Matchers::Contains("already has a run: another coordinator") && Catch::Matchers::Contains("status 2"));
 }

@@ -1,5 +1,5 @@
 // The run follower's rules (follower.h), on a DDS domain of this test's own: which episode
-// controls a world or agent process acts on.
+// controls a world or agent process acts on, and whose.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -12,7 +12,7 @@ using namespace uavcov::dds;
 
 namespace {
 msg::EpisodeControl start(std::uint64_t run, std::uint32_t episode, msg::RunMode mode, std::vector<double> starts,
-                          std::vector<std::int16_t> alive = {0, 1}) {
+                          const Members& m, std::vector<std::int16_t> alive = {0, 1}) {
   msg::EpisodeControl c;
   c.header(stamp(run, episode, -1, kSenderCoordinator));
   c.command(msg::CONTROL_START);
@@ -20,6 +20,7 @@ msg::EpisodeControl start(std::uint64_t run, std::uint32_t episode, msg::RunMode
   c.starts(std::move(starts));
   c.alive(std::move(alive));
   c.process_faults(true);
+  c.members(m.bytes());
   return c;
 }
 msg::EpisodeControl command(std::uint64_t run, msg::ControlCommand k, std::uint64_t learned = 0) {
@@ -29,46 +30,67 @@ msg::EpisodeControl command(std::uint64_t run, msg::ControlCommand k, std::uint6
   c.learned(learned);
   return c;
 }
+template <typename W, typename R>
+void wait_matched(W* w, R* r) {
+  for (int k = 0; k < 300 && (matched(w) < 1 || matched(r) < 1); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+}
 }  // namespace
 
-TEST_CASE("the run follower adopts the first run naming it, hands on each start once and in order, and stops at run over",
+TEST_CASE("the run follower binds the coordinator of the first start naming it, hands on each start once and in order, "
+          "refuses other writers and stops at run over",
           "[follower][dds]") {
-  Bus bus(reserve_domain(), NetworkConfig{}, "uavcov follower test");
-  auto* wc = bus.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* rc = bus.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* ws = bus.writer(kTopicStatus, fdds::TypeSupport(new msg::AgentStatusPubSubType()));
-  for (int k = 0; k < 200 && (matched(wc) < 1 || matched(rc) < 1); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  RunFollower f(rc, ws, 0, 2);
+  const int domain = reserve_domain();
+  Bus agent(domain, NetworkConfig{}, "uavcov follower test agent");
+  Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
+  Bus intruder(domain, NetworkConfig{}, "uavcov follower test intruder");
+  auto* rc = agent.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+  auto* wj = agent.writer(kTopicJoin, fdds::TypeSupport(new msg::JoinPubSubType()));
+  auto* wc = coordinator.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+  auto* wi = intruder.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+  wait_matched(wc, rc);
+  wait_matched(wi, rc);
+  Rejections rejected;
+  RunFollower f(rc, wj, 0, 2, agent.prefix(), contract_of(Scenario{}, "agent 0", "miq"), rejected);
+  Members m(2), other(2);
+  m.bind(Members::coordinator(), coordinator.prefix());
+  m.bind(Members::agent(0), agent.prefix());
+  other.bind(Members::coordinator(), coordinator.prefix());  // a table without this agent
   std::vector<EpisodeStart> got;
   std::vector<std::uint64_t> checkpoints;
   auto poll = [&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
     return f.poll([&](const EpisodeStart& e) { got.push_back(e); }, [&](std::uint64_t l) { checkpoints.push_back(l); });
   };
   const std::vector<double> xy = {1, 2, 3, 4};
-  // Before any run: a start that does not name this agent and a run over are ignored.
-  msg::EpisodeControl early = start(5, 1, msg::MODE_LEARNING, xy, {1}), early_over = command(5, msg::CONTROL_RUN_OVER);
+  // Before any run: a start whose table does not bind this agent, and a run over, are ignored.
+  msg::EpisodeControl early = start(5, 0, msg::MODE_LEARNING, xy, other), early_over = command(5, msg::CONTROL_RUN_OVER);
   wc->write(&early);
   wc->write(&early_over);
   CHECK(poll());
   CHECK(f.run() == 0);
   CHECK(got.empty());
-  // The first start naming us sets the run; another run's controls are dropped.
-  msg::EpisodeControl s0 = start(7, 0, msg::MODE_UNTRAINED, xy);
+  // The first start that binds us sets the run and its coordinator.
+  msg::EpisodeControl s0 = start(7, 0, msg::MODE_UNTRAINED, xy, m);
   wc->write(&s0);
-  msg::EpisodeControl other = start(9, 0, msg::MODE_LEARNING, xy);
-  wc->write(&other);
   CHECK(poll());
   CHECK(f.run() == 7);
   REQUIRE(got.size() == 1);
   CHECK(got[0].mode == EpisodeMode::Untrained);
   CHECK(got[0].starts[1] == Vec2(3, 4));
   CHECK(got[0].takes_part(0));
-  CHECK(got[0].process_faults);
+  CHECK(f.members().is(Members::coordinator(), coordinator.prefix()));
+  // An intruder with the right run id is refused and counted; the run goes on.
+  msg::EpisodeControl forged = start(7, 1, msg::MODE_LEARNING, xy, m), forged_over = command(7, msg::CONTROL_RUN_OVER);
+  wi->write(&forged);
+  wi->write(&forged_over);
+  CHECK(poll());
+  CHECK(got.size() == 1);
+  CHECK(rejected.total() == 2);
+  CHECK(rejected.json().find("episode control from sender -2 (participant") != std::string::npos);
   // A repeat of episode 0 is not a new start; episode numbers only grow: 2 counts (a resumed
   // run jumps), 1 after it is a repeat.
   wc->write(&s0);
-  msg::EpisodeControl s2 = start(7, 2, msg::MODE_GREEDY, xy, {1}), s1 = start(7, 1, msg::MODE_LEARNING, xy);
+  msg::EpisodeControl s2 = start(7, 2, msg::MODE_GREEDY, xy, m, {1}), s1 = start(7, 1, msg::MODE_LEARNING, xy, m);
   wc->write(&s2);
   wc->write(&s1);
   CHECK(poll());
@@ -76,27 +98,27 @@ TEST_CASE("the run follower adopts the first run naming it, hands on each start 
   CHECK(got[1].episode == 2);
   CHECK(got[1].mode == EpisodeMode::Greedy);
   CHECK_FALSE(got[1].takes_part(0));  // lost: episode 2 goes on without us
-  CHECK(got[1].takes_part(1));
   CHECK(f.next_episode() == 3);
   // A checkpoint request is handed on with its episode count.
   msg::EpisodeControl ck = command(7, msg::CONTROL_CHECKPOINT, 41);
   wc->write(&ck);
   CHECK(poll());
   CHECK(checkpoints == std::vector<std::uint64_t>{41});
-  // Malformed controls of our run are refused, naming what is wrong.
-  msg::EpisodeControl bad_mode = start(7, 3, static_cast<msg::RunMode>(9), xy);
-  wc->write(&bad_mode);
-  CHECK_THROWS_WITH(poll(), "episode control from the coordinator: mode 9");
-  msg::EpisodeControl bad_starts = start(7, 3, msg::MODE_LEARNING, {1, 2, 3});
-  wc->write(&bad_starts);
-  CHECK_THROWS_WITH(poll(), "episode control from the coordinator: 3 start values for 2 agents");
-  msg::EpisodeControl nan_start = start(7, 3, msg::MODE_LEARNING, {1, 2, std::nan(""), 4});
-  wc->write(&nan_start);
-  CHECK_THROWS_WITH(poll(), "episode control from the coordinator: start of agent 1 is not finite");
+  // Malformed controls of our coordinator are refused and counted, never acted on.
+  const long before = rejected.total();
+  msg::EpisodeControl bad_mode = start(7, 3, static_cast<msg::RunMode>(9), xy, m);
+  msg::EpisodeControl bad_starts = start(7, 3, msg::MODE_LEARNING, {1, 2, 3}, m);
+  msg::EpisodeControl nan_start = start(7, 3, msg::MODE_LEARNING, {1, 2, std::nan(""), 4}, m);
+  msg::EpisodeControl bad_table = start(7, 3, msg::MODE_LEARNING, xy, m);
+  bad_table.members({1, 2, 3});
+  for (auto* c : {&bad_mode, &bad_starts, &nan_start, &bad_table}) wc->write(c);
+  CHECK(poll());
+  CHECK(got.size() == 2);
+  CHECK(rejected.total() == before + 4);
   // Run over ends it; nothing after counts.
   msg::EpisodeControl over = command(7, msg::CONTROL_RUN_OVER);
   wc->write(&over);
-  msg::EpisodeControl late = start(7, 4, msg::MODE_LEARNING, xy);
+  msg::EpisodeControl late = start(7, 4, msg::MODE_LEARNING, xy, m);
   wc->write(&late);
   CHECK_FALSE(poll());
   CHECK(got.size() == 2);

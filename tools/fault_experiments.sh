@@ -11,7 +11,7 @@ bash tools/build.sh > /dev/null
 if ! /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q python3-matplotlib > /dev/null
 fi
-bin=./build/uavcov
+bin=${UAVCOV_BIN:-./build/uavcov}  # UAVCOV_BIN: a copy, when build/ is rebuilt meanwhile
 out=docs/results-data/faults
 mkdir -p "$out"
 run() {  # name, then --set arguments

@@ -8,6 +8,7 @@
 
 #include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/follower.h"
+#include "uavcov/dds/trust.h"
 #include "uavcov/eval.h"
 #include "uavcov/faults.h"
 #include "uavcov/report.h"
@@ -21,38 +22,52 @@ std::string name_of(int sender) { return sender < 0 ? std::string("world") : "ag
 
 class DdsRunner : public EpisodeRunner {
  public:
-  DdsRunner(dds::Bus& bus, const Scenario& s, std::uint64_t run)
-      : bus_(bus), hb_(bus, dds::kSenderCoordinator, s.network.deadline), s_(s),
-        grid_(s.area.width, s.area.height, s.sensing_radius), schedule_(s), run_(run),
-        alive_(static_cast<std::size_t>(s.agents.count), 1), ready_(static_cast<std::size_t>(s.agents.count), 0),
-        t0_(Clock::now()) {
+  DdsRunner(dds::Bus& bus, const Scenario& s, std::uint64_t run, dds::Contract contract, int domain)
+      : bus_(bus), members_(s.agents.count), hb_(bus, dds::kSenderCoordinator, s.network.deadline, &members_), s_(s),
+        grid_(s.area.width, s.area.height, s.sensing_radius), schedule_(s), run_(run), domain_(domain),
+        contract_(std::move(contract)), alive_(static_cast<std::size_t>(s.agents.count), 1),
+        ready_(static_cast<std::size_t>(s.agents.count), 0), t0_(Clock::now()) {
+    members_.bind(dds::Members::coordinator(), bus.prefix());
     control_ = bus.writer(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
     reward_ = bus.writer(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
     report_ = bus.reader(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-    status_ = bus.reader(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+    join_ = bus.reader(dds::kTopicJoin, dds::fdds::TypeSupport(new msg::JoinPubSubType()));
+    for (int i = 0; i < s.agents.count; ++i)
+      status_.push_back(bus.reader(dds::agent_topic(dds::kTopicStatus, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
   }
 
-  // Waits until the world and all N agents have announced themselves and every topic has
-  // matched them: a late agent is waited for, up to network.discovery_timeout.
+  // Waits until the world and all N agents have joined with a contract equal to ours and
+  // every topic has matched them: a late agent is waited for, up to
+  // network.discovery_timeout. A process with another contract, a second process claiming a
+  // taken role, or another run on the domain ends this with ContractError (exit 2).
   void wait_for_everyone() {
     const int n = s_.agents.count;
-    std::set<int> ready;
     dds::WaitWatch watch(s_.network.discovery_timeout);
     auto missing = [&] {
       std::string m;
-      for (int i = -1; i < n; ++i)
-        if (!ready.count(i)) m += (m.empty() ? "" : ", ") + name_of(i);
+      if (!joined_ready_[static_cast<std::size_t>(dds::Members::world())]) m = "world";
+      for (int i = 0; i < n; ++i)
+        if (!joined_ready_[static_cast<std::size_t>(dds::Members::agent(i))]) m += (m.empty() ? "" : ", ") + name_of(i);
       return m;
     };
+    auto settled = Clock::now();
+    // Another coordinator's heartbeat on this domain: a run is already here.
     for (;;) {
-      dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
-        const int who = st.header().sender();
-        if (st.kind() == msg::STATUS_READY && who >= -1 && who < n && ready.insert(who).second)
-          spdlog::info("{} joined ({} of {})", name_of(who), ready.size(), n + 1);
-      });
-      const bool all = static_cast<int>(ready.size()) == n + 1 && dds::matched(control_) >= n + 1 &&
-                       dds::matched(reward_) >= n && dds::matched(report_) >= 1 && dds::matched(status_) >= n + 1;
-      if (all) return;
+      take_joins(true);
+      dds::Prefix other;
+      if (hb_.other_coordinator(bus_.prefix(), other))
+        throw dds::ContractError("domain " + std::to_string(domain_) + " already has a run: another coordinator (participant " +
+                                 dds::show(other) + ") beats on it");
+      bool statuses = true;
+      for (auto* r : status_) statuses = statuses && dds::matched(r) >= 1;
+      bool ready = true;
+      for (int slot = 0; slot < n + 2; ++slot) ready = ready && (slot == dds::Members::coordinator() || joined_ready_[static_cast<std::size_t>(slot)]);
+      const bool all = missing().empty() && ready && dds::matched(control_) >= n + 1 && dds::matched(reward_) >= n &&
+                       dds::matched(report_) >= 1 && statuses;
+      // Everyone ready for half a second: time to hear another coordinator's heartbeat or a
+      // second process claiming a role, before anything starts.
+      if (!all) settled = Clock::now();
+      if (all && Clock::now() - settled > std::chrono::milliseconds(500)) return;
       bus_.check_stop();
       hb_.beat();
       watch.note([&] { return missing().empty() ? std::string("topic matching") : missing(); });
@@ -95,6 +110,7 @@ class DdsRunner : public EpisodeRunner {
     c.starts(v);
     c.alive(alive);
     c.process_faults(process_faults_);
+    c.members(members_.bytes());
     control_->write(&c);
 
     // The world's report.
@@ -104,9 +120,21 @@ class DdsRunner : public EpisodeRunner {
     dds::WaitWatch watch(s_.network.deadline);
     while (!have) {
       hb_.beat(run_, episode_);
-      dds::drain<msg::EpisodeReport>(report_, [&](const msg::EpisodeReport& m) {
-        if (m.header().run() != run_ || m.header().episode() != episode_) return;
-        r = dds::result_of(m, s_, grid_, starts, nb);
+      dds::drain_info<msg::EpisodeReport>(report_, [&](const msg::EpisodeReport& m, const dds::fdds::SampleInfo& info) {
+        const dds::Prefix from = dds::prefix_of(info);
+        const std::string who = "sender " + std::to_string(m.header().sender()) + " (participant " + dds::show(from) + ")";
+        if (!members_.is(dds::Members::world(), from)) {
+          rejected_.add("episode report", who, "not the world of this run");
+          return;
+        }
+        if (have || m.header().run() != run_ || m.header().episode() != episode_) return;
+        try {
+          r = dds::result_of(m, s_, grid_, starts, nb);
+        } catch (const dds::DdsError& e) {
+          rejected_.add("episode report", who, e.what());
+          return;
+        }
+        world_rejected_ = m.rejected();
         have = true;
       });
       if (have) break;
@@ -144,6 +172,7 @@ class DdsRunner : public EpisodeRunner {
     await_agents(msg::STATUS_LEARNED, "confirm the episodic reward of episode " + std::to_string(episode_),
                  [&](const msg::AgentStatus& st) {
                    q_checksums_[static_cast<std::size_t>(st.header().sender())] = st.q_checksum();
+                   agent_rejected_[static_cast<std::size_t>(st.header().sender())] = st.rejected();
                  });
     ++episode_;
     total_ticks_ += r.ticks;
@@ -194,6 +223,15 @@ class DdsRunner : public EpisodeRunner {
   const std::vector<std::uint64_t>& q_checksums() const { return q_checksums_; }
   // Every UAV lost during the run, with the wall time the coordinator learnt of it.
   const nlohmann::json& lost_log() const { return lost_log_; }
+  // Every sample refused by this coordinator, the world and the agents (their last word).
+  nlohmann::json rejected() const {
+    std::map<std::string, long> all = rejected_.counts();
+    dds::merge_rejections(world_rejected_, all);
+    for (const auto& a : agent_rejected_) dds::merge_rejections(a, all);
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [k, v] : all) j[k] = v;
+    return j;
+  }
 
  private:
   void lost(const LostAgent& l) {
@@ -206,19 +244,73 @@ class DdsRunner : public EpisodeRunner {
                          {"wall_s", wall}});
   }
 
-  // Status samples outside the current wait: a lost agent's new process announcing itself.
-  void take_statuses(const std::function<void(const msg::AgentStatus&)>& current = {}) {
-    dds::drain<msg::AgentStatus>(status_, [&](const msg::AgentStatus& st) {
-      const int who = st.header().sender();
-      if (who < 0 || who >= s_.agents.count) return;
-      if (st.kind() == msg::STATUS_READY) {
-        if (!alive_[static_cast<std::size_t>(who)] && !ready_[static_cast<std::size_t>(who)])
-          spdlog::info("agent {} is back (a new process): it rejoins at the next episode", who);
-        ready_[static_cast<std::size_t>(who)] = 1;
+  // Joins: before the run (`starting`) every contract is checked and the first process of
+  // each role is bound to it; a mismatch or a second claimant ends the start-up
+  // (ContractError). During the run a join is a lost agent's new process (a restart): it is
+  // checked and bound again; any other is refused and counted.
+  void take_joins(bool starting) {
+    const int n = s_.agents.count;
+    dds::drain_info<msg::Join>(join_, [&](const msg::Join& j, const dds::fdds::SampleInfo& info) {
+      const dds::Prefix from = dds::prefix_of(info);
+      const int who = j.header().sender();
+      const std::string name = (who == dds::kSenderWorld ? std::string("world") : who >= 0 ? "agent " + std::to_string(who)
+                                                                                       : "sender " + std::to_string(who)) +
+                               " (pid " + std::to_string(j.pid()) + " on " + j.host().to_string() + ", participant " + dds::show(from) + ")";
+      if (who != dds::kSenderWorld && (who < 0 || who >= n)) {
+        const std::string why = "a process claims " + (who >= 0 ? "agent " + std::to_string(who) : "role " + std::to_string(who)) +
+                                ", but agents.count = " + std::to_string(n) + ": " + name;
+        if (starting) throw dds::ContractError(why);
+        rejected_.add("join", name, "no such role");
         return;
       }
-      if (current) current(st);
+      const int slot = who == dds::kSenderWorld ? dds::Members::world() : dds::Members::agent(who);
+      if (members_.is(slot, from)) {  // its repeats: readiness
+        joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
+        if (!starting && who >= 0 && j.ready() && !alive_[static_cast<std::size_t>(who)]) ready_[static_cast<std::size_t>(who)] = 1;
+        return;
+      }
+      const std::string bad = dds::contract_mismatch(contract_, dds::contract_of(j), name);
+      if (members_.bound(slot) && (starting || who < 0 || alive_[static_cast<std::size_t>(who)])) {
+        const std::string why = "two processes claim " + (who < 0 ? std::string("the world") : "agent " + std::to_string(who)) +
+                                ": participant " + dds::show(members_.at(slot)) + " first, then " + name;
+        if (starting) throw dds::ContractError(why);
+        rejected_.add("join", name, "its role is taken");
+        return;
+      }
+      if (!bad.empty()) {
+        if (starting) throw dds::ContractError(bad);
+        rejected_.add("join", name, bad);
+        return;
+      }
+      members_.bind(slot, from);
+      joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
+      if (starting) {
+        spdlog::info("{} joined", name);
+      } else {
+        spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
+        if (j.ready()) ready_[static_cast<std::size_t>(who)] = 1;
+      }
     });
+  }
+
+  // Status samples of agent i: only its participant's count; others are refused.
+  void take_statuses(const std::function<void(const msg::AgentStatus&)>& current = {}) {
+    take_joins(false);
+    for (int i = 0; i < s_.agents.count; ++i)
+      dds::drain_info<msg::AgentStatus>(status_[static_cast<std::size_t>(i)], [&](const msg::AgentStatus& st,
+                                                                                  const dds::fdds::SampleInfo& info) {
+        const dds::Prefix from = dds::prefix_of(info);
+        if (!members_.is(dds::Members::agent(i), from) || st.header().sender() != i) {
+          rejected_.add("agent status", "sender " + std::to_string(st.header().sender()) + " (participant " + dds::show(from) + ")",
+                        "not agent " + std::to_string(i) + " of this run");
+          return;
+        }
+        if (static_cast<std::uint32_t>(st.kind()) > static_cast<std::uint32_t>(msg::STATUS_SAVED)) {
+          rejected_.add("agent status", "agent " + std::to_string(i), "kind " + std::to_string(static_cast<std::uint32_t>(st.kind())));
+          return;
+        }
+        if (current) current(st);
+      });
   }
 
   // Who flies episode `ep`: the living, and the lost whose new process has announced itself
@@ -289,6 +381,7 @@ class DdsRunner : public EpisodeRunner {
   }
 
   dds::Bus& bus_;
+  dds::Members members_;
   dds::Heartbeats hb_;
   const Scenario& s_;
   Grid grid_;
@@ -296,15 +389,22 @@ class DdsRunner : public EpisodeRunner {
   std::uint64_t run_;
   std::uint32_t episode_ = 0;
   bool process_faults_ = true;
+  int domain_;
+  dds::Contract contract_;
+  dds::Rejections rejected_;
+  std::string world_rejected_;
+  std::vector<std::string> agent_rejected_ = std::vector<std::string>(static_cast<std::size_t>(s_.agents.count));
   long total_ticks_ = 0;
   std::vector<std::uint64_t> q_checksums_;
   std::vector<char> alive_, ready_;
+  std::vector<char> joined_ready_ = std::vector<char>(static_cast<std::size_t>(s_.agents.count) + 2, 0);
   nlohmann::json lost_log_ = nlohmann::json::array();
   Clock::time_point t0_;
   dds::fdds::DataWriter* control_;
   dds::fdds::DataWriter* reward_;
   dds::fdds::DataReader* report_;
-  dds::fdds::DataReader* status_;
+  dds::fdds::DataReader* join_;
+  std::vector<dds::fdds::DataReader*> status_;  // one per agent
 };
 
 std::string hexs(const std::vector<std::uint64_t>& v) {
@@ -318,7 +418,7 @@ std::string hexs(const std::vector<std::uint64_t>& v) {
 nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
   dds::Bus bus(domain, s.network, "uavcov coordinator");
   const std::uint64_t run_id = dds::fresh_run_id();
-  DdsRunner runner(bus, s, run_id);
+  DdsRunner runner(bus, s, run_id, dds::contract_of(s, "coordinator", algorithm_name(job.algo)), domain);
   spdlog::info("on domain {}: waiting for the world and {} agents", domain, s.agents.count);
   const auto t0 = Clock::now();
   runner.wait_for_everyone();
@@ -373,6 +473,7 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
   j["scenario"] = scenario_json(s, job.scenario_file);
   j["faults"] = faults_json(s);
   j["lost_agents_detected"] = runner.lost_log();
+  j["rejected"] = runner.rejected();
   if (!j.contains("ticks")) j["ticks"] = runner.total_ticks();
   return j;
 }

@@ -8,6 +8,7 @@
 #include "uavcov/dds/follower.h"
 #include "uavcov/engine.h"
 #include "uavcov/faults.h"
+#include "uavcov/actions.h"
 #include "uavcov/world.h"
 #include "uavcov/world/world_process.h"
 
@@ -24,9 +25,11 @@ std::string agent_list(const std::vector<int>& ids) {
 class DdsFleet : public Fleet {
  public:
   DdsFleet(dds::Bus& bus, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world,
-           std::vector<dds::fdds::DataWriter*> req, std::vector<dds::fdds::DataReader*> dec, dds::fdds::DataWriter* report)
+           std::vector<dds::fdds::DataWriter*> req, std::vector<dds::fdds::DataReader*> dec, dds::fdds::DataWriter* report,
+           const dds::Members& members, dds::Rejections& rejected)
       : bus_(bus), hb_(hb), s_(s), g_(g), world_(world), schedule_(s), req_(std::move(req)), dec_(std::move(dec)),
-        report_(report), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
+        report_(report), members_(members), rejected_(rejected),
+        maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
 
   void begin(std::uint64_t run, const dds::EpisodeStart& e) {
     run_ = run;
@@ -73,17 +76,29 @@ class DdsFleet : public Fleet {
       for (std::size_t k = 0; k < tasks.size(); ++k) {
         if (done[k]) continue;
         const int a = tasks[k].agent;
-        dds::drain<msg::GammaDecision>(dec_[static_cast<std::size_t>(a)], [&](const msg::GammaDecision& d) {
+        dds::drain_info<msg::GammaDecision>(dec_[static_cast<std::size_t>(a)], [&](const msg::GammaDecision& d,
+                                                                                  const dds::fdds::SampleInfo& info) {
           const auto& h = d.header();
-          if (done[k] || h.run() != run_ || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;
-          if (h.sender() != a)
-            throw dds::DdsError("γ decision on agent " + std::to_string(a) + "'s topic from sender " +
-                                std::to_string(h.sender()));
-          CellSet& buf = maps_[static_cast<std::size_t>(a)];
-          decisions[k] = dds::decision_of(d, g_, buf);
-          maps[k] = &buf;
-          done[k] = 1;
-          ++got;
+          const dds::Prefix from = dds::prefix_of(info);
+          const std::string who = "sender " + std::to_string(h.sender()) + " (participant " + dds::show(from) + ")";
+          // Only agent a's own participant answers on its topic; anything else is refused.
+          if (!members_.is(dds::Members::agent(a), from) || h.sender() != a) {
+            rejected_.add("γ decision", who, "not agent " + std::to_string(a) + " of this run");
+            return;
+          }
+          if (done[k] || h.run() != run_ || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
+          try {
+            CellSet& buf = maps_[static_cast<std::size_t>(a)];
+            Decision dec = dds::decision_of(d, g_, buf);
+            if (dec.target != apply_action(world_.current(a), dec.action))
+              throw dds::DdsError("γ decision: target is not action " + std::to_string(dec.action) + " from the agent's current point");
+            decisions[k] = dec;
+            maps[k] = &buf;
+            done[k] = 1;
+            ++got;
+          } catch (const dds::DdsError& e) {
+            rejected_.add("γ decision", who, e.what());
+          }
         });
         if (!done[k] && !dds::writer_alive(dec_[static_cast<std::size_t>(a)]))
           lose(k, LossCause::Died, "its process stopped asserting its liveliness (network.liveliness)");
@@ -139,6 +154,7 @@ class DdsFleet : public Fleet {
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
+    m.rejected(rejected_.json());
     report_->write(&m);
   }
 
@@ -152,6 +168,8 @@ class DdsFleet : public Fleet {
   std::vector<dds::fdds::DataWriter*> req_;  // one per agent: each hears only its own requests
   std::vector<dds::fdds::DataReader*> dec_;  // one per agent, with its liveliness
   dds::fdds::DataWriter* report_;
+  const dds::Members& members_;
+  dds::Rejections& rejected_;
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;
   std::uint32_t episode_ = 0;
@@ -172,20 +190,22 @@ int run_world(const Scenario& s, int domain) {
     requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
   }
   auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-  auto* status = bus.writer(dds::kTopicStatus, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  auto* join = bus.writer(dds::kTopicJoin, dds::fdds::TypeSupport(new msg::JoinPubSubType()));
   spdlog::info("on domain {}: waiting for {} agents and the coordinator", domain, s.agents.count);
 
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   World world(s, grid);
-  dds::Heartbeats hb(bus, dds::kSenderWorld, s.network.deadline);
-  DdsFleet fleet(bus, hb, s, grid, world, requests, decisions, reports);
-  dds::RunFollower follower(control, status, dds::kSenderWorld, s.agents.count);
+  dds::Rejections rejected;
+  dds::RunFollower follower(control, join, dds::kSenderWorld, s.agents.count, bus.prefix(),
+                            dds::contract_of(s, "world", ""), rejected);
+  dds::Heartbeats hb(bus, dds::kSenderWorld, s.network.deadline, &follower.members());
+  DdsFleet fleet(bus, hb, s, grid, world, requests, decisions, reports, follower.members(), rejected);
   dds::WaitWatch discovery(s.network.discovery_timeout);
   bool matched_before = false, started = false;
   for (;;) {
     // Ready only once every writer has matched every reader it will write to: samples of a
     // VOLATILE topic written before that would be lost for a late reader.
-    bool matched_all = dds::matched(reports) >= 1 && dds::matched(status) >= 1 && dds::matched(control) >= 1;
+    bool matched_all = dds::matched(reports) >= 1 && dds::matched(join) >= 1 && dds::matched(control) >= 1;
     for (auto* r : decisions) matched_all = matched_all && dds::matched(r) >= 1;
     for (auto* w : requests) matched_all = matched_all && dds::matched(w) >= 1;
     if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
@@ -203,7 +223,8 @@ int run_world(const Scenario& s, int domain) {
                     r.covered ? "covered" : "time-out", r.ticks, r.rounds, r.lost_agents.size());
     });
     if (!on) {
-      spdlog::info("run over after {} episodes", follower.next_episode());
+      spdlog::info("run over after {} episodes{}", follower.next_episode(),
+                   rejected.total() > 0 ? "; refused " + std::to_string(rejected.total()) + " samples: " + rejected.json() : "");
       return 0;
     }
     bus.check_stop();

@@ -870,6 +870,37 @@ std::vector<std::string> scenario_rules() {
   };
 }
 
+namespace {
+bool outside_hash(const std::string& key) {
+  return key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
+         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0;
+}
+
+std::string value_text(const Field& f, const Scenario& s) {
+  switch (f.kind) {
+    case Kind::Double: return fmt(f.dbl.cget(s));
+    case Kind::Int: return std::to_string(f.integer.cget(s));
+    case Kind::Seed: return std::to_string(f.seed.cget(s));
+    case Kind::Choice: return f.choices[static_cast<std::size_t>(f.get_choice(s))];
+    case Kind::String: return f.str.cget(s);
+    case Kind::Custom: return f.show_value(s);
+    case Kind::Points: {
+      std::string o;
+      for (const auto& p : f.points.cget(s)) o += (o.empty() ? "" : ", ") + ("[" + fmt(p.x()) + ", " + fmt(p.y()) + "]");
+      return "[" + o + "]";
+    }
+  }
+  return "";
+}
+}  // namespace
+
+std::vector<std::string> contract_values(const Scenario& s) {
+  std::vector<std::string> out;
+  for (const auto& f : fields())
+    if (f.kind == Kind::Seed || !outside_hash(f.key)) out.push_back(std::string(f.key) + "=" + value_text(f, s));
+  return out;
+}
+
 std::uint64_t scenario_hash(const Scenario& s) {
   std::uint64_t h = 0x5ce7a410ULL;
   auto mix = [&h](std::uint64_t v) { h = splitmix64(h ^ v); };
@@ -881,10 +912,7 @@ std::uint64_t scenario_hash(const Scenario& s) {
   for (const auto& f : fields()) {
     // Learning parameters, training limits, recording and the network do not change the
     // world a Q-table was learned in; they stay out of the hash.
-    const std::string key = f.key;
-    if (key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
-        key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0)
-      continue;
+    if (outside_hash(f.key)) continue;
     switch (f.kind) {
       case Kind::Double: mix(bits(f.dbl.cget(s))); break;
       case Kind::Int: mix(static_cast<std::uint64_t>(f.integer.cget(s))); break;

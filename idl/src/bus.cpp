@@ -117,6 +117,12 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type, d
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1024;
+  // Bounded sequences make large maximal samples (a report may carry 5 million visits):
+  // memory is taken per sample as it comes, never the maximum times the depth up front.
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  // Data sharing (automatic for bounded types on one host) would map depth x the largest
+  // sample of shared memory per writer: off; the shared-memory transport still carries them.
+  q.data_sharing().off();
   q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
   set_liveliness(q, liveliness);
@@ -139,6 +145,8 @@ fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, f
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1024;
+  q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  q.data_sharing().off();
   set_liveliness(q, liveliness);
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
                                                       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
@@ -160,6 +168,13 @@ void Bus::stop() {
 }
 
 bool Bus::stopped() const { return stopped_ || proc::stop_requested(); }
+
+std::array<std::uint8_t, 12> Bus::prefix() const {
+  std::array<std::uint8_t, 12> p{};
+  const auto& g = participant_->guid().guidPrefix;
+  for (std::size_t k = 0; k < p.size(); ++k) p[k] = g.value[k];
+  return p;
+}
 
 void Bus::check_stop() const {
   if (stopped()) throw proc::Stopped();
@@ -198,6 +213,15 @@ bool writer_alive(fdds::DataReader* r) {
   // its first assertion Fast DDS counts it neither alive nor not alive. A restarted process's
   // new writer is alive while the dead one's may still be counted as not alive.
   return st.alive_count > 0 || (st.not_alive_count == 0 && matched(r) > 0);
+}
+
+bool lock_domain(int d) {
+  const std::string path = "/tmp/uavcov-domain-" + std::to_string(d) + ".lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd < 0) return false;
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return true;  // fd stays open: the lock lives with us
+  ::close(fd);
+  return false;
 }
 
 int reserve_domain() {

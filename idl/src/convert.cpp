@@ -1,6 +1,9 @@
 #include "uavcov/dds/convert.h"
 
+#include <cmath>
 #include <string>
+
+#include "uavcov/dds/trust.h"
 
 #include "uavcov/reward.h"
 
@@ -71,17 +74,29 @@ void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
   out.neighbours(std::move(nb));
 }
 
-DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, std::vector<NeighbourView>& views,
-                           std::vector<CellSet>& maps) {
+DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, int self,
+                           std::vector<NeighbourView>& views, std::vector<CellSet>& maps) {
   const char* what = "decision request";
   if (m.reason() != msg::REASON_REACHED && m.reason() != msg::REASON_CONFLICT)  // REASON_KILLED is handled by the agent
     throw DdsError("decision request: reason " + std::to_string(static_cast<std::uint32_t>(m.reason())));
+  if (m.agent() != self) throw DdsError("decision request: addressed to agent " + std::to_string(m.agent()));
+  check_range(m.header().tick(), 0, kMaxEpisodeTicks, "decision request: tick");
+  check_range(m.round(), 0, agents + 1, "decision request: round");
+  check_finite(m.x(), "decision request: x");
+  check_finite(m.y(), "decision request: y");
+  if (m.x() < -g.width() || m.x() > 2 * g.width() || m.y() < -g.height() || m.y() > 2 * g.height())
+    throw DdsError("decision request: position far outside the area");
+  for (std::size_t a = 1; a < 10; ++a) check_range(m.coverings()[a], -1, 1LL << 30, "decision request: coverings");
+  check_range(m.arrival_coverings(), -1, 1LL << 30, "decision request: arrival_coverings");
   const auto& nb = m.neighbours();
   if (static_cast<int>(nb.size()) >= agents) throw DdsError("decision request: " + std::to_string(nb.size()) + " neighbours");
   maps.resize(nb.size(), CellSet(g.cells()));
   views.resize(nb.size());
+  std::vector<char> seen(static_cast<std::size_t>(agents), 0);
   for (std::size_t j = 0; j < nb.size(); ++j) {
-    if (nb[j].id() < 0 || nb[j].id() >= agents) throw DdsError("decision request: neighbour id " + std::to_string(nb[j].id()));
+    if (nb[j].id() < 0 || nb[j].id() >= agents || nb[j].id() == self || seen[static_cast<std::size_t>(nb[j].id())])
+      throw DdsError("decision request: neighbour id " + std::to_string(nb[j].id()));
+    seen[static_cast<std::size_t>(nb[j].id())] = 1;
     set_words(maps[j], nb[j].gamma_map(), what);
     views[j] = NeighbourView{nb[j].id(), cell_of(nb[j].current(), g, what), cell_of(nb[j].next(), g, what), &maps[j]};
   }
@@ -114,6 +129,7 @@ Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map) {
   if (m.action() < 1 || m.action() > 9) throw DdsError(what + ": action " + std::to_string(m.action()));
   const auto kase = static_cast<std::uint32_t>(m.decision_case());
   if (kase > static_cast<std::uint32_t>(msg::CASE_HOVER)) throw DdsError(what + ": case " + std::to_string(kase));
+  if ((m.restricted() & ~0x3FEu) != 0) throw DdsError(what + ": restricted set beyond actions 1..9");
   d.action = m.action();
   d.target = cell_of(m.target(), g, what.c_str());
   d.kase = m.decision_case() == msg::CASE_RESTRICTED ? DecisionCase::Restricted
@@ -185,6 +201,11 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
                         std::vector<std::vector<int>>& final_neighbours) {
   const int n = s.agents.count;
+  check_finite(m.T(), "episode report: T");
+  check_range(m.ticks(), 1, kMaxEpisodeTicks + 1, "episode report: ticks");
+  if (m.T() < 0 || std::fabs(m.T() - ((m.ticks() - 1) * s.motion.dt + s.episode.init_time)) > 1e-6 * (1 + m.T()))
+    throw DdsError("episode report: T = " + std::to_string(m.T()) + " is not its tick count's time");
+  if (std::isnan(m.min_separation())) throw DdsError("episode report: min_separation is not a number");
   EpisodeResult r;
   r.T = m.T();
   r.covered = m.covered();

@@ -194,6 +194,8 @@ int main(int argc, char** argv) {
     const int sig = proc::stop_signal();
     spdlog::info("stopped by signal {} ({})", sig, sig > 0 ? strsignal(sig) : "?");
     return 128 + (sig > 0 ? sig : SIGTERM);
+  } catch (const uavcov::dds::ContractError& e) {
+    return fail(proc::kExitBadInput, e.what());
   } catch (const uavcov::dds::PeerSilent& e) {
     return fail(proc::kExitSilent, std::string(e.what()) + " (silent: " + e.who() + ")");
   } catch (const uavcov::dds::DdsError& e) {

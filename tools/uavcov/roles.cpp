@@ -280,6 +280,9 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   const std::string save = a.save.empty() ? a.resume : a.save;
   if (a.checkpoint_every > 0 && save.empty()) throw std::invalid_argument("--checkpoint-every: needs --save or --resume");
   const ProcessSchedule schedule(s);
+  if (a.domain >= 0 && !dds::lock_domain(a.domain))
+    throw dds::ContractError("--domain " + std::to_string(a.domain) + ": another uavcov run on this host holds it (/tmp/uavcov-domain-" +
+                             std::to_string(a.domain) + ".lock)");
   const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
   const std::string exe = self_exe();
   // Each process logs to a file of its own: DIR/logs with --out, else a folder removed

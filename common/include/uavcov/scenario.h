@@ -236,5 +236,9 @@ bool parse_host_port(const std::string& text, std::string& ip, int& port);
 // parameters (mcq.*, miq.*), training.*, record.* and network.*. Identifies the scenario in
 // Q-table files and results.
 std::uint64_t scenario_hash(const Scenario& s);
+// "key=value" for the seed and every key the hash covers, in the key table's order: what
+// every process of a fleet must agree on (the shortest decimal that reads back the same
+// double, the choice's name, a list as flow YAML).
+std::vector<std::string> contract_values(const Scenario& s);
 
 }  // namespace uavcov

@@ -16,6 +16,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -45,6 +46,13 @@ class PeerSilent : public DdsError {
   std::string who_;
 };
 
+// Processes that cannot form one fleet: another scenario, build, protocol or algorithm, two
+// claiming one role, a domain that already has a run. Bad input: exit 2.
+class ContractError : public DdsError {
+ public:
+  using DdsError::DdsError;
+};
+
 // A wait on other processes, against network.deadline: says (at info) once it has lasted a
 // second, and whether the deadline has passed.
 class WaitWatch {
@@ -68,7 +76,8 @@ inline std::string request_topic(int agent) { return std::string(kTopicRequest) 
 constexpr const char* kTopicDecision = "uavcov_gamma_decision";  // one topic per agent: + "_<id>"
 constexpr const char* kTopicReport = "uavcov_episode_report";
 constexpr const char* kTopicReward = "uavcov_episodic_reward";
-constexpr const char* kTopicStatus = "uavcov_agent_status";
+constexpr const char* kTopicStatus = "uavcov_agent_status";  // one topic per agent: + "_<id>"
+constexpr const char* kTopicJoin = "uavcov_join";
 constexpr const char* kTopicHeartbeat = "uavcov_heartbeat";
 constexpr const char* kTopicXiQuery = "uavcov_xi_query";    // + "_<asked agent>"
 constexpr const char* kTopicXiAnswer = "uavcov_xi_answer";  // + "_<asking agent>"
@@ -94,6 +103,8 @@ class Bus {
   bool wait(double seconds);
   void stop();
   bool stopped() const;
+  // This participant's GUID prefix (who this process is on the bus).
+  std::array<std::uint8_t, 12> prefix() const;
   // Throws proc::Stopped once stopped: the role's loops call it where they wait.
   void check_stop() const;
 
@@ -123,6 +134,20 @@ int drain(fdds::DataReader* r, const std::function<void(const T&)>& f) {
   return n;
 }
 
+// Takes every available sample with its SampleInfo (valid data only).
+template <typename T>
+int drain_info(fdds::DataReader* r, const std::function<void(const T&, const fdds::SampleInfo&)>& f) {
+  T sample;
+  fdds::SampleInfo info;
+  int n = 0;
+  while (r->take_next_sample(&sample, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;
+    f(sample, info);
+    ++n;
+  }
+  return n;
+}
+
 // Matched remote endpoints.
 int matched(fdds::DataWriter* w);
 int matched(fdds::DataReader* r);
@@ -134,6 +159,8 @@ bool writer_alive(fdds::DataReader* r);
 // from a hash of the pid, whose lock file /tmp/uavcov-domain-<D>.lock this process can
 // lock. The lock is held until the process exits (children inherit nothing: O_CLOEXEC).
 int reserve_domain();
+// Takes the lock of domain `d` (launch --domain D): false if another uavcov run holds it.
+bool lock_domain(int d);
 
 // A fresh run id from the clock and pid (the only place a run id comes from wall time).
 std::uint64_t fresh_run_id();

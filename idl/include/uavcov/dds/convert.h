@@ -25,9 +25,10 @@ std::vector<std::uint64_t> words_of(const CellSet& s);
 void set_words(CellSet& s, const std::vector<std::uint64_t>& w, const char* what);
 
 void request_msg(const DecisionTask& t, msg::DecisionRequest& out);
-// Rebuilds the request an agent decides from; `maps` holds the neighbours' maps.
-DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, std::vector<NeighbourView>& views,
-                           std::vector<CellSet>& maps);
+// Rebuilds the request agent `self` decides from, checking every field; `maps` holds the
+// neighbours' maps.
+DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, int self,
+                           std::vector<NeighbourView>& views, std::vector<CellSet>& maps);
 
 void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDecision& out);
 Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map);

@@ -1,12 +1,14 @@
-// What the world and every agent process do alike with the coordinator's episode control:
-// announce "ready" until a run starts, adopt the run id of the run's first episode start,
-// and hand on each episode start and checkpoint request once, in order, until the run is over.
+// What the world and every agent process do alike with the coordinator: announce their
+// contract (Join) until a run starts, bind the coordinator and the run, learn who is who
+// (the members table), and hand on each episode start and checkpoint request once, in
+// order, until the run is over; and the heartbeats of the world and the coordinator.
 #pragma once
 #include <chrono>
 #include <functional>
 #include <vector>
 
 #include "uavcov/dds/convert.h"
+#include "uavcov/dds/trust.h"
 #include "uavcov/training.h"
 
 namespace uavcov::dds {
@@ -22,7 +24,8 @@ struct EpisodeStart {
 
 // The heartbeats of the world and the coordinator (docs/architecture.md, "Faults and
 // deadlines"): each beats every 0.25 s from its main loop; every process hears them and
-// knows how long ago each one last showed progress.
+// knows how long ago each one last showed progress. Once `members` binds them, only their
+// participants' heartbeats count.
 //
 // The deadlines are layered so that the process next to a silent one speaks first and names
 // it: a wait for a direct answer (a ξ answer) lasts network.deadline; a wait for an answer
@@ -32,7 +35,7 @@ class Heartbeats {
  public:
   // `self`: the sender of this process's heartbeats (kSenderWorld, kSenderCoordinator), or
   // 0 for a process that only listens.
-  Heartbeats(Bus& bus, std::int16_t self, double deadline);
+  Heartbeats(Bus& bus, std::int16_t self, double deadline, const Members* members = nullptr);
   // Sends a heartbeat if 0.25 s passed since the last (a no-op for listeners), then takes
   // the heartbeats heard. Call it from every loop of the main thread.
   void beat(std::uint64_t run = 0, std::uint32_t episode = 0, std::int32_t tick = -1);
@@ -41,6 +44,8 @@ class Heartbeats {
   void check(std::int16_t sender, const std::string& doing);
   // A heartbeat of the sender has been heard.
   bool heard(std::int16_t sender) const;
+  // A coordinator other than `self` beats on this domain (another run is on it).
+  bool other_coordinator(const Prefix& self, Prefix& other) const;
   static double stale_after(double deadline) { return deadline + 2.0; }
   static double relay_deadline(double deadline) { return deadline + 1.0; }
   static double direct_deadline(double deadline) { return deadline; }
@@ -50,37 +55,49 @@ class Heartbeats {
   fdds::DataReader* reader_;
   std::int16_t self_;
   double deadline_;
+  const Members* members_;
   std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{}, called_{};
   bool heard_world_ = false, heard_coordinator_ = false;
+  std::vector<Prefix> coordinators_;  // every coordinator participant heard
 };
 
 class RunFollower {
  public:
-  RunFollower(fdds::DataReader* control, fdds::DataWriter* status, std::int16_t self, int agents)
-      : control_(control), status_(status), self_(self), agents_(agents) {}
+  // `self`: kSenderWorld or the agent id. `join` is written with `contract` until a run starts.
+  RunFollower(fdds::DataReader* control, fdds::DataWriter* join, std::int16_t self, int agents, const Prefix& me,
+              Contract contract, Rejections& rejected);
 
-  // Announces readiness every 200 ms while no run has started and `matched` holds (every
-  // writer of the caller has matched its readers).
+  // Announces the contract every 200 ms while no run has started (once the join writer has
+  // matched the coordinator), saying whether `matched` holds (every writer of the caller has
+  // matched its readers).
   void announce(bool matched);
-  // Takes the episode controls of the run; calls `on_start` for each new episode start and
-  // `on_checkpoint(learned)` for a checkpoint request. Rules: the run id is that of the first
-  // start heard in which this process takes part (the world always does; an agent, when the
-  // start's alive list names it: at episode 0, or later for an agent that rejoins after a
-  // restart); controls of other runs are dropped; episode numbers only grow, a start of an
-  // earlier or the same episode is a repeat (dropped); nothing after "run over" counts.
-  // Returns false once the coordinator has ended the run. Throws DdsError on a malformed
-  // control.
+  // Takes the episode controls; calls `on_start` for each new episode start and
+  // `on_checkpoint(learned)` for a checkpoint request. Rules: the run is that of the first
+  // start heard whose members table binds this very participant to its role (the world, or
+  // this agent: at episode 0, or later for an agent that rejoins after a restart), and the
+  // coordinator is the participant that wrote it; from then on only that participant's
+  // controls of that run count, others are refused and counted; episode numbers only grow,
+  // a start of an earlier or the same episode is a repeat (dropped); nothing after "run
+  // over" counts; a malformed control of the coordinator is refused and counted. Returns
+  // false once the coordinator has ended the run.
   bool poll(const std::function<void(const EpisodeStart&)>& on_start,
             const std::function<void(std::uint64_t learned)>& on_checkpoint = {});
 
   std::uint64_t run() const { return run_; }
   std::uint32_t next_episode() const { return next_; }
+  // Who is who in this run (the last start's table).
+  const Members& members() const { return members_; }
 
  private:
   fdds::DataReader* control_;
-  fdds::DataWriter* status_;
+  fdds::DataWriter* join_;
   std::int16_t self_;
   int agents_;
+  Prefix me_;
+  Contract contract_;
+  Rejections& rejected_;
+  Members members_;
+  Prefix coordinator_{};
   std::uint64_t run_ = 0;
   std::uint32_t next_ = 0;
   bool over_ = false;
