@@ -10,6 +10,7 @@
 
 #include "uavcov/agent/agent_process.h"
 #include "uavcov/dds/follower.h"
+#include "uavcov/dds/security.h"
 #include "uavcov/faults.h"
 #include "uavcov/learners.h"
 #include "uavcov/persist.h"
@@ -209,7 +210,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     spdlog::info("loaded {} ({} entries, {} learning episodes)", file, learner->table().size(), learned);
   }
 
-  dds::Bus bus(domain, s.network, "uavcov agent " + std::to_string(id));
+  dds::Bus bus(domain, s.network, dds::security::agent_identity(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
@@ -217,7 +218,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   auto* decisions = bus.writer(dds::agent_topic(dds::kTopicDecision, id),
                                dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()), s.network.liveliness);
   auto* status = bus.writer(dds::agent_topic(dds::kTopicStatus, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
-  auto* join = bus.writer(dds::kTopicJoin, dds::fdds::TypeSupport(new msg::JoinPubSubType()));
+  auto* join = bus.writer(dds::join_topic(id), dds::fdds::TypeSupport(new msg::JoinPubSubType()));
   dds::Rejections rejected;
   dds::SharedMembers members(s.agents.count);
 

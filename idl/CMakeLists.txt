@@ -20,6 +20,7 @@ target_compile_options(uavcov_msgs PRIVATE -w)
 target_link_libraries(uavcov_msgs PUBLIC fastrtps fastcdr)
 
 find_package(spdlog REQUIRED)
+find_package(OpenSSL REQUIRED)
 # The build id of the contract (trust.h): version, commit, compiler.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE UAVCOV_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
@@ -27,7 +28,7 @@ if(NOT UAVCOV_COMMIT)
   set(UAVCOV_COMMIT "no-git")
 endif()
 set(UAVCOV_BUILD_ID "uavcov ${PROJECT_VERSION} ${UAVCOV_COMMIT} ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_BUILD_TYPE}")
-add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp src/follower.cpp src/process.cpp src/trust.cpp)
+add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp src/follower.cpp src/process.cpp src/security.cpp src/trust.cpp)
 set_source_files_properties(src/trust.cpp PROPERTIES COMPILE_DEFINITIONS "UAVCOV_BUILD_ID=\"${UAVCOV_BUILD_ID}\"")
 target_include_directories(uavcov_dds PUBLIC include)
-target_link_libraries(uavcov_dds PUBLIC uavcov_msgs uavcov_core spdlog::spdlog)
+target_link_libraries(uavcov_dds PUBLIC uavcov_msgs uavcov_core spdlog::spdlog OpenSSL::Crypto)

@@ -5,6 +5,7 @@ include(Catch)
 add_executable(uavcov_tests
   main.cpp
   test_rng.cpp
+  test_security.cpp
   test_scenario.cpp
   test_grid.cpp
   test_actions.cpp

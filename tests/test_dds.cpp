@@ -20,6 +20,7 @@
 #include "helpers.h"
 #include "uavcov/dds/bus.h"
 #include "uavcov/dds/convert.h"
+#include "uavcov/dds/security.h"
 #include "uavcov/dds/trust.h"
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
@@ -50,7 +51,6 @@ int fleet_processes(int domain) {
 }  // namespace
 
 namespace {
-// A domain no other test (or launch) on this host holds, for the life of this test process.
 // A domain for this test's own fleet: one no other test holds (test locks) and no launch
 // holds now (its lock is free: `launch --domain D` takes it).
 int domain_for(int) { return uavcov::test::free_domain(); }
@@ -511,13 +511,14 @@ namespace {
 // run id, each sample an attacker would (issue 10's list), for as long as the run lasts.
 class Intruder {
  public:
-  Intruder(int domain, int agents) : bus_(domain, NetworkConfig{}, "uavcov intruder"), n_(agents) {
+  // `blind`: forges even without having read a run id (one it makes up).
+  Intruder(int domain, int agents, bool blind = false) : bus_(domain, NetworkConfig{}, "intruder"), n_(agents), blind_(blind) {
     using namespace uavcov::dds;
     control_r_ = bus_.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
     control_w_ = bus_.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
     report_w_ = bus_.writer(kTopicReport, fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
     reward_w_ = bus_.writer(kTopicReward, fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
-    join_w_ = bus_.writer(kTopicJoin, fdds::TypeSupport(new msg::JoinPubSubType()));
+    join_w_ = bus_.writer(join_topic(1), fdds::TypeSupport(new msg::JoinPubSubType()));
     beat_w_ = bus_.writer(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()));
     for (int i = 0; i < agents; ++i) {
       req_r_.push_back(bus_.reader(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
@@ -538,6 +539,7 @@ class Intruder {
   }
   ~Intruder() { stop(); }
   long forged() const { return forged_; }
+  long seen() const { return seen_; }  // the fleet's samples it read
 
  private:
   void loop() {
@@ -553,15 +555,22 @@ class Intruder {
     std::vector<int> tick(static_cast<std::size_t>(n_), 0);
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (!done_ && std::chrono::steady_clock::now() < until) {
-      drain<msg::EpisodeControl>(control_r_, [&](const msg::EpisodeControl& c) {
+      drain_info<msg::EpisodeControl>(control_r_, [&](const msg::EpisodeControl& c, const fdds::SampleInfo& info) {
+        if (prefix_of(info) == bus_.prefix()) return;  // its own forgeries
         if (c.header().run() != 0x1234 && c.header().run() != 0) {
+          seen_ += 1;
           run = c.header().run();
           if (c.command() == msg::CONTROL_START) episode = c.header().episode();
         }
       });
       for (int i = 0; i < n_; ++i)
-        drain<msg::DecisionRequest>(req_r_[static_cast<std::size_t>(i)],
-                                    [&](const msg::DecisionRequest& r) { tick[static_cast<std::size_t>(i)] = r.header().tick(); });
+        drain_info<msg::DecisionRequest>(req_r_[static_cast<std::size_t>(i)],
+                                         [&](const msg::DecisionRequest& r, const fdds::SampleInfo& info) {
+                                      if (prefix_of(info) == bus_.prefix()) return;
+                                      seen_ += 1;
+                                      tick[static_cast<std::size_t>(i)] = r.header().tick();
+                                    });
+      if (run == 0 && blind_) run = 0x4242;
       if (run == 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
         continue;
@@ -656,12 +665,13 @@ class Intruder {
 
   uavcov::dds::Bus bus_;
   int n_;
+  bool blind_;
   uavcov::dds::fdds::DataReader* control_r_;
   uavcov::dds::fdds::DataWriter *control_w_, *report_w_, *reward_w_, *join_w_, *beat_w_;
   std::vector<uavcov::dds::fdds::DataReader*> req_r_;
   std::vector<uavcov::dds::fdds::DataWriter*> req_w_, dec_w_, status_w_, xiq_w_, xia_w_;
   std::atomic<bool> done_{false};
-  std::atomic<long> forged_{0};
+  std::atomic<long> forged_{0}, seen_{0};
   std::thread thread_;
 };
 }  // namespace
@@ -684,6 +694,7 @@ TEST_CASE("a hostile participant's forgeries are refused and counted: the result
     const auto j = launch(file + " --algo " + algorithm_name(algo) + " --train --train-episodes 150", d);
     intruder.stop();
     CHECK(intruder.forged() > 10);
+    CHECK(intruder.seen() > 10);
     CHECK(j["history"].get<std::vector<double>>() == r.history);
     CHECK(j["q_checksums"] == checksums(team));
     CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
@@ -696,6 +707,62 @@ TEST_CASE("a hostile participant's forgeries are refused and counted: the result
       CHECK(rejected.find(kind) != std::string::npos);
     if (algo == Algorithm::Mcq) CHECK(rejected.find("ξ") != std::string::npos);
   }
+}
+
+TEST_CASE("a secured fleet learns bit-identically to in-process; a participant without its certificates reads and injects "
+          "nothing",
+          "[dds][security]") {
+  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string dir = "/tmp/uavcov-test-security-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  uavcov::dds::security::InitOptions o3;
+  o3.agents = 3;
+  uavcov::dds::security::init(dir, o3);
+  const Scenario s = load_scenario(file, {});
+  Engine e(s, Algorithm::Mcq);
+  Team team(e, Algorithm::Mcq, s.seed);
+  TrainOptions o;
+  o.max_episodes = 60;
+  o.stop_unchanged = s.training.stop_unchanged;
+  const TrainResult r = train(e, team, s.agents.initial_positions, o);
+  const int d = domain_for(34);
+  Intruder intruder(d, 3, true);  // plain: no security
+  intruder.start();
+  const auto j = launch(file + " --algo mcq --train --train-episodes 60 --set network.security=" + dir, d);
+  intruder.stop();
+  CHECK(intruder.forged() > 10);
+  CHECK(intruder.seen() == 0);        // not one sample of the fleet reached it
+  CHECK(j["rejected"].dump() == "{}");  // and none of its forgeries reached the fleet
+  CHECK(j["history"].get<std::vector<double>>() == r.history);
+  CHECK(j["q_checksums"] == checksums(team));
+  CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("with DDS Security an identity may write and read only its own topics", "[dds][security]") {
+  const std::string dir = "/tmp/uavcov-test-security-own-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  uavcov::dds::security::InitOptions o3;
+  o3.agents = 3;
+  uavcov::dds::security::init(dir, o3);
+  NetworkConfig net;
+  net.security = dir;
+  const int d = domain_for(35);
+  uavcov::dds::Bus agent2(d, net, "agent-2");
+  using uavcov::dds::agent_topic;
+  auto decision = [] { return uavcov::dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()); };
+  CHECK(agent2.writer(agent_topic(uavcov::dds::kTopicDecision, 2), decision()) != nullptr);
+  CHECK_THROWS_WITH(agent2.writer(agent_topic(uavcov::dds::kTopicDecision, 1), decision()),
+                    Catch::Matchers::Contains("uavcov_gamma_decision_1: the permissions of agent-2 do not grant it"));
+  CHECK_THROWS_WITH(agent2.reader(agent_topic(uavcov::dds::kTopicDecision, 1), decision()),
+                    Catch::Matchers::Contains("do not grant it"));
+  CHECK_THROWS_WITH(agent2.writer(uavcov::dds::kTopicControl, uavcov::dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType())),
+                    Catch::Matchers::Contains("do not grant it"));
+  CHECK_THROWS_WITH(agent2.writer(uavcov::dds::join_topic(1), uavcov::dds::fdds::TypeSupport(new msg::JoinPubSubType())),
+                    Catch::Matchers::Contains("do not grant it"));
+  // Files made for 3 agents do not cover a fourth.
+  CHECK_THROWS_WITH(uavcov::dds::Bus(d, net, "agent-3"), Catch::Matchers::Contains("agent-3.pem"));
+  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("processes that cannot form one fleet are refused within seconds, naming who and what", "[dds][trust]") {

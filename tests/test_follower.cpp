@@ -44,7 +44,7 @@ TEST_CASE("the run follower binds the coordinator of the first start naming it, 
   Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
   Bus intruder(domain, NetworkConfig{}, "uavcov follower test intruder");
   auto* rc = agent.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* wj = agent.writer(kTopicJoin, fdds::TypeSupport(new msg::JoinPubSubType()));
+  auto* wj = agent.writer(join_topic(0), fdds::TypeSupport(new msg::JoinPubSubType()));
   auto* wc = coordinator.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* wi = intruder.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   wait_matched(wc, rc);

@@ -225,6 +225,7 @@ TEST_CASE("the scenario hash follows every key of the world and none of the othe
     else if (k.bounds.find(" | ") != std::string::npos) v = k.bounds.substr(k.bounds.rfind(" | ") + 3);
     else if (k.key == "network.peers") v = "10.0.0.1";
     else if (k.key == "network.discovery_server") v = "10.0.0.1:11811";
+    else if (k.key == "network.security") v = "/tmp/uavcov-sec";
     else if (k.key == "agents.count") v = "4";
     else if (k.key == "seed") v = "7";
     Scenario s = base;

@@ -31,7 +31,9 @@ class DdsRunner : public EpisodeRunner {
     control_ = bus.writer(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
     reward_ = bus.writer(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
     report_ = bus.reader(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-    join_ = bus.reader(dds::kTopicJoin, dds::fdds::TypeSupport(new msg::JoinPubSubType()));
+    join_.push_back(bus.reader(dds::join_topic(dds::kSenderWorld), dds::fdds::TypeSupport(new msg::JoinPubSubType())));
+    for (int i = 0; i < s.agents.count; ++i)
+      join_.push_back(bus.reader(dds::join_topic(i), dds::fdds::TypeSupport(new msg::JoinPubSubType())));
     for (int i = 0; i < s.agents.count; ++i)
       status_.push_back(bus.reader(dds::agent_topic(dds::kTopicStatus, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
   }
@@ -250,17 +252,16 @@ class DdsRunner : public EpisodeRunner {
   // checked and bound again; any other is refused and counted.
   void take_joins(bool starting) {
     const int n = s_.agents.count;
-    dds::drain_info<msg::Join>(join_, [&](const msg::Join& j, const dds::fdds::SampleInfo& info) {
+    for (int k = 0; k <= n; ++k)
+    dds::drain_info<msg::Join>(join_[static_cast<std::size_t>(k)], [&](const msg::Join& j, const dds::fdds::SampleInfo& info) {
       const dds::Prefix from = dds::prefix_of(info);
       const int who = j.header().sender();
+      const int topic_role = k == 0 ? dds::kSenderWorld : k - 1;  // the role whose join topic this is
       const std::string name = (who == dds::kSenderWorld ? std::string("world") : who >= 0 ? "agent " + std::to_string(who)
                                                                                        : "sender " + std::to_string(who)) +
                                " (pid " + std::to_string(j.pid()) + " on " + j.host().to_string() + ", participant " + dds::show(from) + ")";
-      if (who != dds::kSenderWorld && (who < 0 || who >= n)) {
-        const std::string why = "a process claims " + (who >= 0 ? "agent " + std::to_string(who) : "role " + std::to_string(who)) +
-                                ", but agents.count = " + std::to_string(n) + ": " + name;
-        if (starting) throw dds::ContractError(why);
-        rejected_.add("join", name, "no such role");
+      if (who != topic_role) {  // a claim on another role's topic: never a process of ours
+        rejected_.add("join", name, "claims its role on " + dds::join_topic(topic_role));
         return;
       }
       const int slot = who == dds::kSenderWorld ? dds::Members::world() : dds::Members::agent(who);
@@ -403,7 +404,7 @@ class DdsRunner : public EpisodeRunner {
   dds::fdds::DataWriter* control_;
   dds::fdds::DataWriter* reward_;
   dds::fdds::DataReader* report_;
-  dds::fdds::DataReader* join_;
+  std::vector<dds::fdds::DataReader*> join_;  // world, then agent i at 1 + i
   std::vector<dds::fdds::DataReader*> status_;  // one per agent
 };
 
@@ -416,7 +417,7 @@ std::string hexs(const std::vector<std::uint64_t>& v) {
 }  // namespace
 
 nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
-  dds::Bus bus(domain, s.network, "uavcov coordinator");
+  dds::Bus bus(domain, s.network, "coordinator");
   const std::uint64_t run_id = dds::fresh_run_id();
   DdsRunner runner(bus, s, run_id, dds::contract_of(s, "coordinator", algorithm_name(job.algo)), domain);
   spdlog::info("on domain {}: waiting for the world and {} agents", domain, s.agents.count);

@@ -180,7 +180,7 @@ class DdsFleet : public Fleet {
 }  // namespace
 
 int run_world(const Scenario& s, int domain) {
-  dds::Bus bus(domain, s.network, "uavcov world");
+  dds::Bus bus(domain, s.network, "world");
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   std::vector<dds::fdds::DataReader*> decisions;
   std::vector<dds::fdds::DataWriter*> requests;
@@ -190,7 +190,7 @@ int run_world(const Scenario& s, int domain) {
     requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
   }
   auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-  auto* join = bus.writer(dds::kTopicJoin, dds::fdds::TypeSupport(new msg::JoinPubSubType()));
+  auto* join = bus.writer(dds::join_topic(dds::kSenderWorld), dds::fdds::TypeSupport(new msg::JoinPubSubType()));
   spdlog::info("on domain {}: waiting for {} agents and the coordinator", domain, s.agents.count);
 
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);

@@ -337,6 +337,8 @@ const std::vector<Field>& fields() {
                                                              "comma-separated IPv4 initial peers; empty: multicast"));
     t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
         "network.discovery_server", "IP:PORT of a Fast DDS discovery server; empty: none"));
+    t.push_back(text<In<&S::network, &NetworkConfig::security>>(
+        "network.security", "folder of the DDS Security files (uavcov security init); empty: no security"));
     t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
         "network.max_initial_peers", "participants tried per peer address", closed(1, 120)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(

@@ -1,5 +1,7 @@
 #include "uavcov/dds/bus.h"
 
+#include "uavcov/dds/security.h"
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -24,9 +26,24 @@ using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
 using RC = eprosima::fastrtps::types::ReturnCode_t;
 
-Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
+Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : identity_(identity), secured_(!net.security.empty()) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
-  pq.name(name);
+  pq.name("uavcov " + identity);
+  if (secured_) {
+    // DDS Security (docs/security.md): checked first, since Fast DDS refuses a wrong file
+    // without saying which or why.
+    const security::Files f = security::check(net.security, identity, domain);
+    auto& p = pq.properties().properties();
+    p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.ca);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.certificate);
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.key);
+    p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f.ca);
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f.governance);
+    p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f.permissions);
+    p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   // The participant lease is how a dead process is noticed (docs/faults.md): network.liveliness,
   // announced four times per lease.
   {
@@ -72,7 +89,9 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& name) {
     ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
   }
   participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, pq);
-  if (!participant_) throw DdsError("cannot create the DDS participant on domain " + std::to_string(domain));
+  if (!participant_)
+    throw DdsError("cannot create the DDS participant on domain " + std::to_string(domain) +
+                   (secured_ ? " with the security files of " + identity + " in " + net.security : std::string()));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw DdsError("cannot create the DDS publisher/subscriber");
@@ -86,6 +105,12 @@ Bus::~Bus() {
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
+}
+
+std::string Bus::denied_hint() const {
+  return secured_ ? ": the permissions of " + identity_ +
+                        " do not grant it (files made for a smaller fleet? uavcov security init DIR --agents N)"
+                  : std::string();
 }
 
 fdds::Topic* Bus::topic(const std::string& name, fdds::TypeSupport& type) {
@@ -127,7 +152,7 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type, d
   q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
   set_liveliness(q, liveliness);
   fdds::DataWriter* w = publisher_->create_datawriter(topic(name, type), q);
-  if (!w) throw DdsError("cannot create a writer on " + name);
+  if (!w) throw DdsError("cannot create a writer on " + name + denied_hint());
   return w;
 }
 
@@ -150,7 +175,7 @@ fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, f
   set_liveliness(q, liveliness);
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
                                                       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
-  if (!r) throw DdsError("cannot create a reader on " + name);
+  if (!r) throw DdsError("cannot create a reader on " + name + denied_hint());
   return r;
 }
 

@@ -8,12 +8,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <thread>
 
 #include "commands.h"
 #include "uavcov/dds/convert.h"
+#include "uavcov/dds/security.h"
 
 namespace uavcov::cli {
 namespace {
@@ -33,6 +35,7 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     const std::string exe = self_exe(), d = std::to_string(domain);
     std::vector<std::string> a = {exe, "dds-pong", "--domain", d};
     if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
+    if (!s.network.security.empty()) a.insert(a.end(), {"--set", "network.security=" + s.network.security});
     std::vector<char*> argv;
     for (auto& x : a) argv.push_back(x.data());
     argv.push_back(nullptr);
@@ -41,7 +44,7 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
   }
   RoundTrip rt;
   {
-    dds::Bus bus(domain, s.network, "uavcov bench ping");
+    dds::Bus bus(domain, s.network, "bench-ping");
     auto* w = bus.writer(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
     auto* r = bus.reader(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
     const auto until = Clock::now() + std::chrono::seconds(20);
@@ -122,7 +125,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
 
 int run_pong(const Common& c, int domain) {
   const Scenario s = c.load();
-  dds::Bus bus(domain, s.network, "uavcov bench pong");
+  dds::Bus bus(domain, s.network, "bench-pong");
   auto* r = bus.reader(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
   auto* w = bus.writer(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
   const auto until = Clock::now() + std::chrono::seconds(60);
@@ -155,6 +158,18 @@ int run_bench_dds(const Common& c, int episodes) {
   for (double p : {0.0, 0.1, 0.3})
     lossy.emplace_back(p, fleet(c, 3, s.area.width, std::max(1, episodes / 4),
                                 {"network.transport=udp", "network.test_loss=" + std::to_string(p)}));
+  // The cost of DDS Security (docs/security.md): the round trip and the N = 3 fleet with a
+  // fresh set of security files, against the plain ones of this run.
+  const std::string sec_dir = "/tmp/uavcov-bench-security-" + std::to_string(::getpid());
+  std::filesystem::remove_all(sec_dir);
+  dds::security::InitOptions so;
+  so.agents = 3;
+  dds::security::init(sec_dir, so);
+  Scenario secured = s;
+  secured.network.security = sec_dir;
+  const RoundTrip rt_sec = ping(secured, domain, 2000);
+  const FleetFigure sec_fleet = fleet(c, 3, s.area.width, episodes, {"network.security=" + sec_dir});
+  std::filesystem::remove_all(sec_dir);
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples}};
@@ -177,6 +192,11 @@ int run_bench_dds(const Common& c, int episodes) {
                   {"tick_to_udp_tick", per_tick / base}, {"tick_to_round_trip", per_tick / rt.p50_us}});
   }
   j["transport_loss"] = tl;
+  const double sec_tick = sec_fleet.wall_s * 1e6 / static_cast<double>(sec_fleet.ticks);
+  j["security"] = {{"round_trip_us", {{"p50", rt_sec.p50_us}, {"p90", rt_sec.p90_us}, {"mean", rt_sec.mean_us}}},
+                   {"round_trip_ratio", rt_sec.p50_us / rt.p50_us},
+                   {"fleet_wall_us_per_tick", sec_tick},
+                   {"fleet_tick_ratio", sec_tick / fl[0]["wall_us_per_tick"].get<double>()}};
   if (c.json) {
     std::cout << j.dump() << std::endl;
     return 0;
@@ -197,6 +217,11 @@ int run_bench_dds(const Common& c, int episodes) {
   for (const auto& t : tl)
     std::printf("%-10.2f %9d %10ld %14.1f %16.2f\n", t["test_loss"].get<double>(), t["episodes"].get<int>(),
                 t["ticks"].get<long>(), t["wall_us_per_tick"].get<double>(), t["tick_to_udp_tick"].get<double>());
+  std::printf("\nDDS Security (authentication, access control, AES-GCM on every sample):\n");
+  std::printf("round trip p50 %.1f us, p90 %.1f us: %.2f x the plain round trip\n", rt_sec.p50_us, rt_sec.p90_us,
+              rt_sec.p50_us / rt.p50_us);
+  std::printf("N = 3 fleet: %.1f us/sim-tick, %.2f x the plain N = 3 fleet\n", sec_tick,
+              sec_tick / fl[0]["wall_us_per_tick"].get<double>());
   return 0;
 }
 

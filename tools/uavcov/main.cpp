@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "uavcov/dds/bus.h"
 #include "uavcov/dds/process.h"
+#include "uavcov/dds/security.h"
 #include "uavcov/fileio.h"
 #include "uavcov/persist.h"
 #include "uavcov/scenario.h"
@@ -120,6 +121,21 @@ int main(int argc, char** argv) {
   keys->add_flag("--json", keys_json, "as JSON");
   keys->add_flag("--markdown", keys_markdown, "as the Markdown reference of docs/keys.md");
 
+  auto* security = app.add_subcommand("security", "DDS Security files for a fleet (docs/security.md)");
+  security->require_subcommand(1);
+  auto* sec_init = security->add_subcommand("init", "make a CA, an identity per process and their permissions in DIR");
+  std::string sec_dir, sec_identity;
+  uavcov::dds::security::InitOptions sec_opts;
+  sec_init->add_option("DIR", sec_dir, "folder to write (its CA is reused if present)")->required();
+  sec_init->add_option("--agents", sec_opts.agents, "UAVs of the fleet (agent-0 .. agent-(N-1))")->required()->check(CLI::Range(1, 1000));
+  sec_init->add_option("--days", sec_opts.days, "validity of identities and permissions")->check(CLI::Range(1, 36500));
+  sec_init->add_option("--domain", sec_opts.domain, "the one DDS domain allowed (default: any)")->check(CLI::Range(0, 232));
+  auto* sec_check = security->add_subcommand("check", "check the files of one identity as a process would before starting");
+  int sec_domain = 0;
+  sec_check->add_option("DIR", sec_dir, "the security folder")->required();
+  sec_check->add_option("--identity", sec_identity, "world, coordinator or agent-<i>")->required();
+  sec_check->add_option("--domain", sec_domain, "DDS domain id")->check(CLI::Range(0, 232));
+
   auto* bench = app.add_subcommand("bench", "episodes per second on one core; --dds: the distributed runtime's cost");
   add_common(bench, common);
   bench->add_option("--seconds", seconds, "time per measurement")->check(CLI::Range(0.05, 600.0));
@@ -188,6 +204,18 @@ int main(int argc, char** argv) {
     if (*agent) return run_agent_role(common, domain, agent_id, launch_args);
     if (*coordinator) return run_coordinator_role(common, domain, launch_args);
     if (*keys) return run_keys(keys_json, keys_markdown);
+    if (*sec_init) {
+      const auto files = uavcov::dds::security::init(sec_dir, sec_opts);
+      std::cout << "wrote " << files.size() << " files to " << sec_dir << " for a fleet of " << sec_opts.agents
+                << " agents; keep ca.key off the fleet's hosts (docs/security.md)" << std::endl;
+      return 0;
+    }
+    if (*sec_check) {
+      const auto f = uavcov::dds::security::check(sec_dir, sec_identity, sec_domain);
+      std::cout << sec_identity << ": " << f.certificate << " and " << f.permissions << " are valid for domain " << sec_domain
+                << std::endl;
+      return 0;
+    }
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes) : run_bench(common, seconds);
     if (*pong) return run_pong(common, domain);
   } catch (const proc::Stopped&) {
@@ -200,6 +228,8 @@ int main(int argc, char** argv) {
     return fail(proc::kExitSilent, std::string(e.what()) + " (silent: " + e.who() + ")");
   } catch (const uavcov::dds::DdsError& e) {
     return fail(proc::kExitFailed, e.what());
+  } catch (const uavcov::dds::security::SecurityError& e) {
+    return fail(proc::kExitBadInput, e.what());
   } catch (const QTableFileError& e) {
     return fail(proc::kExitBadInput, e.what());
   } catch (const ScenarioError& e) {

@@ -77,15 +77,20 @@ constexpr const char* kTopicDecision = "uavcov_gamma_decision";  // one topic pe
 constexpr const char* kTopicReport = "uavcov_episode_report";
 constexpr const char* kTopicReward = "uavcov_episodic_reward";
 constexpr const char* kTopicStatus = "uavcov_agent_status";  // one topic per agent: + "_<id>"
-constexpr const char* kTopicJoin = "uavcov_join";
+constexpr const char* kTopicJoin = "uavcov_join";  // one topic per role: + "_world", "_<id>"
 constexpr const char* kTopicHeartbeat = "uavcov_heartbeat";
 constexpr const char* kTopicXiQuery = "uavcov_xi_query";    // + "_<asked agent>"
 constexpr const char* kTopicXiAnswer = "uavcov_xi_answer";  // + "_<asking agent>"
 inline std::string agent_topic(const char* base, int agent) { return std::string(base) + "_" + std::to_string(agent); }
+// The join topic of a role (sender kSenderWorld = -1 or an agent id): only that role may
+// write it, which DDS Security's permissions enforce (docs/security.md).
+inline std::string join_topic(int sender) { return sender < 0 ? std::string(kTopicJoin) + "_world" : agent_topic(kTopicJoin, sender); }
 
 class Bus {
  public:
-  Bus(int domain, const NetworkConfig& net, const std::string& name);
+  // `identity`: who this process is ("world", "coordinator", "agent-<i>"; security.h). The
+  // participant is named "uavcov <identity>"; with network.security it authenticates as it.
+  Bus(int domain, const NetworkConfig& net, const std::string& identity);
   ~Bus();
   Bus(const Bus&) = delete;
   Bus& operator=(const Bus&) = delete;
@@ -110,6 +115,9 @@ class Bus {
 
  private:
   fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
+  std::string denied_hint() const;
+  std::string identity_;
+  bool secured_ = false;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;

@@ -1,0 +1,50 @@
+// DDS Security for a fleet (docs/security.md): every process authenticates with a
+// certificate of the fleet's own CA, and the permissions signed by that CA let each identity
+// write only its own topics. The files live in one folder, made by `uavcov security init`;
+// `network.security` names it.
+#pragma once
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace uavcov::dds::security {
+
+// Wrong, missing or expired security files: the message names the file and what is wrong.
+class SecurityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The identity (certificate subject CN) of each role: "world", "coordinator", "agent-<i>";
+// the DDS benchmark uses "bench-ping" and "bench-pong".
+std::string agent_identity(int agent);
+
+// The topics an identity may publish and subscribe to in a fleet of `agents` UAVs: exactly
+// the ones its role's process creates.
+struct Grant {
+  std::vector<std::string> publish, subscribe;
+};
+Grant grant_for(const std::string& identity, int agents);
+
+struct InitOptions {
+  int agents = 3;
+  int days = 365;    // validity of the identities and permissions
+  int domain = -1;   // the one DDS domain allowed; -1: any (0..232)
+};
+// Writes into `dir` a CA (reused when `dir` already holds ca.pem and ca.key), a key and
+// certificate per identity, the governance and each identity's permissions, signed.
+// Returns the files written, relative to `dir`.
+std::vector<std::string> init(const std::string& dir, const InitOptions& o);
+
+// The files of `identity`, by absolute path.
+struct Files {
+  std::string ca, certificate, key, governance, permissions;
+};
+Files files_of(const std::string& dir, const std::string& identity);
+
+// Checks what Fast DDS would refuse without saying why: every file present and signed by
+// the CA, the certificate valid now and matching the key, the permissions granted to its
+// subject, valid now and allowing `domain`. Throws SecurityError naming the file.
+Files check(const std::string& dir, const std::string& identity, int domain);
+
+}  // namespace uavcov::dds::security
