@@ -34,10 +34,10 @@ class DdsPeers : public PeerTables {
     answer_ = bus.reader(dds::agent_topic(dds::kTopicXiAnswer, id), dds::fdds::TypeSupport(new msg::XiAnswerPubSubType()),
                          nullptr);
   }
-  bool matched() const {
+  void need(dds::MatchList& m) const {
     for (auto* w : query_)
-      if (w && dds::matched(w) < 1) return false;
-    return dds::matched(answer_) >= static_cast<int>(query_.size()) - 1;
+      if (w) m.need(w);
+    m.need(answer_, static_cast<int>(query_.size()) - 1);
   }
   bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
     std::vector<char> seen;
@@ -134,10 +134,9 @@ class XiServer : public dds::fdds::DataReaderListener {
            dds::Rejections& rejected)
       : id_(id), learner_(l), run_(run), members_(members), rejected_(rejected) {}
   void set_writers(std::vector<dds::fdds::DataWriter*> w) { answer_ = std::move(w); }
-  bool matched() const {
+  void need(dds::MatchList& m) const {
     for (auto* w : answer_)
-      if (w && dds::matched(w) < 1) return false;
-    return true;
+      if (w) m.need(w);
   }
   void on_data_available(dds::fdds::DataReader* reader) override {
     msg::XiQuery q;
@@ -259,12 +258,21 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
                             dds::contract_of(s, "agent " + std::to_string(id), algorithm_name(algo)), rejected);
   dds::Heartbeats hb(bus, 0, s.network.deadline, &follower.members());
   dds::WaitWatch discovery(s.network.discovery_timeout);
+  // Ready only once every writer has matched its readers (see world_node.cpp).
+  dds::MatchList needed;
+  needed.need(decisions);
+  needed.need(status);
+  needed.need(join);
+  needed.need(control);
+  needed.need(requests);
+  needed.need(rewards);
+  if (peers) {
+    peers->need(needed);
+    server->need(needed);
+  }
   for (;;) {
-    // Ready only once every writer has matched its readers (see world_node.cpp).
-    follower.announce(dds::matched(decisions) >= 1 && dds::matched(status) >= 1 && dds::matched(join) >= 1 &&
-                      dds::matched(control) >= 1 &&
-                      dds::matched(requests) >= 1 && dds::matched(rewards) >= 1 &&
-                      (!peers || (peers->matched() && server->matched())));
+    if (follower.run() == 0) bus.check_handshakes(dds::kHandshakeSeconds);
+    follower.announce(needed.check());
     const bool on = follower.poll(
         [&](const dds::EpisodeStart& e) {
           if (!e.takes_part(id)) {  // lost earlier in the run: this episode goes on without us

@@ -141,7 +141,7 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
   struct Case {
     std::string args, message;
   } cases[] = {
-      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, keys, bench; see uavcov --help)\n"},
+      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, keys, security, bench; see uavcov --help)\n"},
       {"episode --frobnicate", "uavcov: error: The following argument was not expected: --frobnicate (see uavcov --help)\n"},
       {"episode --set nope=1", "uavcov: error: --set nope=1: unknown key 'nope'\n"},
       {"episode --scenario " + bad,

@@ -709,7 +709,7 @@ TEST_CASE("a hostile participant's forgeries are refused and counted: the result
   }
 }
 
-TEST_CASE("a secured fleet learns bit-identically to in-process; a participant without its certificates reads and injects "
+TEST_CASE("a secured fleet learns bit-identically to in-process, and a participant without its certificates reads and injects "
           "nothing",
           "[dds][security]") {
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
@@ -736,6 +736,32 @@ TEST_CASE("a secured fleet learns bit-identically to in-process; a participant w
   CHECK(j["history"].get<std::vector<double>>() == r.history);
   CHECK(j["q_checksums"] == checksums(team));
   CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a process whose DDS Security handshake hangs before the run starts again with a new participant, and the run "
+          "is unchanged",
+          "[dds][security]") {
+  const std::string file = test::source_dir() + "/scenarios/paper/rc50.yaml";
+  const std::string dir = "/tmp/uavcov-test-security-hang-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  uavcov::dds::security::InitOptions o3;
+  o3.agents = 3;
+  uavcov::dds::security::init(dir, o3);
+  const int d = domain_for(36);
+  // The test hook: each agent's first participant acts as if its handshake with the world hung.
+  const Out o = sh("UAVCOV_TEST_HANG_HANDSHAKE=world timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
+                   " --json --domain " + std::to_string(d) + " --set network.security=" + dir + " --out " + dir + "/run");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  const auto j = nlohmann::json::parse(o.out);
+  const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + file);
+  REQUIRE(ref.status == 0);
+  CHECK(j["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
+  for (int i = 0; i < 3; ++i)
+    CHECK_THAT(sh("cat " + dir + "/run/logs/agent-" + std::to_string(i) + ".log").out,
+               Catch::Matchers::Contains("handshake with uavcov world has not completed") &&
+                   Catch::Matchers::Contains("starting again with a new participant (1 of 3)"));
   std::filesystem::remove_all(dir);
 }
 

@@ -252,6 +252,17 @@ class DdsRunner : public EpisodeRunner {
   // checked and bound again; any other is refused and counted.
   void take_joins(bool starting) {
     const int n = s_.agents.count;
+    // Before the run, a process that left is forgotten: a new one may take its role (one
+    // whose DDS Security handshake hung starts again, Bus::check_handshakes).
+    for (const dds::Prefix& p : bus_.take_removed())
+      for (int slot = 0; starting && slot < members_.slots(); ++slot)
+        if (slot != dds::Members::coordinator() && members_.is(slot, p)) {
+          spdlog::info("{} (participant {}) left before the run", slot == dds::Members::world() ? std::string("world")
+                                                                                                   : name_of(slot - 2),
+                       dds::show(p));
+          members_.bind(slot, dds::Prefix{});
+          joined_ready_[static_cast<std::size_t>(slot)] = 0;
+        }
     for (int k = 0; k <= n; ++k)
     dds::drain_info<msg::Join>(join_[static_cast<std::size_t>(k)], [&](const msg::Join& j, const dds::fdds::SampleInfo& info) {
       const dds::Prefix from = dds::prefix_of(info);

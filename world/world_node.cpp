@@ -202,12 +202,17 @@ int run_world(const Scenario& s, int domain) {
   DdsFleet fleet(bus, hb, s, grid, world, requests, decisions, reports, follower.members(), rejected);
   dds::WaitWatch discovery(s.network.discovery_timeout);
   bool matched_before = false, started = false;
+  // Ready only once every writer has matched every reader it will write to: samples of a
+  // VOLATILE topic written before that would be lost for a late reader.
+  dds::MatchList needed;
+  needed.need(reports);
+  needed.need(join);
+  needed.need(control);
+  for (auto* r : decisions) needed.need(r);
+  for (auto* w : requests) needed.need(w);
   for (;;) {
-    // Ready only once every writer has matched every reader it will write to: samples of a
-    // VOLATILE topic written before that would be lost for a late reader.
-    bool matched_all = dds::matched(reports) >= 1 && dds::matched(join) >= 1 && dds::matched(control) >= 1;
-    for (auto* r : decisions) matched_all = matched_all && dds::matched(r) >= 1;
-    for (auto* w : requests) matched_all = matched_all && dds::matched(w) >= 1;
+    if (!started) bus.check_handshakes(dds::kHandshakeSeconds);
+    const bool matched_all = matched_before || needed.check();
     if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
     matched_before = matched_before || matched_all;
     follower.announce(matched_all);

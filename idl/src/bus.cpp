@@ -1,6 +1,7 @@
 #include "uavcov/dds/bus.h"
 
 #include "uavcov/dds/security.h"
+#include "uavcov/dds/trust.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -9,8 +10,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <map>
+#include <mutex>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -25,6 +29,93 @@ using eprosima::fastrtps::Duration_t;
 using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
 using RC = eprosima::fastrtps::types::ReturnCode_t;
+
+// Who was discovered, authenticated or refused, and who left (a process that left before a
+// run is forgotten by the coordinator). Fast DDS says nothing of a refused participant.
+class Bus::Listener : public fdds::DomainParticipantListener {
+ public:
+  Listener(bool secured, std::string identity) : secured_(secured), rank_(rank("uavcov " + identity)) {}
+  // Of two processes whose handshake hangs, the later in this order starts again:
+  // coordinator, world, agent-0, agent-1, ... (-1: not a fleet process).
+  static int rank(const std::string& participant) {
+    if (participant == "uavcov coordinator") return 0;
+    if (participant == "uavcov world") return 1;
+    const std::string a = "uavcov agent-";
+    if (participant.rfind(a, 0) == 0 && participant.size() > a.size() &&
+        participant.find_first_not_of("0123456789", a.size()) == std::string::npos && participant.size() - a.size() < 6)
+      return 2 + std::stoi(participant.substr(a.size()));
+    return -1;
+  }
+  void on_participant_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using S = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    const Prefix p = to_prefix(info.info.m_guid.guidPrefix);
+    const std::string name = info.info.m_participantName.to_string();
+    std::lock_guard<std::mutex> l(mu_);
+    if (info.status == S::DISCOVERED_PARTICIPANT) {
+      seen_[p] = Seen{name, std::chrono::steady_clock::now(), false, false};
+      spdlog::debug("participant {} ({}) discovered", name, show(p));
+    } else if (info.status == S::REMOVED_PARTICIPANT || info.status == S::DROPPED_PARTICIPANT) {
+      seen_.erase(p);
+      removed_.push_back(p);
+      spdlog::debug("participant {} ({}) {}", name, show(p), info.status == S::REMOVED_PARTICIPANT ? "left" : "dropped (lease expired)");
+    }
+  }
+  void onParticipantAuthentication(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    const Prefix p = to_prefix(info.guid.guidPrefix);
+    std::lock_guard<std::mutex> l(mu_);
+    auto it = seen_.find(p);
+    const std::string name = it == seen_.end() ? show(p) : it->second.name + " (" + show(p) + ")";
+    if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
+      // A test hook: UAVCOV_TEST_HANG_HANDSHAKE=<peer> makes this process's first participant
+      // act as if its handshake with "uavcov <peer>" never completed (tests/test_dds.cpp).
+      const char* hang = std::getenv("UAVCOV_TEST_HANG_HANDSHAKE");
+      const bool pretend = hang && it != seen_.end() && it->second.name == std::string("uavcov ") + hang &&
+                           !std::getenv("UAVCOV_HANDSHAKE_RETRIES");
+      if (it != seen_.end() && !pretend) it->second.authenticated = true;
+      if (pretend) it->second.hung = true;
+      spdlog::debug("participant {} authenticated", name);
+    } else {
+      if (it != seen_.end()) seen_.erase(it);  // refused: not a handshake that hangs
+      spdlog::warn("participant {} refused: it did not authenticate with the fleet's CA and permissions", name);
+    }
+  }
+  std::vector<Prefix> take_removed() {
+    std::lock_guard<std::mutex> l(mu_);
+    std::vector<Prefix> r;
+    r.swap(removed_);
+    return r;
+  }
+  std::string unauthenticated(double seconds) const {
+    if (!secured_) return {};
+    const auto now = std::chrono::steady_clock::now();
+    std::lock_guard<std::mutex> l(mu_);
+    for (const auto& [p, s] : seen_) {
+      const int r = rank(s.name);
+      if (!s.authenticated && r >= 0 && r < rank_ && (s.hung || std::chrono::duration<double>(now - s.since).count() > seconds))
+        return s.name;
+    }
+    return {};
+  }
+
+ private:
+  struct Seen {
+    std::string name;
+    std::chrono::steady_clock::time_point since;
+    bool authenticated = false;
+    bool hung = false;  // the test hook's
+  };
+  static Prefix to_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& g) {
+    Prefix p{};
+    for (std::size_t k = 0; k < p.size(); ++k) p[k] = g.value[k];
+    return p;
+  }
+  bool secured_;
+  int rank_;
+  mutable std::mutex mu_;
+  std::map<Prefix, Seen> seen_;
+  std::vector<Prefix> removed_;
+};
+
 
 Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : identity_(identity), secured_(!net.security.empty()) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
@@ -88,7 +179,10 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : id
     // Fast DDS 2.9 reads the server list from this variable when the participant is made.
     ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
   }
-  participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, pq);
+  listener_ = std::make_unique<Listener>(secured_, identity);
+  // Discovery callbacks come whatever the mask; none keeps data callbacks with the readers.
+  participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, pq, listener_.get(),
+                                                                                  fdds::StatusMask::none());
   if (!participant_)
     throw DdsError("cannot create the DDS participant on domain " + std::to_string(domain) +
                    (secured_ ? " with the security files of " + identity + " in " + net.security : std::string()));
@@ -192,6 +286,13 @@ void Bus::stop() {
   guard_.set_trigger_value(true);
 }
 
+std::vector<Prefix> Bus::take_removed() { return listener_->take_removed(); }
+
+void Bus::check_handshakes(double seconds) const {
+  const std::string who = listener_->unauthenticated(seconds);
+  if (!who.empty()) throw HandshakeStuck(who, seconds);
+}
+
 bool Bus::stopped() const { return stopped_ || proc::stop_requested(); }
 
 std::array<std::uint8_t, 12> Bus::prefix() const {
@@ -229,6 +330,29 @@ int matched(fdds::DataReader* r) {
   fdds::SubscriptionMatchedStatus st;
   r->get_subscription_matched_status(st);
   return st.current_count;
+}
+
+std::string MatchList::missing() const {
+  std::string m;
+  for (const auto& [w, n] : writers_)
+    if (matched(w) < n)
+      m += (m.empty() ? "" : ", ") + w->get_topic()->get_name() + " (writer, " + std::to_string(matched(w)) + " of " +
+           std::to_string(n) + " readers matched)";
+  for (const auto& [r, n] : readers_)
+    if (matched(r) < n)
+      m += (m.empty() ? "" : ", ") + r->get_topicdescription()->get_name() + " (reader, " + std::to_string(matched(r)) +
+           " of " + std::to_string(n) + " writers matched)";
+  return m;
+}
+
+bool MatchList::check(double after_s) {
+  const std::string m = missing();
+  if (m.empty()) return true;
+  if (!warned_ && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > after_s) {
+    warned_ = true;
+    spdlog::warn("still not matched after {:.0f} s: {}", after_s, m);
+  }
+  return false;
 }
 
 bool writer_alive(fdds::DataReader* r) {

@@ -4,6 +4,8 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <unistd.h>
 #include <exception>
 #include <iostream>
 #include <memory>
@@ -224,6 +226,18 @@ int main(int argc, char** argv) {
     return 128 + (sig > 0 ? sig : SIGTERM);
   } catch (const uavcov::dds::ContractError& e) {
     return fail(proc::kExitBadInput, e.what());
+  } catch (const uavcov::dds::HandshakeStuck& e) {
+    // Before any run: this process starts again, as itself, with a new participant (its old
+    // one is gone, so the coordinator forgets it). A few times at most.
+    const char* tries = std::getenv("UAVCOV_HANDSHAKE_RETRIES");
+    const int n = tries ? std::atoi(tries) : 0;
+    if (n >= 3) return fail(proc::kExitFailed, std::string(e.what()) + "; gave up after 3 new participants");
+    spdlog::warn("{}: starting again with a new participant ({} of 3)", e.what(), n + 1);
+    spdlog::default_logger()->flush();
+    ::setenv("UAVCOV_HANDSHAKE_RETRIES", std::to_string(n + 1).c_str(), 1);
+    signals.reset();
+    ::execv("/proc/self/exe", argv);
+    return fail(proc::kExitFailed, std::string(e.what()) + "; cannot start again: " + std::strerror(errno));
   } catch (const uavcov::dds::PeerSilent& e) {
     return fail(proc::kExitSilent, std::string(e.what()) + " (silent: " + e.who() + ")");
   } catch (const uavcov::dds::DdsError& e) {

@@ -20,6 +20,7 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,6 +38,16 @@ class DdsError : public std::runtime_error {
 };
 
 // A process did not answer within network.deadline. `who()` names it ("agent 2", "world").
+// A DDS Security handshake that never completed (Bus::check_handshakes): the process starts
+// again (main.cpp), with a new participant, before any run.
+constexpr double kHandshakeSeconds = 4.0;  // a handshake takes 10 ms to about 1.3 s here
+class HandshakeStuck : public DdsError {
+ public:
+  HandshakeStuck(const std::string& who, double s)
+      : DdsError("the DDS Security handshake with " + who + " has not completed in " + std::to_string(static_cast<int>(s)) +
+                 " s (a Fast DDS 2.9.1 race)") {}
+};
+
 class PeerSilent : public DdsError {
  public:
   PeerSilent(const std::string& what, std::string who) : DdsError(what), who_(std::move(who)) {}
@@ -112,12 +123,20 @@ class Bus {
   std::array<std::uint8_t, 12> prefix() const;
   // Throws proc::Stopped once stopped: the role's loops call it where they wait.
   void check_stop() const;
+  // The participants that left or were dropped since the last call.
+  std::vector<std::array<std::uint8_t, 12>> take_removed();
+  // With DDS Security: throws HandshakeStuck when a participant discovered `seconds` ago has
+  // still not authenticated (Fast DDS 2.9.1 sometimes never completes a handshake; a new
+  // participant does). Without security: nothing.
+  void check_handshakes(double seconds) const;
 
  private:
   fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
   std::string denied_hint() const;
   std::string identity_;
   bool secured_ = false;
+  class Listener;
+  std::unique_ptr<Listener> listener_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -162,6 +181,25 @@ int matched(fdds::DataReader* r);
 // Whether the (single) writer a reader with liveliness matched is still alive: false once
 // its lease lapsed or it is no longer matched.
 bool writer_alive(fdds::DataReader* r);
+
+// The endpoints a process needs matched before it is ready, and which are not yet: a start-up
+// that hangs names the topics it waits for (logged once after a few seconds).
+class MatchList {
+ public:
+  void need(fdds::DataWriter* w, int count = 1) { writers_.push_back({w, count}); }
+  void need(fdds::DataReader* r, int count = 1) { readers_.push_back({r, count}); }
+  bool all() const { return missing().empty(); }
+  // "uavcov_x (writer, 0 of 1 matched), ..."; empty when all are.
+  std::string missing() const;
+  // all(), and after `after_s` seconds of not all, one warning naming what is missing.
+  bool check(double after_s = 5.0);
+
+ private:
+  std::vector<std::pair<fdds::DataWriter*, int>> writers_;
+  std::vector<std::pair<fdds::DataReader*, int>> readers_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+  bool warned_ = false;
+};
 
 // A DDS domain id no other uavcov run on this host holds: the first of 1..200, starting
 // from a hash of the pid, whose lock file /tmp/uavcov-domain-<D>.lock this process can
