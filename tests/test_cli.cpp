@@ -142,6 +142,14 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
     std::string args, message;
   } cases[] = {
       {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, keys, security, bench; see uavcov --help)\n"},
+      {"world --domain 5 --set security.enabled=true",
+       "uavcov: error: --set security.enabled=true: key 'security.enabled': true needs security.dir, the folder made by: "
+       "uavcov security init DIR --agents 3\n"},
+      {"world --domain 5 --set security.enabled=true --set security.dir=/nonexistent/sec",
+       "uavcov: error: security.dir: '/nonexistent/sec' is not a folder (make it with: uavcov security init "
+       "/nonexistent/sec --agents N)\n"},
+      {"security init /tmp/x --agents 0",
+       "uavcov: error: --agents: Value 0 not in range 1 to 1000 (see uavcov --help)\n"},
       {"episode --frobnicate", "uavcov: error: The following argument was not expected: --frobnicate (see uavcov --help)\n"},
       {"episode --set nope=1", "uavcov: error: --set nope=1: unknown key 'nope'\n"},
       {"episode --scenario " + bad,

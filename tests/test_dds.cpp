@@ -728,7 +728,7 @@ TEST_CASE("a secured fleet learns bit-identically to in-process, and a participa
   const int d = domain_for(34);
   Intruder intruder(d, 3, true);  // plain: no security
   intruder.start();
-  const auto j = launch(file + " --algo mcq --train --train-episodes 60 --set network.security=" + dir, d);
+  const auto j = launch(file + " --algo mcq --train --train-episodes 60 --set security.enabled=true --set security.dir=" + dir, d);
   intruder.stop();
   CHECK(intruder.forged() > 10);
   CHECK(intruder.seen() == 0);        // not one sample of the fleet reached it
@@ -751,7 +751,7 @@ TEST_CASE("a process whose DDS Security handshake hangs before the run starts ag
   const int d = domain_for(36);
   // The test hook: each agent's first participant acts as if its handshake with the world hung.
   const Out o = sh("UAVCOV_TEST_HANG_HANDSHAKE=world timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
-                   " --json --domain " + std::to_string(d) + " --set network.security=" + dir + " --out " + dir + "/run");
+                   " --json --domain " + std::to_string(d) + " --set security.enabled=true --set security.dir=" + dir + " --out " + dir + "/run");
   INFO(o.out);
   REQUIRE(o.status == 0);
   const auto j = nlohmann::json::parse(o.out);
@@ -772,6 +772,7 @@ TEST_CASE("with DDS Security an identity may write and read only its own topics"
   o3.agents = 3;
   uavcov::dds::security::init(dir, o3);
   NetworkConfig net;
+  net.security_enabled = true;
   net.security = dir;
   const int d = domain_for(35);
   uavcov::dds::Bus agent2(d, net, "agent-2");

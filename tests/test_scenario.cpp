@@ -215,7 +215,7 @@ TEST_CASE("the scenario hash follows every key of the world and none of the othe
     INFO(k.key);
     const bool outside = k.key == "seed" || k.key.rfind("mcq.", 0) == 0 || k.key.rfind("miq.", 0) == 0 ||
                          k.key.rfind("training.", 0) == 0 || k.key.rfind("record.", 0) == 0 ||
-                         k.key.rfind("network.", 0) == 0;
+                         k.key.rfind("network.", 0) == 0 || k.key.rfind("security.", 0) == 0;
     // A value other than the default, inside the key's bounds.
     std::string v;
     if (k.key == "agents.initial_positions") v = "[[1,1],[2,2],[3,3]]";
@@ -225,10 +225,11 @@ TEST_CASE("the scenario hash follows every key of the world and none of the othe
     else if (k.bounds.find(" | ") != std::string::npos) v = k.bounds.substr(k.bounds.rfind(" | ") + 3);
     else if (k.key == "network.peers") v = "10.0.0.1";
     else if (k.key == "network.discovery_server") v = "10.0.0.1:11811";
-    else if (k.key == "network.security") v = "/tmp/uavcov-sec";
+    else if (k.key == "security.dir") v = "/tmp/uavcov-sec";
     else if (k.key == "agents.count") v = "4";
     else if (k.key == "seed") v = "7";
     Scenario s = base;
+    if (k.key == "security.enabled") apply_override(s, "security.dir=/tmp/uavcov-sec");  // it needs a folder
     if (!v.empty()) {
       apply_override(s, k.key + "=" + v);
     } else {  // a number: the first of these that the key's bounds and the rules admit

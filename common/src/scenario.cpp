@@ -337,8 +337,6 @@ const std::vector<Field>& fields() {
                                                              "comma-separated IPv4 initial peers; empty: multicast"));
     t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
         "network.discovery_server", "IP:PORT of a Fast DDS discovery server; empty: none"));
-    t.push_back(text<In<&S::network, &NetworkConfig::security>>(
-        "network.security", "folder of the DDS Security files (uavcov security init); empty: no security"));
     t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
         "network.max_initial_peers", "participants tried per peer address", closed(1, 120)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(
@@ -347,6 +345,11 @@ const std::vector<Field>& fields() {
         "network.discovery_timeout", "s of wall time to wait for every process to appear", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::liveliness>>(
         "network.liveliness", "s: an agent process unheard this long (DDS liveliness) is lost", closed(0.1, 3600)));
+    t.push_back(choice<In<&S::network, &NetworkConfig::security_enabled>>(
+        "security.enabled", "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
+        {"false", "true"}));
+    t.push_back(text<In<&S::network, &NetworkConfig::security>>(
+        "security.dir", "folder of the security files made by uavcov security init"));
     t.push_back(dbl<In<&S::network, &NetworkConfig::test_loss>>(
         "network.test_loss", "fraction of RTPS data messages Fast DDS's test UDP transport drops (UDP only)", closed(0, 0.9)));
     {
@@ -774,6 +777,9 @@ void Scenario::validate() const {
       fail(where("network.discovery_server"), "network.discovery_server",
            "'" + network.discovery_server + "' is not IPv4:PORT");
   }
+  if (network.security_enabled && network.security.empty())
+    fail(where("security.enabled"), "security.enabled",
+         "true needs security.dir, the folder made by: uavcov security init DIR --agents " + std::to_string(agents.count));
   // faults.*: agents that exist, windows and groups that make sense.
   {
     const int n = agents.count;
@@ -875,7 +881,7 @@ std::vector<std::string> scenario_rules() {
 namespace {
 bool outside_hash(const std::string& key) {
   return key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
-         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0;
+         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0 || key.rfind("security.", 0) == 0;
 }
 
 std::string value_text(const Field& f, const Scenario& s) {

@@ -117,7 +117,7 @@ class Bus::Listener : public fdds::DomainParticipantListener {
 };
 
 
-Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : identity_(identity), secured_(!net.security.empty()) {
+Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : identity_(identity), secured_(net.security_enabled) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name("uavcov " + identity);
   if (secured_) {

@@ -384,7 +384,7 @@ std::vector<std::string> init(const std::string& dir, const InitOptions& o) {
 
 Files check(const std::string& dir, const std::string& identity, int domain) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw SecurityError("network.security: '" + dir + "' is not a folder (make it with: uavcov security init " + dir + " --agents N)");
+  if (!fs::is_directory(dir, ec)) throw SecurityError("security.dir: '" + dir + "' is not a folder (make it with: uavcov security init " + dir + " --agents N)");
   const Files f = files_of(dir, identity);
   Cert ca = load_cert(f.ca);
   Cert c = load_cert(f.certificate);

@@ -35,7 +35,8 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     const std::string exe = self_exe(), d = std::to_string(domain);
     std::vector<std::string> a = {exe, "dds-pong", "--domain", d};
     if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
-    if (!s.network.security.empty()) a.insert(a.end(), {"--set", "network.security=" + s.network.security});
+    if (s.network.security_enabled)
+      a.insert(a.end(), {"--set", "security.enabled=true", "--set", "security.dir=" + s.network.security});
     std::vector<char*> argv;
     for (auto& x : a) argv.push_back(x.data());
     argv.push_back(nullptr);
@@ -166,9 +167,10 @@ int run_bench_dds(const Common& c, int episodes) {
   so.agents = 3;
   dds::security::init(sec_dir, so);
   Scenario secured = s;
+  secured.network.security_enabled = true;
   secured.network.security = sec_dir;
   const RoundTrip rt_sec = ping(secured, domain, 2000);
-  const FleetFigure sec_fleet = fleet(c, 3, s.area.width, episodes, {"network.security=" + sec_dir});
+  const FleetFigure sec_fleet = fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=" + sec_dir});
   std::filesystem::remove_all(sec_dir);
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";

@@ -109,7 +109,8 @@ struct NetworkConfig {
   Transport transport = Transport::ShmUdp;  // shared memory + UDPv4, or UDPv4 only
   std::string peers;             // comma-separated IPv4 unicast initial peers ("" = multicast)
   std::string discovery_server;  // "IP:PORT" of a Fast DDS discovery server ("" = none)
-  std::string security;          // folder of the DDS Security files ("" = none; docs/security.md)
+  bool security_enabled = false;  // security.enabled: DDS Security (docs/security.md)
+  std::string security;           // security.dir: the folder of its files
   int max_initial_peers = 32;    // participants tried per peer address
   double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
   double liveliness = 1.0;       // s: an agent process unheard this long (DDS liveliness lease) is lost

@@ -100,7 +100,7 @@ inline std::string join_topic(int sender) { return sender < 0 ? std::string(kTop
 class Bus {
  public:
   // `identity`: who this process is ("world", "coordinator", "agent-<i>"; security.h). The
-  // participant is named "uavcov <identity>"; with network.security it authenticates as it.
+  // participant is named "uavcov <identity>"; with security.enabled it authenticates as it.
   Bus(int domain, const NetworkConfig& net, const std::string& identity);
   ~Bus();
   Bus(const Bus&) = delete;

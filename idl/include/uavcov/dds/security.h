@@ -1,7 +1,7 @@
 // DDS Security for a fleet (docs/security.md): every process authenticates with a
 // certificate of the fleet's own CA, and the permissions signed by that CA let each identity
 // write only its own topics. The files live in one folder, made by `uavcov security init`;
-// `network.security` names it.
+// `security.enabled` switches it on and `security.dir` names the folder.
 #pragma once
 #include <stdexcept>
 #include <string>
