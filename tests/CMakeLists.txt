@@ -6,6 +6,7 @@ add_executable(uavcov_tests
   main.cpp
   test_rng.cpp
   test_security.cpp
+  test_batch.cpp
   test_scenario.cpp
   test_grid.cpp
   test_actions.cpp

@@ -1,3 +1,3 @@
 # The `uavcov` command line: one binary, built at build/uavcov.
-add_executable(uavcov main.cpp commands.cpp bench.cpp train.cpp roles.cpp bench_dds.cpp progress.cpp)
+add_executable(uavcov main.cpp commands.cpp bench.cpp train.cpp roles.cpp bench_dds.cpp progress.cpp batch.cpp)
 target_link_libraries(uavcov PRIVATE uavcov_core uavcov_world uavcov_agent CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "batch.h"
 #include "commands.h"
 #include "uavcov/dds/bus.h"
 #include "uavcov/dds/process.h"
@@ -123,6 +124,17 @@ int main(int argc, char** argv) {
   keys->add_flag("--json", keys_json, "as JSON");
   keys->add_flag("--markdown", keys_markdown, "as the Markdown reference of docs/keys.md");
 
+  auto* batch = app.add_subcommand("batch", "run a scenario batch on a pool of workers; resumable (docs/batches.md)");
+  BatchArgs batch_args;
+  std::string shard;
+  batch->add_option("FILE", batch_args.file, "batch file (scenarios/batches/*.yaml)");
+  batch->add_option("--out", batch_args.out, "results folder: runs.jsonl, runs.csv, summary.csv, summary.md");
+  batch->add_option("--jobs", batch_args.jobs, "worker processes (default: one per core)")->check(CLI::Range(1, 256));
+  batch->add_option("--shard", shard, "I/N: run the I-th of N disjoint slices of the batch");
+  auto* batch_merge = batch->add_subcommand("merge", "combine shard folders, checking every run is there exactly once");
+  batch_merge->add_option("DIRS", batch_args.merge_dirs, "the shards' --out folders")->required();
+  batch_merge->add_option("--out", batch_args.out, "the merged results folder")->required();
+
   auto* security = app.add_subcommand("security", "DDS Security files for a fleet (docs/security.md)");
   security->require_subcommand(1);
   auto* sec_init = security->add_subcommand("init", "make a CA, an identity per process and their permissions in DIR");
@@ -206,6 +218,20 @@ int main(int argc, char** argv) {
     if (*agent) return run_agent_role(common, domain, agent_id, launch_args);
     if (*coordinator) return run_coordinator_role(common, domain, launch_args);
     if (*keys) return run_keys(keys_json, keys_markdown);
+    if (*batch_merge) return run_batch_merge(batch_args);
+    if (*batch) {
+      if (batch_args.file.empty() || batch_args.out.empty()) throw std::invalid_argument("batch: give FILE and --out DIR");
+      if (!shard.empty()) {
+        const auto slash = shard.find('/');
+        std::uint64_t i = 0, n = 0;
+        if (slash == std::string::npos || !parse_decimal(shard.substr(0, slash), i) || !parse_decimal(shard.substr(slash + 1), n) ||
+            i < 1 || i > n || n > 100000)
+          throw std::invalid_argument("--shard " + shard + ": I/N with 1 <= I <= N");
+        batch_args.shard_i = static_cast<int>(i);
+        batch_args.shard_n = static_cast<int>(n);
+      }
+      return run_batch(batch_args);
+    }
     if (*sec_init) {
       const auto files = uavcov::dds::security::init(sec_dir, sec_opts);
       std::cout << "wrote " << files.size() << " files to " << sec_dir << " for a fleet of " << sec_opts.agents

@@ -1,0 +1,184 @@
+// Scenario batches through the CLI: expansion, bad batch files, resume after a kill, the
+// summary recomputed from the rows, shards merged equal to one run.
+#include <catch2/catch.hpp>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "helpers.h"
+
+namespace {
+using nlohmann::json;
+using Out = uavcov::test::Shell;
+Out sh(const std::string& c) { return uavcov::test::shell(c); }
+const std::string bin = UAVCOV_BIN;
+
+std::string tmp(const std::string& tag) { return "/tmp/uavcov-test-batch-" + tag + "-" + std::to_string(::getpid()); }
+
+std::string write(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::vector<json> rows(const std::string& dir) {
+  std::vector<json> v;
+  std::ifstream in(dir + "/runs.jsonl");
+  for (std::string l; std::getline(in, l);)
+    if (!l.empty()) v.push_back(json::parse(l));
+  return v;
+}
+
+// A row without what differs between two runs of one job (its wall time).
+std::map<std::string, json> by_run(const std::vector<json>& rs) {
+  std::map<std::string, json> m;
+  for (json r : rs) {
+    r.erase("wall_s");
+    const std::string k = r["job"].get<std::string>() + "/" + std::to_string(r["init"].get<int>());
+    REQUIRE(m.count(k) == 0);  // every run exactly once
+    m[k] = r;
+  }
+  return m;
+}
+
+std::string base() { return uavcov::test::source_dir() + "/scenarios/paper/rc50.yaml"; }
+}  // namespace
+
+TEST_CASE("a batch expands its grid, zips, algorithms and seeds into one job each", "[batch]") {
+  const std::string dir = tmp("expand");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string f = write(dir + "/b.yaml", "base: " + base() +
+                                                   "\nalgos: [mcq, miq]\nseeds: [1, 2]\ninits: 2\n"
+                                                   "grid:\n  comm.radius: [10, 20, 30]\n  decision.tie_break: [lowest_action, highest_action]\n"
+                                                   "zip:\n  area.width: [50, 60]\n  area.height: [50, 60]\n");
+  const Out o = sh(bin + " batch " + f + " --out " + dir + "/out 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  const json m = json::parse(std::ifstream(dir + "/out/batch.json"));
+  REQUIRE(m["jobs"].size() == 2u * 3 * 2 * 2 * 2);  // zip rows x grid x algos x seeds
+  std::set<std::string> keys;
+  for (const auto& j : m["jobs"]) keys.insert(j["key"].get<std::string>());
+  CHECK(keys.size() == m["jobs"].size());
+  CHECK(keys.count("algo=mcq|area.width=60|area.height=60|comm.radius=20|decision.tie_break=highest_action|seed=2") == 1);
+  const auto rs = rows(dir + "/out");
+  CHECK(rs.size() == 2 * m["jobs"].size());  // two initial conditions each
+  // A row carries its overrides and the run's T; the same run through `eval` agrees.
+  for (const auto& r : rs)
+    if (r["algo"] == "miq" && r["overrides"]["comm.radius"] == "30" && r["overrides"]["area.width"] == "60" &&
+        r["overrides"]["decision.tie_break"] == "lowest_action" && r["seed"] == 2 && r["init"] == 1) {
+      const Out e = sh(bin + " eval --algo miq --inits 2 --scenario " + base() +
+                       " --set area.width=60 --set area.height=60 --set comm.radius=30 --seed 2 --json");
+      CHECK(json::parse(e.out)["runs"][1]["T"] == r["T"]);
+    }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a bad batch file is refused before anything runs, naming the file, line and key", "[batch]") {
+  const std::string dir = tmp("bad");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto refuse = [&](const std::string& text) {
+    const std::string f = write(dir + "/b.yaml", text);
+    const Out o = sh(bin + " batch " + f + " --out " + dir + "/out 2>&1; echo status $?");
+    CHECK_FALSE(std::filesystem::exists(dir + "/out/runs.jsonl"));
+    return o.out;
+  };
+  using Catch::Matchers::Contains;
+  CHECK_THAT(refuse("base: " + base() + "\nsweep: {comm.radius: [1]}\n"),
+             Contains("b.yaml:2:1: key 'sweep': unknown key") && Contains("status 2"));
+  CHECK_THAT(refuse("base: " + base() + "\ngrid:\n  comm.radius: [10, -5]\n"),
+             Contains("b.yaml:3:3: grid.comm.radius: --set comm.radius=-5: key 'comm.radius': value -5 out of range") &&
+                 Contains("status 2"));
+  CHECK_THAT(refuse("base: " + base() + "\ngrid:\n  comm.radiu: [10]\n"), Contains("unknown key 'comm.radiu'") && Contains("status 2"));
+  CHECK_THAT(refuse("base: " + base() + "\nzip:\n  area.width: [50, 60]\n  area.height: [50]\n"),
+             Contains("key 'zip.area.height': 1 values, but zip.area.width has 2"));
+  CHECK_THAT(refuse("base: " + base() + "\nmode: sometimes\n"), Contains("key 'mode': 'sometimes' (allowed: episodes, train, curve)"));
+  CHECK_THAT(refuse("base: " + base() + "\nseeds: [1, 07]\n"), Contains("'07' is not a decimal seed"));
+  CHECK_THAT(refuse("mode: episodes\n"), Contains("key 'base': the base scenario file is required"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a batch killed midway and run again completes every run exactly once, as one run would", "[batch]") {
+  const std::string dir = tmp("resume");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // MI-Q training jobs of a few hundred milliseconds each, one worker.
+  const std::string f = write(dir + "/b.yaml", "base: " + uavcov::test::source_dir() +
+                                                   "/scenarios/paper/fixed-start.yaml\nmode: train\nepisodes: 400\n"
+                                                   "grid:\n  comm.radius: [20, 30, 40, 50, 60]\n  miq.p_stop: [0.05, 0.1]\n");
+  REQUIRE(sh(bin + " batch " + f + " --jobs 1 --out " + dir + "/once 2>/dev/null").status == 0);
+  const auto once = by_run(rows(dir + "/once"));
+  REQUIRE(once.size() == 10);
+  // Kill -9 as soon as some rows are in; then a torn row, as a kill during a write would leave.
+  sh("(" + bin + " batch " + f + " --jobs 1 --out " + dir + "/cut 2>/dev/null & P=$!; "
+     "while [ $(cat " + dir + "/cut/runs.jsonl 2>/dev/null | wc -l) -lt 3 ]; do sleep 0.02; done; kill -9 $P; wait) ");
+  const auto partial = rows(dir + "/cut");
+  CHECK(partial.size() >= 3);
+  CHECK(partial.size() < 10);
+  sh("printf '{\"job\":\"" + partial.front()["job"].get<std::string>() + "\",\"T\":1' >> " + dir + "/cut/runs.jsonl");
+  const Out again = sh(bin + " batch " + f + " --jobs 1 --out " + dir + "/cut 2>&1");
+  INFO(again.out);
+  REQUIRE(again.status == 0);
+  CHECK_THAT(again.out, Catch::Matchers::Contains("dropped the rows of runs cut off by a kill"));
+  const auto resumed = by_run(rows(dir + "/cut"));
+  CHECK(resumed == once);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("the batch summary is the rows' n, mean, s² and 95 % interval per grid cell", "[batch]") {
+  const std::string dir = tmp("summary");
+  std::filesystem::remove_all(dir);
+  REQUIRE(sh(bin + " batch " + uavcov::test::source_dir() + "/scenarios/batches/smoke.yaml --out " + dir + " 2>/dev/null").status == 0);
+  std::map<std::string, std::vector<double>> T;
+  for (const auto& r : rows(dir)) T[r["algo"].get<std::string>() + "," + r["overrides"]["comm.radius"].get<std::string>()].push_back(r["T"]);
+  std::ifstream in(dir + "/summary.csv");
+  std::string line;
+  std::getline(in, line);
+  CHECK(line == "algo,comm.radius,n,T_mean,T_var,ci95_low,ci95_high,covered_fraction,min_separation");
+  int cells = 0;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> c;
+    for (std::string x; std::getline(ss, x, ',');) c.push_back(x);
+    REQUIRE(c.size() >= 7);
+    const auto& t = T[c[0] + "," + c[1]];
+    double mean = 0, var = 0;
+    for (double x : t) mean += x / static_cast<double>(t.size());
+    for (double x : t) var += (x - mean) * (x - mean) / static_cast<double>(t.size());  // (6.3)
+    CHECK(std::stoul(c[2]) == t.size());
+    CHECK(std::stod(c[3]) == Approx(mean).epsilon(1e-12));
+    CHECK(std::stod(c[4]) == Approx(var).epsilon(1e-12));
+    CHECK(std::stod(c[5]) == Approx(mean - 1.96 * std::sqrt(var / static_cast<double>(t.size()))).epsilon(1e-12));
+    ++cells;
+  }
+  CHECK(cells == 6);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("shards of a batch merge into the rows of one run; a missing or doubled shard is named", "[batch]") {
+  const std::string dir = tmp("shard");
+  std::filesystem::remove_all(dir);
+  const std::string f = uavcov::test::source_dir() + "/scenarios/batches/smoke.yaml";
+  REQUIRE(sh(bin + " batch " + f + " --out " + dir + "/all 2>/dev/null").status == 0);
+  REQUIRE(sh(bin + " batch " + f + " --shard 1/2 --out " + dir + "/s1 2>/dev/null").status == 0);
+  REQUIRE(sh(bin + " batch " + f + " --shard 2/2 --out " + dir + "/s2 2>/dev/null").status == 0);
+  const auto s1 = rows(dir + "/s1"), s2 = rows(dir + "/s2");
+  CHECK_FALSE(s1.empty());
+  CHECK_FALSE(s2.empty());
+  REQUIRE(sh(bin + " batch merge " + dir + "/s1 " + dir + "/s2 --out " + dir + "/merged 2>/dev/null").status == 0);
+  CHECK(by_run(rows(dir + "/merged")) == by_run(rows(dir + "/all")));
+  CHECK(sh("cat " + dir + "/merged/summary.csv").out == sh("cat " + dir + "/all/summary.csv").out);
+  const Out missing = sh(bin + " batch merge " + dir + "/s1 --out " + dir + "/m2 2>&1; echo status $?");
+  CHECK_THAT(missing.out, Catch::Matchers::Contains("do not hold every run exactly once") &&
+                              Catch::Matchers::Contains("is missing") && Catch::Matchers::Contains("status 2"));
+  const Out twice = sh(bin + " batch merge " + dir + "/s1 " + dir + "/s2 " + dir + "/all --out " + dir + "/m3 2>&1; echo status $?");
+  CHECK_THAT(twice.out, Catch::Matchers::Contains("is in both") && Catch::Matchers::Contains("status 2"));
+  std::filesystem::remove_all(dir);
+}

@@ -1,0 +1,46 @@
+// Scenario batches (docs/batches.md): a base scenario, a grid of overrides, seeds and
+// initial conditions; run on a pool of worker processes, resumable, shardable, merged.
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+namespace uavcov::cli {
+
+struct BatchJob {
+  std::string id;                                       // 16 hex digits of a hash of `key`
+  std::string key;                                      // "algo=mcq|comm.radius=10|seed=1"
+  std::string algo;
+  std::string seed;                                     // decimal
+  std::vector<std::pair<std::string, std::string>> sets;  // the overrides of its grid point, in file order
+};
+
+struct Batch {
+  std::string file;       // the batch file
+  std::string base;       // the base scenario, as given (relative to the batch file's folder)
+  std::string base_path;  // resolved
+  std::string mode = "episodes";   // episodes | train | curve
+  std::string runner = "inprocess";  // inprocess | fleet
+  int inits = 1;          // initial conditions per job (episodes, train)
+  long episodes = 0;      // training episodes (train, curve); 0: the scenario's N_T
+  std::vector<BatchJob> jobs;  // every job of the batch, in a stable order
+  std::string hash;       // of the expanded job list and the settings: shards of one batch share it
+};
+
+// Reads and expands a batch file; every job's scenario is loaded once, so that a bad key or
+// value is refused (file:line:col and key) before anything runs. Throws ScenarioError.
+Batch load_batch(const std::string& file);
+
+// The jobs of shard `i` of `n` (1-based): a stable slice by job id, disjoint across shards.
+bool in_shard(const BatchJob& j, int i, int n);
+
+struct BatchArgs {
+  std::string file, out;
+  int jobs = 0;            // worker processes (0: one per core)
+  int shard_i = 1, shard_n = 1;
+  std::vector<std::string> merge_dirs;
+};
+int run_batch(const BatchArgs& a);
+int run_batch_merge(const BatchArgs& a);
+
+}  // namespace uavcov::cli
