@@ -35,8 +35,8 @@ class DdsPeers : public PeerTables {
                          nullptr);
   }
   void need(dds::MatchList& m) const {
-    for (auto* w : query_)
-      if (w) m.need(w);
+    for (std::size_t j = 0; j < query_.size(); ++j)
+      if (query_[j]) m.need(query_[j], 1, dds::security::agent_identity(static_cast<int>(j)));
     m.need(answer_, static_cast<int>(query_.size()) - 1);
   }
   bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
@@ -135,8 +135,8 @@ class XiServer : public dds::fdds::DataReaderListener {
       : id_(id), learner_(l), run_(run), members_(members), rejected_(rejected) {}
   void set_writers(std::vector<dds::fdds::DataWriter*> w) { answer_ = std::move(w); }
   void need(dds::MatchList& m) const {
-    for (auto* w : answer_)
-      if (w) m.need(w);
+    for (std::size_t j = 0; j < answer_.size(); ++j)
+      if (answer_[j]) m.need(answer_[j], 1, dds::security::agent_identity(static_cast<int>(j)));
   }
   void on_data_available(dds::fdds::DataReader* reader) override {
     msg::XiQuery q;
@@ -260,18 +260,18 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   dds::WaitWatch discovery(s.network.discovery_timeout);
   // Ready only once every writer has matched its readers (see world_node.cpp).
   dds::MatchList needed;
-  needed.need(decisions);
-  needed.need(status);
-  needed.need(join);
-  needed.need(control);
-  needed.need(requests);
-  needed.need(rewards);
+  needed.need(decisions, 1, "world");
+  needed.need(status, 1, "coordinator");
+  needed.need(join, 1, "coordinator");
+  needed.need(control, 1, "coordinator");
+  needed.need(requests, 1, "world");
+  needed.need(rewards, 1, "coordinator");
   if (peers) {
     peers->need(needed);
     server->need(needed);
   }
   for (;;) {
-    if (follower.run() == 0) bus.check_handshakes(dds::kHandshakeSeconds);
+    if (follower.run() == 0) bus.check_start(needed, dds::kHandshakeSeconds);
     follower.announce(needed.check());
     const bool on = follower.poll(
         [&](const dds::EpisodeStart& e) {

@@ -765,6 +765,27 @@ TEST_CASE("a process whose DDS Security handshake hangs before the run starts ag
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("a process whose endpoints never match a participant discovered long ago starts again before the run",
+          "[dds]") {
+  const std::string file = test::source_dir() + "/scenarios/paper/rc50.yaml";
+  const std::string dir = "/tmp/uavcov-test-hang-match-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  const int d = domain_for(37);
+  // The test hook: each agent's first participant acts as if its endpoints with the
+  // coordinator never matched (the Fast DDS 2.9.1 discovery race seen in CI).
+  const Out o = sh("UAVCOV_TEST_HANG_MATCH=coordinator timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
+                   " --json --domain " + std::to_string(d) + " --out " + dir);
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + file);
+  CHECK(nlohmann::json::parse(o.out)["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
+  for (int i = 0; i < 3; ++i)
+    CHECK_THAT(sh("cat " + dir + "/logs/agent-" + std::to_string(i) + ".log").out,
+               Catch::Matchers::Contains("uavcov coordinator was discovered 4 s ago and its endpoints have still not matched") &&
+                   Catch::Matchers::Contains("starting again with a new participant (1 of 3)"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("with DDS Security an identity may write and read only its own topics", "[dds][security]") {
   const std::string dir = "/tmp/uavcov-test-security-own-" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "uavcov/dds/follower.h"
+#include "uavcov/dds/security.h"
 #include "uavcov/engine.h"
 #include "uavcov/faults.h"
 #include "uavcov/actions.h"
@@ -205,13 +206,13 @@ int run_world(const Scenario& s, int domain) {
   // Ready only once every writer has matched every reader it will write to: samples of a
   // VOLATILE topic written before that would be lost for a late reader.
   dds::MatchList needed;
-  needed.need(reports);
-  needed.need(join);
-  needed.need(control);
-  for (auto* r : decisions) needed.need(r);
-  for (auto* w : requests) needed.need(w);
+  needed.need(reports, 1, "coordinator");
+  needed.need(join, 1, "coordinator");
+  needed.need(control, 1, "coordinator");
+  for (std::size_t i = 0; i < decisions.size(); ++i) needed.need(decisions[i], 1, dds::security::agent_identity(static_cast<int>(i)));
+  for (std::size_t i = 0; i < requests.size(); ++i) needed.need(requests[i], 1, dds::security::agent_identity(static_cast<int>(i)));
   for (;;) {
-    if (!started) bus.check_handshakes(dds::kHandshakeSeconds);
+    if (!started) bus.check_start(needed, dds::kHandshakeSeconds);
     const bool matched_all = matched_before || needed.check();
     if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
     matched_before = matched_before || matched_all;

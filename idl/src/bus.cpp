@@ -79,6 +79,18 @@ class Bus::Listener : public fdds::DomainParticipantListener {
       spdlog::warn("participant {} refused: it did not authenticate with the fleet's CA and permissions", name);
     }
   }
+  // A fleet process earlier in the order than this one, discovered more than `seconds` ago
+  // (and authenticated, with security): its endpoints should have matched by now.
+  bool stuck_peer(const std::string& name, double seconds) const {
+    const int r = rank(name);
+    if (r < 0 || r >= rank_) return false;
+    const auto now = std::chrono::steady_clock::now();
+    std::lock_guard<std::mutex> l(mu_);
+    for (const auto& [p, s] : seen_)
+      if (s.name == name && (!secured_ || s.authenticated) && std::chrono::duration<double>(now - s.since).count() > seconds)
+        return true;
+    return false;
+  }
   std::vector<Prefix> take_removed() {
     std::lock_guard<std::mutex> l(mu_);
     std::vector<Prefix> r;
@@ -288,9 +300,15 @@ void Bus::stop() {
 
 std::vector<Prefix> Bus::take_removed() { return listener_->take_removed(); }
 
-void Bus::check_handshakes(double seconds) const {
+void Bus::check_start(const MatchList& needed, double seconds) const {
   const std::string who = listener_->unauthenticated(seconds);
-  if (!who.empty()) throw HandshakeStuck(who, seconds);
+  if (!who.empty())
+    throw HandshakeStuck("the DDS Security handshake with " + who + " has not completed in " +
+                         std::to_string(static_cast<int>(seconds)) + " s (a Fast DDS 2.9.1 race)");
+  for (const std::string& peer : needed.missing_peers())
+    if (listener_->stuck_peer("uavcov " + peer, seconds))
+      throw HandshakeStuck("uavcov " + peer + " was discovered " + std::to_string(static_cast<int>(seconds)) +
+                           " s ago and its endpoints have still not matched ours (a Fast DDS 2.9.1 discovery race)");
 }
 
 bool Bus::stopped() const { return stopped_ || proc::stop_requested(); }
@@ -334,19 +352,39 @@ int matched(fdds::DataReader* r) {
 
 std::string MatchList::missing() const {
   std::string m;
-  for (const auto& [w, n] : writers_)
-    if (matched(w) < n)
-      m += (m.empty() ? "" : ", ") + w->get_topic()->get_name() + " (writer, " + std::to_string(matched(w)) + " of " +
-           std::to_string(n) + " readers matched)";
-  for (const auto& [r, n] : readers_)
-    if (matched(r) < n)
-      m += (m.empty() ? "" : ", ") + r->get_topicdescription()->get_name() + " (reader, " + std::to_string(matched(r)) +
-           " of " + std::to_string(n) + " writers matched)";
+  for (const auto& w : writers_)
+    if (matched(w.e) < w.count)
+      m += (m.empty() ? "" : ", ") + w.e->get_topic()->get_name() + " (writer, " + std::to_string(matched(w.e)) + " of " +
+           std::to_string(w.count) + " readers matched)";
+  for (const auto& r : readers_)
+    if (matched(r.e) < r.count)
+      m += (m.empty() ? "" : ", ") + r.e->get_topicdescription()->get_name() + " (reader, " + std::to_string(matched(r.e)) +
+           " of " + std::to_string(r.count) + " writers matched)";
   return m;
 }
 
+namespace {
+// A test hook: UAVCOV_TEST_HANG_MATCH=<peer> makes this process's first participant act as if
+// its endpoints with that peer never matched (tests/test_dds.cpp).
+bool hung_with(const std::string& peer) {
+  const char* h = std::getenv("UAVCOV_TEST_HANG_MATCH");
+  return h && peer == h && !std::getenv("UAVCOV_HANDSHAKE_RETRIES");
+}
+}  // namespace
+
+std::vector<std::string> MatchList::missing_peers() const {
+  std::vector<std::string> p;
+  for (const auto& w : writers_)
+    if (!w.peer.empty() && (matched(w.e) < w.count || hung_with(w.peer))) p.push_back(w.peer);
+  for (const auto& r : readers_)
+    if (!r.peer.empty() && (matched(r.e) < r.count || hung_with(r.peer))) p.push_back(r.peer);
+  return p;
+}
+
 bool MatchList::check(double after_s) {
-  const std::string m = missing();
+  std::string m = missing();
+  for (const auto& w : writers_)
+    if (hung_with(w.peer)) m += (m.empty() ? "" : ", ") + std::string("(test hook) ") + w.e->get_topic()->get_name();
   if (m.empty()) return true;
   if (!warned_ && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > after_s) {
     warned_ = true;

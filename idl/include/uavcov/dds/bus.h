@@ -38,14 +38,13 @@ class DdsError : public std::runtime_error {
 };
 
 // A process did not answer within network.deadline. `who()` names it ("agent 2", "world").
-// A DDS Security handshake that never completed (Bus::check_handshakes): the process starts
-// again (main.cpp), with a new participant, before any run.
+// A start-up that cannot complete on its own (Bus::check_start): a DDS Security handshake or
+// the endpoint matching with a participant discovered long ago never finished (Fast DDS
+// 2.9.1 races). The process starts again (main.cpp), with a new participant, before any run.
 constexpr double kHandshakeSeconds = 4.0;  // a handshake takes 10 ms to about 1.3 s here
 class HandshakeStuck : public DdsError {
  public:
-  HandshakeStuck(const std::string& who, double s)
-      : DdsError("the DDS Security handshake with " + who + " has not completed in " + std::to_string(static_cast<int>(s)) +
-                 " s (a Fast DDS 2.9.1 race)") {}
+  using DdsError::DdsError;
 };
 
 class PeerSilent : public DdsError {
@@ -97,6 +96,8 @@ inline std::string agent_topic(const char* base, int agent) { return std::string
 // write it, which DDS Security's permissions enforce (docs/security.md).
 inline std::string join_topic(int sender) { return sender < 0 ? std::string(kTopicJoin) + "_world" : agent_topic(kTopicJoin, sender); }
 
+class MatchList;
+
 class Bus {
  public:
   // `identity`: who this process is ("world", "coordinator", "agent-<i>"; security.h). The
@@ -125,10 +126,11 @@ class Bus {
   void check_stop() const;
   // The participants that left or were dropped since the last call.
   std::vector<std::array<std::uint8_t, 12>> take_removed();
-  // With DDS Security: throws HandshakeStuck when a participant discovered `seconds` ago has
-  // still not authenticated (Fast DDS 2.9.1 sometimes never completes a handshake; a new
-  // participant does). Without security: nothing.
-  void check_handshakes(double seconds) const;
+  // Before a run: throws HandshakeStuck when a fleet process earlier in the order
+  // coordinator, world, agent-0, agent-1, ... was discovered `seconds` ago and has still not
+  // authenticated (DDS Security), or an endpoint of `needed` whose peer it is has still not
+  // matched. Fast DDS 2.9.1 sometimes never completes either; a new participant does.
+  void check_start(const MatchList& needed, double seconds) const;
 
  private:
   fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
@@ -186,8 +188,12 @@ bool writer_alive(fdds::DataReader* r);
 // that hangs names the topics it waits for (logged once after a few seconds).
 class MatchList {
  public:
-  void need(fdds::DataWriter* w, int count = 1) { writers_.push_back({w, count}); }
-  void need(fdds::DataReader* r, int count = 1) { readers_.push_back({r, count}); }
+  // `peer`: the identity of the one process at the other end ("coordinator", "world",
+  // "agent-3"; "" for several), for Bus::check_start.
+  void need(fdds::DataWriter* w, int count = 1, const std::string& peer = "") { writers_.push_back({w, count, peer}); }
+  void need(fdds::DataReader* r, int count = 1, const std::string& peer = "") { readers_.push_back({r, count, peer}); }
+  // The peers of the endpoints not matched yet.
+  std::vector<std::string> missing_peers() const;
   bool all() const { return missing().empty(); }
   // "uavcov_x (writer, 0 of 1 matched), ..."; empty when all are.
   std::string missing() const;
@@ -195,8 +201,14 @@ class MatchList {
   bool check(double after_s = 5.0);
 
  private:
-  std::vector<std::pair<fdds::DataWriter*, int>> writers_;
-  std::vector<std::pair<fdds::DataReader*, int>> readers_;
+  template <typename E>
+  struct Need {
+    E* e;
+    int count;
+    std::string peer;
+  };
+  std::vector<Need<fdds::DataWriter>> writers_;
+  std::vector<Need<fdds::DataReader>> readers_;
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
   bool warned_ = false;
 };
