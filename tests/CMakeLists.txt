@@ -46,3 +46,8 @@ set_tests_properties(serial_host_state PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 add_test(NAME netns_multihost
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_multihost.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
 set_tests_properties(netns_multihost PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# A one-node Slurm cluster runs a batch as an array job (root and slurm-wlm only; skipped otherwise).
+add_test(NAME slurm_batch
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_batch.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_batch PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)

@@ -162,7 +162,7 @@ TEST_CASE("the batch summary is the rows' n, mean, s² and 95 % interval per gri
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("shards of a batch merge into the rows of one run; a missing or doubled shard is named", "[batch]") {
+TEST_CASE("shards of a batch merge into the rows of one run, and a missing or doubled shard is named", "[batch]") {
   const std::string dir = tmp("shard");
   std::filesystem::remove_all(dir);
   const std::string f = uavcov::test::source_dir() + "/scenarios/batches/smoke.yaml";

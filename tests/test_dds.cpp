@@ -58,6 +58,12 @@ int domain_for(int) { return uavcov::test::free_domain(); }
 using Out = test::Shell;
 Out sh(const std::string& cmd) { return test::shell(cmd); }
 
+// Shell: waits (up to 60 s) until the fleet of a `launch --out DIR` has started its run, so
+// that a fault aimed at the run does not land in a slow start-up.
+std::string wait_run(const std::string& dir) {
+  return "for i in $(seq 600); do grep -qs ' starts$' " + dir + "/logs/coordinator.log && break; sleep 0.1; done; ";
+}
+
 nlohmann::json launch(const std::string& args, int domain) {
   const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + args + " --json --domain " +
                    std::to_string(domain));
@@ -197,7 +203,7 @@ TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within ab
   std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
   // A training; agent 1 is killed (SIGKILL) after two seconds.
   const Out o = sh("timeout 120 " + bin + " launch " + file + " --train --train-episodes 400 --json --out " + dir +
-                   " --domain " + std::to_string(domain) + " > " + dir + "/out.json 2> " + dir + "/err.log & L=$!; sleep 2; " +
+                   " --domain " + std::to_string(domain) + " > " + dir + "/out.json 2> " + dir + "/err.log & L=$!; " + wait_run(dir) + "sleep 1; " +
                    "pkill -KILL -f '^" + bin + " agent --id 1 .*--domain " + std::to_string(domain) + " '; wait $L; echo $?");
   CHECK(o.out == "0\n");
   std::ifstream in(dir + "/out.json");
@@ -242,9 +248,12 @@ TEST_CASE("a fleet that fails or is killed leaves no file of its own in /dev/shm
   const auto before = shm_files();
   {  // an agent killed (the fleet carries on): the launcher removes what the dead process left
     const int d = domain_for(10);
-    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --train-episodes 300 --domain " + std::to_string(d) +
-                     " > /dev/null 2>&1 & L=$!; sleep 2; pkill -KILL -f '^" + bin + " agent --id 1 .*--domain " +
-                     std::to_string(d) + " '; wait $L; echo $?");
+    const std::string dir = "/tmp/uavcov-shmkill-" + std::to_string(::getpid());
+    std::system(("rm -rf " + dir).c_str());
+    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --train-episodes 300 --out " + dir + " --domain " +
+                     std::to_string(d) + " > /dev/null 2>&1 & L=$!; " + wait_run(dir) + "sleep 1; pkill -KILL -f '^" + bin +
+                     " agent --id 1 .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
+    std::system(("rm -rf " + dir).c_str());
     CHECK(o.out == "0\n");
     CHECK(new_files(before) == "");
   }
@@ -278,8 +287,11 @@ TEST_CASE("a stopped agent is lost and the fleet goes on, a stopped world is nam
   {
     const int d = domain_for(14);
     const std::string out = "/tmp/uavcov-stall-" + std::to_string(::getpid()) + ".json";
-    const Out o = sh("timeout 90 " + bin + " launch " + file + " --train --train-episodes 300 --json --set network.deadline=1 --domain " +
-                     std::to_string(d) + " > " + out + " 2> /dev/null & L=$!; sleep 2; pkill -STOP -f '^" + bin +
+    const std::string dir = out + ".d";
+    std::system(("rm -rf " + dir).c_str());
+    const Out o = sh("timeout 90 " + bin + " launch " + file + " --train --train-episodes 300 --json --set network.deadline=1 --out " +
+                     dir + " --domain " + std::to_string(d) + " > " + out + " 2> /dev/null & L=$!; " + wait_run(dir) +
+                     "sleep 1; pkill -STOP -f '^" + bin +
                      " agent --id 2 .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
     CHECK(o.out == "0\n");
     std::ifstream in(out);
@@ -290,12 +302,15 @@ TEST_CASE("a stopped agent is lost and the fleet goes on, a stopped world is nam
     CHECK(j["lost_agents_detected"][0]["cause"] == "died");
     CHECK(fleet_processes(d) == 0);  // the stopped process was ended after the run
     std::remove(out.c_str());
+    std::system(("rm -rf " + dir).c_str());
   }
   {
     const int d = domain_for(18);
     const std::string log = "/tmp/uavcov-stallw-" + std::to_string(::getpid()) + ".log";
-    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --set network.deadline=1 --domain " +
-                     std::to_string(d) + " > /dev/null 2> " + log + " & L=$!; sleep 2; pkill -STOP -f '^" + bin +
+    const std::string dir = log + ".d";
+    std::system(("rm -rf " + dir).c_str());
+    const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --set network.deadline=1 --out " + dir + " --domain " +
+                     std::to_string(d) + " > /dev/null 2> " + log + " & L=$!; " + wait_run(dir) + "sleep 1; pkill -STOP -f '^" + bin +
                      " world .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
     CHECK(o.out == "1\n");
     const Out err = sh("grep 'launch: error' " + log);
@@ -304,6 +319,7 @@ TEST_CASE("a stopped agent is lost and the fleet goes on, a stopped world is nam
                             Catch::Matchers::Contains("no heartbeat from the world"));
     CHECK(fleet_processes(d) == 0);
     std::remove(log.c_str());
+    std::system(("rm -rf " + dir).c_str());
   }
 }
 
@@ -440,7 +456,8 @@ TEST_CASE("kill -9 of the coordinator during training loses no completed episode
     const std::string common = file + " --algo " + algo + " --train --train-episodes 300 --set training.stop_unchanged=0";
     // The coordinator dies at some moment of the training (checkpoints every 25 episodes).
     const Out crash = sh("timeout 120 " + bin + " launch " + common + " --save " + dir + " --checkpoint-every 25 --domain " +
-                         std::to_string(d) + " > /dev/null 2> " + dir + ".err & L=$!; sleep 3; pkill -KILL -f '^" + bin +
+                         std::to_string(d) + " > /dev/null 2> " + dir + ".err & L=$!; for i in $(seq 600); do [ -s " + dir +
+                         "/training.json ] && break; sleep 0.1; done; sleep 1; pkill -KILL -f '^" + bin +
                          " coordinator .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
     CHECK(crash.out == "1\n");
     const Out line = sh("grep 'launch: error' " + dir + ".err");

@@ -14,7 +14,11 @@ int matched_count(fdds::DataWriter* w) { return matched(w); }
 }  // namespace
 
 Heartbeats::Heartbeats(Bus& bus, std::int16_t self, double deadline, const Members* members)
-    : self_(self), deadline_(deadline), members_(members) {
+    : self_(self),
+      deadline_(deadline),
+      members_(members),
+      since_(static_cast<std::uint64_t>(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count())) {
   if (self == kSenderWorld || self == kSenderCoordinator)
     writer_ = bus.writer(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()));
   reader_ = bus.reader(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()), nullptr);
@@ -32,6 +36,7 @@ void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tic
   if (writer_ && now - sent_ >= std::chrono::milliseconds(250)) {
     msg::Heartbeat h;
     h.header(stamp(run, episode, tick, self_));
+    h.since(since_);
     writer_->write(&h);
     sent_ = now;
   }
@@ -42,8 +47,9 @@ void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tic
       world_ = now;
       heard_world_ = true;
     } else if (h.header().sender() == kSenderCoordinator) {
-      if (std::find(coordinators_.begin(), coordinators_.end(), from) == coordinators_.end() && coordinators_.size() < 16)
-        coordinators_.push_back(from);
+      bool known = false;
+      for (const auto& c : coordinators_) known = known || c.first == from;
+      if (!known && coordinators_.size() < 16) coordinators_.emplace_back(from, h.since());
       if (members_ && members_->bound(Members::coordinator()) && !members_->is(Members::coordinator(), from)) return;
       coordinator_ = now;
       heard_coordinator_ = true;
@@ -52,8 +58,10 @@ void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tic
 }
 
 bool Heartbeats::other_coordinator(const Prefix& self, Prefix& other) const {
-  for (const Prefix& p : coordinators_)
-    if (p != self) {
+  // Only one that started earlier (or at the same nanosecond with a smaller prefix) holds
+  // the domain: of two coordinators started together, exactly one yields.
+  for (const auto& [p, since] : coordinators_)
+    if (p != self && (since < since_ || (since == since_ && p < self))) {
       other = p;
       return true;
     }

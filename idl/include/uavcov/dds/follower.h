@@ -44,7 +44,7 @@ class Heartbeats {
   void check(std::int16_t sender, const std::string& doing);
   // A heartbeat of the sender has been heard.
   bool heard(std::int16_t sender) const;
-  // A coordinator other than `self` beats on this domain (another run is on it).
+  // A coordinator other than `self` that started earlier beats on this domain (a run is on it).
   bool other_coordinator(const Prefix& self, Prefix& other) const;
   static double stale_after(double deadline) { return deadline + 2.0; }
   static double relay_deadline(double deadline) { return deadline + 1.0; }
@@ -58,7 +58,8 @@ class Heartbeats {
   const Members* members_;
   std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{}, called_{};
   bool heard_world_ = false, heard_coordinator_ = false;
-  std::vector<Prefix> coordinators_;  // every coordinator participant heard
+  std::uint64_t since_;  // this process's start (ns since 1970), sent with each heartbeat
+  std::vector<std::pair<Prefix, std::uint64_t>> coordinators_;  // every coordinator participant heard, with its start
 };
 
 class RunFollower {
