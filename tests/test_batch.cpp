@@ -182,3 +182,46 @@ TEST_CASE("shards of a batch merge into the rows of one run, and a missing or do
   CHECK_THAT(twice.out, Catch::Matchers::Contains("is in both") && Catch::Matchers::Contains("status 2"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("uavcov plot draws T and s² against the swept key as PNG and SVG images", "[batch][plot]") {
+  const std::string dir = tmp("plot");
+  std::filesystem::remove_all(dir);
+  REQUIRE(sh(bin + " batch " + uavcov::test::source_dir() + "/scenarios/batches/smoke.yaml --out " + dir + " 2>/dev/null").status == 0);
+  const Out o = sh(bin + " plot " + dir + " 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  for (const char* name : {"T_vs_comm_radius", "var_vs_comm_radius"}) {
+    INFO(name);
+    const std::string png = dir + "/figures/" + name + ".png";
+    std::ifstream in(png, std::ios::binary);
+    unsigned char h[24] = {};
+    in.read(reinterpret_cast<char*>(h), sizeof h);
+    REQUIRE(in.gcount() == 24);
+    CHECK(std::string(reinterpret_cast<char*>(h + 1), 3) == "PNG");
+    const unsigned w = (h[16] << 24) | (h[17] << 16) | (h[18] << 8) | h[19];
+    const unsigned ht = (h[20] << 24) | (h[21] << 16) | (h[22] << 8) | h[23];
+    CHECK(w > 600);  // 7 x 4.5 inches at 110 dpi, trimmed to the drawing
+    CHECK(w < 900);
+    CHECK(ht > 400);
+    CHECK(ht < 600);
+    CHECK(std::filesystem::file_size(png) > 10000);
+    const Out svg = sh("head -c 400 " + dir + "/figures/" + name + ".svg");
+    CHECK_THAT(svg.out, Catch::Matchers::Contains("<svg"));
+  }
+  const Out bad = sh(bin + " plot /nonexistent 2>&1; echo status $?");
+  CHECK_THAT(bad.out, Catch::Matchers::Contains("not a batch's results") && Catch::Matchers::Contains("status 2"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("every shipped batch file loads", "[batch]") {
+  for (const auto& e : std::filesystem::directory_iterator(uavcov::test::source_dir() + "/scenarios/batches")) {
+    INFO(e.path());
+    const std::string dir = tmp("ship");
+    std::filesystem::remove_all(dir);
+    // A shard that holds no job: the file is read and every job's scenario loaded, nothing runs.
+    const Out o = sh(bin + " batch " + e.path().string() + " --shard 1/100000 --out " + dir + " 2>&1");
+    CHECK(o.status == 0);
+    CHECK_THAT(o.out, Catch::Matchers::Contains(" jobs in shard 1/100000"));
+    std::filesystem::remove_all(dir);
+  }
+}

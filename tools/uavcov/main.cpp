@@ -135,6 +135,12 @@ int main(int argc, char** argv) {
   batch_merge->add_option("DIRS", batch_args.merge_dirs, "the shards' --out folders")->required();
   batch_merge->add_option("--out", batch_args.out, "the merged results folder")->required();
 
+  auto* plot = app.add_subcommand("plot", "figures (PNG and SVG) of a batch's results: T and s² against each swept key, "
+                                          "convergence curves");
+  std::string plot_dir, plot_out;
+  plot->add_option("DIR", plot_dir, "a batch's --out folder")->required();
+  plot->add_option("--out", plot_out, "folder for the figures (default DIR/figures)");
+
   auto* security = app.add_subcommand("security", "DDS Security files for a fleet (docs/security.md)");
   security->require_subcommand(1);
   auto* sec_init = security->add_subcommand("init", "make a CA, an identity per process and their permissions in DIR");
@@ -219,6 +225,17 @@ int main(int argc, char** argv) {
     if (*coordinator) return run_coordinator_role(common, domain, launch_args);
     if (*keys) return run_keys(keys_json, keys_markdown);
     if (*batch_merge) return run_batch_merge(batch_args);
+    if (*plot) {
+      const std::string script = std::string(UAVCOV_SOURCE_DIR) + "/tools/plot_batch.py";
+      std::vector<std::string> args = {"/usr/bin/python3", script, plot_dir};
+      if (!plot_out.empty()) args.push_back(plot_out);
+      std::vector<char*> argv2;
+      for (auto& x : args) argv2.push_back(x.data());
+      argv2.push_back(nullptr);
+      ::execv(argv2[0], argv2.data());
+      throw std::runtime_error("plot: cannot run /usr/bin/python3 " + script + ": " + std::strerror(errno) +
+                               " (apt-get install python3-matplotlib)");
+    }
     if (*batch) {
       if (batch_args.file.empty() || batch_args.out.empty()) throw std::invalid_argument("batch: give FILE and --out DIR");
       if (!shard.empty()) {

@@ -1,0 +1,162 @@
+#!/usr/bin/python3
+"""Figures of a batch's results (uavcov plot DIR; docs/batches.md).
+
+usage: plot_batch.py DIR [FIGURES_DIR]
+Reads DIR/summary.json and DIR/runs.jsonl; writes into FIGURES_DIR (default DIR/figures),
+as PNG and SVG:
+  T_vs_<key>      T mean with its 95 % interval against each swept numeric key, one line
+                  per algorithm (and per value of the other swept keys), the thesis'
+                  Figures 6.3-style sweeps (r_c, loss rate, delay, N, ...);
+  var_vs_<key>    the variance s² (6.3) against the same key (Figure 6.4-style);
+  convergence     T per training episode of every `curve` row (Figure 6.5-style).
+Prints the files written.
+"""
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+UNITS = {
+    "comm.radius": "communication distance r_c (m)",
+    "agents.count": "UAVs N",
+    "area.width": "area width (m)",
+    "area.height": "area height (m)",
+    "sensing_radius": "sensing radius (m)",
+}
+plt.rcParams.update({"font.size": 12, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 2})
+
+
+def number(v):
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def link_param(v):
+    """faults.links = [{loss: p}] or [{delay: d}]: the swept number and its name."""
+    s = str(v).replace(" ", "")
+    for name in ("loss", "delay"):
+        key = "{" + name + ":"
+        if s.startswith("[" + key) and s.endswith("}]") and s.count("{") == 1:
+            return name, number(s[len(key) + 1:-2])
+    if s == "[]":
+        return "none", 0.0
+    return None, None
+
+
+def save(fig, out, name, written):
+    for ext in ("png", "svg"):
+        path = os.path.join(out, f"{name}.{ext}")
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        written.append(path)
+    plt.close(fig)
+
+
+def sweeps(summary, out, written):
+    keys = []
+    for row in summary:
+        for k in row["overrides"]:
+            if k not in keys:
+                keys.append(k)
+    for key in keys:
+        # x of each cell for this key; cells grouped by algo and every other key's value.
+        series = {}
+        xlabel = UNITS.get(key, key)
+        for row in summary:
+            v = row["overrides"].get(key)
+            if key == "faults.links":
+                kind, x = link_param(v)
+                if x is None:
+                    continue
+                label_kind = kind
+            else:
+                x, label_kind = number(v), ""
+                if x is None:
+                    continue
+            others = ", ".join(f"{k}={row['overrides'][k]}" for k in keys if k != key and k in row["overrides"])
+            name = {"mcq": "MC-Q", "miq": "MI-Q"}.get(row["algo"], row["algo"]) + (f" ({others})" if others else "")
+            if key == "faults.links":
+                for k in ("loss", "delay"):
+                    if label_kind in (k, "none"):
+                        series.setdefault((k, name), []).append((x, row))
+            else:
+                series.setdefault(("", name), []).append((x, row))
+        groups = sorted({g for g, _ in series})
+        for g in groups:
+            items = {n: sorted(v, key=lambda t: t[0]) for (gg, n), v in series.items() if gg == g}
+            if not any(len(v) > 1 for v in items.values()):
+                continue
+            tag = key.replace(".", "_") + (f"_{g}" if g else "")
+            label = xlabel if not g else ("link loss rate" if g == "loss" else "link delay (s)")
+            fig, ax = plt.subplots(figsize=(7, 4.5))
+            for n, pts in items.items():
+                xs = [p[0] for p in pts]
+                m = [p[1]["T_mean"] for p in pts]
+                lo = [p[1]["ci95"][0] for p in pts]
+                hi = [p[1]["ci95"][1] for p in pts]
+                line, = ax.plot(xs, m, marker="o", label=n)
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15)
+            ax.set_xlabel(label)
+            ax.set_ylabel("mean coverage time (s)")
+            ax.set_title("Mean coverage time and its 95 % interval")
+            ax.legend(fontsize=9)
+            save(fig, out, "T_vs_" + tag, written)
+            fig, ax = plt.subplots(figsize=(7, 4.5))
+            for n, pts in items.items():
+                ax.plot([p[0] for p in pts], [p[1]["T_var"] for p in pts], marker="s", label=n)
+            ax.set_xlabel(label)
+            ax.set_ylabel("variance s² of T (s²)")
+            ax.legend(fontsize=9)
+            save(fig, out, "var_vs_" + tag, written)
+
+
+def convergence(rows, out, written):
+    curves = [r for r in rows if r.get("history")]
+    if not curves:
+        return
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for r in curves:
+        h = r["history"]
+        label = {"mcq": "MC-Q", "miq": "MI-Q"}.get(r["algo"], r["algo"]) + "".join(f", {k}={v}" for k, v in r["overrides"].items())
+        ax.plot(range(1, len(h) + 1), h, lw=1, label=label)
+    ax.set_xlabel("training episode")
+    ax.set_ylabel("coverage time T (s)")
+    ax.set_title("Convergence")
+    ax.legend(fontsize=8)
+    save(fig, out, "convergence", written)
+
+
+def main():
+    if len(sys.argv) not in (2, 3):
+        print(__doc__, file=sys.stderr)
+        return 2
+    res = sys.argv[1]
+    out = sys.argv[2] if len(sys.argv) == 3 else os.path.join(res, "figures")
+    try:
+        with open(os.path.join(res, "summary.json")) as f:
+            summary = json.load(f)
+        with open(os.path.join(res, "runs.jsonl")) as f:
+            rows = [json.loads(line) for line in f if line.strip()]
+    except (OSError, ValueError) as e:
+        print(f"uavcov plot: error: {res}: not a batch's results ({e})", file=sys.stderr)
+        return 2
+    os.makedirs(out, exist_ok=True)
+    written = []
+    sweeps(summary, out, written)
+    convergence(rows, out, written)
+    if not written:
+        print(f"uavcov plot: error: {res}: nothing to plot (no numeric swept key with two values, no training curve)",
+              file=sys.stderr)
+        return 2
+    for w in written:
+        print(w)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
