@@ -31,7 +31,7 @@ munged -f --key-file="$work/munge.key" --socket="$work/munge.sock" --pid-file="$
   --log-file="$work/munged.log" --seed-file="$work/munge.seed" || { echo "FAIL: munged did not start"; exit 1; }
 cat > "$work/slurm.conf" << CONF
 ClusterName=uavcov$$
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmctldPort=$port
 SlurmdPort=$(( port + 1 ))
 SlurmUser=root
@@ -55,7 +55,7 @@ SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
-NodeName=$host CPUs=$(nproc) State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 NodeHostname=$host CPUs=$(nproc) State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 export SLURM_CONF=$work/slurm.conf
