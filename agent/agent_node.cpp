@@ -271,7 +271,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     server->need(needed);
   }
   for (;;) {
-    if (follower.run() == 0) bus.check_start(needed, dds::kHandshakeSeconds);
+    if (follower.run() == 0) bus.check_start(needed, dds::hang_seconds(s.agents.count));
     follower.announce(needed.check());
     const bool on = follower.poll(
         [&](const dds::EpisodeStart& e) {

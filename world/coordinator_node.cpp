@@ -282,6 +282,14 @@ class DdsRunner : public EpisodeRunner {
         return;
       }
       const std::string bad = dds::contract_mismatch(contract_, dds::contract_of(j), name);
+      // Before the run, the same process (pid and host) with a new participant: it started
+      // again (Bus::check_start) and its old participant is gone or going.
+      if (starting && members_.bound(slot) && pid_[static_cast<std::size_t>(slot)] == j.pid() &&
+          host_[static_cast<std::size_t>(slot)] == j.host().to_string()) {
+        spdlog::info("{} has a new participant", name);
+        members_.bind(slot, dds::Prefix{});
+        joined_ready_[static_cast<std::size_t>(slot)] = 0;
+      }
       if (members_.bound(slot) && (starting || who < 0 || alive_[static_cast<std::size_t>(who)])) {
         const std::string why = "two processes claim " + (who < 0 ? std::string("the world") : "agent " + std::to_string(who)) +
                                 ": participant " + dds::show(members_.at(slot)) + " first, then " + name;
@@ -295,6 +303,8 @@ class DdsRunner : public EpisodeRunner {
         return;
       }
       members_.bind(slot, from);
+      pid_[static_cast<std::size_t>(slot)] = j.pid();
+      host_[static_cast<std::size_t>(slot)] = j.host().to_string();
       joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
       if (starting) {
         spdlog::info("{} joined", name);
@@ -416,6 +426,8 @@ class DdsRunner : public EpisodeRunner {
   dds::fdds::DataWriter* reward_;
   dds::fdds::DataReader* report_;
   std::vector<dds::fdds::DataReader*> join_;  // world, then agent i at 1 + i
+  std::vector<std::uint32_t> pid_ = std::vector<std::uint32_t>(static_cast<std::size_t>(s_.agents.count) + 2, 0);  // by slot
+  std::vector<std::string> host_ = std::vector<std::string>(static_cast<std::size_t>(s_.agents.count) + 2);
   std::vector<dds::fdds::DataReader*> status_;  // one per agent
 };
 

@@ -212,7 +212,7 @@ int run_world(const Scenario& s, int domain) {
   for (std::size_t i = 0; i < decisions.size(); ++i) needed.need(decisions[i], 1, dds::security::agent_identity(static_cast<int>(i)));
   for (std::size_t i = 0; i < requests.size(); ++i) needed.need(requests[i], 1, dds::security::agent_identity(static_cast<int>(i)));
   for (;;) {
-    if (!started) bus.check_start(needed, dds::kHandshakeSeconds);
+    if (!started) bus.check_start(needed, dds::hang_seconds(s.agents.count));
     const bool matched_all = matched_before || needed.check();
     if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
     matched_before = matched_before || matched_all;

@@ -72,6 +72,7 @@ class Bus::Listener : public fdds::DomainParticipantListener {
       const bool pretend = hang && it != seen_.end() && it->second.name == std::string("uavcov ") + hang &&
                            !std::getenv("UAVCOV_HANDSHAKE_RETRIES");
       if (it != seen_.end() && !pretend) it->second.authenticated = true;
+      last_auth_ = std::chrono::steady_clock::now();
       if (pretend) it->second.hung = true;
       spdlog::debug("participant {} authenticated", name);
     } else {
@@ -101,7 +102,10 @@ class Bus::Listener : public fdds::DomainParticipantListener {
     if (!secured_) return {};
     const auto now = std::chrono::steady_clock::now();
     std::lock_guard<std::mutex> l(mu_);
+    // Handshakes still completing (a large fleet on a busy host): not a hang.
+    const bool quiet = std::chrono::duration<double>(now - last_auth_).count() > seconds;
     for (const auto& [p, s] : seen_) {
+      if (!quiet && !s.hung) continue;
       const int r = rank(s.name);
       if (!s.authenticated && r >= 0 && r < rank_ && (s.hung || std::chrono::duration<double>(now - s.since).count() > seconds))
         return s.name;
@@ -123,6 +127,7 @@ class Bus::Listener : public fdds::DomainParticipantListener {
   }
   bool secured_;
   int rank_;
+  std::chrono::steady_clock::time_point last_auth_ = std::chrono::steady_clock::now();
   mutable std::mutex mu_;
   std::map<Prefix, Seen> seen_;
   std::vector<Prefix> removed_;
@@ -305,6 +310,9 @@ void Bus::check_start(const MatchList& needed, double seconds) const {
   if (!who.empty())
     throw HandshakeStuck("the DDS Security handshake with " + who + " has not completed in " +
                          std::to_string(static_cast<int>(seconds)) + " s (a Fast DDS 2.9.1 race)");
+  // Matching still progressing (a large fleet on a busy host) is not a hang: only a list
+  // that has not changed for `seconds`.
+  if (needed.quiet_for() <= seconds) return;
   for (const std::string& peer : needed.missing_peers())
     if (listener_->stuck_peer("uavcov " + peer, seconds))
       throw HandshakeStuck("uavcov " + peer + " was discovered " + std::to_string(static_cast<int>(seconds)) +
@@ -381,7 +389,23 @@ std::vector<std::string> MatchList::missing_peers() const {
   return p;
 }
 
+int MatchList::total() const {
+  int t = 0;
+  for (const auto& w : writers_) t += matched(w.e);
+  for (const auto& r : readers_) t += matched(r.e);
+  return t;
+}
+
+double MatchList::quiet_for() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - changed_).count();
+}
+
 bool MatchList::check(double after_s) {
+  const int t = total();
+  if (t != last_total_) {
+    last_total_ = t;
+    changed_ = std::chrono::steady_clock::now();
+  }
   std::string m = missing();
   for (const auto& w : writers_)
     if (hung_with(w.peer)) m += (m.empty() ? "" : ", ") + std::string("(test hook) ") + w.e->get_topic()->get_name();

@@ -41,7 +41,10 @@ class DdsError : public std::runtime_error {
 // A start-up that cannot complete on its own (Bus::check_start): a DDS Security handshake or
 // the endpoint matching with a participant discovered long ago never finished (Fast DDS
 // 2.9.1 races). The process starts again (main.cpp), with a new participant, before any run.
-constexpr double kHandshakeSeconds = 4.0;  // a handshake takes 10 ms to about 1.3 s here
+// How long a start-up may stand still before a process starts again: 4 s for the paper's
+// fleet (a handshake takes 10 ms to about 1.3 s here), longer for large fleets on a busy
+// host, whose matching stalls for seconds without hanging.
+inline double hang_seconds(int agents) { return agents < 6 ? 4.0 : 0.5 * (agents + 2); }
 class HandshakeStuck : public DdsError {
  public:
   using DdsError::DdsError;
@@ -194,6 +197,8 @@ class MatchList {
   void need(fdds::DataReader* r, int count = 1, const std::string& peer = "") { readers_.push_back({r, count, peer}); }
   // The peers of the endpoints not matched yet.
   std::vector<std::string> missing_peers() const;
+  // Seconds since the number of matches last changed (as of the last check()).
+  double quiet_for() const;
   bool all() const { return missing().empty(); }
   // "uavcov_x (writer, 0 of 1 matched), ..."; empty when all are.
   std::string missing() const;
@@ -209,7 +214,10 @@ class MatchList {
   };
   std::vector<Need<fdds::DataWriter>> writers_;
   std::vector<Need<fdds::DataReader>> readers_;
+  int total() const;
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point changed_ = t0_;
+  int last_total_ = -1;
   bool warned_ = false;
 };
 
