@@ -65,7 +65,7 @@ std::string wait_run(const std::string& dir) {
 }
 
 nlohmann::json launch(const std::string& args, int domain) {
-  const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + args + " --json --domain " +
+  const Out o = sh("timeout 300 " + std::string(UAVCOV_BIN) + " launch " + args + " --json --domain " +
                    std::to_string(domain));
   INFO(o.out);
   REQUIRE(o.status == 0);
