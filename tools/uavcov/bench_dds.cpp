@@ -198,7 +198,8 @@ int run_bench_dds(const Common& c, int episodes) {
   j["security"] = {{"round_trip_us", {{"p50", rt_sec.p50_us}, {"p90", rt_sec.p90_us}, {"mean", rt_sec.mean_us}}},
                    {"round_trip_ratio", rt_sec.p50_us / rt.p50_us},
                    {"fleet_wall_us_per_tick", sec_tick},
-                   {"fleet_tick_ratio", sec_tick / fl[0]["wall_us_per_tick"].get<double>()}};
+                   {"fleet_tick_ratio", sec_tick / fl[0]["wall_us_per_tick"].get<double>()},
+                   {"tick_to_round_trip", sec_tick / rt_sec.p50_us}};
   if (c.json) {
     std::cout << j.dump() << std::endl;
     return 0;
@@ -222,8 +223,9 @@ int run_bench_dds(const Common& c, int episodes) {
   std::printf("\nDDS Security (authentication, access control, AES-GCM on every sample):\n");
   std::printf("round trip p50 %.1f us, p90 %.1f us: %.2f x the plain round trip\n", rt_sec.p50_us, rt_sec.p90_us,
               rt_sec.p50_us / rt.p50_us);
-  std::printf("N = 3 fleet: %.1f us/sim-tick, %.2f x the plain N = 3 fleet\n", sec_tick,
-              sec_tick / fl[0]["wall_us_per_tick"].get<double>());
+  std::printf("N = 3 fleet: %.1f us/sim-tick, %.2f x the plain N = 3 fleet; tick/RTT %.3f secured (%.3f plain)\n",
+              sec_tick, sec_tick / fl[0]["wall_us_per_tick"].get<double>(), sec_tick / rt_sec.p50_us,
+              fl[0]["tick_to_round_trip"].get<double>());
   return 0;
 }
 
