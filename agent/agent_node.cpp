@@ -271,8 +271,10 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     server->need(needed);
   }
   for (;;) {
-    if (follower.run() == 0) bus.check_start(needed, dds::hang_seconds(s.agents.count));
-    follower.announce(needed.check());
+    if (follower.run() == 0) {  // before a run only: nothing of this in the tick loop
+      bus.check_start(needed, dds::hang_seconds(s.agents.count));
+      follower.announce(needed.check());
+    }
     const bool on = follower.poll(
         [&](const dds::EpisodeStart& e) {
           if (!e.takes_part(id)) {  // lost earlier in the run: this episode goes on without us

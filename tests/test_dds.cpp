@@ -72,6 +72,22 @@ nlohmann::json launch(const std::string& args, int domain) {
   return nlohmann::json::parse(o.out);
 }
 
+// A training in-process from the scenario's initial positions: the reference a fleet's
+// result must equal bit for bit.
+struct Reference {
+  Reference(const std::string& file, Algorithm algo, int episodes)
+      : s(load_scenario(file, {})), e(s, algo), team(e, algo, s.seed) {
+    TrainOptions o;
+    o.max_episodes = episodes;
+    o.stop_unchanged = s.training.stop_unchanged;
+    r = train(e, team, s.agents.initial_positions, o);
+  }
+  Scenario s;
+  Engine e;
+  Team team;
+  TrainResult r;
+};
+
 std::string checksums(Team& t) {
   std::string s;
   for (int i = 0; i < t.size(); ++i) s += (i ? "," : "") + hex64(table_checksum(t.learner(i).table()));
@@ -405,13 +421,9 @@ TEST_CASE("a scripted loss and restart during training is bit-identical over DDS
   const std::string file = test::source_dir() + "/scenarios/faults/restart.yaml";
   for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
     INFO(algorithm_name(algo));
-    const Scenario s = load_scenario(file, {});
-    Engine e(s, algo);
-    Team team(e, algo, s.seed);
-    TrainOptions o;
-    o.max_episodes = 20;
-    o.stop_unchanged = s.training.stop_unchanged;
-    const TrainResult r = train(e, team, s.agents.initial_positions, o);
+    Reference ref(file, algo, 20);
+    const TrainResult& r = ref.r;
+    Team& team = ref.team;
     const auto j = launch(file + " --algo " + algorithm_name(algo) + " --train --train-episodes 20", domain_for(22));
     CHECK(j["history"].get<std::vector<double>>() == r.history);
     CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
@@ -502,19 +514,15 @@ TEST_CASE("a scripted coordinator crash stops the fleet with one line, and --res
 }
 
 TEST_CASE("RTPS data messages dropped by the test transport are recovered: results stay bit-identical", "[dds][faults]") {
-  const Scenario s = load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {});
+  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   // Each dropped message costs a heartbeat period (50 ms) to recover: at 30 % an episode
   // takes seconds, so the training is short.
   for (const auto& [p, episodes] : std::vector<std::pair<const char*, int>>{{"0.1", 10}, {"0.3", 4}}) {
     INFO("test_loss " << p);
-    Engine e(s, Algorithm::Miq);
-    Team team(e, Algorithm::Miq, s.seed);
-    TrainOptions o;
-    o.max_episodes = episodes;
-    o.stop_unchanged = s.training.stop_unchanged;
-    const TrainResult r = train(e, team, s.agents.initial_positions, o);
-    const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --train --train-episodes " +
-                              std::to_string(episodes) + " --set network.test_loss=" + p,
+    Reference ref(file, Algorithm::Miq, episodes);
+    const TrainResult& r = ref.r;
+    Team& team = ref.team;
+    const auto j = launch(file + " --train --train-episodes " + std::to_string(episodes) + " --set network.test_loss=" + p,
                           domain_for(29));
     CHECK(j["history"].get<std::vector<double>>() == r.history);
     CHECK(j["q_checksums"] == checksums(team));
@@ -698,13 +706,9 @@ TEST_CASE("a hostile participant's forgeries are refused and counted: the result
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
     INFO(algorithm_name(algo));
-    const Scenario s = load_scenario(file, {});
-    Engine e(s, algo);
-    Team team(e, algo, s.seed);
-    TrainOptions o;
-    o.max_episodes = 150;
-    o.stop_unchanged = s.training.stop_unchanged;
-    const TrainResult r = train(e, team, s.agents.initial_positions, o);
+    Reference ref(file, algo, 150);
+    const TrainResult& r = ref.r;
+    Team& team = ref.team;
     const int d = domain_for(30);
     Intruder intruder(d, 3);
     intruder.start();
@@ -735,13 +739,9 @@ TEST_CASE("a secured fleet learns bit-identically to in-process, and a participa
   uavcov::dds::security::InitOptions o3;
   o3.agents = 3;
   uavcov::dds::security::init(dir, o3);
-  const Scenario s = load_scenario(file, {});
-  Engine e(s, Algorithm::Mcq);
-  Team team(e, Algorithm::Mcq, s.seed);
-  TrainOptions o;
-  o.max_episodes = 60;
-  o.stop_unchanged = s.training.stop_unchanged;
-  const TrainResult r = train(e, team, s.agents.initial_positions, o);
+  Reference ref(file, Algorithm::Mcq, 60);
+  const TrainResult& r = ref.r;
+  Team& team = ref.team;
   const int d = domain_for(34);
   Intruder intruder(d, 3, true);  // plain: no security
   intruder.start();

@@ -7,10 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 inits=30
 if [ "${1:-}" = "--inits" ]; then inits=$2; fi
-bash tools/build.sh > /dev/null
-if ! /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -q python3-matplotlib > /dev/null
-fi
+bash tools/build.sh > /dev/null  # and tools/setup.sh: python3-matplotlib too
 bin=${UAVCOV_BIN:-./build/uavcov}  # UAVCOV_BIN: a copy, when build/ is rebuilt meanwhile
 out=docs/results-data/faults
 mkdir -p "$out"

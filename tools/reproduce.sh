@@ -6,10 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 inits=100
 if [ "${1:-}" = "--inits" ]; then inits=$2; fi
-bash tools/build.sh >/dev/null
-if ! /usr/bin/python3 -c "import matplotlib" 2> /dev/null; then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -q python3-matplotlib > /dev/null
-fi
+bash tools/build.sh >/dev/null  # and tools/setup.sh: python3-matplotlib too
 bin=./build/uavcov
 out=docs/results-data
 mkdir -p "$out"

@@ -504,7 +504,7 @@ int run_batch(const BatchArgs& a) {
     const double eta = rate > 0 ? static_cast<double>(todo.size() - finished) / rate : 0;
     char line[256];
     const int w = 30, fill = todo.empty() ? w : static_cast<int>(w * finished / todo.size());
-    std::snprintf(line, sizeof line, "[%s%s] %zu/%zu runs, %.2f/s, ETA %d:%02d%s", std::string(static_cast<std::size_t>(fill), '#').c_str(),
+    std::snprintf(line, sizeof line, "[%s%s] %zu/%zu jobs, %.2f/s, ETA %d:%02d%s", std::string(static_cast<std::size_t>(fill), '#').c_str(),
                   std::string(static_cast<std::size_t>(w - fill), '.').c_str(), finished, todo.size(), rate,
                   static_cast<int>(eta) / 60, static_cast<int>(eta) % 60, failed ? (", " + std::to_string(failed) + " failed").c_str() : "");
     if (tty) std::fprintf(stderr, "\r%s", line);
