@@ -5,7 +5,10 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
+#include <set>
 #include <thread>
 
 #include "uavcov/agent/agent_process.h"
@@ -62,7 +65,7 @@ class DdsPeers : public PeerTables {
       q.key(std::vector<std::uint64_t>(key, key + words_));
       q.action(static_cast<std::uint8_t>(action));
       q.reward(reward);
-      query_[static_cast<std::size_t>(neighbours[k])]->write(&q);
+      dds::send(query_[static_cast<std::size_t>(neighbours[k])], q);
     }
     int got = 0;  // ... then the answers, matched by query number
     dds::WaitWatch watch(deadline_);
@@ -93,6 +96,18 @@ class DdsPeers : public PeerTables {
       }
       if (got == count) break;
       bus_.check_stop();
+      // A neighbour whose process is gone (its participant's lease lapsed, so our query
+      // writer lost its only reader) will not answer: not waited for.
+      for (int k = 0; k < count; ++k)
+        if (ids[static_cast<std::size_t>(k)] != 0 && dds::matched(query_[static_cast<std::size_t>(neighbours[k])]) == 0) {
+          if (gone_warned_.insert(neighbours[k]).second)
+            spdlog::warn("agent {} is gone (no reader on its ξ query topic): its experience is counted as not "
+                         "experienced while it is",
+                         neighbours[k]);
+          ids[static_cast<std::size_t>(k)] = 0;
+          ++got;
+        }
+      if (got == count) break;
       auto silent = [&] {
         std::string who;
         for (int k = 0; k < count; ++k)
@@ -122,6 +137,7 @@ class DdsPeers : public PeerTables {
   dds::Rejections& rejected_;
   int words_ = 0;
   mutable std::uint64_t count_ = 0;
+  mutable std::set<int> gone_warned_;
   std::vector<dds::fdds::DataWriter*> query_;  // by asked agent
   dds::fdds::DataReader* answer_;
 };
@@ -169,7 +185,10 @@ class XiServer : public dds::fdds::DataReaderListener {
       }
       a.experienced(experienced);
       a.xi(xi);
-      answer_[static_cast<std::size_t>(asker)]->write(&a);
+      // On Fast DDS's listener thread: nothing may be thrown here; the asker counts a missing
+      // answer as not experienced after its deadline.
+      if (!answer_[static_cast<std::size_t>(asker)]->write(&a))
+        spdlog::error("Fast DDS refused to write the ξ answer to agent {}", asker);
     }
   }
 
@@ -209,13 +228,20 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     spdlog::info("loaded {} ({} entries, {} learning episodes)", file, learner->table().size(), learned);
   }
 
+  // A test hook: UAVCOV_TEST_DIE_AT_REWARD=<id>:<episode> makes agent <id> die (SIGKILL) when
+  // the episodic reward of <episode> reaches it, before it confirms it: a death between
+  // episodes, which only the coordinator is waiting on (tests/test_dds.cpp).
+  int die_at_reward = -1;
+  if (const char* h = std::getenv("UAVCOV_TEST_DIE_AT_REWARD")) {
+    int who = -1, ep = -1;
+    if (std::sscanf(h, "%d:%d", &who, &ep) == 2 && who == id) die_at_reward = ep;
+  }
   dds::Bus bus(domain, s.network, dds::security::agent_identity(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
-  // Its own decision topic, whose liveliness tells the world that this process lives.
   auto* decisions = bus.writer(dds::agent_topic(dds::kTopicDecision, id),
-                               dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()), s.network.liveliness);
+                               dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
   auto* status = bus.writer(dds::agent_topic(dds::kTopicStatus, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
   auto* join = bus.writer(dds::join_topic(id), dds::fdds::TypeSupport(new msg::JoinPubSubType()));
   dds::Rejections rejected;
@@ -308,7 +334,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           done.header(dds::stamp(follower.run(), follower.next_episode(), -1, static_cast<std::int16_t>(id)));
           done.kind(msg::STATUS_SAVED);
           done.learned(learned);
-          status->write(&done);
+          dds::send(status, done);
         });
     if (!on) {
       spdlog::info("run over{}", rejected.total() > 0 ? "; refused " + std::to_string(rejected.total()) + " samples: " + rejected.json() : "");
@@ -383,7 +409,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       msg::GammaDecision out;
       out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
       dds::decision_msg(d, brain->map(), m.round(), out);
-      decisions->write(&out);
+      dds::send(decisions, out);
       pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
     }
     dds::drain_info<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m, const dds::fdds::SampleInfo& info) {
@@ -416,6 +442,11 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
         in_episode = false;
         return;
       }
+      if (static_cast<int>(episode) == die_at_reward) {
+        spdlog::warn("test hook UAVCOV_TEST_DIE_AT_REWARD: agent {} dies at the reward of episode {}", id, episode);
+        spdlog::default_logger()->flush();
+        ::raise(SIGKILL);
+      }
       EpisodeEnd end;
       end.R = m.R();
       end.T = m.T();
@@ -438,7 +469,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       done.q_entries(learner->table().size());
       done.q_checksum(mcq ? mcq->checksum_with_pending() : table_checksum(learner->table()));
       done.rejected(rejected.json());
-      status->write(&done);
+      dds::send(status, done);
     });
     bus.check_stop();
     hb.beat();

@@ -236,7 +236,8 @@ TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within ab
     return h * 3600 + m * 60 + sec;
   };
   const Out killed = sh("grep 'was killed by signal Killed' " + dir + "/err.log | head -1");
-  const Out seen = sh("grep 'agent 1 lost' " + dir + "/logs/world.log | head -1");
+  // By the world during an episode, by the coordinator between episodes.
+  const Out seen = sh("cat " + dir + "/logs/world.log " + dir + "/logs/coordinator.log | grep 'agent 1 lost' | sort | head -1");
   REQUIRE_FALSE(killed.out.empty());
   REQUIRE_FALSE(seen.out.empty());
   const double delay = stamp_of(seen.out) - stamp_of(killed.out);
@@ -244,6 +245,36 @@ TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within ab
   CHECK(delay < 2.5);
   CHECK(fleet_processes(domain) == 0);
   std::system(("rm -rf " + dir).c_str());
+}
+
+TEST_CASE("a UAV process that dies between episodes is lost through its liveliness, not after the deadline", "[dds][faults]") {
+  const int domain = domain_for(6);
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  // Agent 1 dies when the reward of episode 5 reaches it: only the coordinator waits on it then.
+  const Out o = sh("UAVCOV_TEST_DIE_AT_REWARD=1:5 timeout 120 " + bin + " launch " + file +
+                   " --train --train-episodes 30 --json --domain " + std::to_string(domain) + " 2>/dev/null");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  const auto j = nlohmann::json::parse(o.out);
+  REQUIRE(j["lost_agents_detected"].size() == 1);
+  CHECK(j["lost_agents_detected"][0]["agent"] == 1);
+  CHECK(j["lost_agents_detected"][0]["episode"] == 5);
+  CHECK(j["lost_agents_detected"][0]["cause"] == "died");  // "silent" would be the 21 s deadline
+  CHECK(j["episodes"] == 30);
+  CHECK(fleet_processes(domain) == 0);
+}
+
+TEST_CASE("a world report lost in transport ends the run with that reason instead of a wait that never ends", "[dds][faults]") {
+  const int domain = domain_for(6);
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const Out o = sh("UAVCOV_TEST_DROP_REPORT=2 timeout 120 " + bin + " launch " + file +
+                   " --train --train-episodes 5 --set network.deadline=2 --json --domain " + std::to_string(domain) + " 2>&1");
+  INFO(o.out);
+  CHECK(o.status == 1);
+  CHECK(o.out.find("the world finished episode 2 (its heartbeat says it waits for the next) but its report did not "
+                   "arrive within network.deadline: lost in transport") != std::string::npos);
+  CHECK(o.out.find("\"T_final\"") == std::string::npos);  // no result printed as if it were one
+  CHECK(fleet_processes(domain) == 0);
 }
 
 TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
@@ -260,7 +291,7 @@ TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
 
 
 TEST_CASE("a fleet that fails or is killed leaves no file of its own in /dev/shm", "[dds][faults][serial]") {
-  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml --set network.transport=shm_udp";
   const auto before = shm_files();
   {  // an agent killed (the fleet carries on): the launcher removes what the dead process left
     const int d = domain_for(10);
@@ -549,7 +580,7 @@ class Intruder {
       req_r_.push_back(bus_.reader(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
       req_w_.push_back(bus_.writer(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
       // With the agents' liveliness QoS, so that the world's readers match it.
-      dec_w_.push_back(bus_.writer(agent_topic(kTopicDecision, i), fdds::TypeSupport(new msg::GammaDecisionPubSubType()), 1.0));
+      dec_w_.push_back(bus_.writer(agent_topic(kTopicDecision, i), fdds::TypeSupport(new msg::GammaDecisionPubSubType())));
       status_w_.push_back(bus_.writer(agent_topic(kTopicStatus, i), fdds::TypeSupport(new msg::AgentStatusPubSubType())));
       xiq_w_.push_back(bus_.writer(agent_topic(kTopicXiQuery, i), fdds::TypeSupport(new msg::XiQueryPubSubType())));
       xia_w_.push_back(bus_.writer(agent_topic(kTopicXiAnswer, i), fdds::TypeSupport(new msg::XiAnswerPubSubType())));

@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <optional>
 #include <set>
 
 #include "uavcov/coordinator/coordinator_process.h"
@@ -113,13 +114,14 @@ class DdsRunner : public EpisodeRunner {
     c.alive(alive);
     c.process_faults(process_faults_);
     c.members(members_.bytes());
-    control_->write(&c);
+    dds::send(control_, c);
 
     // The world's report.
     EpisodeResult r;
     std::vector<std::vector<int>> nb;
     bool have = false;
     dds::WaitWatch watch(s_.network.deadline);
+    std::optional<dds::WaitWatch> moved_on;
     while (!have) {
       hb_.beat(run_, episode_);
       dds::drain_info<msg::EpisodeReport>(report_, [&](const msg::EpisodeReport& m, const dds::fdds::SampleInfo& info) {
@@ -145,6 +147,15 @@ class DdsRunner : public EpisodeRunner {
       // A long episode keeps the world busy: it is silent only when its heartbeat stops (it
       // loses an agent itself when the agent stops answering).
       watch.note([&] { return "the world's report of episode " + std::to_string(episode_); });
+      // A report lost on the way (the world has moved on to the next episode) is an error
+      // named as such, not a wait that never ends.
+      if (hb_.world_past(run_, episode_)) {
+        if (!moved_on) moved_on.emplace(dds::Heartbeats::direct_deadline(s_.network.deadline));
+        if (moved_on->expired())
+          throw dds::DdsError("the world finished episode " + std::to_string(episode_) +
+                              " (its heartbeat says it waits for the next) but its report did not arrive within "
+                              "network.deadline: lost in transport");
+      }
       if (hb_.heard(dds::kSenderWorld))
         hb_.check(dds::kSenderWorld, "waiting for the report of episode " + std::to_string(episode_));
       else if (watch.expired())
@@ -169,7 +180,7 @@ class DdsRunner : public EpisodeRunner {
     w.ticks(r.ticks);
     w.final_neighbours(dds::neighbours_msg(nb));
     w.learners(learners);
-    reward_->write(&w);
+    dds::send(reward_, w);
     q_checksums_.assign(static_cast<std::size_t>(n), 0);
     await_agents(msg::STATUS_LEARNED, "confirm the episodic reward of episode " + std::to_string(episode_),
                  [&](const msg::AgentStatus& st) {
@@ -193,7 +204,7 @@ class DdsRunner : public EpisodeRunner {
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
     c.command(msg::CONTROL_CHECKPOINT);
     c.learned(history.size());
-    control_->write(&c);
+    dds::send(control_, c);
     await_agents(msg::STATUS_SAVED, "save the checkpoint of " + std::to_string(history.size()) + " episodes",
                  [&](const msg::AgentStatus& st) {
                    if (st.learned() != history.size())
@@ -214,7 +225,7 @@ class DdsRunner : public EpisodeRunner {
     msg::EpisodeControl c;
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
     c.command(msg::CONTROL_RUN_OVER);
-    control_->write(&c);
+    dds::send(control_, c);
     // Give the reliable writer a moment to deliver before the participant goes away.
     control_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   }
@@ -387,6 +398,15 @@ class DdsRunner : public EpisodeRunner {
         if (st.kind() != kind || h.run() != run_ || h.episode() != episode_) return;
         if (alive_[static_cast<std::size_t>(h.sender())] && done.insert(h.sender()).second) f(st);
       });
+      if (pending().empty()) break;
+      // An agent that died between episodes: its participant's lease lapsed
+      // (network.liveliness), as the world sees a death during an episode.
+      for (int i : pending())
+        if (bus_.gone(members_.at(dds::Members::agent(i)))) {
+          spdlog::warn("agent {} is gone (its participant's lease lapsed) while the coordinator waited for it to {}", i,
+                       what);
+          lost(LostAgent{i, static_cast<int>(episode_), -1, LossCause::Died});
+        }
       if (pending().empty()) break;
       bus_.check_stop();
       hb_.beat(run_, episode_);

@@ -1,8 +1,10 @@
 // `uavcov world`: the World of common/ driven over DDS. It owns simulated time and asks the
 // agent processes only at ticks where some agent must decide (lookahead), and waits for
-// exactly those answers before simulating on. An agent whose process dies (DDS liveliness)
+// exactly those answers before simulating on. An agent whose process dies (its participant lease)
 // or stays silent past the deadline is lost (faults.h): the episode goes on without it.
 #include <signal.h>
+
+#include <cstdlib>
 #include <spdlog/spdlog.h>
 
 #include "uavcov/dds/follower.h"
@@ -50,7 +52,7 @@ class DdsFleet : public Fleet {
       msg::DecisionRequest m;
       m.header(dds::stamp(run_, episode_, tick, dds::kSenderWorld));
       dds::request_msg(tasks[k], m);
-      req_[static_cast<std::size_t>(tasks[k].agent)]->write(&m);
+      dds::send(req_[static_cast<std::size_t>(tasks[k].agent)], m);
       slot[static_cast<std::size_t>(tasks[k].agent)] = static_cast<int>(k);
     }
     decisions.assign(tasks.size(), Decision{});
@@ -101,8 +103,8 @@ class DdsFleet : public Fleet {
             rejected_.add("γ decision", who, e.what());
           }
         });
-        if (!done[k] && !dds::writer_alive(dec_[static_cast<std::size_t>(a)]))
-          lose(k, LossCause::Died, "its process stopped asserting its liveliness (network.liveliness)");
+        if (!done[k] && bus_.gone(members_.at(dds::Members::agent(a))))
+          lose(k, LossCause::Died, "its participant's lease lapsed (network.liveliness): the process is gone");
       }
       if (got == tasks.size()) break;
       bus_.check_stop();
@@ -135,9 +137,9 @@ class DdsFleet : public Fleet {
     if (now - checked_ < std::chrono::milliseconds(100)) return;
     checked_ = now;
     for (int i = 0; i < s_.agents.count; ++i)
-      if (world_.alive(i) && !dds::writer_alive(dec_[static_cast<std::size_t>(i)])) {
-        spdlog::warn("agent {} lost at episode {} tick {}: its process stopped asserting its liveliness; the episode "
-                     "goes on without it",
+      if (world_.alive(i) && bus_.gone(members_.at(dds::Members::agent(i)))) {
+        spdlog::warn("agent {} lost at episode {} tick {}: its participant's lease lapsed (network.liveliness); the "
+                     "episode goes on without it",
                      i, episode_, world_.tick());
         world_.lose(i, LossCause::Died);
       }
@@ -149,14 +151,20 @@ class DdsFleet : public Fleet {
     m.header(dds::stamp(run_, episode_, w.tick(), dds::kSenderWorld));
     m.agent(static_cast<std::int16_t>(agent));
     m.reason(msg::REASON_KILLED);
-    req_[static_cast<std::size_t>(agent)]->write(&m);
+    dds::send(req_[static_cast<std::size_t>(agent)], m);
   }
   void finish(const EpisodeResult& r, const World& w) override {
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
     m.rejected(rejected_.json());
-    report_->write(&m);
+    // A test hook: UAVCOV_TEST_DROP_REPORT=<episode> leaves that episode's report unsent, as
+    // a transport that loses it would (tests/test_dds.cpp).
+    if (const char* h = std::getenv("UAVCOV_TEST_DROP_REPORT"); h && std::to_string(episode_) == h) {
+      spdlog::warn("test hook UAVCOV_TEST_DROP_REPORT: the report of episode {} is not sent", episode_);
+      return;
+    }
+    dds::send(report_, m);
   }
 
  private:
@@ -167,7 +175,7 @@ class DdsFleet : public Fleet {
   World& world_;
   ProcessSchedule schedule_;
   std::vector<dds::fdds::DataWriter*> req_;  // one per agent: each hears only its own requests
-  std::vector<dds::fdds::DataReader*> dec_;  // one per agent, with its liveliness
+  std::vector<dds::fdds::DataReader*> dec_;  // one per agent
   dds::fdds::DataWriter* report_;
   const dds::Members& members_;
   dds::Rejections& rejected_;
@@ -187,7 +195,7 @@ int run_world(const Scenario& s, int domain) {
   std::vector<dds::fdds::DataWriter*> requests;
   for (int i = 0; i < s.agents.count; ++i) {
     decisions.push_back(bus.reader(dds::agent_topic(dds::kTopicDecision, i),
-                                   dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()), s.network.liveliness));
+                                   dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType())));
     requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
   }
   auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));

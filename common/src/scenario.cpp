@@ -332,7 +332,8 @@ const std::vector<Field>& fields() {
     t.push_back(integer<In<&S::training, &TrainingConfig::checkpoint_every>>(
         "training.checkpoint_every", "episodes between checkpoints with --save; 0: at the end", closed(0, 1e9)));
     t.push_back(choice<In<&S::network, &NetworkConfig::transport>>(
-        "network.transport", "shm_udp: shared memory and UDPv4; udp: UDPv4 only", {"shm_udp", "udp"}));
+        "network.transport", "udp: UDPv4 only; shm_udp: shared memory too (a dead or stopped peer can then make others lose samples)",
+        {"shm_udp", "udp"}));
     t.push_back(text<In<&S::network, &NetworkConfig::peers>>("network.peers",
                                                              "comma-separated IPv4 initial peers; empty: multicast"));
     t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
@@ -344,7 +345,7 @@ const std::vector<Field>& fields() {
     t.push_back(dbl<In<&S::network, &NetworkConfig::discovery_timeout>>(
         "network.discovery_timeout", "s of wall time to wait for every process to appear", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::liveliness>>(
-        "network.liveliness", "s: an agent process unheard this long (DDS liveliness) is lost", closed(0.1, 3600)));
+        "network.liveliness", "s: an agent process unheard this long (its DDS participant lease) is lost", closed(0.1, 3600)));
     t.push_back(choice<In<&S::network, &NetworkConfig::security_enabled>>(
         "security.enabled", "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
         {"false", "true"}));

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <set>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -53,10 +54,12 @@ class Bus::Listener : public fdds::DomainParticipantListener {
     std::lock_guard<std::mutex> l(mu_);
     if (info.status == S::DISCOVERED_PARTICIPANT) {
       seen_[p] = Seen{name, std::chrono::steady_clock::now(), false, false};
+      gone_.erase(p);
       spdlog::debug("participant {} ({}) discovered", name, show(p));
     } else if (info.status == S::REMOVED_PARTICIPANT || info.status == S::DROPPED_PARTICIPANT) {
       seen_.erase(p);
       removed_.push_back(p);
+      gone_.insert(p);
       spdlog::debug("participant {} ({}) {}", name, show(p), info.status == S::REMOVED_PARTICIPANT ? "left" : "dropped (lease expired)");
     }
   }
@@ -91,6 +94,10 @@ class Bus::Listener : public fdds::DomainParticipantListener {
       if (s.name == name && (!secured_ || s.authenticated) && std::chrono::duration<double>(now - s.since).count() > seconds)
         return true;
     return false;
+  }
+  bool gone(const Prefix& p) const {
+    std::lock_guard<std::mutex> l(mu_);
+    return gone_.count(p) > 0;
   }
   std::vector<Prefix> take_removed() {
     std::lock_guard<std::mutex> l(mu_);
@@ -131,6 +138,7 @@ class Bus::Listener : public fdds::DomainParticipantListener {
   mutable std::mutex mu_;
   std::map<Prefix, Seen> seen_;
   std::vector<Prefix> removed_;
+  std::set<Prefix> gone_;
 };
 
 
@@ -234,20 +242,7 @@ fdds::Topic* Bus::topic(const std::string& name, fdds::TypeSupport& type) {
   return t;
 }
 
-namespace {
-template <typename Q>
-void set_liveliness(Q& q, double seconds) {
-  if (seconds <= 0) return;
-  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  const auto s = static_cast<std::int32_t>(seconds);
-  q.liveliness().lease_duration = Duration_t(s, static_cast<std::uint32_t>((seconds - s) * 1e9));
-  const double a = seconds / 4;
-  const auto as = static_cast<std::int32_t>(a);
-  q.liveliness().announcement_period = Duration_t(as, static_cast<std::uint32_t>((a - as) * 1e9));
-}
-}  // namespace
-
-fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type, double liveliness) {
+fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;  // copy the defaults, then set every policy
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
@@ -261,21 +256,19 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type, d
   q.data_sharing().off();
   q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
-  set_liveliness(q, liveliness);
   fdds::DataWriter* w = publisher_->create_datawriter(topic(name, type), q);
   if (!w) throw DdsError("cannot create a writer on " + name + denied_hint());
   return w;
 }
 
-fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, double liveliness) {
-  fdds::DataReader* r = reader(name, type, nullptr, liveliness);
+fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type) {
+  fdds::DataReader* r = reader(name, type, nullptr);
   r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
   waitset_.attach_condition(r->get_statuscondition());
   return r;
 }
 
-fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, fdds::DataReaderListener* listener,
-                              double liveliness) {
+fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, fdds::DataReaderListener* listener) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
@@ -283,7 +276,6 @@ fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, f
   q.history().depth = 1024;
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   q.data_sharing().off();
-  set_liveliness(q, liveliness);
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
                                                       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (!r) throw DdsError("cannot create a reader on " + name + denied_hint());
@@ -304,6 +296,7 @@ void Bus::stop() {
 }
 
 std::vector<Prefix> Bus::take_removed() { return listener_->take_removed(); }
+bool Bus::gone(const Prefix& p) const { return listener_->gone(p); }
 
 void Bus::check_start(const MatchList& needed, double seconds) const {
   const std::string who = listener_->unauthenticated(seconds);
@@ -415,15 +408,6 @@ bool MatchList::check(double after_s) {
     spdlog::warn("still not matched after {:.0f} s: {}", after_s, m);
   }
   return false;
-}
-
-bool writer_alive(fdds::DataReader* r) {
-  fdds::LivelinessChangedStatus st;
-  r->get_liveliness_changed_status(st);
-  // A writer counts as alive until its lease lapses (not_alive) or it is unmatched; before
-  // its first assertion Fast DDS counts it neither alive nor not alive. A restarted process's
-  // new writer is alive while the dead one's may still be counted as not alive.
-  return st.alive_count > 0 || (st.not_alive_count == 0 && matched(r) > 0);
 }
 
 bool lock_domain(int d) {

@@ -37,7 +37,7 @@ void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tic
     msg::Heartbeat h;
     h.header(stamp(run, episode, tick, self_));
     h.since(since_);
-    writer_->write(&h);
+    send(writer_, h);
     sent_ = now;
   }
   drain_info<msg::Heartbeat>(reader_, [&](const msg::Heartbeat& h, const fdds::SampleInfo& info) {
@@ -46,6 +46,8 @@ void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tic
       if (members_ && members_->bound(Members::world()) && !members_->is(Members::world(), from)) return;
       world_ = now;
       heard_world_ = true;
+      world_run_ = h.header().run();
+      world_episode_ = h.header().episode();
     } else if (h.header().sender() == kSenderCoordinator) {
       bool known = false;
       for (const auto& c : coordinators_) known = known || c.first == from;
@@ -104,7 +106,7 @@ void RunFollower::announce(bool matched) {
   j.ready(matched);
   j.pid(static_cast<std::uint32_t>(::getpid()));
   j.host(host_name());
-  join_->write(&j);
+  send(join_, j);
   announced_ = now;
 }
 

@@ -26,7 +26,7 @@ namespace uavcov {
 
 enum class LossCause : std::uint8_t {
   Scripted = 1,  // faults.processes kill
-  Died = 2,      // its process died (the launcher saw it, or DDS liveliness lapsed)
+  Died = 2,      // its process died (the launcher saw it, or its DDS participant lease lapsed)
   Silent = 3,    // it did not answer within network.deadline + 1 s
 };
 const char* loss_cause_name(LossCause c);

@@ -106,14 +106,14 @@ struct TrainingConfig {
 // The distributed runtime's network (DDS-NOTES.md). Ignored in-process.
 enum class Transport { ShmUdp, Udp };
 struct NetworkConfig {
-  Transport transport = Transport::ShmUdp;  // shared memory + UDPv4, or UDPv4 only
+  Transport transport = Transport::Udp;  // UDPv4 only, or shared memory + UDPv4 (docs/architecture.md)
   std::string peers;             // comma-separated IPv4 unicast initial peers ("" = multicast)
   std::string discovery_server;  // "IP:PORT" of a Fast DDS discovery server ("" = none)
   bool security_enabled = false;  // security.enabled: DDS Security (docs/security.md)
   std::string security;           // security.dir: the folder of its files
   int max_initial_peers = 32;    // participants tried per peer address
   double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
-  double liveliness = 1.0;       // s: an agent process unheard this long (DDS liveliness lease) is lost
+  double liveliness = 1.0;       // s: an agent process unheard this long (its DDS participant lease) is lost
   double test_loss = 0.0;        // fraction of RTPS data messages dropped by Fast DDS's test UDP transport
   double discovery_timeout = 30.0;  // s of wall time to wait for every process to appear
 };

@@ -110,14 +110,10 @@ class Bus {
   Bus(const Bus&) = delete;
   Bus& operator=(const Bus&) = delete;
 
-  // `liveliness` > 0: AUTOMATIC liveliness with this lease (s) on the writer (asserted by
-  // Fast DDS while the process lives) and on the matching reader, which then sees the
-  // writer's process die within about that time (docs/faults.md).
-  fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type, double liveliness = 0);
-  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, double liveliness = 0);
+  fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type);
+  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type);
   // A reader served by `listener` on Fast DDS's own thread, outside wait().
-  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener,
-                           double liveliness = 0);
+  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener);
   // Blocks until some reader has data, stop() is called or a stop signal arrives
   // (process.h), or `seconds` pass. False on timeout.
   bool wait(double seconds);
@@ -129,6 +125,13 @@ class Bus {
   void check_stop() const;
   // The participants that left or were dropped since the last call.
   std::vector<std::array<std::uint8_t, 12>> take_removed();
+  // Whether the participant `p` left or was dropped (its lease, network.liveliness, lapsed:
+  // its process died or stopped) and has not been discovered again since. This is how a
+  // dead process is noticed (docs/faults.md). Not the DataReader's liveliness status: in
+  // Fast DDS 2.9 AUTOMATIC writer liveliness is not participant-aware (eProsima/Fast-DDS
+  // #4373, fixed in 2.14 by #4501), and one writer's lapse was seen here to mark every
+  // other agent's writer not alive at the same instant.
+  bool gone(const std::array<std::uint8_t, 12>& p) const;
   // Before a run: throws HandshakeStuck when a fleet process earlier in the order
   // coordinator, world, agent-0, agent-1, ... was discovered `seconds` ago and has still not
   // authenticated (DDS Security), or an endpoint of `needed` whose peer it is has still not
@@ -180,12 +183,16 @@ int drain_info(fdds::DataReader* r, const std::function<void(const T&, const fdd
   return n;
 }
 
+// Writes one sample; a write Fast DDS refuses (write() false) throws DdsError naming the
+// topic, never a sample silently not sent.
+template <typename T>
+void send(fdds::DataWriter* w, T& sample) {
+  if (!w->write(&sample)) throw DdsError("Fast DDS refused to write a sample on " + w->get_topic()->get_name());
+}
+
 // Matched remote endpoints.
 int matched(fdds::DataWriter* w);
 int matched(fdds::DataReader* r);
-// Whether the (single) writer a reader with liveliness matched is still alive: false once
-// its lease lapsed or it is no longer matched.
-bool writer_alive(fdds::DataReader* r);
 
 // The endpoints a process needs matched before it is ready, and which are not yet: a start-up
 // that hangs names the topics it waits for (logged once after a few seconds).

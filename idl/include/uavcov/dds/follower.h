@@ -44,6 +44,11 @@ class Heartbeats {
   void check(std::int16_t sender, const std::string& doing);
   // A heartbeat of the sender has been heard.
   bool heard(std::int16_t sender) const;
+  // The world's last heartbeat was about run `run` and an episode after `episode`: it has
+  // finished `episode` and waits for the next.
+  bool world_past(std::uint64_t run, std::uint32_t episode) const {
+    return heard_world_ && world_run_ == run && world_episode_ > episode;
+  }
   // A coordinator other than `self` that started earlier beats on this domain (a run is on it).
   bool other_coordinator(const Prefix& self, Prefix& other) const;
   static double stale_after(double deadline) { return deadline + 2.0; }
@@ -58,6 +63,8 @@ class Heartbeats {
   const Members* members_;
   std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{}, called_{};
   bool heard_world_ = false, heard_coordinator_ = false;
+  std::uint64_t world_run_ = 0;
+  std::uint32_t world_episode_ = 0;
   std::uint64_t since_;  // this process's start (ns since 1970), sent with each heartbeat
   std::vector<std::pair<Prefix, std::uint64_t>> coordinators_;  // every coordinator participant heard, with its start
 };
