@@ -99,7 +99,14 @@ TEST_CASE("a bad batch file is refused before anything runs, naming the file, li
   CHECK_THAT(refuse("base: " + base() + "\ngrid:\n  comm.radiu: [10]\n"), Contains("unknown key 'comm.radiu'") && Contains("status 2"));
   CHECK_THAT(refuse("base: " + base() + "\nzip:\n  area.width: [50, 60]\n  area.height: [50]\n"),
              Contains("key 'zip.area.height': 1 values, but zip.area.width has 2"));
-  CHECK_THAT(refuse("base: " + base() + "\nmode: sometimes\n"), Contains("key 'mode': 'sometimes' (allowed: episodes, train, curve)"));
+  CHECK_THAT(refuse("base: " + base() + "\nmode: sometimes\n"), Contains("key 'mode': 'sometimes' (allowed: episodes, train, curve, trajectory)"));
+  CHECK_THAT(refuse("parts:\n  a: {base: " + base() + ", grid: {comm.radius: [10]}, mode: never}\n"),
+             Contains("b.yaml:2:") && Contains(": key 'parts.a.mode': 'never'"));
+  CHECK_THAT(refuse("parts:\n  a: {base: " + base() + ", sweep: 1}\n"), Contains("key 'parts.a.sweep': unknown key"));
+  CHECK_THAT(refuse("base: " + base() + "\ngrid: {comm.radius: [10]}\nwhen:\n  - {if: {comm.radiu: 10}, set: {reward.c1_T: 1.6}}\n"),
+             Contains("key 'when.if.comm.radiu': not algo, seed or a key of grid or zip"));
+  CHECK_THAT(refuse("base: " + base() + "\ngrid: {comm.radius: [10]}\nwhen:\n  - {if: {comm.radius: 10}, set: {reward.c1_T: -1}}\n"),
+             Contains("b.yaml:4:35: when.set.reward.c1_T: ") && Contains("status 2"));
   CHECK_THAT(refuse("base: " + base() + "\nseeds: [1, 07]\n"), Contains("'07' is not a decimal seed"));
   CHECK_THAT(refuse("mode: episodes\n"), Contains("key 'base': the base scenario file is required"));
   std::filesystem::remove_all(dir);
@@ -210,6 +217,74 @@ TEST_CASE("uavcov plot draws T and s² against the swept key as PNG and SVG imag
   }
   const Out bad = sh(bin + " plot /nonexistent 2>&1; echo status $?");
   CHECK_THAT(bad.out, Catch::Matchers::Contains("not a batch's results") && Catch::Matchers::Contains("status 2"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a batch of parts runs each part its own way, applies when-rules to their grid points only, and plots trajectories", "[batch][plot]") {
+  const std::string dir = tmp("parts");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string fixed = uavcov::test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string f = write(dir + "/b.yaml", "parts:\n"
+                                                   "  paths: {base: " + fixed + ", mode: trajectory, algos: [miq], episodes: 30}\n"
+                                                   "  sweep:\n    base: " + base() + "\n    algos: [mcq, miq]\n    inits: 3\n"
+                                                   "    grid: {comm.radius: [10, 50]}\n"
+                                                   "    when:\n      - {if: {algo: miq, comm.radius: 10}, set: {motion.v_max: 2.5}}\n");
+  const Out o = sh(bin + " batch " + f + " --out " + dir + "/out 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  const auto rs = rows(dir + "/out");
+  REQUIRE(rs.size() == 1 + 4 * 3);
+  int adjusted = 0;
+  for (const auto& r : rs) {
+    if (r["part"] == "paths") {
+      CHECK(r["mode"] == "trajectory");
+      // The same training by hand: the row's T and the trained episode's files agree with it.
+      const Out t = sh(bin + " train --algo miq --episodes 30 --scenario " + fixed + " --json");
+      const json tj = json::parse(t.out);
+      CHECK(r["T"] == tj["T_final"]);
+      CHECK(r["T_untrained"] == tj["T_untrained"]);
+      CHECK(r["T_best"] == tj["T_best"]);
+      const json ep = json::parse(std::ifstream(dir + "/out/" + r["files"].get<std::string>() + "/trained/episode.json"));
+      CHECK(ep["T"] == r["T"]);
+      CHECK(r["area"] == json::array({50.0, 50.0}));
+      continue;
+    }
+    CHECK(r["part"] == "sweep");
+    const bool rule = r["algo"] == "miq" && r["overrides"]["comm.radius"] == "10";
+    CHECK(r.contains("adjusted") == rule);
+    if (!rule) continue;
+    ++adjusted;
+    CHECK(r["adjusted"] == json({{"motion.v_max", "2.5"}}));
+    const Out e = sh(bin + " eval --algo miq --inits 3 --scenario " + base() + " --set comm.radius=10 --set motion.v_max=2.5 --json");
+    CHECK(json::parse(e.out)["runs"][r["init"].get<int>()]["T"] == r["T"]);
+  }
+  CHECK(adjusted == 3);
+  // The summary: one cell per part and grid point; the adjusted cell says what was changed.
+  const json summary = json::parse(std::ifstream(dir + "/out/summary.json"));
+  CHECK(summary.size() == 1 + 4);
+  const Out md = sh("cat " + dir + "/out/summary.md");
+  CHECK_THAT(md.out, Catch::Matchers::Contains("| sweep | miq (motion.v_max=2.5) | 10 |"));
+  // Figures 6.1 and 6.2 from the trajectory part; the sweep from the other.
+  const Out p = sh(bin + " plot " + dir + "/out 2>&1");
+  INFO(p.out);
+  REQUIRE(p.status == 0);
+  for (const char* name : {"trajectories", "coverage", "T_vs_comm_radius"}) {
+    INFO(name);
+    std::ifstream in(dir + "/out/figures/" + name + ".png", std::ios::binary);
+    char h[8] = {};
+    in.read(h, sizeof h);
+    CHECK(std::string(h + 1, 3) == "PNG");
+    CHECK(std::filesystem::file_size(dir + "/out/figures/" + name + ".png") > 10000);
+  }
+  // Shards of a batch with files merge them too.
+  REQUIRE(sh(bin + " batch " + f + " --shard 1/2 --out " + dir + "/s1 2>/dev/null").status == 0);
+  REQUIRE(sh(bin + " batch " + f + " --shard 2/2 --out " + dir + "/s2 2>/dev/null").status == 0);
+  REQUIRE(sh(bin + " batch merge " + dir + "/s1 " + dir + "/s2 --out " + dir + "/merged 2>/dev/null").status == 0);
+  CHECK(by_run(rows(dir + "/merged")) == by_run(rs));
+  for (const auto& r : rs)
+    if (r["part"] == "paths")
+      CHECK(std::filesystem::exists(dir + "/merged/" + r["files"].get<std::string>() + "/trained/trajectory.csv"));
   std::filesystem::remove_all(dir);
 }
 

@@ -8,9 +8,15 @@ as PNG and SVG:
                   per algorithm (and per value of the other swept keys), the thesis'
                   Figures 6.3-style sweeps (r_c, loss rate, delay, N, ...);
   var_vs_<key>    the variance s² (6.3) against the same key (Figure 6.4-style);
-  convergence     T per training episode of every `curve` row (Figure 6.5-style).
+  convergence     T per training episode of every `curve` row (Figure 6.5-style);
+  trajectories    the untrained and trained paths of every `trajectory` row, o at the
+                  start and x at the end, on the γ grid (Figure 6.1-style);
+  coverage        the covered area against time of the same episodes (Figure 6.2-style).
+Rows of mode episodes are labelled "untrained", of mode train "trained" when both are in
+the batch (the four methods of Figures 6.3 and 6.4).
 Prints the files written.
 """
+import csv
 import json
 import os
 import sys
@@ -57,7 +63,14 @@ def save(fig, out, name, written):
     plt.close(fig)
 
 
+ALGO = {"mcq": "MC-Q", "miq": "MI-Q"}
+MODE = {"episodes": "untrained", "train": "trained"}
+
+
 def sweeps(summary, out, written):
+    # A single training's final T (curve, trajectory) has no spread to draw.
+    summary = [r for r in summary if r.get("mode", "episodes") in MODE]
+    modes = {r.get("mode", "episodes") for r in summary}
     keys = []
     for row in summary:
         for k in row["overrides"]:
@@ -79,7 +92,10 @@ def sweeps(summary, out, written):
                 if x is None:
                     continue
             others = ", ".join(f"{k}={row['overrides'][k]}" for k in keys if k != key and k in row["overrides"])
-            name = {"mcq": "MC-Q", "miq": "MI-Q"}.get(row["algo"], row["algo"]) + (f" ({others})" if others else "")
+            name = ALGO.get(row["algo"], row["algo"])
+            if len(modes) > 1:
+                name = MODE[row.get("mode", "episodes")] + " " + name
+            name += f" ({others})" if others else ""
             if key == "faults.links":
                 for k in ("loss", "delay"):
                     if label_kind in (k, "none"):
@@ -116,19 +132,93 @@ def sweeps(summary, out, written):
 
 
 def convergence(rows, out, written):
-    curves = [r for r in rows if r.get("history")]
+    curves = [r for r in rows if r.get("history") and r.get("mode") == "curve"]
     if not curves:
         return
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for r in curves:
         h = r["history"]
-        label = {"mcq": "MC-Q", "miq": "MI-Q"}.get(r["algo"], r["algo"]) + "".join(f", {k}={v}" for k, v in r["overrides"].items())
+        label = ALGO.get(r["algo"], r["algo"]) + "".join(f", {k}={v}" for k, v in r["overrides"].items())
         ax.plot(range(1, len(h) + 1), h, lw=1, label=label)
     ax.set_xlabel("training episode")
     ax.set_ylabel("coverage time T (s)")
     ax.set_title("Convergence")
     ax.legend(fontsize=8)
     save(fig, out, "convergence", written)
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def episode_files(res, rows):
+    """(row, kind, trajectory rows, coverage rows) of every trajectory row's two episodes."""
+    out = []
+    for r in rows:
+        if r.get("mode") != "trajectory":
+            continue
+        for kind in ("untrained", "trained"):
+            d = os.path.join(res, r["files"], kind)
+            try:
+                out.append((r, kind, read_csv(os.path.join(d, "trajectory.csv")), read_csv(os.path.join(d, "coverage.csv"))))
+            except OSError as e:
+                raise SystemExit(f"uavcov plot: error: {d}: the files of job {r['job']} are missing ({e})")
+    return out
+
+
+def name_of(r):
+    extra = "".join(f", {k}={v}" for k, v in r["overrides"].items())
+    return ALGO.get(r["algo"], r["algo"]) + extra
+
+
+def trajectories(res, rows, out, written):
+    eps = episode_files(res, rows)
+    if not eps:
+        return
+    runs = []
+    for r, _, _, _ in eps:
+        if r not in runs:
+            runs.append(r)
+    fig, axes = plt.subplots(2, len(runs), figsize=(5 * len(runs), 10), squeeze=False)
+    for col, r in enumerate(runs):
+        w, h = r.get("area", [None, None])
+        for row, kind in enumerate(("untrained", "trained")):
+            ax = axes[row][col]
+            traj = next(t for rr, k, t, _ in eps if rr is r and k == kind)
+            for a in sorted({int(p["agent"]) for p in traj}):
+                xs = [float(p["x"]) for p in traj if int(p["agent"]) == a]
+                ys = [float(p["y"]) for p in traj if int(p["agent"]) == a]
+                line, = ax.plot(xs, ys, lw=1.2, label=f"UAV {a}")
+                ax.plot(xs[0], ys[0], "o", ms=9, mfc="none", color=line.get_color())
+                ax.plot(xs[-1], ys[-1], "x", ms=9, mew=2, color=line.get_color())
+            T = float(traj[-1]["time"])
+            ax.set_title(f"{kind} {name_of(r)}\nT = {T:.1f} s", fontsize=11)
+            if w and h:
+                ax.set_xlim(0, w)
+                ax.set_ylim(0, h)
+            ax.set_aspect("equal")
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
+            ax.legend(fontsize=8, loc="upper right")
+    fig.suptitle("Trajectories (o start, x end)")
+    fig.tight_layout()
+    save(fig, out, "trajectories", written)
+
+
+def coverage(res, rows, out, written):
+    eps = episode_files(res, rows)
+    if not eps:
+        return
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    for r, kind, _, cov in eps:
+        ax.plot([float(c["time"]) for c in cov], [float(c["covered_area_m2"]) for c in cov],
+                "-" if kind == "trained" else "--", label=f"{kind} {name_of(r)}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("covered area (m²)")
+    ax.set_title("Covered area over time")
+    ax.legend(fontsize=9)
+    save(fig, out, "coverage", written)
 
 
 def main():
@@ -149,6 +239,8 @@ def main():
     written = []
     sweeps(summary, out, written)
     convergence(rows, out, written)
+    trajectories(res, rows, out, written)
+    coverage(res, rows, out, written)
     if not written:
         print(f"uavcov plot: error: {res}: nothing to plot (no numeric swept key with two values, no training curve)",
               file=sys.stderr)

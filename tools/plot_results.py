@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""Plots and tables of chapter 6 from the JSON that tools/reproduce.sh writes.
+"""Plots and tables of chapter 6 (docs/results.md) from the results folder of
+`uavcov batch scenarios/batches/paper.yaml` (tools/reproduce.sh runs both).
 
-usage: plot_results.py RESULTS_DIR FIGURES_DIR
+usage: plot_results.py BATCH_DIR FIGURES_DIR
 Writes FIGURES_DIR/{fig61_trajectories.png, fig62_coverage.png, fig63_mean.png,
 fig64_variance.png, fig65_convergence.png, tables.md}.
 """
@@ -16,11 +17,30 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 RCS = [10, 20, 30, 40, 50, 60]
+ROWS, SUMMARY = [], []
 
 
 def load(path):
     with open(path) as f:
         return json.load(f)
+
+
+def batch(res):
+    """The paper batch's rows and summary cells, checked to be that batch's."""
+    try:
+        rows = [json.loads(line) for line in open(os.path.join(res, "runs.jsonl")) if line.strip()]
+        summary = load(os.path.join(res, "summary.json"))
+    except (OSError, ValueError) as e:
+        sys.exit(f"plot_results.py: {res}: not the results of scenarios/batches/paper.yaml ({e})")
+    parts = {r.get("part") for r in rows}
+    missing = {"trajectories", "untrained", "trained", "convergence"} - parts
+    if missing:
+        sys.exit(f"plot_results.py: {res}: no rows of part(s) {', '.join(sorted(missing))} of scenarios/batches/paper.yaml")
+    return rows, summary
+
+
+def trajectory_row(rows, algo):
+    return next(r for r in rows if r.get("part") == "trajectories" and r["algo"] == algo)
 
 
 def read_csv(path):
@@ -33,7 +53,7 @@ def trajectories(res, figs):
     for col, algo in enumerate(["mcq", "miq"]):
         for row, kind in enumerate(["untrained", "trained"]):
             ax = axes[row][col]
-            rows = read_csv(os.path.join(res, f"fig61-{algo}", kind, "trajectory.csv"))
+            rows = read_csv(os.path.join(res, trajectory_row(ROWS, algo)["files"], kind, "trajectory.csv"))
             agents = sorted({int(r["agent"]) for r in rows})
             for a in agents:
                 xs = [float(r["x"]) for r in rows if int(r["agent"]) == a]
@@ -60,7 +80,7 @@ def coverage(res, figs):
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for algo in ["mcq", "miq"]:
         for kind, style in [("untrained", "--"), ("trained", "-")]:
-            rows = read_csv(os.path.join(res, f"fig61-{algo}", kind, "coverage.csv"))
+            rows = read_csv(os.path.join(res, trajectory_row(ROWS, algo)["files"], kind, "coverage.csv"))
             ax.plot([float(r["time"]) for r in rows], [float(r["covered_area_m2"]) for r in rows], style,
                     label=f"{kind} {algo}")
     ax.set_xlabel("time (s)")
@@ -74,12 +94,16 @@ def coverage(res, figs):
 
 
 def sweep(res, figs):
+    # data[(algo, rc)] = the trained cell, with its untrained cell under "untrained".
+    cells = {}
+    for c in SUMMARY:
+        if c.get("part") in ("untrained", "trained"):
+            cells[(c["part"], c["algo"], int(float(c["overrides"]["comm.radius"])))] = c
     data = {}
     for algo in ["mcq", "miq"]:
         for rc in RCS:
-            p = os.path.join(res, f"eval-{algo}-rc{rc}.json")
-            if os.path.exists(p):
-                data[(algo, rc)] = load(p)
+            if ("trained", algo, rc) in cells and ("untrained", algo, rc) in cells:
+                data[(algo, rc)] = dict(cells[("trained", algo, rc)], untrained=cells[("untrained", algo, rc)])
     for key, fname, title, ylabel in [("T_mean", "fig63_mean.png", "Figure 6.3: mean T", "T mean (s)"),
                                       ("T_var", "fig64_variance.png", "Figure 6.4: variance of T", "s² (s²)")]:
         fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -103,10 +127,10 @@ def convergence(res, figs):
     conv = {}
     for ax, algo in zip(axes, ["mcq", "miq"]):
         for rc in [20, 40, 60]:
-            p = os.path.join(res, f"conv-{algo}-rc{rc}.json")
-            if not os.path.exists(p):
+            j = next((r for r in ROWS if r.get("part") == "convergence" and r["algo"] == algo and
+                      int(float(r["overrides"]["comm.radius"])) == rc), None)
+            if j is None:
                 continue
-            j = load(p)
             conv[(algo, rc)] = j
             h = j["history"]
             if len(h) > 200:  # exploration noise: draw the raw curve faintly and a moving mean
@@ -147,14 +171,12 @@ def tables(res, figs, data, conv):
         for rc in [20, 40, 60]:
             j = conv.get((algo, rc))
             if j:
-                lines.append(f"| {algo} | {rc} | {j['T_untrained']:.1f} | {j['T_final']:.1f} | {j['T_best']:.1f} | "
+                lines.append(f"| {algo} | {rc} | {j['T_untrained']:.1f} | {j['T']:.1f} | {j['T_best']:.1f} | "
                              f"{j['episodes']} | {j['converged']} |")
     for algo in ["mcq", "miq"]:
-        p = os.path.join(res, f"fig61-{algo}.json")
-        if os.path.exists(p):
-            j = load(p)
-            lines.append(f"| {algo} (Fig. 6.1) | 50 | {j['T_untrained']:.1f} | {j['T_final']:.1f} | "
-                         f"{j['T_best']:.1f} | {j['episodes']} | {j['converged']} |")
+        j = trajectory_row(ROWS, algo)
+        lines.append(f"| {algo} (Fig. 6.1) | 50 | {j['T_untrained']:.1f} | {j['T']:.1f} | "
+                     f"{j['T_best']:.1f} | {j['episodes']} | {j['converged']} |")
     with open(os.path.join(figs, "tables.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
@@ -164,6 +186,8 @@ def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     res, figs = sys.argv[1], sys.argv[2]
+    global ROWS, SUMMARY
+    ROWS, SUMMARY = batch(res)
     os.makedirs(figs, exist_ok=True)
     trajectories(res, figs)
     coverage(res, figs)

@@ -64,81 +64,100 @@ std::vector<std::string> scalar_list(const std::string& file, const YAML::Node& 
   return v;
 }
 
-}  // namespace
+const std::set<std::string> kSpecKeys = {"base", "mode", "runner", "algos", "seeds", "inits", "episodes", "set", "grid", "zip", "when"};
+const char* kSpecList = "base, mode, runner, algos, seeds, inits, episodes, set, grid, zip, when";
 
-Batch load_batch(const std::string& file) {
-  Batch b;
-  b.file = file;
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_file(file, "batch file", 1u << 20));
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError(file + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
-                        ": not valid YAML: " + e.msg);
+// One part's settings: its own keys over the batch file's top-level ones. Nodes are only
+// ever copied (a YAML::Node assigned to another writes through to what it refers to).
+struct Spec {
+  std::map<std::string, YAML::Node> v;
+  void take(const YAML::Node& m) {
+    for (const auto& kv : m) {
+      if (kv.first.Scalar() == "parts") continue;
+      v.erase(kv.first.Scalar());
+      v.emplace(kv.first.Scalar(), kv.second);
+    }
   }
-  if (!root.IsMap()) throw ScenarioError(file + ": a batch file is a map (base, mode, runner, algos, seeds, inits, set, grid, zip)");
-  static const std::set<std::string> allowed = {"base", "mode", "runner", "algos", "seeds", "inits", "episodes", "set", "grid", "zip"};
-  for (const auto& kv : root) {
+  // The node of `key`, or one that tests false.
+  YAML::Node operator[](const std::string& key) const {
+    static const YAML::Node none = YAML::Load("{}");
+    auto it = v.find(key);
+    return it == v.end() ? static_cast<const YAML::Node&>(none)[key] : it->second;
+  }
+};
+
+void check_keys(const std::string& file, const YAML::Node& m, const std::set<std::string>& allowed, const std::string& list,
+                const std::string& prefix) {
+  for (const auto& kv : m) {
     const std::string k = kv.first.Scalar();
-    if (!allowed.count(k))
-      bad(file, kv.first, k, "unknown key (allowed: base, mode, runner, algos, seeds, inits, episodes, set, grid, zip)");
+    if (!allowed.count(k)) bad(file, kv.first, prefix + k, "unknown key (allowed: " + list + ")");
   }
-  if (!root["base"] || !root["base"].IsScalar()) throw ScenarioError(file + ": key 'base': the base scenario file is required");
-  b.base = root["base"].Scalar();
-  b.base_path = (fs::path(file).parent_path() / b.base).lexically_normal().string();
-  if (b.base_path.empty() || fs::path(b.base).is_absolute()) b.base_path = b.base;
-  if (root["mode"]) {
-    b.mode = root["mode"].Scalar();
-    if (b.mode != "episodes" && b.mode != "train" && b.mode != "curve")
-      bad(file, root["mode"], "mode", "'" + b.mode + "' (allowed: episodes, train, curve)");
+}
+
+// Expands one spec into `b.jobs` (kind index `kind`).
+void expand(const std::string& file, const Spec& sp, const std::string& part, Batch& b, std::set<std::string>& keys_seen) {
+  JobKind kind;
+  kind.part = part;
+  const std::string pre = part.empty() ? "" : "parts." + part + ".";
+  if (!sp["base"] || !sp["base"].IsScalar())
+    throw ScenarioError(file + ": key '" + pre + "base': the base scenario file is required");
+  kind.base = sp["base"].Scalar();
+  kind.base_path = (fs::path(file).parent_path() / kind.base).lexically_normal().string();
+  if (kind.base_path.empty() || fs::path(kind.base).is_absolute()) kind.base_path = kind.base;
+  if (sp["mode"]) {
+    kind.mode = sp["mode"].Scalar();
+    if (kind.mode != "episodes" && kind.mode != "train" && kind.mode != "curve" && kind.mode != "trajectory")
+      bad(file, sp["mode"], pre + "mode", "'" + kind.mode + "' (allowed: episodes, train, curve, trajectory)");
   }
-  if (root["runner"]) {
-    b.runner = root["runner"].Scalar();
-    if (b.runner != "inprocess" && b.runner != "fleet")
-      bad(file, root["runner"], "runner", "'" + b.runner + "' (allowed: inprocess, fleet)");
+  if (sp["runner"]) {
+    kind.runner = sp["runner"].Scalar();
+    if (kind.runner != "inprocess" && kind.runner != "fleet")
+      bad(file, sp["runner"], pre + "runner", "'" + kind.runner + "' (allowed: inprocess, fleet)");
   }
-  auto count = [&](const char* key, long lo, long hi) -> long {
-    const YAML::Node& n = root[key];
+  auto count = [&](const YAML::Node& n, const std::string& key, long lo, long hi) -> long {
     std::uint64_t v = 0;
     if (!n.IsScalar() || !parse_decimal(n.Scalar(), v) || static_cast<long>(v) < lo || static_cast<long>(v) > hi)
-      bad(file, n, key, "'" + flow(n) + "' is not an integer from " + std::to_string(lo) + " to " + std::to_string(hi));
+      bad(file, n, pre + key, "'" + flow(n) + "' is not an integer from " + std::to_string(lo) + " to " + std::to_string(hi));
     return static_cast<long>(v);
   };
-  if (root["inits"]) b.inits = static_cast<int>(count("inits", 1, 100000));
-  if (root["episodes"]) b.episodes = count("episodes", 1, 1000000000);
-  if (b.runner == "fleet" && b.mode != "episodes" && b.inits != 1)
-    bad(file, root["inits"], "inits", "a fleet trains from one initial condition: inits must be 1 with mode " + b.mode);
-  if (b.mode == "curve" && b.inits != 1) bad(file, root["inits"], "inits", "mode curve: one initial condition per job");
+  if (sp["inits"]) kind.inits = static_cast<int>(count(sp["inits"], "inits", 1, 100000));
+  if (sp["episodes"]) kind.episodes = count(sp["episodes"], "episodes", 1, 1000000000);
+  if (kind.runner == "fleet" && kind.mode != "episodes" && kind.inits != 1)
+    bad(file, sp["inits"], pre + "inits", "a fleet trains from one initial condition: inits must be 1 with mode " + kind.mode);
+  if ((kind.mode == "curve" || kind.mode == "trajectory") && kind.inits != 1)
+    bad(file, sp["inits"], pre + "inits", "mode " + kind.mode + ": one initial condition per job");
+  if (kind.mode == "trajectory" && kind.runner != "inprocess")
+    bad(file, sp["runner"], pre + "runner", "mode trajectory records in-process runs only");
   std::vector<std::string> algos = {"miq"};
-  if (root["algos"]) {
-    algos = scalar_list(file, root["algos"], "algos");
+  if (sp["algos"]) {
+    algos = scalar_list(file, sp["algos"], pre + "algos");
     for (const auto& a : algos)
-      if (a != "mcq" && a != "miq") bad(file, root["algos"], "algos", "'" + a + "' (allowed: mcq, miq)");
+      if (a != "mcq" && a != "miq") bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq)");
   }
   std::vector<std::string> seeds;
-  if (root["seeds"]) {
-    const YAML::Node& n = root["seeds"];
+  if (sp["seeds"]) {
+    const YAML::Node& n = sp["seeds"];
     if (n.IsScalar()) {  // "1-10": a range
       const std::string s = n.Scalar();
       const auto dash = s.find('-');
       std::uint64_t a = 0, z = 0;
       if (dash == std::string::npos || !parse_decimal(s.substr(0, dash), a) || !parse_decimal(s.substr(dash + 1), z) || z < a ||
           z - a > 100000)
-        bad(file, n, "seeds", "a list of seeds or a range 'A-B'");
+        bad(file, n, pre + "seeds", "a list of seeds or a range 'A-B'");
       for (std::uint64_t x = a; x <= z; ++x) seeds.push_back(std::to_string(x));
     } else {
-      seeds = scalar_list(file, n, "seeds");
+      seeds = scalar_list(file, n, pre + "seeds");
       for (const auto& s : seeds) {
         std::uint64_t v = 0;
-        if (!parse_decimal(s, v)) bad(file, n, "seeds", "'" + s + "' is not a decimal seed");
+        if (!parse_decimal(s, v)) bad(file, n, pre + "seeds", "'" + s + "' is not a decimal seed");
       }
     }
   }
   std::vector<std::pair<std::string, std::string>> fixed;
   std::vector<YAML::Node> fixed_nodes;
-  if (root["set"]) {
-    if (!root["set"].IsMap()) bad(file, root["set"], "set", "a map of scenario keys to values");
-    for (const auto& kv : root["set"]) {
+  if (sp["set"]) {
+    if (!sp["set"].IsMap()) bad(file, sp["set"], pre + "set", "a map of scenario keys to values");
+    for (const auto& kv : sp["set"]) {
       fixed.emplace_back(kv.first.Scalar(), flow(kv.second));
       fixed_nodes.push_back(kv.first);
     }
@@ -147,26 +166,55 @@ Batch load_batch(const std::string& file) {
   std::vector<std::pair<std::string, std::vector<std::string>>> grid, zip;
   std::vector<YAML::Node> grid_nodes, zip_nodes;
   for (const char* section : {"grid", "zip"}) {
-    if (!root[section]) continue;
-    if (!root[section].IsMap()) bad(file, root[section], section, "a map of scenario keys to lists of values");
-    for (const auto& kv : root[section]) {
+    const YAML::Node& node = std::string(section) == "grid" ? sp["grid"] : sp["zip"];
+    if (!node) continue;
+    if (!node.IsMap()) bad(file, node, pre + section, "a map of scenario keys to lists of values");
+    for (const auto& kv : node) {
       auto& dst = std::string(section) == "grid" ? grid : zip;
-      dst.emplace_back(kv.first.Scalar(), scalar_list(file, kv.second, std::string(section) + "." + kv.first.Scalar()));
+      dst.emplace_back(kv.first.Scalar(), scalar_list(file, kv.second, pre + section + "." + kv.first.Scalar()));
       (std::string(section) == "grid" ? grid_nodes : zip_nodes).push_back(kv.first);
+    }
+  }
+  // `when`: [{if: {algo: mcq, comm.radius: 10}, set: {reward.c1_T: 1.6}}, ...]: overrides
+  // for the grid points whose algo, seed and keys have those values.
+  struct When {
+    std::vector<std::pair<std::string, std::string>> cond, set;
+    YAML::Node node;
+  };
+  std::vector<When> whens;
+  if (sp["when"]) {
+    if (!sp["when"].IsSequence()) bad(file, sp["when"], pre + "when", "a list of {if: {KEY: VALUE, ...}, set: {KEY: VALUE, ...}}");
+    for (std::size_t wi = 0; wi < sp["when"].size(); ++wi) {
+      const YAML::Node w = sp["when"][wi];
+      if (!w.IsMap() || !w["if"] || !w["if"].IsMap() || !w["set"] || !w["set"].IsMap() || w.size() != 2)
+        bad(file, w, pre + "when", "each rule is {if: {KEY: VALUE, ...}, set: {KEY: VALUE, ...}}");
+      When r;
+      r.node = w;
+      for (const auto& kv : w["if"]) r.cond.emplace_back(kv.first.Scalar(), flow(kv.second));
+      for (const auto& kv : w["set"]) r.set.emplace_back(kv.first.Scalar(), flow(kv.second));
+      for (const auto& [k, v] : r.cond) {
+        bool known = k == "algo" || k == "seed";
+        for (const auto& g : grid) known = known || g.first == k;
+        for (const auto& z : zip) known = known || z.first == k;
+        if (!known) bad(file, w["if"], pre + "when.if." + k, "not algo, seed or a key of grid or zip");
+      }
+      whens.push_back(std::move(r));
     }
   }
   std::size_t zip_rows = 1;
   for (std::size_t k = 0; k < zip.size(); ++k) {
     if (k == 0) zip_rows = zip[k].second.size();
     if (zip[k].second.size() != zip_rows)
-      bad(file, zip_nodes[k], "zip." + zip[k].first,
+      bad(file, zip_nodes[k], pre + "zip." + zip[k].first,
           std::to_string(zip[k].second.size()) + " values, but zip." + zip[0].first + " has " + std::to_string(zip_rows));
   }
   std::size_t cells = zip_rows;
   for (const auto& g : grid) cells *= g.second.size();
-  if (cells * algos.size() * std::max<std::size_t>(1, seeds.size()) > 1000000)
+  if (b.jobs.size() + cells * algos.size() * std::max<std::size_t>(1, seeds.size()) > 1000000)
     throw ScenarioError(file + ": more than 1,000,000 jobs");
-  std::set<std::string> keys_seen;
+  const std::size_t kind_index = b.kinds.size();
+  b.kinds.push_back(kind);
+  const std::size_t first_job = b.jobs.size();
   for (std::size_t c = 0; c < cells; ++c) {
     std::vector<std::pair<std::string, std::string>> sets = fixed;
     std::size_t rest = c;
@@ -182,42 +230,105 @@ Batch load_batch(const std::string& file) {
     for (const auto& algo : algos)
       for (std::size_t s = 0; s < std::max<std::size_t>(1, seeds.size()); ++s) {
         BatchJob j;
+        j.kind = kind_index;
         j.algo = algo;
         j.sets = sets;
         j.seed = seeds.empty() ? "" : seeds[s];
-        j.key = "algo=" + algo;
+        for (const When& w : whens) {
+          bool match = true;
+          for (const auto& [k, v] : w.cond) {
+            if (k == "algo") match = match && v == algo;
+            else if (k == "seed") match = match && v == j.seed;
+            else {
+              bool hit = false;
+              for (const auto& [sk, sv] : sets) hit = hit || (sk == k && sv == v);
+              match = match && hit;
+            }
+          }
+          if (match) j.adjusted.insert(j.adjusted.end(), w.set.begin(), w.set.end());
+        }
+        j.key = (part.empty() ? "" : "part=" + part + "|") + "algo=" + algo;
         for (std::size_t k = fixed.size(); k < sets.size(); ++k) j.key += "|" + sets[k].first + "=" + sets[k].second;
         if (!j.seed.empty()) j.key += "|seed=" + j.seed;
+        for (const auto& [k, v] : j.adjusted) j.key += "|" + k + "=" + v;
         j.id = hash_hex(j.key);
         if (!keys_seen.insert(j.key).second) throw ScenarioError(file + ": two jobs are the same run: " + j.key);
         b.jobs.push_back(std::move(j));
       }
   }
   // Every job's scenario, loaded as the job will: a wrong key or value is named before any run.
-  for (const BatchJob& j : b.jobs) {
+  for (std::size_t n = first_job; n < b.jobs.size(); ++n) {
+    const BatchJob& j = b.jobs[n];
     std::vector<std::string> o;
     for (const auto& [k, v] : j.sets) o.push_back(k + "=" + v);
+    for (const auto& [k, v] : j.adjusted) o.push_back(k + "=" + v);
     if (!j.seed.empty()) o.push_back("seed=" + j.seed);
     try {
-      load_scenario(b.base_path, o);
+      load_scenario(kind.base_path, o);
     } catch (const ScenarioError& e) {
       // Name the batch file's line of the override at fault when the message names its key.
       const std::string what = e.what();
       auto locate = [&](const std::vector<YAML::Node>& nodes, const std::string& section) -> std::string {
-        for (const auto& n : nodes)
-          if (what.find("key '" + n.Scalar() + "'") != std::string::npos || what.find("'" + n.Scalar() + "'") != std::string::npos)
-            return mark(file, n) + ": " + section + "." + n.Scalar() + ": ";
+        for (const auto& nd : nodes)
+          if (what.find("key '" + nd.Scalar() + "'") != std::string::npos || what.find("'" + nd.Scalar() + "'") != std::string::npos)
+            return mark(file, nd) + ": " + pre + section + "." + nd.Scalar() + ": ";
         return "";
       };
       std::string where = locate(grid_nodes, "grid");
       if (where.empty()) where = locate(zip_nodes, "zip");
       if (where.empty()) where = locate(fixed_nodes, "set");
+      if (where.empty())
+        for (const When& w : whens)
+          for (const auto& kv : w.node["set"])
+            if (where.empty() && what.find("'" + kv.first.Scalar() + "'") != std::string::npos)
+              where = mark(file, kv.first) + ": " + pre + "when.set." + kv.first.Scalar() + ": ";
       if (where.empty()) where = file + ": job " + j.key + ": ";
       throw ScenarioError(where + what);
     }
   }
-  std::string all = b.mode + "|" + b.runner + "|" + std::to_string(b.inits) + "|" + std::to_string(b.episodes) + "|" +
-                    b.base + "|" + dds::build_id();
+}
+
+}  // namespace
+
+Batch load_batch(const std::string& file) {
+  Batch b;
+  b.file = file;
+  YAML::Node root;
+  try {
+    root = YAML::Load(read_file(file, "batch file", 1u << 20));
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(file + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                        ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap())
+    throw ScenarioError(file + ": a batch file is a map (" + std::string(kSpecList) + ", parts)");
+  std::set<std::string> top = kSpecKeys;
+  top.insert("parts");
+  check_keys(file, root, top, std::string(kSpecList) + ", parts", "");
+  Spec defaults;
+  defaults.take(root);
+  std::set<std::string> keys_seen;
+  if (root["parts"]) {
+    // Parts: each a batch of its own settings (over the top-level ones), in one folder.
+    const YAML::Node& parts = root["parts"];
+    if (!parts.IsMap() || parts.size() == 0) bad(file, parts, "parts", "a map of part names to their settings");
+    for (const auto& kv : parts) {
+      const std::string name = kv.first.Scalar();
+      if (name.empty() || name.find_first_of("|=\\\",/ ") != std::string::npos)
+        bad(file, kv.first, "parts." + name, "a part name is a plain word");
+      if (!kv.second.IsMap()) bad(file, kv.second, "parts." + name, "a map of settings (" + std::string(kSpecList) + ")");
+      check_keys(file, kv.second, kSpecKeys, kSpecList, "parts." + name + ".");
+      Spec sp = defaults;
+      sp.take(kv.second);
+      expand(file, sp, name, b, keys_seen);
+    }
+  } else {
+    expand(file, defaults, "", b, keys_seen);
+  }
+  std::string all = dds::build_id();
+  for (const JobKind& k : b.kinds)
+    all += "\n" + k.part + "|" + k.mode + "|" + k.runner + "|" + std::to_string(k.inits) + "|" + std::to_string(k.episodes) + "|" +
+           k.base;
   for (const auto& j : b.jobs) all += "\n" + j.key;
   b.hash = hash_hex(all);
   return b;
@@ -230,22 +341,29 @@ bool in_shard(const BatchJob& j, int i, int n) {
 
 namespace {
 
-std::vector<std::string> job_command(const Batch& b, const BatchJob& j) {
+// The folder of a job's files (mode trajectory), relative to the batch's --out.
+std::string files_of(const BatchJob& j) { return "files/" + j.id; }
+
+std::vector<std::string> job_command(const Batch& b, const BatchJob& j, const std::string& out) {
+  const JobKind& k = b.kind(j);
   std::vector<std::string> a = {self_exe()};
-  if (b.runner == "fleet") {
-    a.insert(a.end(), {"launch", b.base_path, "--algo", j.algo});
-    if (b.mode == "episodes") a.insert(a.end(), {"--episodes", std::to_string(b.inits)});
+  if (k.runner == "fleet") {
+    a.insert(a.end(), {"launch", k.base_path, "--algo", j.algo});
+    if (k.mode == "episodes") a.insert(a.end(), {"--episodes", std::to_string(k.inits)});
     else a.push_back("--train");
-    if (b.mode != "episodes" && b.episodes > 0) a.insert(a.end(), {"--train-episodes", std::to_string(b.episodes)});
-  } else if (b.mode == "curve") {
-    a.insert(a.end(), {"train", "--scenario", b.base_path, "--algo", j.algo});
-    if (b.episodes > 0) a.insert(a.end(), {"--episodes", std::to_string(b.episodes)});
+    if (k.mode != "episodes" && k.episodes > 0) a.insert(a.end(), {"--train-episodes", std::to_string(k.episodes)});
+  } else if (k.mode == "curve" || k.mode == "trajectory") {
+    a.insert(a.end(), {"train", "--scenario", k.base_path, "--algo", j.algo});
+    if (k.episodes > 0) a.insert(a.end(), {"--episodes", std::to_string(k.episodes)});
+    // The untrained and trained episodes' trajectory.csv and coverage.csv (Figures 6.1, 6.2).
+    if (k.mode == "trajectory") a.insert(a.end(), {"--out", out + "/" + files_of(j)});
   } else {
-    a.insert(a.end(), {"eval", "--scenario", b.base_path, "--algo", j.algo, "--inits", std::to_string(b.inits)});
-    if (b.mode == "train") a.push_back("--trained");
-    if (b.mode == "train" && b.episodes > 0) a.insert(a.end(), {"--episodes", std::to_string(b.episodes)});
+    a.insert(a.end(), {"eval", "--scenario", k.base_path, "--algo", j.algo, "--inits", std::to_string(k.inits)});
+    if (k.mode == "train") a.push_back("--trained");
+    if (k.mode == "train" && k.episodes > 0) a.insert(a.end(), {"--episodes", std::to_string(k.episodes)});
   }
-  for (const auto& [k, v] : j.sets) a.insert(a.end(), {"--set", k + "=" + v});
+  for (const auto& [key, v] : j.sets) a.insert(a.end(), {"--set", key + "=" + v});
+  for (const auto& [key, v] : j.adjusted) a.insert(a.end(), {"--set", key + "=" + v});
   if (!j.seed.empty()) a.insert(a.end(), {"--seed", j.seed});
   a.push_back("--json");
   return a;
@@ -257,23 +375,44 @@ double num(const json& j, const char* k, double def = std::nan("")) {
 
 // The tidy rows of one finished job: one per initial condition (one for a curve).
 std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, double wall_s) {
-  json base = {{"job", j.id}, {"mode", b.mode}, {"runner", b.runner}, {"algo", j.algo}, {"build", dds::build_id()},
+  const JobKind& kind = b.kind(j);
+  json base = {{"job", j.id}, {"mode", kind.mode}, {"runner", kind.runner}, {"algo", j.algo}, {"build", dds::build_id()},
                {"scenario_hash", r.contains("scenario") && r["scenario"].contains("hash") ? r["scenario"]["hash"] : json()}};
+  if (!kind.part.empty()) base["part"] = kind.part;
   json over = json::object();
   for (const auto& [k, v] : j.sets) over[k] = v;
   base["overrides"] = over;
+  if (!j.adjusted.empty()) {
+    json adj = json::object();
+    for (const auto& [k, v] : j.adjusted) adj[k] = v;
+    base["adjusted"] = adj;
+  }
   base["seed"] = j.seed.empty() ? json() : json(std::stoull(j.seed));
   std::vector<json> rows;
-  if (b.mode == "curve" || (b.runner == "fleet" && b.mode == "train")) {
+  if (kind.mode == "curve" || kind.mode == "trajectory" || (kind.runner == "fleet" && kind.mode == "train")) {
     json row = base;
     row["init"] = 0;
     const json& fin = r.contains("final") ? r["final"] : json::object();
     row["T"] = num(fin, "T");
     row["covered"] = fin.contains("covered") ? fin["covered"] : json();
     row["min_separation"] = num(fin, "min_separation");
-    row["T_untrained"] = r.contains("untrained") ? num(r["untrained"], "T") : std::nan("");
+    // `train` and `launch --train` print it as T_untrained.
+    row["T_untrained"] = r.contains("T_untrained") ? num(r, "T_untrained")
+                         : r.contains("untrained") ? num(r["untrained"], "T")
+                                                   : std::nan("");
     row["episodes"] = r.contains("history") ? json(r["history"].size()) : json();
-    if (b.mode == "curve") row["history"] = r.contains("history") ? r["history"] : json::array();
+    row["T_best"] = num(r, "T_best");
+    row["converged"] = r.contains("converged") ? r["converged"] : json();
+    if (kind.mode == "curve") row["history"] = r.contains("history") ? r["history"] : json::array();
+    if (kind.mode == "trajectory") {
+      row["files"] = files_of(j);
+      std::vector<std::string> o;
+      for (const auto& [k, v] : j.sets) o.push_back(k + "=" + v);
+      for (const auto& [k, v] : j.adjusted) o.push_back(k + "=" + v);
+      const Scenario s = load_scenario(kind.base_path, o);
+      row["area"] = {s.area.width, s.area.height};
+      row["comm_radius"] = s.comm_radius;
+    }
     rows.push_back(row);
   } else {
     const json& runs = r.at("runs");
@@ -281,7 +420,7 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
       json row = base;
       row["init"] = k;
       const json& x = runs[k];
-      if (b.mode == "train") {
+      if (kind.mode == "train") {
         row["T"] = num(x, "T_trained");
         row["T_untrained"] = num(x, "T_untrained");
         row["episodes"] = x.contains("episodes") ? x["episodes"] : json();
@@ -348,9 +487,10 @@ std::string csv_cell(const json& v) {
   return v.dump();
 }
 
-// The grid cell of a row: its algorithm and overrides (seeds and inits are pooled).
+// The grid cell of a row: its part, algorithm and overrides (seeds and inits are pooled).
 std::string cell_of(const json& r) {
-  std::string c = "algo=" + r["algo"].get<std::string>();
+  std::string c = (r.contains("part") ? "part=" + r["part"].get<std::string>() + "|" : std::string()) +
+                  "algo=" + r["algo"].get<std::string>();
   for (const auto& [k, v] : r["overrides"].items()) c += "|" + k + "=" + v.get<std::string>();
   return c;
 }
@@ -360,13 +500,25 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
   for (const auto& j : b.jobs)
     for (const auto& [k, v] : j.sets)
       if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+  const bool parts = !b.kinds.front().part.empty();
+  bool adjusted = false;
+  for (const auto& j : b.jobs) adjusted = adjusted || !j.adjusted.empty();
+  auto adjusted_of = [](const json& r) {
+    std::string a;
+    if (r.contains("adjusted"))
+      for (const auto& [k, v] : r["adjusted"].items()) a += (a.empty() ? "" : " ") + k + "=" + v.get<std::string>();
+    return a;
+  };
   // runs.csv: the rows of runs.jsonl, one column per override.
-  std::string csv = "job,algo";
+  std::string csv = parts ? "job,part,mode,algo" : "job,algo";
   for (const auto& k : keys) csv += "," + csv_cell(json(k));
+  if (adjusted) csv += ",adjusted";
   csv += ",seed,init,T,covered,min_separation,T_untrained,episodes,scenario_hash,build,wall_s\n";
   for (const auto& r : rows) {
-    csv += csv_cell(r["job"]) + "," + csv_cell(r["algo"]);
+    csv += csv_cell(r["job"]) + (parts ? "," + csv_cell(r["part"]) + "," + csv_cell(r["mode"]) : std::string()) + "," +
+           csv_cell(r["algo"]);
     for (const auto& k : keys) csv += "," + (r["overrides"].contains(k) ? csv_cell(r["overrides"][k]) : std::string());
+    if (adjusted) csv += "," + csv_cell(json(adjusted_of(r)));
     for (const char* f : {"seed", "init", "T", "covered", "min_separation", "T_untrained", "episodes", "scenario_hash", "build", "wall_s"})
       csv += "," + (r.contains(f) ? csv_cell(r[f]) : std::string());
     csv += "\n";
@@ -381,12 +533,14 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
     if (!cells.count(c)) order.push_back(c);
     cells[c].push_back(&r);
   }
-  std::string s = "algo";
+  std::string s = parts ? "part,mode,algo" : "algo";
   for (const auto& k : keys) s += "," + csv_cell(json(k));
+  if (adjusted) s += ",adjusted";
   s += ",n,T_mean,T_var,ci95_low,ci95_high,covered_fraction,min_separation\n";
-  std::string md = "| algo |";
+  std::string md = parts ? "| part | algo |" : "| algo |";
   for (const auto& k : keys) md += " " + k + " |";
   md += " n | T̄ (s) | s² | 95 % CI of T̄ | covered | min separation (m) |\n|---|";
+  if (parts) md += "---|";
   for (std::size_t k = 0; k < keys.size(); ++k) md += "---|";
   md += "---|---|---|---|---|---|\n";
   json summary = json::array();
@@ -407,15 +561,23 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
     mean_and_variance(T, mean, var);
     const double half = T.size() > 1 ? 1.96 * std::sqrt(var / static_cast<double>(T.size())) : 0.0;
     const json& first = *rs.front();
+    const std::string adj = adjusted_of(first);
+    if (parts) {
+      s += csv_cell(first["part"]) + "," + csv_cell(first["mode"]) + ",";
+      md += "| " + first["part"].get<std::string>() + " ";
+    }
     s += csv_cell(first["algo"]);
-    md += "| " + first["algo"].get<std::string>() + " |";
-    json row = {{"algo", first["algo"]}, {"overrides", first["overrides"]}, {"n", T.size()}, {"T_mean", mean}, {"T_var", var},
-                {"ci95", {mean - half, mean + half}}};
+    md += "| " + first["algo"].get<std::string>() + (adj.empty() ? "" : " (" + adj + ")") + " |";
+    json row = {{"algo", first["algo"]}, {"mode", first["mode"]}, {"overrides", first["overrides"]}, {"n", T.size()},
+                {"T_mean", mean}, {"T_var", var}, {"ci95", {mean - half, mean + half}}};
+    if (parts) row["part"] = first["part"];
+    if (first.contains("adjusted")) row["adjusted"] = first["adjusted"];
     for (const auto& k : keys) {
       const std::string v = first["overrides"].contains(k) ? first["overrides"][k].get<std::string>() : "";
       s += "," + csv_cell(json(v));
       md += " " + v + " |";
     }
+    if (adjusted) s += "," + csv_cell(json(adj));
     char b[256];
     std::snprintf(b, sizeof b, ",%zu,%.17g,%.17g,%.17g,%.17g", T.size(), mean, var, mean - half, mean + half);
     s += b;
@@ -442,8 +604,12 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
 json batch_manifest(const Batch& b, int si, int sn) {
   json jobs = json::array();
   for (const auto& j : b.jobs) jobs.push_back({{"id", j.id}, {"key", j.key}});
-  return {{"batch", b.file}, {"hash", b.hash}, {"mode", b.mode}, {"runner", b.runner}, {"inits", b.inits},
-          {"shard", std::to_string(si) + "/" + std::to_string(sn)}, {"jobs", jobs}};
+  json kinds = json::array();
+  for (const JobKind& k : b.kinds)
+    kinds.push_back({{"part", k.part}, {"base", k.base}, {"mode", k.mode}, {"runner", k.runner}, {"inits", k.inits},
+                     {"episodes", k.episodes}});
+  return {{"batch", b.file}, {"hash", b.hash}, {"kinds", kinds}, {"shard", std::to_string(si) + "/" + std::to_string(sn)},
+          {"jobs", jobs}};
 }
 
 struct Running {
@@ -516,7 +682,7 @@ int run_batch(const BatchArgs& a) {
       int p[2];
       if (::pipe2(p, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
       const std::string log = a.out + "/logs/" + j.id + ".log";
-      const std::vector<std::string> cmd = job_command(b, j);
+      const std::vector<std::string> cmd = job_command(b, j, a.out);
       const pid_t pid = ::fork();
       if (pid == 0) {
         ::dup2(p[1], 1);
@@ -625,6 +791,16 @@ int run_batch_merge(const BatchArgs& a) {
       text += r.dump() + "\n";
       all.push_back(r);
     }
+  // The files of trajectory jobs, from the shard that ran each.
+  for (const auto& j : b.jobs) {
+    if (b.kind(j).mode != "trajectory") continue;
+    const fs::path src = fs::path(from[j.id]) / files_of(j), dst = fs::path(a.out) / files_of(j);
+    if (!fs::is_directory(src)) throw std::invalid_argument("batch merge: " + src.string() + " (the files of job " + j.id + ") is missing");
+    std::error_code same;
+    if (fs::equivalent(src, dst, same)) continue;
+    fs::create_directories(dst);
+    fs::copy(src, dst, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  }
   write_file_atomic(a.out + "/runs.jsonl", text);
   json m = batch_manifest(b, 1, 1);
   write_file_atomic(a.out + "/batch.json", m.dump(1) + "\n");

@@ -7,24 +7,35 @@
 
 namespace uavcov::cli {
 
+// How a job runs: a batch file's settings, or one of its `parts`.
+struct JobKind {
+  std::string part;                  // the part's name; "" in a batch without parts
+  std::string base;                  // the base scenario, as given (relative to the batch file's folder)
+  std::string base_path;             // resolved
+  std::string mode = "episodes";     // episodes | train | curve | trajectory
+  std::string runner = "inprocess";  // inprocess | fleet
+  int inits = 1;                     // initial conditions per job (episodes, train)
+  long episodes = 0;                 // training episodes (train, curve, trajectory); 0: the scenario's N_T
+};
+
 struct BatchJob {
   std::string id;                                       // 16 hex digits of a hash of `key`
-  std::string key;                                      // "algo=mcq|comm.radius=10|seed=1"
+  std::string key;                                      // "algo=mcq|comm.radius=10|seed=1" ("part=P|..." with parts)
   std::string algo;
   std::string seed;                                     // decimal
   std::vector<std::pair<std::string, std::string>> sets;  // the overrides of its grid point, in file order
+  // Overrides a `when` rule adds to some grid points only (e.g. MC-Q's c1_T at r_c = 10 m):
+  // run with the job, shown with its rows, not a swept key.
+  std::vector<std::pair<std::string, std::string>> adjusted;
+  std::size_t kind = 0;                                 // into Batch::kinds
 };
 
 struct Batch {
-  std::string file;       // the batch file
-  std::string base;       // the base scenario, as given (relative to the batch file's folder)
-  std::string base_path;  // resolved
-  std::string mode = "episodes";   // episodes | train | curve
-  std::string runner = "inprocess";  // inprocess | fleet
-  int inits = 1;          // initial conditions per job (episodes, train)
-  long episodes = 0;      // training episodes (train, curve); 0: the scenario's N_T
+  std::string file;            // the batch file
+  std::vector<JobKind> kinds;  // one, or one per part
   std::vector<BatchJob> jobs;  // every job of the batch, in a stable order
-  std::string hash;       // of the expanded job list and the settings: shards of one batch share it
+  std::string hash;            // of the expanded job list and the settings: shards of one batch share it
+  const JobKind& kind(const BatchJob& j) const { return kinds[j.kind]; }
 };
 
 // Reads and expands a batch file; every job's scenario is loaded once, so that a bad key or
