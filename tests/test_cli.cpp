@@ -105,6 +105,17 @@ TEST_CASE("uavcov episode --out writes the trajectory and coverage files of that
   std::system(("rm -rf " + dir).c_str());
 }
 
+TEST_CASE("docs/cli.md is the output of uavcov --help-all", "[cli][docs]") {
+  const std::string src = uavcov::test::source_dir();
+  const uavcov::test::Shell o = uavcov::test::shell(std::string(UAVCOV_BIN) + " --help-all | sed '2s|^Usage: .*uavcov |Usage: uavcov |' | bash " +
+                                                    src + "/tools/md-code.sh");
+  REQUIRE(o.status == 0);
+  std::ifstream in(src + "/docs/cli.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(doc == o.out);  // regenerate with the command at the top of docs/cli.md
+  CHECK(o.out.find("Usage: uavcov [OPTIONS] SUBCOMMAND") != std::string::npos);
+}
+
 TEST_CASE("uavcov keys lists every key with default and bounds, and docs/keys.md is its output", "[cli][docs]") {
   const Run md = run("keys --markdown");
   REQUIRE(md.status == 0);
