@@ -148,7 +148,7 @@ TEST_CASE("the batch summary is the rows' n, mean, s² and 95 % interval per gri
   std::ifstream in(dir + "/summary.csv");
   std::string line;
   std::getline(in, line);
-  CHECK(line == "algo,comm.radius,n,T_mean,T_var,ci95_low,ci95_high,covered_fraction,min_separation");
+  CHECK(line == "algo,comm.radius,n,T_mean,T_var,ci95_low,ci95_high,covered_fraction,min_separation,near_miss_ticks");
   int cells = 0;
   while (std::getline(in, line)) {
     std::stringstream ss(line);

@@ -277,6 +277,19 @@ TEST_CASE("a world report lost in transport ends the run with that reason instea
   CHECK(fleet_processes(domain) == 0);
 }
 
+TEST_CASE("the safety layer over DDS is bit-identical to in-process, and keeps its separation under a 5 s delay", "[dds][safety]") {
+  const std::vector<std::string> o = {"comm.radius=10", "safety.enabled=true", "faults.links=[{delay: 5}]"};
+  const Scenario s = load_scenario(test::paper_file(50), o);
+  Engine e(s, Algorithm::Miq);
+  const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
+  CHECK(r.min_separation >= s.safety.min_separation - 1e-9);
+  const auto j = launch(test::paper_file(50) + " --set comm.radius=10 --set safety.enabled=true --set 'faults.links=[{delay: 5}]'",
+                        domain_for(14));
+  CHECK(j["trajectory_hash"] == hex64(r.hash));
+  CHECK(j["T"].get<double>() == r.T);
+  CHECK(j["min_separation"].get<double>() == r.min_separation);
+}
+
 TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
   const int domain = domain_for(9);
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";

@@ -41,14 +41,20 @@ Vec2 Motion::tracking(const Vec2& p, const Vec2& v, const Vec2& target) const {
   return -c_.c1_gamma * (p - target) - c_.c2_gamma * v;
 }
 
-void Motion::integrate(Vec2& p, Vec2& v, const Vec2& u) const {
+Vec2 Motion::next_velocity(const Vec2& v, const Vec2& u) const {
   Vec2 v_next = v + u * c_.dt;
   if (c_.speed_limit == SpeedLimit::Clamp) {
     const double s2 = v_next.squaredNorm();
     if (s2 > c_.v_max * c_.v_max) v_next *= c_.v_max / std::sqrt(s2);
   }
+  return v_next;
+}
+
+void Motion::advance(Vec2& p, Vec2& v, const Vec2& v_next) const {
   p += 0.5 * (v + v_next) * c_.dt;
   v = v_next;
 }
+
+void Motion::integrate(Vec2& p, Vec2& v, const Vec2& u) const { advance(p, v, next_velocity(v, u)); }
 
 }  // namespace uavcov

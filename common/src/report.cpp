@@ -111,6 +111,7 @@ nlohmann::json eval_json(const EvalResult& e) {
                     {"rounds", r.rounds},
                     {"min_separation", r.min_separation},
                     {"min_separation_tick", r.min_separation_tick},
+                    {"near_miss_ticks", r.near_miss_ticks},
                     {"lost_agents", lost_agents_json(r.lost_agents)},
                     {"lost_exchanges", r.lost_exchanges},
                     {"delayed_exchanges", r.delayed_exchanges},

@@ -439,6 +439,11 @@ const std::vector<Field>& fields() {
     t.push_back(choice<In<&S::faults, &FaultsConfig::lost_cells>>(
         "faults.lost_cells", "γ cells only a lost UAV knew: recover (covered again by the living) or keep",
         {"recover", "keep"}));
+    t.push_back(choice<In<&S::safety, &SafetyConfig::enabled>>(
+        "safety.enabled", "a velocity filter keeping every pair safety.min_separation apart at every tick (not in the thesis)",
+        {"false", "true"}));
+    t.push_back(dbl<In<&S::safety, &SafetyConfig::min_separation>>(
+        "safety.min_separation", "m kept between every pair of UAVs at every tick by the safety layer", closed(0.01, 1e4)));
     t.push_back(dbl<In<&S::record, &RecordConfig::fine_cell>>(
         "record.fine_cell", "m, small-square side of the covered-area curve", closed(1e-3, 1e4)));
     t.push_back(dbl<In<&S::record, &RecordConfig::near_miss>>(
@@ -778,6 +783,9 @@ void Scenario::validate() const {
       fail(where("network.discovery_server"), "network.discovery_server",
            "'" + network.discovery_server + "' is not IPv4:PORT");
   }
+  if (safety.enabled && motion.speed_limit != SpeedLimit::Clamp)
+    fail(where("safety.enabled"), "safety.enabled",
+         "true needs motion.speed_limit: clamp (the layer's guarantee rests on |v| <= motion.v_max)");
   if (network.security_enabled && network.security.empty())
     fail(where("security.enabled"), "security.enabled",
          "true needs security.dir, the folder made by: uavcov security init DIR --agents " + std::to_string(agents.count));
@@ -882,7 +890,8 @@ std::vector<std::string> scenario_rules() {
 namespace {
 bool outside_hash(const std::string& key) {
   return key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
-         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0 || key.rfind("security.", 0) == 0;
+         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0 || key.rfind("security.", 0) == 0 ||
+         key.rfind("safety.", 0) == 0;  // mixed by scenario_hash only when enabled: older hashes stay
 }
 
 std::string value_text(const Field& f, const Scenario& s) {
@@ -906,7 +915,8 @@ std::string value_text(const Field& f, const Scenario& s) {
 std::vector<std::string> contract_values(const Scenario& s) {
   std::vector<std::string> out;
   for (const auto& f : fields())
-    if (f.kind == Kind::Seed || !outside_hash(f.key)) out.push_back(std::string(f.key) + "=" + value_text(f, s));
+    if (f.kind == Kind::Seed || !outside_hash(f.key) || std::string(f.key).rfind("safety.", 0) == 0)
+      out.push_back(std::string(f.key) + "=" + value_text(f, s));
   return out;
 }
 
@@ -937,6 +947,10 @@ std::uint64_t scenario_hash(const Scenario& s) {
         }
         break;
     }
+  }
+  if (s.safety.enabled) {
+    mix(0x5afe);
+    mix(bits(s.safety.min_separation));
   }
   return h;
 }

@@ -28,7 +28,7 @@ World::World(const Scenario& s, const Grid& g)
       timeout_(s.episode.timeout_factor * s.agents.count * t_min(g, s.agents.count, s.motion.v_max)),
       rule_(s.decision.conflict_rule),
       near2_(s.record.near_miss * s.record.near_miss),
-      p_(n_), v_(n_), u_(n_), current_(n_), next_(n_), last_reached_(n_), arrival_coverings_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
+      p_(n_), v_(n_), u_(n_), w_(n_), current_(n_), next_(n_), last_reached_(n_), arrival_coverings_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
       visits_(n_), shared_map_(n_, CellSet(g.cells())), staged_map_(n_, CellSet(g.cells())), staged_next_(n_),
       staged_hover_(n_), staged_(n_), views_(n_), loser_(n_),
       linked_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ > 0 ? n_ - 1 : 0) / 2),
@@ -38,6 +38,7 @@ World::World(const Scenario& s, const Grid& g)
       recover_cells_(s.faults.lost_cells == LostCells::Recover),
       alive_(static_cast<std::size_t>(n_), 1),
       kill_at_(static_cast<std::size_t>(n_), -1) {
+  if (s.safety.enabled) safety_.emplace(s.safety.min_separation, s.motion.v_max, s.motion.dt);
   has_kills_ = false;
   for (const ProcessFault& f : s.faults.processes)
     has_kills_ = has_kills_ || (f.role == FaultRole::Agent && f.kind == ProcessFaultKind::Kill);
@@ -319,9 +320,19 @@ void World::integrate() {
     }
     u_[i] = motion_.config().c_alpha * f + motion_.tracking(p_[i], v_[i], grid_.centre(next_[i]));
   }
+  if (safety_) {
+    // The safety layer (docs/model.md): every living agent's next velocity, filtered
+    // together, on the world's own positions (onboard ranging, not the links).
+    for (int i = 0; i < n_; ++i)
+      if (alive_[static_cast<std::size_t>(i)]) w_[i] = motion_.next_velocity(v_[i], u_[i]);
+    safety_->apply(p_, v_, w_, alive_);
+  }
   for (int i = 0; i < n_; ++i) {
     if (alive_[static_cast<std::size_t>(i)]) {
-      motion_.integrate(p_[i], v_[i], u_[i]);
+      if (safety_)
+        motion_.advance(p_[i], v_[i], w_[i]);
+      else
+        motion_.integrate(p_[i], v_[i], u_[i]);
       finite_ = finite_ && std::isfinite(p_[i].x()) && std::isfinite(p_[i].y()) && std::isfinite(v_[i].x()) &&
                 std::isfinite(v_[i].y());
     }

@@ -396,6 +396,7 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
     row["T"] = num(fin, "T");
     row["covered"] = fin.contains("covered") ? fin["covered"] : json();
     row["min_separation"] = num(fin, "min_separation");
+    row["near_miss_ticks"] = fin.contains("near_miss_ticks") ? fin["near_miss_ticks"] : json();
     // `train` and `launch --train` print it as T_untrained.
     row["T_untrained"] = r.contains("T_untrained") ? num(r, "T_untrained")
                          : r.contains("untrained") ? num(r["untrained"], "T")
@@ -424,12 +425,15 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
         row["T"] = num(x, "T_trained");
         row["T_untrained"] = num(x, "T_untrained");
         row["episodes"] = x.contains("episodes") ? x["episodes"] : json();
-        row["covered"] = json();
-        row["min_separation"] = json();
+        // Of the greedy test episode after training.
+        row["covered"] = x.contains("covered") ? x["covered"] : json();
+        row["min_separation"] = num(x, "min_separation");
+        row["near_miss_ticks"] = x.contains("near_miss_ticks") ? x["near_miss_ticks"] : json();
       } else {
         row["T"] = num(x, "T");
         row["covered"] = x.contains("covered") ? x["covered"] : json();
         row["min_separation"] = num(x, "min_separation");
+        row["near_miss_ticks"] = x.contains("near_miss_ticks") ? x["near_miss_ticks"] : json();
         row["episodes"] = 1;
       }
       rows.push_back(row);
@@ -536,19 +540,19 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
   std::string s = parts ? "part,mode,algo" : "algo";
   for (const auto& k : keys) s += "," + csv_cell(json(k));
   if (adjusted) s += ",adjusted";
-  s += ",n,T_mean,T_var,ci95_low,ci95_high,covered_fraction,min_separation\n";
+  s += ",n,T_mean,T_var,ci95_low,ci95_high,covered_fraction,min_separation,near_miss_ticks\n";
   std::string md = parts ? "| part | algo |" : "| algo |";
   for (const auto& k : keys) md += " " + k + " |";
-  md += " n | T̄ (s) | s² | 95 % CI of T̄ | covered | min separation (m) |\n|---|";
+  md += " n | T̄ (s) | s² | 95 % CI of T̄ | covered | min separation (m) | near-miss ticks per run |\n|---|";
   if (parts) md += "---|";
   for (std::size_t k = 0; k < keys.size(); ++k) md += "---|";
-  md += "---|---|---|---|---|---|\n";
+  md += "---|---|---|---|---|---|---|\n";
   json summary = json::array();
   for (const auto& c : order) {
     const auto& rs = cells[c];
     std::vector<double> T;
-    int covered = 0, known = 0;
-    double sep = std::numeric_limits<double>::infinity();
+    int covered = 0, known = 0, near_n = 0;
+    double sep = std::numeric_limits<double>::infinity(), near = 0;
     for (const json* r : rs) {
       T.push_back((*r)["T"].get<double>());
       if ((*r)["covered"].is_boolean()) {
@@ -556,6 +560,10 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
         covered += (*r)["covered"].get<bool>() ? 1 : 0;
       }
       if ((*r)["min_separation"].is_number()) sep = std::min(sep, (*r)["min_separation"].get<double>());
+      if (r->contains("near_miss_ticks") && (*r)["near_miss_ticks"].is_number()) {
+        near += (*r)["near_miss_ticks"].get<double>();
+        ++near_n;
+      }
     }
     double mean = 0, var = 0;
     mean_and_variance(T, mean, var);
@@ -582,18 +590,26 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
     std::snprintf(b, sizeof b, ",%zu,%.17g,%.17g,%.17g,%.17g", T.size(), mean, var, mean - half, mean + half);
     s += b;
     s += "," + (known ? csv_cell(json(static_cast<double>(covered) / known)) : std::string()) + "," +
-         (std::isfinite(sep) ? csv_cell(json(sep)) : std::string()) + "\n";
+         (std::isfinite(sep) ? csv_cell(json(sep)) : std::string()) + "," +
+         (near_n ? csv_cell(json(near / near_n)) : std::string()) + "\n";
     std::snprintf(b, sizeof b, " %zu | %.2f | %.1f | %.2f – %.2f |", T.size(), mean, var, mean - half, mean + half);
     md += b;
     md += known ? " " + std::to_string(static_cast<int>(std::lround(100.0 * covered / known))) + " % |" : " |";
     if (std::isfinite(sep)) {
-      std::snprintf(b, sizeof b, " %.2f |\n", sep);
+      std::snprintf(b, sizeof b, " %.2f |", sep);
+      md += b;
+    } else {
+      md += " |";
+    }
+    if (near_n) {
+      std::snprintf(b, sizeof b, " %.1f |\n", near / near_n);
       md += b;
     } else {
       md += " |\n";
     }
     row["covered_fraction"] = known ? json(static_cast<double>(covered) / known) : json();
     row["min_separation"] = std::isfinite(sep) ? json(sep) : json();
+    row["near_miss_ticks"] = near_n ? json(near / near_n) : json();
     summary.push_back(row);
   }
   write_file_atomic(dir + "/summary.csv", s);

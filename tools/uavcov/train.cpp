@@ -115,7 +115,8 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
     covered += r.final_episode.covered;
     min_sep = std::min(min_sep, r.final_episode.min_separation);
     runs.push_back({{"T_untrained", u.T}, {"T_trained", r.final_episode.T}, {"episodes", r.episodes},
-                    {"converged", r.converged}, {"T_best", r.T_best}});
+                    {"converged", r.converged}, {"T_best", r.T_best}, {"covered", r.final_episode.covered},
+                    {"min_separation", r.final_episode.min_separation}, {"near_miss_ticks", r.final_episode.near_miss_ticks}});
     TrainProgress p;
     p.episode = k + 1;
     p.T = r.final_episode.T;

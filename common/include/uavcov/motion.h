@@ -35,6 +35,10 @@ class Motion {
   Vec2 tracking(const Vec2& p, const Vec2& v, const Vec2& target) const;
   // (3.2) v' = v + u dt, then |v'| <= v_max (READING.md 5), p' = p + (v + v') dt / 2.
   void integrate(Vec2& p, Vec2& v, const Vec2& u) const;
+  // The two halves of integrate(): v' (clamped), then p and v advanced with it (the safety
+  // layer changes v' in between).
+  Vec2 next_velocity(const Vec2& v, const Vec2& u) const;
+  void advance(Vec2& p, Vec2& v, const Vec2& v_next) const;
 
   const MotionConfig& config() const { return c_; }
 

@@ -61,6 +61,13 @@ struct MotionConfig {
   BumpArgument bump_argument = BumpArgument::Sigma;
 };
 
+// The optional safety layer (docs/model.md; not part of the thesis): off by default, so
+// the thesis' reproduction is unchanged.
+struct SafetyConfig {
+  bool enabled = false;
+  double min_separation = 1.0;  // m kept between every pair at every tick
+};
+
 struct RewardConfig {
   double r_ref = 64.0;      // maximum episodic reward
   double c_r = 1.0;         // repeat-penalty growth, 0 < c_r < 1 in the text, 1.0 in Table 6.2
@@ -178,6 +185,7 @@ struct Scenario {
   double sensing_radius = 4.5;  // m, r_s
   double comm_radius = 50.0;    // m, r_c
   MotionConfig motion;
+  SafetyConfig safety;
   RewardConfig reward;
   EpisodeConfig episode;
   DecisionConfig decision;

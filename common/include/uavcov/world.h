@@ -27,12 +27,14 @@
 #pragma once
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <vector>
 
 #include "uavcov/decision.h"
 #include "uavcov/faults.h"
 #include "uavcov/grid.h"
 #include "uavcov/motion.h"
+#include "uavcov/safety.h"
 #include "uavcov/scenario.h"
 
 namespace uavcov {
@@ -136,6 +138,7 @@ class World {
 
   const Grid& grid_;
   Motion motion_;
+  std::optional<SafetyFilter> safety_;  // safety.enabled
   int n_;
   double dt_, eps2_, rc2_, timeout_;
   ConflictRule rule_;
@@ -143,7 +146,7 @@ class World {
 
   int tick_ = 0;
   int round_ = 0;
-  std::vector<Vec2> p_, v_, u_;
+  std::vector<Vec2> p_, v_, u_, w_;  // w_: next velocities, for the safety layer
   std::vector<Cell> current_, next_, last_reached_;
   std::vector<int> arrival_coverings_;
   std::vector<char> hovering_;
