@@ -247,12 +247,17 @@ TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within ab
   std::system(("rm -rf " + dir).c_str());
 }
 
+// `launch` of the fixed start with a test hook in the environment (VAR=VALUE) and `args`;
+// `stderr_to` is where its stderr goes ("2>&1", "2>/dev/null").
+Out hooked_launch(const std::string& hook, const std::string& args, int domain, const std::string& stderr_to) {
+  return sh(hook + " timeout 120 " + std::string(UAVCOV_BIN) + " launch " + test::source_dir() +
+            "/scenarios/paper/fixed-start.yaml " + args + " --json --domain " + std::to_string(domain) + " " + stderr_to);
+}
+
 TEST_CASE("a UAV process that dies between episodes is lost through its liveliness, not after the deadline", "[dds][faults]") {
   const int domain = domain_for(6);
-  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   // Agent 1 dies when the reward of episode 5 reaches it: only the coordinator waits on it then.
-  const Out o = sh("UAVCOV_TEST_DIE_AT_REWARD=1:5 timeout 120 " + bin + " launch " + file +
-                   " --train --train-episodes 30 --json --domain " + std::to_string(domain) + " 2>/dev/null");
+  const Out o = hooked_launch("UAVCOV_TEST_DIE_AT_REWARD=1:5", "--train --train-episodes 30", domain, "2>/dev/null");
   INFO(o.out);
   REQUIRE(o.status == 0);
   const auto j = nlohmann::json::parse(o.out);
@@ -266,9 +271,7 @@ TEST_CASE("a UAV process that dies between episodes is lost through its liveline
 
 TEST_CASE("a world report lost in transport ends the run with that reason instead of a wait that never ends", "[dds][faults]") {
   const int domain = domain_for(6);
-  const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
-  const Out o = sh("UAVCOV_TEST_DROP_REPORT=2 timeout 120 " + bin + " launch " + file +
-                   " --train --train-episodes 5 --set network.deadline=2 --json --domain " + std::to_string(domain) + " 2>&1");
+  const Out o = hooked_launch("UAVCOV_TEST_DROP_REPORT=2", "--train --train-episodes 5 --set network.deadline=2", domain, "2>&1");
   INFO(o.out);
   CHECK(o.status == 1);
   CHECK(o.out.find("the world finished episode 2 (its heartbeat says it waits for the next) but its report did not "
