@@ -210,7 +210,6 @@ TEST_CASE("integers are decimal: no octal, no sign on a seed, no overflow", "[sc
 
 TEST_CASE("the scenario hash follows every key of the world and none of the others", "[scenario]") {
   const Scenario base;
-  const std::uint64_t h = scenario_hash(base);
   for (const KeyInfo& k : scenario_keys()) {
     INFO(k.key);
     const bool outside = k.key == "seed" || k.key.rfind("mcq.", 0) == 0 || k.key.rfind("miq.", 0) == 0 ||
@@ -230,13 +229,20 @@ TEST_CASE("the scenario hash follows every key of the world and none of the othe
     else if (k.key == "seed") v = "7";
     Scenario s = base;
     if (k.key == "security.enabled") apply_override(s, "security.dir=/tmp/uavcov-sec");  // it needs a folder
+    // The layer's separation changes the world only with the layer on (off: the thesis'
+    // model, whose hashes stay as they were).
+    Scenario ref = base;
+    if (k.key == "safety.min_separation") {
+      apply_override(s, "safety.enabled=true");
+      apply_override(ref, "safety.enabled=true");
+    }
     if (!v.empty()) {
       apply_override(s, k.key + "=" + v);
     } else {  // a number: the first of these that the key's bounds and the rules admit
       const double d = std::stod(k.default_value);
       for (double x : {d + 1, d * 0.5, d * 0.9, d * 1.1, 0.5}) {
         if (x == d) continue;
-        Scenario t = base;
+        Scenario t = ref;
         apply_override(t, k.key + "=" + (k.bounds.find("integer") != std::string::npos ? std::to_string(static_cast<long long>(x)) : std::to_string(x)));
         try {
           t.validate();
@@ -250,9 +256,9 @@ TEST_CASE("the scenario hash follows every key of the world and none of the othe
     REQUIRE_NOTHROW(s.validate());
     REQUIRE(s.origin.count(k.key) == 1);
     if (outside)
-      CHECK(scenario_hash(s) == h);
+      CHECK(scenario_hash(s) == scenario_hash(ref));
     else
-      CHECK(scenario_hash(s) != h);
+      CHECK(scenario_hash(s) != scenario_hash(ref));
   }
 }
 
