@@ -293,6 +293,36 @@ TEST_CASE("the safety layer over DDS is bit-identical to in-process, and keeps i
   CHECK(j["min_separation"].get<double>() == r.min_separation);
 }
 
+TEST_CASE("40 agent processes on one host start ten times in a row, each run bit-identical to in-process", "[dds][scale]") {
+  // Above 30 agents `launch` starts a discovery server of the run's own: Fast DDS 2.9.1's
+  // simple discovery aborts with this many processes on one host (PDP.cpp:1140).
+  const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
+  const std::string sets = " --set agents.count=40 --set area.width=150 --set area.height=150";
+  const Scenario s = load_scenario(file, {"agents.count=40", "area.width=150", "area.height=150"});
+  Engine e(s, Algorithm::Miq);
+  const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
+  const auto before = shm_files();
+  int ok = 0;
+  for (int k = 0; k < 10; ++k) {
+    INFO("launch " << k);
+    const std::string err = "/tmp/uavcov-40-" + std::to_string(::getpid()) + ".err";
+    const Out l = sh("timeout 300 " + bin + " launch " + file + sets + " --json --domain " + std::to_string(domain_for(20)) +
+                     " 2>" + err);
+    const Out log = sh("cat " + err + "; rm -f " + err);
+    INFO(log.out);
+    CHECK(l.status == 0);
+    CHECK_THAT(log.out, Catch::Matchers::Contains("a discovery server of this run's own on 127.0.0.1:"));
+    if (l.status != 0) continue;
+    const auto j = nlohmann::json::parse(l.out);
+    CHECK(j["trajectory_hash"] == hex64(r.hash));
+    CHECK(j["lost_agents_detected"].empty());
+    ok += j["trajectory_hash"] == hex64(r.hash) && j["lost_agents_detected"].empty();
+  }
+  CHECK(ok == 10);
+  CHECK(sh("pgrep -f '^/usr/bin/fast-discovery-server -i 0 -l 127.0.0.1' | wc -l").out == "0\n");  // stopped with each run
+  CHECK(new_files(before) == "");  // and its shared-memory files removed
+}
+
 TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
   const int domain = domain_for(9);
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";

@@ -1,7 +1,10 @@
 // The process roles (world, agent, coordinator) and `uavcov launch`, which starts them all
 // on this host and gathers the result.
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -264,6 +267,53 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   return 0;
 }
 
+// The largest fleet `launch` starts on one host with Fast DDS's simple discovery; above it,
+// a discovery server of its own (docs/architecture.md).
+constexpr int kMaxAgentsSimpleDiscovery = 30;
+
+// A free UDP port on 127.0.0.1 (the kernel's choice; free when asked).
+int free_udp_port() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  int port = -1;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 && ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0)
+    port = ntohs(a.sin_port);
+  ::close(fd);
+  if (port <= 0) throw std::runtime_error("no free UDP port on 127.0.0.1 for the discovery server");
+  return port;
+}
+
+// The launcher's own discovery server, stopped with it (SIGTERM, SIGKILL after 2 s). It
+// does not remove its shared-memory files when stopped: the launcher does (ShmTracker).
+struct DiscoveryServer {
+  Child c;
+  ShmTracker shm;
+  void start(const std::string& bin, int port) {
+    c = spawn("discovery server", {bin, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, false, "");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its files exist by now
+    shm.sample(c.pid);
+  }
+  ~DiscoveryServer() {
+    if (c.pid <= 0) return;
+    shm.sample(c.pid);
+    ::kill(-c.pid, SIGTERM);
+    bool gone = false;
+    for (int k = 0; k < 40 && !gone; ++k) {
+      gone = ::waitpid(c.pid, nullptr, WNOHANG) == c.pid;
+      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (!gone) {
+      ::kill(-c.pid, SIGKILL);
+      ::waitpid(c.pid, nullptr, 0);
+    }
+    shm.release();
+  }
+};
+
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
   parse_algorithm(a.algo);
@@ -306,6 +356,24 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     shared.insert(shared.end(), {"--set", "network.transport=udp"});
   }
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
+  // Fast DDS 2.9.1's simple discovery with more than 30 participants on one host aborts in
+  // PDP.cpp:1140 (eProsima/Fast-DDS#4188; DDS-NOTES.md 12): a larger fleet gets a discovery
+  // server of its own, new for this run (one reused across runs lost some: docs/architecture.md).
+  DiscoveryServer server;
+  if (s.agents.count > kMaxAgentsSimpleDiscovery && s.network.discovery_server.empty()) {
+    const std::string bin = "/usr/bin/fast-discovery-server";
+    if (::access(bin.c_str(), X_OK) != 0)
+      throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) + " > " +
+                                  std::to_string(kMaxAgentsSimpleDiscovery) + " on one host needs a discovery server, and " + bin +
+                                  " (Debian's fastdds-tools) is missing; or set network.discovery_server to one of yours");
+    const int port = free_udp_port();
+    const std::string where = "127.0.0.1:" + std::to_string(port);
+    server.start(bin, port);
+    spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} (Fast DDS 2.9.1's simple discovery "
+                 "aborts with this many processes on one host)",
+                 s.agents.count, kMaxAgentsSimpleDiscovery, where);
+    shared.insert(shared.end(), {"--set", "network.discovery_server=" + where});
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Child> children;
