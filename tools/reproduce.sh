@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the thesis' chapter 6 in-process: `uavcov batch scenarios/batches/paper.yaml`
 # into docs/results-data/paper, then the plots and tables of docs/results.md into
-# docs/figures. About 6 minutes on the 2 cores of the development machine.
+# docs/figures. 10 minutes on the 2 cores of the development machine.
 #   bash tools/reproduce.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."

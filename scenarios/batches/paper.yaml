@@ -1,7 +1,7 @@
 # Chapter 6 of the thesis in one batch: every table and figure.
 #   build/uavcov batch scenarios/batches/paper.yaml --out out/paper
 #   build/uavcov plot out/paper
-# About 6 minutes on the 2 cores of the development machine (docs/batches.md).
+# 10 minutes on the 2 cores of the development machine (docs/batches.md).
 parts:
   # Figures 6.1 / 6.2: trajectories and covered area, untrained and trained, from the
   # fixed initial positions of §6.2.3 at r_c = 50 m.
