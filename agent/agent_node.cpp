@@ -96,12 +96,12 @@ class DdsPeers : public PeerTables {
       }
       if (got == count) break;
       bus_.check_stop();
-      // A neighbour whose process is gone (its participant's lease lapsed, so our query
-      // writer lost its only reader) will not answer: not waited for.
+      // A neighbour whose process is gone (its participant's lease lapsed, as the world and
+      // the coordinator see it) will not answer: not waited for.
       for (int k = 0; k < count; ++k)
-        if (ids[static_cast<std::size_t>(k)] != 0 && dds::matched(query_[static_cast<std::size_t>(neighbours[k])]) == 0) {
+        if (ids[static_cast<std::size_t>(k)] != 0 && bus_.gone(members_.at(dds::Members::agent(neighbours[k])))) {
           if (gone_warned_.insert(neighbours[k]).second)
-            spdlog::warn("agent {} is gone (no reader on its ξ query topic): its experience is counted as not "
+            spdlog::warn("agent {} is gone (its participant's lease lapsed): its experience is counted as not "
                          "experienced while it is",
                          neighbours[k]);
           ids[static_cast<std::size_t>(k)] = 0;

@@ -807,15 +807,21 @@ TEST_CASE("a hostile participant's forgeries are refused and counted: the result
   }
 }
 
+// A fresh folder of DDS Security files (uavcov security init) for a fleet of 3 agents.
+std::string fleet_security(const std::string& prefix) {
+  const std::string dir = prefix + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  uavcov::dds::security::InitOptions o;
+  o.agents = 3;
+  uavcov::dds::security::init(dir, o);
+  return dir;
+}
+
 TEST_CASE("a secured fleet learns bit-identically to in-process, and a participant without its certificates reads and injects "
           "nothing",
           "[dds][security]") {
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
-  const std::string dir = "/tmp/uavcov-test-security-" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  uavcov::dds::security::InitOptions o3;
-  o3.agents = 3;
-  uavcov::dds::security::init(dir, o3);
+  const std::string dir = fleet_security("/tmp/uavcov-test-security-");
   Reference ref(file, Algorithm::Mcq, 60);
   const TrainResult& r = ref.r;
   Team& team = ref.team;
@@ -837,11 +843,7 @@ TEST_CASE("a process whose DDS Security handshake hangs before the run starts ag
           "is unchanged",
           "[dds][security]") {
   const std::string file = test::source_dir() + "/scenarios/paper/rc50.yaml";
-  const std::string dir = "/tmp/uavcov-test-security-hang-" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  uavcov::dds::security::InitOptions o3;
-  o3.agents = 3;
-  uavcov::dds::security::init(dir, o3);
+  const std::string dir = fleet_security("/tmp/uavcov-test-security-hang-");
   const int d = domain_for(36);
   // The test hook: each agent's first participant acts as if its handshake with the world hung.
   const Out o = sh("UAVCOV_TEST_HANG_HANDSHAKE=world timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
@@ -881,11 +883,7 @@ TEST_CASE("a process whose endpoints never match a participant discovered long a
 }
 
 TEST_CASE("with DDS Security an identity may write and read only its own topics", "[dds][security]") {
-  const std::string dir = "/tmp/uavcov-test-security-own-" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  uavcov::dds::security::InitOptions o3;
-  o3.agents = 3;
-  uavcov::dds::security::init(dir, o3);
+  const std::string dir = fleet_security("/tmp/uavcov-test-security-own-");
   NetworkConfig net;
   net.security_enabled = true;
   net.security = dir;

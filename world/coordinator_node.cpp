@@ -264,7 +264,7 @@ class DdsRunner : public EpisodeRunner {
   void take_joins(bool starting) {
     const int n = s_.agents.count;
     // Before the run, a process that left is forgotten: a new one may take its role (one
-    // whose DDS Security handshake hung starts again, Bus::check_handshakes).
+    // whose DDS Security handshake hung starts again, Bus::check_start).
     for (const dds::Prefix& p : bus_.take_removed())
       for (int slot = 0; starting && slot < members_.slots(); ++slot)
         if (slot != dds::Members::coordinator() && members_.is(slot, p)) {

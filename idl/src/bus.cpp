@@ -127,11 +127,6 @@ class Bus::Listener : public fdds::DomainParticipantListener {
     bool authenticated = false;
     bool hung = false;  // the test hook's
   };
-  static Prefix to_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& g) {
-    Prefix p{};
-    for (std::size_t k = 0; k < p.size(); ++k) p[k] = g.value[k];
-    return p;
-  }
   bool secured_;
   int rank_;
   std::chrono::steady_clock::time_point last_auth_ = std::chrono::steady_clock::now();
@@ -314,12 +309,7 @@ void Bus::check_start(const MatchList& needed, double seconds) const {
 
 bool Bus::stopped() const { return stopped_ || proc::stop_requested(); }
 
-std::array<std::uint8_t, 12> Bus::prefix() const {
-  std::array<std::uint8_t, 12> p{};
-  const auto& g = participant_->guid().guidPrefix;
-  for (std::size_t k = 0; k < p.size(); ++k) p[k] = g.value[k];
-  return p;
-}
+std::array<std::uint8_t, 12> Bus::prefix() const { return to_prefix(participant_->guid().guidPrefix); }
 
 void Bus::check_stop() const {
   if (stopped()) throw proc::Stopped();

@@ -16,12 +16,13 @@ namespace uavcov::dds {
 
 std::string build_id() { return UAVCOV_BUILD_ID; }
 
-Prefix prefix_of(const eprosima::fastdds::dds::SampleInfo& info) {
+Prefix to_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& g) {
   Prefix p{};
-  const auto& g = info.sample_identity.writer_guid().guidPrefix;
   for (std::size_t k = 0; k < p.size(); ++k) p[k] = g.value[k];
   return p;
 }
+
+Prefix prefix_of(const eprosima::fastdds::dds::SampleInfo& info) { return to_prefix(info.sample_identity.writer_guid().guidPrefix); }
 
 std::string show(const Prefix& p) {
   char buf[40];

@@ -258,13 +258,15 @@ void expand(const std::string& file, const Spec& sp, const std::string& part, Ba
   }
   // Every job's scenario, loaded as the job will: a wrong key or value is named before any run.
   for (std::size_t n = first_job; n < b.jobs.size(); ++n) {
-    const BatchJob& j = b.jobs[n];
+    BatchJob& j = b.jobs[n];
     std::vector<std::string> o;
     for (const auto& [k, v] : j.sets) o.push_back(k + "=" + v);
     for (const auto& [k, v] : j.adjusted) o.push_back(k + "=" + v);
     if (!j.seed.empty()) o.push_back("seed=" + j.seed);
     try {
-      load_scenario(kind.base_path, o);
+      const Scenario s = load_scenario(kind.base_path, o);
+      j.area = {s.area.width, s.area.height};
+      j.comm_radius = s.comm_radius;
     } catch (const ScenarioError& e) {
       // Name the batch file's line of the override at fault when the message names its key.
       const std::string what = e.what();
@@ -329,7 +331,10 @@ Batch load_batch(const std::string& file) {
   for (const JobKind& k : b.kinds)
     all += "\n" + k.part + "|" + k.mode + "|" + k.runner + "|" + std::to_string(k.inits) + "|" + std::to_string(k.episodes) + "|" +
            k.base;
-  for (const auto& j : b.jobs) all += "\n" + j.key;
+  for (const auto& j : b.jobs) {
+    all += "\n" + j.key;  // the key names the grid point; the fixed `set` values count too
+    for (const auto& [k, v] : j.sets) all += "|" + k + "=" + v;
+  }
   b.hash = hash_hex(all);
   return b;
 }
@@ -407,12 +412,8 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
     if (kind.mode == "curve") row["history"] = r.contains("history") ? r["history"] : json::array();
     if (kind.mode == "trajectory") {
       row["files"] = files_of(j);
-      std::vector<std::string> o;
-      for (const auto& [k, v] : j.sets) o.push_back(k + "=" + v);
-      for (const auto& [k, v] : j.adjusted) o.push_back(k + "=" + v);
-      const Scenario s = load_scenario(kind.base_path, o);
-      row["area"] = {s.area.width, s.area.height};
-      row["comm_radius"] = s.comm_radius;
+      row["area"] = {j.area[0], j.area[1]};
+      row["comm_radius"] = j.comm_radius;
     }
     rows.push_back(row);
   } else {
@@ -462,7 +463,7 @@ std::map<std::string, std::vector<json>> read_rows(const std::string& path, bool
     }
   }
   for (auto it = by_job.begin(); it != by_job.end();) {
-    if (it->second.empty() || it->second.size() != it->second.front().value("of", std::size_t{0})) {
+    if (it->second.size() != it->second.front().value("of", std::size_t{0})) {
       dropped = true;
       it = by_job.erase(it);
     } else {
@@ -742,6 +743,7 @@ int run_batch(const BatchArgs& a) {
           rows = rows_of(b, j, json::parse(r.text), wall);
         } catch (const std::exception& e) {
           ok = false;
+          spdlog::error("job {} ({}): its output is not a result: {}", j.id, j.key, e.what());
         }
       }
       if (ok && !rows.empty()) {

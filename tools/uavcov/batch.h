@@ -1,6 +1,7 @@
 // Scenario batches (docs/batches.md): a base scenario, a grid of overrides, seeds and
 // initial conditions; run on a pool of worker processes, resumable, shardable, merged.
 #pragma once
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -28,6 +29,8 @@ struct BatchJob {
   // run with the job, shown with its rows, not a swept key.
   std::vector<std::pair<std::string, std::string>> adjusted;
   std::size_t kind = 0;                                 // into Batch::kinds
+  std::array<double, 2> area{};                         // its scenario's area (m) and r_c, for the rows
+  double comm_radius = 0;
 };
 
 struct Batch {

@@ -287,7 +287,7 @@ int free_udp_port() {
   return port;
 }
 
-// The launcher's own discovery server, stopped with it (SIGTERM, SIGKILL after 2 s). It
+// The launcher's own discovery server, stopped with it (stop_all: SIGTERM, SIGKILL after 3 s). It
 // does not remove its shared-memory files when stopped: the launcher does (ShmTracker).
 struct DiscoveryServer {
   Child c;
@@ -300,16 +300,8 @@ struct DiscoveryServer {
   ~DiscoveryServer() {
     if (c.pid <= 0) return;
     shm.sample(c.pid);
-    ::kill(-c.pid, SIGTERM);
-    bool gone = false;
-    for (int k = 0; k < 40 && !gone; ++k) {
-      gone = ::waitpid(c.pid, nullptr, WNOHANG) == c.pid;
-      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    if (!gone) {
-      ::kill(-c.pid, SIGKILL);
-      ::waitpid(c.pid, nullptr, 0);
-    }
+    std::vector<Child> one{c};
+    stop_all(one);
     shm.release();
   }
 };

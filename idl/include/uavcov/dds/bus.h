@@ -37,19 +37,19 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// A process did not answer within network.deadline. `who()` names it ("agent 2", "world").
-// A start-up that cannot complete on its own (Bus::check_start): a DDS Security handshake or
-// the endpoint matching with a participant discovered long ago never finished (Fast DDS
-// 2.9.1 races). The process starts again (main.cpp), with a new participant, before any run.
 // How long a start-up may stand still before a process starts again: 4 s for the paper's
 // fleet (a handshake takes 10 ms to about 1.3 s here), longer for large fleets on a busy
 // host, whose matching stalls for seconds without hanging.
 inline double hang_seconds(int agents) { return agents < 6 ? 4.0 : 0.5 * (agents + 2); }
+// A start-up that cannot complete on its own (Bus::check_start): a DDS Security handshake or
+// the endpoint matching with a participant discovered long ago never finished (Fast DDS
+// 2.9.1 races). The process starts again (main.cpp), with a new participant, before any run.
 class HandshakeStuck : public DdsError {
  public:
   using DdsError::DdsError;
 };
 
+// A process did not answer within network.deadline. `who()` names it ("agent 2", "world").
 class PeerSilent : public DdsError {
  public:
   PeerSilent(const std::string& what, std::string who) : DdsError(what), who_(std::move(who)) {}
@@ -206,7 +206,6 @@ class MatchList {
   std::vector<std::string> missing_peers() const;
   // Seconds since the number of matches last changed (as of the last check()).
   double quiet_for() const;
-  bool all() const { return missing().empty(); }
   // "uavcov_x (writer, 0 of 1 matched), ..."; empty when all are.
   std::string missing() const;
   // all(), and after `after_s` seconds of not all, one warning naming what is missing.

@@ -25,6 +25,7 @@ std::string build_id();
 
 using Prefix = std::array<std::uint8_t, 12>;  // a participant's GUID prefix
 Prefix prefix_of(const eprosima::fastdds::dds::SampleInfo& info);
+Prefix to_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& g);
 std::string show(const Prefix& p);
 
 // "Who is who" of a run: the participant bound to the world, the coordinator and each
@@ -79,6 +80,10 @@ class SharedMembers {
   bool is(int slot, const Prefix& p) const {
     std::lock_guard<std::mutex> l(mu_);
     return m_.is(slot, p);
+  }
+  Prefix at(int slot) const {
+    std::lock_guard<std::mutex> l(mu_);
+    return m_.at(slot);
   }
 
  private:
