@@ -210,12 +210,15 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
                         std::to_string(s.agents.count) + ")");
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   std::atomic<std::uint64_t> run{0};
-  // The untrained policy, and the learner (seeded as in the in-process Team).
+  // The untrained policy, and the learner (seeded as in the in-process Team); the sweep
+  // planner has none.
   std::unique_ptr<Learner> learner_owned;
   if (algo == Algorithm::Mcq)
     learner_owned = std::make_unique<McqLearner>(s, grid, id);
-  else
+  else if (algo == Algorithm::Miq)
     learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
+  if (!learns(algo) && (!job.load.empty() || !job.save.empty()))
+    throw ScenarioError(std::string("--load/--save: --algo ") + algorithm_name(algo) + " has no Q-table");
   Learner* learner = learner_owned.get();
   std::uint64_t learned = 0;  // learning episodes behind the table
   if (!job.load.empty()) {    // before joining: a bad checkpoint is refused up front
@@ -247,7 +250,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   dds::Rejections rejected;
   dds::SharedMembers members(s.agents.count);
 
-  Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break));
+  Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break, grid, id));
   std::unique_ptr<DdsPeers> peers;
   std::unique_ptr<XiServer> server;
   McqLearner* mcq = dynamic_cast<McqLearner*>(learner);
@@ -264,7 +267,8 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     server->set_writers(std::move(answers));
     bus.reader(dds::agent_topic(dds::kTopicXiQuery, id), dds::fdds::TypeSupport(new msg::XiQueryPubSubType()), server.get());
   }
-  Brain learning(grid, id, std::move(learner_owned));
+  std::unique_ptr<Brain> learning_owned =
+      learner_owned ? std::make_unique<Brain>(grid, id, std::move(learner_owned)) : nullptr;
   Brain* brain = nullptr;
   spdlog::info("agent {} ({}) on domain {}: waiting for the coordinator", id, algorithm_name(algo), domain);
 
@@ -274,6 +278,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   ProcessSchedule::Stall stall;
   std::vector<NeighbourView> views;
   std::vector<CellSet> maps;
+  std::vector<char> alive;  // the request's alive set
   struct Pending {
     msg::DecisionRequest m;
     dds::Prefix from;
@@ -310,9 +315,13 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           if (run == 0) spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
           members.set(follower.members());
           stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};
-          brain = e.mode == EpisodeMode::Untrained ? &untrained : &learning;
-          learner->set_training(e.mode == EpisodeMode::Learning);
-          brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]), static_cast<int>(e.episode));
+          if (e.mode != EpisodeMode::Untrained && learner == nullptr)
+            throw dds::DdsError(std::string("the coordinator started a learning or greedy episode, but --algo ") +
+                                algorithm_name(algo) + " does not learn");
+          brain = e.mode == EpisodeMode::Untrained ? &untrained : learning_owned.get();
+          if (learner != nullptr) learner->set_training(e.mode == EpisodeMode::Learning);
+          brain->reset(grid.nearest(e.starts[static_cast<std::size_t>(id)]), static_cast<int>(e.episode), e.starts,
+                       e.alive);
           episode = e.episode;
           in_episode = true;
         },
@@ -322,7 +331,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           if (want != learned)
             throw dds::DdsError("the coordinator asked for a checkpoint of " + std::to_string(want) +
                                 " learning episodes; this agent's table holds " + std::to_string(learned));
-          learning.policy().commit();  // MC-Q's deferred terminal updates: every neighbour has asked by now
+          learning_owned->policy().commit();  // MC-Q's deferred terminal updates: every neighbour has asked by now
           const std::string file = agent_table_file(job.save, id, learned);
           save_qtable(file, learner->table(), learner_header(*learner, algo, s, learned));
           // Keep this generation and the one before: the coordinator may not have committed this one yet.
@@ -392,7 +401,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       }
       DecisionRequest req;
       try {
-        req = dds::request_of(m, grid, s.agents.count, id, views, maps);
+        req = dds::request_of(m, grid, s.agents.count, id, views, maps, alive);
       } catch (const dds::DdsError& e) {  // the world's own request, malformed: refused, and the world hears nothing
         rejected.add("decision request", "the world (participant " + dds::show(pending[k].from) + ")", e.what());
         pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
@@ -401,7 +410,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       // The deferred updates of earlier ticks (none for MI-Q). MC-Q's updates of this tick stay
       // deferred, as in-process until the tick's end: a neighbour asking at this tick must not
       // see them, and a conflict re-plan later in the tick redoes them.
-      if (mcq != nullptr && brain == &learning)
+      if (mcq != nullptr && brain == learning_owned.get())
         mcq->commit_before_tick(h.tick());
       else
         brain->policy().commit();
@@ -455,19 +464,20 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       end.neighbour_count = static_cast<int>(nb[static_cast<std::size_t>(id)].size());
       brain->policy().commit();
       brain->policy().end_episode(end);
-      learned += learner->training();
+      learned += learner != nullptr && learner->training();
       // MC-Q's terminal updates stay deferred: a neighbour's own terminal update may still
       // ask for our table as it was before them (in-process: all agents' end_episode, then
       // all commits). They are applied when the next episode starts.
       if (mcq == nullptr) brain->policy().commit();
       in_episode = false;
-      spdlog::debug("episode {}: R = {}, T = {} s; {} Q entries", episode, m.R(), m.T(), learner->table().size());
+      const std::size_t entries = learner != nullptr ? learner->table().size() : 0;
+      spdlog::debug("episode {}: R = {}, T = {} s; {} Q entries", episode, m.R(), m.T(), entries);
       msg::AgentStatus done;
       done.header(dds::stamp(run, episode, m.ticks() - 1, static_cast<std::int16_t>(id)));
       done.kind(msg::STATUS_LEARNED);
       done.learned(learned);
-      done.q_entries(learner->table().size());
-      done.q_checksum(mcq ? mcq->checksum_with_pending() : table_checksum(learner->table()));
+      done.q_entries(entries);
+      done.q_checksum(mcq ? mcq->checksum_with_pending() : learner != nullptr ? table_checksum(learner->table()) : 0);
       done.rejected(rejected.json());
       dds::send(status, done);
     });

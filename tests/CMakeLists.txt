@@ -28,6 +28,7 @@ add_executable(uavcov_tests
   test_follower.cpp
   test_faults.cpp
   test_safety.cpp
+  test_sweep.cpp
 )
 target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds Catch2::Catch2 nlohmann_json::nlohmann_json)
 target_compile_definitions(uavcov_tests PRIVATE

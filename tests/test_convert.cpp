@@ -68,31 +68,47 @@ TEST_CASE("a malformed decision request or report is refused", "[convert][bad-in
   const Grid g(50, 50, 4.5);
   std::vector<NeighbourView> views;
   std::vector<CellSet> maps;
+  std::vector<char> alive;
   msg::DecisionRequest r;
   r.header(uavcov::dds::stamp(7, 0, 3, -1));
   r.agent(0);
   r.x(10);
   r.y(10);
   r.reason(static_cast<msg::RequestReason>(5));  // a hostile peer can send any number
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: reason 5");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) == "decision request: reason 5");
   r.reason(msg::REASON_REACHED);
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }).empty());
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 1, views, maps); }) == "decision request: addressed to agent 0");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }).empty());
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 1, views, maps, alive); }) == "decision request: addressed to agent 0");
   msg::NeighbourInfo n;
   n.id(7);
   r.neighbours({n});
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: neighbour id 7");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) == "decision request: neighbour id 7");
   n.id(0);  // itself
   r.neighbours({n});
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: neighbour id 0");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) == "decision request: neighbour id 0");
   r.neighbours({});
   r.x(std::nan(""));
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: x is not a finite number");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) == "decision request: x is not a finite number");
   r.x(1e300);
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: position far outside the area");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) == "decision request: position far outside the area");
   r.x(10);
   r.header(uavcov::dds::stamp(7, 0, -5, -1));
-  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps); }) == "decision request: tick = -5 outside 0..2000000");
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) == "decision request: tick = -5 outside 0..2000000");
+  r.header(uavcov::dds::stamp(7, 0, 3, -1));
+  r.alive({0b101});  // agents 0 and 2 alive of 3
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }).empty());
+  CHECK(alive == std::vector<char>{1, 0, 1});
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 1, views, maps, alive); }) == "decision request: addressed to agent 0");
+  r.alive({0b1101});
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) ==
+        "decision request: alive set names agents beyond the 3");
+  r.alive({0b110});
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) ==
+        "decision request: the alive set does not hold its addressee");
+  r.alive({1, 0});
+  CHECK(error_of([&] { uavcov::dds::request_of(r, g, 3, 0, views, maps, alive); }) ==
+        "decision request: alive set of 2 words, expected 1");
+  r.alive({});
 
   CHECK(error_of([&] { uavcov::dds::neighbours_of({1, 2, 0}, 3, "episode report"); }) ==
         "episode report: final neighbours list too short");

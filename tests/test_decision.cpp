@@ -71,7 +71,7 @@ TEST_CASE("case 2: nearest unvisited unallocated point (5.6) / adjacent step tow
 }
 
 TEST_CASE("Brain: reach marks the map / fuses neighbours / goes through the three cases", "[decision]") {
-  Brain b(g, 0, make_untrained_policy(Algorithm::Miq, TieBreak::LowestAction));
+  Brain b(g, 0, make_untrained_policy(Algorithm::Miq, TieBreak::LowestAction, g, 0));
   b.reset(Cell{0, 0});
   CHECK(b.current() == Cell{0, 0});
   CHECK(b.next() == Cell{0, 0});  // initial action 1
@@ -122,7 +122,7 @@ TEST_CASE("Brain: reach marks the map / fuses neighbours / goes through the thre
 }
 
 TEST_CASE("Brain case 2 steps through covered points towards the nearest free one", "[decision]") {
-  Brain b(g, 0, make_untrained_policy(Algorithm::Mcq, TieBreak::LowestAction));
+  Brain b(g, 0, make_untrained_policy(Algorithm::Mcq, TieBreak::LowestAction, g, 0));
   b.reset(Cell{3, 3});
   CellSet theirs(g.cells());
   for (int i = 0; i < g.cells(); ++i) theirs.set(i);

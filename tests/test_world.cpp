@@ -23,7 +23,7 @@ void settle(World& w, std::vector<Brain>& brains) {
 std::vector<Brain> make_brains(const Grid& g, const World& w, int n) {
   std::vector<Brain> b;
   for (int i = 0; i < n; ++i) {
-    b.emplace_back(g, i, make_untrained_policy(Algorithm::Miq, TieBreak::LowestAction));
+    b.emplace_back(g, i, make_untrained_policy(Algorithm::Miq, TieBreak::LowestAction, g, i));
     b.back().reset(w.current(i));
   }
   return b;

@@ -2,6 +2,8 @@
 
 #include <limits>
 
+#include "uavcov/sweep.h"
+
 namespace uavcov {
 
 int pick_tied(ActionSet candidates, TieBreak rule) {
@@ -16,12 +18,23 @@ int pick_tied(ActionSet candidates, TieBreak rule) {
   return 0;
 }
 
-const char* algorithm_name(Algorithm a) { return a == Algorithm::Mcq ? "mcq" : "miq"; }
+const char* algorithm_name(Algorithm a) {
+  return a == Algorithm::Mcq ? "mcq" : a == Algorithm::Miq ? "miq" : "sweep";
+}
 
 Algorithm parse_algorithm(const std::string& name) {
   if (name == "mcq") return Algorithm::Mcq;
   if (name == "miq") return Algorithm::Miq;
-  throw ScenarioError("--algo: unknown algorithm '" + name + "' (allowed: mcq, miq)");
+  if (name == "sweep") return Algorithm::Sweep;
+  throw ScenarioError("--algo: unknown algorithm '" + name + "' (allowed: mcq, miq, sweep)");
+}
+
+Algorithm parse_learning_algorithm(const std::string& name, const std::string& what) {
+  const Algorithm a = parse_algorithm(name);
+  if (!learns(a))
+    throw ScenarioError(what + ": --algo " + name + " is a planner that does not learn (allowed: mcq, miq); run it "
+                        "with episode or eval, or in a batch's untrained mode");
+  return a;
 }
 
 int UntrainedMcqPolicy::select(const DecisionContext& ctx) { return pick_tied(ctx.restricted, tie_); }
@@ -31,7 +44,8 @@ int UntrainedMiqPolicy::select(const DecisionContext& ctx) {
   return pick_tied(hv.empty() ? (ctx.restricted & kDiagonal) : hv, tie_);
 }
 
-std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t) {
+std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t, const Grid& g, int agent) {
+  if (a == Algorithm::Sweep) return std::make_unique<SweepPolicy>(g, agent);
   if (a == Algorithm::Mcq) return std::make_unique<UntrainedMcqPolicy>(t);
   return std::make_unique<UntrainedMiqPolicy>(t);
 }
@@ -92,12 +106,13 @@ int step_towards(const Grid& g, Cell current, Cell goal, const NeighbourView* nb
 Brain::Brain(const Grid& g, int id, std::unique_ptr<Policy> policy)
     : grid_(&g), id_(id), policy_(std::move(policy)), map_(g.cells()) {}
 
-void Brain::reset(Cell initial, int episode) {
+void Brain::reset(Cell initial, int episode, const std::vector<Vec2>& starts, const std::vector<char>& alive) {
   map_.clear();
   current_ = initial;
   next_ = initial;
   hovering_ = false;
   policy_->reset_episode(episode);
+  policy_->reset_team(starts, alive);
 }
 
 Decision Brain::decide(const DecisionRequest& req) {
@@ -122,7 +137,12 @@ Decision Brain::decide(const DecisionRequest& req) {
 
   Decision d;
   d.restricted = ctx.restricted;
-  if (!ctx.restricted.empty()) {
+  if (policy_->plans()) {
+    const Decision p = policy_->plan(ctx, req);
+    d.kase = p.kase;
+    d.action = p.action;
+    hovering_ = p.kase == DecisionCase::Hover;
+  } else if (!ctx.restricted.empty()) {
     d.kase = DecisionCase::Restricted;
     d.action = policy_->select(ctx);
   } else {

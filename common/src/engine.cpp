@@ -53,7 +53,7 @@ void CoverageRecorder::add(const Vec2& p) {
 Engine::Engine(const Scenario& s, Algorithm algo)
     : scenario_(s), grid_(s.area.width, s.area.height, s.sensing_radius), world_(scenario_, grid_) {
   for (int i = 0; i < s.agents.count; ++i)
-    brains_.push_back(std::make_unique<Brain>(grid_, i, make_untrained_policy(algo, s.decision.tie_break)));
+    brains_.push_back(std::make_unique<Brain>(grid_, i, make_untrained_policy(algo, s.decision.tie_break, grid_, i)));
 }
 
 void Engine::set_policy(int i, std::unique_ptr<Policy> p) { brains_[i] = std::make_unique<Brain>(grid_, i, std::move(p)); }
@@ -166,7 +166,9 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
 
 
 void LocalFleet::start(const World& w) {
-  for (std::size_t i = 0; i < brains_->size(); ++i) (*brains_)[i]->reset(w.current(static_cast<int>(i)), w.episode());
+  // At tick 0 the positions are the starts.
+  for (std::size_t i = 0; i < brains_->size(); ++i)
+    (*brains_)[i]->reset(w.current(static_cast<int>(i)), w.episode(), w.positions(), w.alive_mask());
 }
 
 void LocalFleet::decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,

@@ -219,6 +219,7 @@ DecisionTask World::make_task(int i, DecisionReason why) {
   t.request.reason = why;
   t.request.arrival_coverings = why == DecisionReason::Reached ? arrival_coverings_[i] : -1;
   t.request.position = p_[i];
+  t.request.alive = &alive_;
   t.request.neighbours = views.data();
   t.request.neighbour_count = static_cast<int>(views.size());
   for (int a = 1; a <= kActions; ++a) {

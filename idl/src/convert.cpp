@@ -62,6 +62,13 @@ void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
   for (std::size_t a = 0; a < 10; ++a) cov[a] = r.coverings[a];
   out.coverings(cov);
   out.arrival_coverings(r.arrival_coverings);
+  std::vector<std::uint64_t> alive;  // empty: everyone
+  if (r.alive != nullptr) {
+    alive.assign((r.alive->size() + 63) / 64, 0);
+    for (std::size_t j = 0; j < r.alive->size(); ++j)
+      if ((*r.alive)[j]) alive[j >> 6] |= std::uint64_t{1} << (j & 63);
+  }
+  out.alive(std::move(alive));
   std::vector<msg::NeighbourInfo> nb;
   for (int j = 0; j < r.neighbour_count; ++j) {
     msg::NeighbourInfo n;
@@ -75,7 +82,7 @@ void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
 }
 
 DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, int self,
-                           std::vector<NeighbourView>& views, std::vector<CellSet>& maps) {
+                           std::vector<NeighbourView>& views, std::vector<CellSet>& maps, std::vector<char>& alive) {
   const char* what = "decision request";
   if (m.reason() != msg::REASON_REACHED && m.reason() != msg::REASON_CONFLICT)  // REASON_KILLED is handled by the agent
     throw DdsError("decision request: reason " + std::to_string(static_cast<std::uint32_t>(m.reason())));
@@ -88,6 +95,19 @@ DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int age
     throw DdsError("decision request: position far outside the area");
   for (std::size_t a = 1; a < 10; ++a) check_range(m.coverings()[a], -1, 1LL << 30, "decision request: coverings");
   check_range(m.arrival_coverings(), -1, 1LL << 30, "decision request: arrival_coverings");
+  const auto& bits = m.alive();
+  if (!bits.empty()) {
+    const std::size_t words = (static_cast<std::size_t>(agents) + 63) / 64;
+    if (bits.size() != words)
+      throw DdsError("decision request: alive set of " + std::to_string(bits.size()) + " words, expected " +
+                     std::to_string(words));
+    const int extra = static_cast<int>(words * 64) - agents;
+    if (extra > 0 && (bits.back() >> (64 - extra)) != 0)
+      throw DdsError("decision request: alive set names agents beyond the " + std::to_string(agents));
+    alive.assign(static_cast<std::size_t>(agents), 0);
+    for (int j = 0; j < agents; ++j) alive[static_cast<std::size_t>(j)] = static_cast<char>((bits[static_cast<std::size_t>(j) >> 6] >> (j & 63)) & 1U);
+    if (!alive[static_cast<std::size_t>(self)]) throw DdsError("decision request: the alive set does not hold its addressee");
+  }
   const auto& nb = m.neighbours();
   if (static_cast<int>(nb.size()) >= agents) throw DdsError("decision request: " + std::to_string(nb.size()) + " neighbours");
   maps.resize(nb.size(), CellSet(g.cells()));
@@ -109,6 +129,7 @@ DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int age
   r.arrival_coverings = m.arrival_coverings();
   r.neighbours = views.data();
   r.neighbour_count = static_cast<int>(views.size());
+  r.alive = bits.empty() ? nullptr : &alive;
   return r;
 }
 
@@ -118,6 +139,7 @@ void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDe
   out.target(cell_msg(d.target));
   out.decision_case(d.kase == DecisionCase::Restricted ? msg::CASE_RESTRICTED
                     : d.kase == DecisionCase::Nearest  ? msg::CASE_NEAREST
+                    : d.kase == DecisionCase::Planned  ? msg::CASE_PLANNED
                                                        : msg::CASE_HOVER);
   out.restricted(d.restricted.bits());
   out.gamma_map(words_of(map));
@@ -128,12 +150,13 @@ Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map) {
   Decision d;
   if (m.action() < 1 || m.action() > 9) throw DdsError(what + ": action " + std::to_string(m.action()));
   const auto kase = static_cast<std::uint32_t>(m.decision_case());
-  if (kase > static_cast<std::uint32_t>(msg::CASE_HOVER)) throw DdsError(what + ": case " + std::to_string(kase));
+  if (kase > static_cast<std::uint32_t>(msg::CASE_PLANNED)) throw DdsError(what + ": case " + std::to_string(kase));
   if ((m.restricted() & ~0x3FEu) != 0) throw DdsError(what + ": restricted set beyond actions 1..9");
   d.action = m.action();
   d.target = cell_of(m.target(), g, what.c_str());
   d.kase = m.decision_case() == msg::CASE_RESTRICTED ? DecisionCase::Restricted
            : m.decision_case() == msg::CASE_NEAREST  ? DecisionCase::Nearest
+           : m.decision_case() == msg::CASE_PLANNED  ? DecisionCase::Planned
                                                      : DecisionCase::Hover;
   d.restricted = ActionSet(m.restricted());
   set_words(map, m.gamma_map(), what.c_str());

@@ -132,7 +132,11 @@ void expand(const std::string& file, const Spec& sp, const std::string& part, Ba
   if (sp["algos"]) {
     algos = scalar_list(file, sp["algos"], pre + "algos");
     for (const auto& a : algos)
-      if (a != "mcq" && a != "miq") bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq)");
+      if (a != "mcq" && a != "miq" && a != "sweep")
+        bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq, sweep)");
+      else if (a == "sweep" && kind.mode != "episodes")
+        bad(file, sp["algos"], pre + "algos", "sweep is a planner that does not learn: mode " + kind.mode +
+                                                   " trains (sweep runs in mode episodes)");
   }
   std::vector<std::string> seeds;
   if (sp["seeds"]) {

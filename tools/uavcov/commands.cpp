@@ -78,9 +78,9 @@ int run_eval(const Common& c, const std::string& algo_name, int inits) {
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {
-    std::printf("%s untrained, r_c = %g m, %d initial conditions: T mean %.2f s, variance %.2f s^2, covered %.0f%%, "
+    std::printf("%s %s, r_c = %g m, %d initial conditions: T mean %.2f s, variance %.2f s^2, covered %.0f%%, "
                 "min separation %.2f m\n",
-                algorithm_name(algo), s.comm_radius, inits, e.T_mean, e.T_var, 100 * e.covered_fraction,
+                algorithm_name(algo), learns(algo) ? "untrained" : "(planner)", s.comm_radius, inits, e.T_mean, e.T_var, 100 * e.covered_fraction,
                 e.min_separation);
   }
   return 0;

@@ -238,7 +238,9 @@ int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   const Scenario s = c.load();
   runtime::CoordinatorJob job;
-  job.algo = parse_algorithm(a.algo);
+  job.algo = a.train || !a.save.empty() || !a.resume.empty()
+                 ? parse_learning_algorithm(a.algo, "coordinator --train/--save/--resume")
+                 : parse_algorithm(a.algo);
   job.episodes = a.episodes;
   job.train = a.train;
   job.train_episodes = a.train_episodes;
@@ -308,7 +310,10 @@ struct DiscoveryServer {
 
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
-  parse_algorithm(a.algo);
+  if (a.train || !a.load.empty() || !a.save.empty() || !a.resume.empty())
+    parse_learning_algorithm(a.algo, a.train ? "launch --train" : "launch --load/--save/--resume");
+  else
+    parse_algorithm(a.algo);
   // Folders a finished run will write to are checked now, not after the run.
   if (!a.out.empty()) check_writable_folder(a.out, "--out");
   if (!a.save.empty()) check_writable_folder(a.save, "--save");

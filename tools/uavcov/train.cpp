@@ -27,7 +27,7 @@ int episodes_for(const Scenario& s, Algorithm a, int override_episodes) {
 
 int run_train(const Common& c, const TrainArgs& a) {
   const Scenario s = c.load();
-  const Algorithm algo = parse_algorithm(a.algo);
+  const Algorithm algo = parse_learning_algorithm(a.algo, "train");
   Engine engine(s, algo);
   const std::vector<Vec2> starts = initial_positions(s, s.seed, a.init);
   EpisodeOptions records;
@@ -95,7 +95,7 @@ int run_train(const Common& c, const TrainArgs& a) {
 
 int run_eval_trained(const Common& c, const std::string& algo_name, int inits, int episodes) {
   const Scenario s = c.load();
-  const Algorithm algo = parse_algorithm(algo_name);
+  const Algorithm algo = parse_learning_algorithm(algo_name, "eval --trained");
   std::vector<double> Tu, Tt;
   nlohmann::json runs = nlohmann::json::array();
   ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", stderr_is_terminal());

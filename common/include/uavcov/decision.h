@@ -44,12 +44,16 @@ struct DecisionRequest {
   // Reached only: how often the point just reached had been covered, by anyone, before this
   // arrival (k_r of (4.6) when the reward is taken on arrival); -1 otherwise.
   int arrival_coverings = -1;
+  // alive[j] != 0 for every agent alive at this tick (the world's word on losses, as a ground
+  // station would announce them); null: everyone. Only a planner (the sweep baseline) uses it.
+  const std::vector<char>* alive = nullptr;
 };
 
 enum class DecisionCase : std::uint8_t {
   Restricted = 1,  // case 1: A'_i non-empty, the policy chooses (5.5)
   Nearest = 2,     // case 2: towards the nearest unvisited, unallocated γ point (5.6)-(5.8)
   Hover = 3,       // case 3: S^γ_i empty, a' = 1 (5.9); the agent stays for the episode
+  Planned = 4,     // a planner's step along its own plan (the sweep baseline, not the thesis)
 };
 
 struct Decision {
@@ -94,6 +98,20 @@ class Policy {
   virtual ~Policy() = default;
   // The start of the run's episode `episode` (the number every process of a fleet shares).
   virtual void reset_episode(int episode) { (void)episode; }
+  // Also at the start of an episode: every agent's start position and who takes part (what
+  // the coordinator's episode start tells every process). Only a planner uses it.
+  virtual void reset_team(const std::vector<Vec2>& starts, const std::vector<char>& alive) {
+    (void)starts;
+    (void)alive;
+  }
+  // A planner makes every decision itself, instead of the thesis' three cases: Brain::decide
+  // then asks plan() (after its map update) and takes its action; kase is Planned or Hover.
+  virtual bool plans() const { return false; }
+  virtual Decision plan(const DecisionContext& ctx, const DecisionRequest& req) {
+    (void)ctx;
+    (void)req;
+    return {};
+  }
   // Case 1: choose from ctx.restricted.
   virtual int select(const DecisionContext& ctx) = 0;
   // Told of every decision, all three cases, after it is made (learners record it).
@@ -104,9 +122,14 @@ class Policy {
   virtual void end_episode(const EpisodeEnd& e) { (void)e; }
 };
 
-enum class Algorithm { Mcq, Miq };
+// Sweep: the classical baseline of sweep.h (no learning; not part of the thesis).
+enum class Algorithm { Mcq, Miq, Sweep };
 const char* algorithm_name(Algorithm a);
-Algorithm parse_algorithm(const std::string& name);  // "mcq" | "miq", throws ScenarioError
+Algorithm parse_algorithm(const std::string& name);  // "mcq" | "miq" | "sweep", throws ScenarioError
+// Whether the algorithm learns (train, curve and checkpoints exist for it).
+inline bool learns(Algorithm a) { return a != Algorithm::Sweep; }
+// parse_algorithm, refusing an algorithm that does not learn: `what` names the command.
+Algorithm parse_learning_algorithm(const std::string& name, const std::string& what);
 
 // Untrained MC-Q (Algorithm 2 on an all-zero Q-table): argmax over A'_i ties everywhere, so
 // the tie-break alone decides.
@@ -130,7 +153,9 @@ class UntrainedMiqPolicy : public Policy {
   TieBreak tie_;
 };
 
-std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t);
+// The policy of an agent that does not learn: the untrained MC-Q or MI-Q policy, or the sweep
+// planner.
+std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t, const Grid& g, int agent);
 
 // (5.3) A'_i: in-grid actions whose target is uncovered in `map` and is no neighbour's next
 // γ point.
@@ -148,7 +173,8 @@ class Brain {
 
   // Start of the run's episode `episode`: an empty map, the initial γ point closest to the
   // start position, initial action 1 (READING.md 15).
-  void reset(Cell initial, int episode = 0);
+  // `starts` and `alive` (empty: everyone) go to the policy's reset_team.
+  void reset(Cell initial, int episode = 0, const std::vector<Vec2>& starts = {}, const std::vector<char>& alive = {});
   Decision decide(const DecisionRequest& req);
 
   int id() const { return id_; }

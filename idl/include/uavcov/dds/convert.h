@@ -26,9 +26,10 @@ void set_words(CellSet& s, const std::vector<std::uint64_t>& w, const char* what
 
 void request_msg(const DecisionTask& t, msg::DecisionRequest& out);
 // Rebuilds the request agent `self` decides from, checking every field; `maps` holds the
-// neighbours' maps.
+// neighbours' maps and `alive` the alive set (the request's alive points to it; null when the
+// world sent none).
 DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int agents, int self,
-                           std::vector<NeighbourView>& views, std::vector<CellSet>& maps);
+                           std::vector<NeighbourView>& views, std::vector<CellSet>& maps, std::vector<char>& alive);
 
 void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDecision& out);
 Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map);
