@@ -13,7 +13,7 @@ as PNG and SVG:
                   start and x at the end, on the γ grid (Figure 6.1-style);
   coverage        the covered area against time of the same episodes (Figure 6.2-style).
 Rows of mode episodes are labelled "untrained", of mode train "trained" when both are in
-the batch (the four methods of Figures 6.3 and 6.4).
+the batch (the four methods of Figures 6.3 and 6.4); the sweep baseline is "sweep baseline".
 Prints the files written.
 """
 import csv
@@ -63,7 +63,8 @@ def save(fig, out, name, written):
     plt.close(fig)
 
 
-ALGO = {"mcq": "MC-Q", "miq": "MI-Q"}
+ALGO = {"mcq": "MC-Q", "miq": "MI-Q", "sweep": "sweep baseline"}
+PLANNERS = {"sweep"}  # no training: never labelled "untrained"
 MODE = {"episodes": "untrained", "train": "trained"}
 
 
@@ -93,7 +94,7 @@ def sweeps(summary, out, written):
                     continue
             others = ", ".join(f"{k}={row['overrides'][k]}" for k in keys if k != key and k in row["overrides"])
             name = ALGO.get(row["algo"], row["algo"])
-            if len(modes) > 1:
+            if len(modes) > 1 and row["algo"] not in PLANNERS:
                 name = MODE[row.get("mode", "episodes")] + " " + name
             name += f" ({others})" if others else ""
             if key == "faults.links":

@@ -11,10 +11,11 @@ parts:
     algos: [mcq, miq]
   # Figures 6.3 / 6.4 (dashed) and the untrained columns of the tables: T̄ and s² over the
   # 100 initial conditions of seed 1, r_c = 10 ... 60 m.
+  # The classical sweep baseline (docs/model.md, not in the thesis) stands beside them.
   untrained:
     base: ../paper/rc50.yaml
     mode: episodes
-    algos: [mcq, miq]
+    algos: [mcq, miq, sweep]
     inits: 100
     grid:
       comm.radius: [10, 20, 30, 40, 50, 60]
