@@ -88,70 +88,90 @@ bool connected_without(const Grid& g, const Division& d, int a, int without, int
   return reached == size - (without >= 0 && d.owner[static_cast<std::size_t>(without)] == a ? 1 : 0);
 }
 
-// The cells of agent a's region whose removal leaves it connected and not empty: not its
+// The cells of a region whose removal leaves it connected and not empty: not its
 // articulation points (its seed may go: the seed stays the point its distances are measured
-// from) (Tarjan's low-link, iterative: a region may hold tens of thousands of cells).
-void removable_cells(const Grid& g, const Division& d, int a, std::vector<char>& removable) {
-  const int cells = g.cells();
-  std::vector<int> order(static_cast<std::size_t>(cells), -1), low(static_cast<std::size_t>(cells), 0);
-  int root = -1;
-  for (int c = 0; c < cells && root < 0; ++c)
-    if (d.owner[static_cast<std::size_t>(c)] == a) root = c;
-  if (root < 0) return;
+// from). Tarjan's low-link, iterative (a region may hold tens of thousands of cells), from
+// any cell of the region; the work is the region's size.
+class Articulation {
+ public:
+  explicit Articulation(int cells)
+      : order_(static_cast<std::size_t>(cells), -1), low_(static_cast<std::size_t>(cells), 0), cut_(static_cast<std::size_t>(cells), 0) {}
+
+  // Sets removable[c] for every cell c of the region holding `start`; returns those cells.
+  const std::vector<int>& region(const Grid& g, const Division& d, int start, std::vector<char>& removable) {
+    const int a = d.owner[static_cast<std::size_t>(start)];
+    touched_.clear();
+    stack_.assign(1, Frame{start, -1, 0});
+    int counter = 0, root_children = 0;
+    visit(start, counter);
+    while (!stack_.empty()) {
+      Frame& f = stack_.back();
+      if (f.next < 4) {
+        const int b = four(g, f.cell)[static_cast<std::size_t>(f.next++)];
+        if (b < 0 || d.owner[static_cast<std::size_t>(b)] != a || b == f.parent) continue;
+        if (order_[static_cast<std::size_t>(b)] >= 0) {
+          low_[static_cast<std::size_t>(f.cell)] = std::min(low_[static_cast<std::size_t>(f.cell)], order_[static_cast<std::size_t>(b)]);
+          continue;
+        }
+        if (f.cell == start) ++root_children;
+        const int parent = f.cell;  // f dangles once the stack grows
+        visit(b, counter);
+        stack_.push_back({b, parent, 0});
+        continue;
+      }
+      const int c = f.cell, parent = f.parent;
+      stack_.pop_back();
+      if (parent < 0) continue;
+      low_[static_cast<std::size_t>(parent)] = std::min(low_[static_cast<std::size_t>(parent)], low_[static_cast<std::size_t>(c)]);
+      if (parent != start && low_[static_cast<std::size_t>(c)] >= order_[static_cast<std::size_t>(parent)])
+        cut_[static_cast<std::size_t>(parent)] = 1;
+    }
+    if (root_children > 1) cut_[static_cast<std::size_t>(start)] = 1;
+    for (int c : touched_) {
+      removable[static_cast<std::size_t>(c)] = counter > 1 && !cut_[static_cast<std::size_t>(c)];
+      order_[static_cast<std::size_t>(c)] = -1;
+      cut_[static_cast<std::size_t>(c)] = 0;
+    }
+    return touched_;
+  }
+
+ private:
   struct Frame {
     int cell, parent, next;  // next: which of the four neighbours to look at next
   };
-  std::vector<Frame> stack{{root, -1, 0}};
-  std::vector<char> cut(static_cast<std::size_t>(cells), 0);
-  int counter = 0, root_children = 0;
-  order[static_cast<std::size_t>(root)] = low[static_cast<std::size_t>(root)] = counter++;
-  while (!stack.empty()) {
-    Frame& f = stack.back();
-    if (f.next < 4) {
-      const int b = four(g, f.cell)[static_cast<std::size_t>(f.next++)];
-      if (b < 0 || d.owner[static_cast<std::size_t>(b)] != a || b == f.parent) continue;
-      if (order[static_cast<std::size_t>(b)] >= 0) {
-        low[static_cast<std::size_t>(f.cell)] = std::min(low[static_cast<std::size_t>(f.cell)], order[static_cast<std::size_t>(b)]);
-        continue;
-      }
-      order[static_cast<std::size_t>(b)] = low[static_cast<std::size_t>(b)] = counter++;
-      if (f.cell == root) ++root_children;
-      stack.push_back({b, f.cell, 0});
-      continue;
-    }
-    const int c = f.cell, parent = f.parent;
-    stack.pop_back();
-    if (parent < 0) continue;
-    low[static_cast<std::size_t>(parent)] = std::min(low[static_cast<std::size_t>(parent)], low[static_cast<std::size_t>(c)]);
-    if (parent != root && low[static_cast<std::size_t>(c)] >= order[static_cast<std::size_t>(parent)])
-      cut[static_cast<std::size_t>(parent)] = 1;
+  void visit(int c, int& counter) {
+    order_[static_cast<std::size_t>(c)] = low_[static_cast<std::size_t>(c)] = counter++;
+    touched_.push_back(c);
   }
-  if (root_children > 1) cut[static_cast<std::size_t>(root)] = 1;
-  if (counter < 2) return;  // a region of one cell keeps it
-  for (int c = 0; c < cells; ++c)
-    if (d.owner[static_cast<std::size_t>(c)] == a) removable[static_cast<std::size_t>(c)] = !cut[static_cast<std::size_t>(c)];
-}
+  std::vector<int> order_, low_;
+  std::vector<char> cut_;
+  std::vector<Frame> stack_;
+  std::vector<int> touched_;
+};
 
 // Step 3 of divide_area: while the largest and smallest regions differ by two cells or more,
 // a chain of regions L -> A -> ... -> S each hands the next one a boundary cell (one that
-// leaves it connected, the one closest to the receiver's seed): L shrinks by
-// one, S grows by one, the regions between keep their size, and every region stays
-// connected. The chain is the shortest (breadth first, lower ids first) from the largest
-// region that has one to the smallest region it can reach.
+// leaves it connected, the one closest to the receiver's seed): L shrinks by one, S grows by
+// one, the regions between keep their size, and every region stays connected. The chain is
+// the shortest (breadth first, lower ids first) from the largest region that has one to the
+// smallest region it can reach.
 void balance(const Grid& g, Division& d, int agents) {
   const int cells = g.cells();
   std::vector<int> size = region_sizes(d, agents);
-  std::vector<char> removable(static_cast<std::size_t>(cells), 0);
-  // gives[x * agents + y]: x has a removable cell next to y.
-  std::vector<char> gives(static_cast<std::size_t>(agents) * static_cast<std::size_t>(agents), 0);
-  auto best_cell = [&](int x, int y) {
+  std::vector<char> removable(static_cast<std::size_t>(cells), 0), done(static_cast<std::size_t>(cells), 0);
+  Articulation art(cells);
+  std::vector<std::vector<int>> gives(static_cast<std::size_t>(agents));  // x -> the regions x can give a cell to
+  std::vector<std::vector<int>> members(static_cast<std::size_t>(agents));  // x -> its cells (this pass)
+  // The removable cell of x next to y closest to y's seed (ties: the lower index); -1: none.
+  auto best_cell = [&](int x, int y, const std::vector<int>& of_x) {
     int best = -1, best_d = std::numeric_limits<int>::max();
-    for (int c = 0; c < cells; ++c) {
+    for (int c : of_x) {
       if (d.owner[static_cast<std::size_t>(c)] != x || !removable[static_cast<std::size_t>(c)]) continue;
       bool touches = false;
       for (int b : four(g, c)) touches = touches || (b >= 0 && d.owner[static_cast<std::size_t>(b)] == y);
-      const int dist = touches ? d2(g, c, d.seeds[static_cast<std::size_t>(y)]) : best_d;
-      if (dist < best_d) {
+      if (!touches) continue;
+      const int dist = d2(g, c, d.seeds[static_cast<std::size_t>(y)]);
+      if (dist < best_d || (dist == best_d && c < best)) {
         best_d = dist;
         best = c;
       }
@@ -166,17 +186,29 @@ void balance(const Grid& g, Division& d, int agents) {
         hi = std::max(hi, size[static_cast<std::size_t>(a)]);
       }
     if (hi - lo <= 1) return;
-    std::fill(removable.begin(), removable.end(), 0);
-    for (int a = 0; a < agents; ++a)
-      if (d.seeds[static_cast<std::size_t>(a)] >= 0) removable_cells(g, d, a, removable);
-    std::fill(gives.begin(), gives.end(), 0);
+    std::fill(done.begin(), done.end(), 0);
+    for (auto& m : members) m.clear();
+    for (int c = 0; c < cells; ++c) {
+      if (done[static_cast<std::size_t>(c)]) continue;
+      const int x = d.owner[static_cast<std::size_t>(c)];
+      const std::vector<int>& region = art.region(g, d, c, removable);
+      for (int r : region) {
+        done[static_cast<std::size_t>(r)] = 1;
+        members[static_cast<std::size_t>(x)].push_back(r);
+      }
+    }
+    for (auto& gv : gives) gv.clear();
     for (int c = 0; c < cells; ++c) {
       if (!removable[static_cast<std::size_t>(c)]) continue;
       const int x = d.owner[static_cast<std::size_t>(c)];
       for (int b : four(g, c)) {
         const int y = b >= 0 ? d.owner[static_cast<std::size_t>(b)] : x;
-        if (y != x) gives[static_cast<std::size_t>(x) * static_cast<std::size_t>(agents) + static_cast<std::size_t>(y)] = 1;
+        if (y != x) gives[static_cast<std::size_t>(x)].push_back(y);
       }
+    }
+    for (auto& gv : gives) {
+      std::sort(gv.begin(), gv.end());
+      gv.erase(std::unique(gv.begin(), gv.end()), gv.end());
     }
     // Sources, largest first (ties: the lower id).
     std::vector<int> sources;
@@ -185,8 +217,9 @@ void balance(const Grid& g, Division& d, int agents) {
     std::stable_sort(sources.begin(), sources.end(),
                      [&](int x, int y) { return size[static_cast<std::size_t>(x)] > size[static_cast<std::size_t>(y)]; });
     std::vector<int> chain;
+    std::vector<int> from(static_cast<std::size_t>(agents));
     for (int src : sources) {
-      std::vector<int> from(static_cast<std::size_t>(agents), -2);
+      std::fill(from.begin(), from.end(), -2);
       std::vector<int> queue{src};
       from[static_cast<std::size_t>(src)] = -1;
       int target = -1;
@@ -195,9 +228,8 @@ void balance(const Grid& g, Division& d, int agents) {
         if (x != src && size[static_cast<std::size_t>(x)] <= size[static_cast<std::size_t>(src)] - 2 &&
             (target < 0 || size[static_cast<std::size_t>(x)] < size[static_cast<std::size_t>(target)]))
           target = x;
-        for (int y = 0; y < agents; ++y)
-          if (from[static_cast<std::size_t>(y)] == -2 &&
-              gives[static_cast<std::size_t>(x) * static_cast<std::size_t>(agents) + static_cast<std::size_t>(y)]) {
+        for (int y : gives[static_cast<std::size_t>(x)])
+          if (from[static_cast<std::size_t>(y)] == -2) {
             from[static_cast<std::size_t>(y)] = x;
             queue.push_back(y);
           }
@@ -208,17 +240,20 @@ void balance(const Grid& g, Division& d, int agents) {
       break;
     }
     if (chain.empty()) return;  // no region can pass a cell towards a smaller one
+    int received = -1;           // the cell the current giver just got
     for (std::size_t k = 0; k + 1 < chain.size(); ++k) {
       const int x = chain[k], y = chain[k + 1];
-      if (k > 0) {  // x just received a cell: its removable cells may have changed
-        std::fill(removable.begin(), removable.end(), 0);
-        removable_cells(g, d, x, removable);
+      auto& of_x = members[static_cast<std::size_t>(x)];
+      if (received >= 0) {  // x just received a cell: its removable cells may have changed
+        of_x.push_back(received);
+        art.region(g, d, received, removable);
       }
-      const int c = best_cell(x, y);
+      const int c = best_cell(x, y, of_x);
       if (c < 0) break;  // the chain broke here: x keeps what it got; the next pass goes on
       d.owner[static_cast<std::size_t>(c)] = y;
       --size[static_cast<std::size_t>(x)];
       ++size[static_cast<std::size_t>(y)];
+      received = c;
     }
   }
 }
@@ -331,9 +366,55 @@ std::vector<Cell> boustrophedon(const Grid& g, const std::vector<int>& region, C
   return best_path;
 }
 
+namespace {
+// Every agent of one process computes the same division from the same inputs (in-process,
+// all N of them): the last one is kept, per thread, and handed out again. A pure function's
+// memo: the result is the same with or without it.
+struct DivisionMemo {
+  double width = -1, height = -1;
+  int rows = -1, cols = -1;
+  std::vector<Vec2> starts;
+  std::vector<char> alive;
+  std::vector<int> base_owner, base_seeds;  // redivide_area's input
+  Division result;
+  bool same_grid(const Grid& g) const {
+    return width == g.width() && height == g.height() && rows == g.rows() && cols == g.cols();
+  }
+  void set_grid(const Grid& g) {
+    width = g.width();
+    height = g.height();
+    rows = g.rows();
+    cols = g.cols();
+  }
+};
+
+const Division& divide_memo(const Grid& g, const std::vector<Vec2>& starts, const std::vector<char>& alive) {
+  thread_local DivisionMemo m;
+  if (!(m.same_grid(g) && m.starts == starts && m.alive == alive)) {
+    m.result = divide_area(g, starts, alive);
+    m.set_grid(g);
+    m.starts = starts;
+    m.alive = alive;
+  }
+  return m.result;
+}
+
+const Division& redivide_memo(const Grid& g, const Division& base, const std::vector<char>& alive) {
+  thread_local DivisionMemo m;
+  if (!(m.same_grid(g) && m.base_owner == base.owner && m.base_seeds == base.seeds && m.alive == alive)) {
+    m.result = redivide_area(g, base, alive);
+    m.set_grid(g);
+    m.base_owner = base.owner;
+    m.base_seeds = base.seeds;
+    m.alive = alive;
+  }
+  return m.result;
+}
+}  // namespace
+
 void SweepPolicy::reset_team(const std::vector<Vec2>& starts, const std::vector<char>& alive) {
   alive_start_ = alive.empty() ? std::vector<char>(starts.size(), 1) : alive;
-  base_ = divide_area(*grid_, starts, alive_start_);
+  base_ = divide_memo(*grid_, starts, alive_start_);
   current_ = base_;
   alive_now_ = alive_start_;
   path_.clear();
@@ -350,7 +431,7 @@ Decision SweepPolicy::plan(const DecisionContext& ctx, const DecisionRequest& re
   if (req.alive != nullptr && *req.alive != alive_now_) {
     alive_now_ = *req.alive;
     for (std::size_t a = 0; a < alive_now_.size(); ++a) alive_now_[a] = alive_now_[a] && alive_start_[a];
-    current_ = redivide_area(g, base_, alive_now_);
+    current_ = redivide_memo(g, base_, alive_now_);
     started_ = false;
     ++redivisions_;
   }
