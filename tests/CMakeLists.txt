@@ -51,6 +51,11 @@ set_tests_properties(fleet_40_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
 add_test(NAME netns_multihost
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_multihost.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
 set_tests_properties(netns_multihost PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# 100 agent processes on two namespaced hosts, world and coordinator on a third, a discovery
+# server (root only; skipped otherwise): alone, so that nothing else loads the host.
+add_test(NAME netns_fleet100
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_fleet100.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
+set_tests_properties(netns_fleet100 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 
 # A one-node Slurm cluster runs a batch as an array job (root and slurm-wlm only; skipped otherwise).
 add_test(NAME slurm_batch

@@ -6,7 +6,8 @@ Reads DIR/summary.json and DIR/runs.jsonl; writes into FIGURES_DIR (default DIR/
 as PNG and SVG:
   T_vs_<key>      T mean with its 95 % interval against each swept numeric key, one line
                   per algorithm (and per value of the other swept keys), the thesis'
-                  Figures 6.3-style sweeps (r_c, loss rate, delay, N, ...);
+                  Figures 6.3-style sweeps (r_c, loss rate, delay, N, ...); with parts on
+                  several base scenarios, one figure per base (T_vs_<key>_<base>);
   var_vs_<key>    the variance s² (6.3) against the same key (Figure 6.4-style);
   convergence     T per training episode of every `curve` row (Figure 6.5-style);
   trajectories    the untrained and trained paths of every `trajectory` row, o at the
@@ -68,9 +69,21 @@ PLANNERS = {"sweep"}  # no training: never labelled "untrained"
 MODE = {"episodes": "untrained", "train": "trained"}
 
 
-def sweeps(summary, out, written):
+def sweeps(summary, out, written, bases):
+    """One set of figures per base scenario (parts on different areas are not one curve)."""
     # A single training's final T (curve, trajectory) has no spread to draw.
     summary = [r for r in summary if r.get("mode", "episodes") in MODE]
+    groups = {}
+    for r in summary:
+        groups.setdefault(bases.get(r.get("part", ""), ""), []).append(r)
+    for base, rows in groups.items():
+        suffix = ""
+        if len(groups) > 1:
+            suffix = "_" + os.path.splitext(os.path.basename(base))[0].replace(".", "_")
+        sweeps_of(rows, out, written, suffix, base if len(groups) > 1 else "")
+
+
+def sweeps_of(summary, out, written, suffix, base):
     modes = {r.get("mode", "episodes") for r in summary}
     keys = []
     for row in summary:
@@ -108,7 +121,7 @@ def sweeps(summary, out, written):
             items = {n: sorted(v, key=lambda t: t[0]) for (gg, n), v in series.items() if gg == g}
             if not any(len(v) > 1 for v in items.values()):
                 continue
-            tag = key.replace(".", "_") + (f"_{g}" if g else "")
+            tag = key.replace(".", "_") + (f"_{g}" if g else "") + suffix
             label = xlabel if not g else ("link loss rate" if g == "loss" else "link delay (s)")
             fig, ax = plt.subplots(figsize=(7, 4.5))
             for n, pts in items.items():
@@ -120,7 +133,7 @@ def sweeps(summary, out, written):
                 ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15)
             ax.set_xlabel(label)
             ax.set_ylabel("mean coverage time (s)")
-            ax.set_title("Mean coverage time and its 95 % interval")
+            ax.set_title("Mean coverage time and its 95 % interval" + (f"\n{base}" if base else ""))
             ax.legend(fontsize=9)
             save(fig, out, "T_vs_" + tag, written)
             fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -128,6 +141,8 @@ def sweeps(summary, out, written):
                 ax.plot([p[0] for p in pts], [p[1]["T_var"] for p in pts], marker="s", label=n)
             ax.set_xlabel(label)
             ax.set_ylabel("variance s² of T (s²)")
+            if base:
+                ax.set_title(base)
             ax.legend(fontsize=9)
             save(fig, out, "var_vs_" + tag, written)
 
@@ -233,12 +248,14 @@ def main():
             summary = json.load(f)
         with open(os.path.join(res, "runs.jsonl")) as f:
             rows = [json.loads(line) for line in f if line.strip()]
+        with open(os.path.join(res, "batch.json")) as f:
+            bases = {k.get("part", ""): k.get("base", "") for k in json.load(f).get("kinds", [])}
     except (OSError, ValueError) as e:
         print(f"uavcov plot: error: {res}: not a batch's results ({e})", file=sys.stderr)
         return 2
     os.makedirs(out, exist_ok=True)
     written = []
-    sweeps(summary, out, written)
+    sweeps(summary, out, written, bases)
     convergence(rows, out, written)
     trajectories(res, rows, out, written)
     coverage(res, rows, out, written)

@@ -111,6 +111,10 @@ def sweep(res, figs):
             rcs = [rc for rc in RCS if (algo, rc) in data]
             ax.plot(rcs, [data[(algo, rc)]["untrained"][key] for rc in rcs], "--o", label=f"untrained {algo}")
             ax.plot(rcs, [data[(algo, rc)][key] for rc in rcs], "-s", label=f"trained {algo}")
+        # The classical baseline (--algo sweep, not in the thesis), where the batch has it.
+        rcs = [rc for rc in RCS if ("untrained", "sweep", rc) in cells]
+        if rcs:
+            ax.plot(rcs, [cells[("untrained", "sweep", rc)][key] for rc in rcs], ":^", color="k", label="sweep baseline")
         ax.set_xlabel("r_c (m)")
         ax.set_ylabel(ylabel)
         ax.set_title(title + " over initial conditions")
@@ -119,6 +123,9 @@ def sweep(res, figs):
         fig.tight_layout()
         fig.savefig(os.path.join(figs, fname), dpi=90)
         plt.close(fig)
+    for rc in RCS:
+        if ("untrained", "sweep", rc) in cells:
+            data[("sweep", rc)] = cells[("untrained", "sweep", rc)]
     return data
 
 
@@ -153,10 +160,12 @@ def convergence(res, figs):
 
 
 def tables(res, figs, data, conv):
-    lines = ["| r_c (m) | untrained MC-Q T̄ | s² | trained MC-Q T̄ | s² | untrained MI-Q T̄ | s² | trained MI-Q T̄ | s² |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| r_c (m) | untrained MC-Q T̄ | s² | trained MC-Q T̄ | s² | untrained MI-Q T̄ | s² | trained MI-Q T̄ | s² "
+             "| sweep baseline T̄ | s² |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for rc in RCS:
         cells = [str(rc)]
+        sweep_cell = data.get(("sweep", rc))
         for algo in ["mcq", "miq"]:
             d = data.get((algo, rc))
             if d is None:
@@ -164,6 +173,7 @@ def tables(res, figs, data, conv):
                 continue
             cells += [f"{d['untrained']['T_mean']:.2f}", f"{d['untrained']['T_var']:.1f}",
                       f"{d['T_mean']:.2f}", f"{d['T_var']:.1f}"]
+        cells += [f"{sweep_cell['T_mean']:.2f}", f"{sweep_cell['T_var']:.1f}"] if sweep_cell else ["–"] * 2
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "| fixed start | r_c (m) | untrained T | trained T | best T | episodes | converged |",
               "| --- | --- | --- | --- | --- | --- | --- |"]

@@ -1,7 +1,7 @@
 // `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
 // a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
-// then fleets of N = 3, 10 and 30 agents on this host, as wall time per simulated tick and
-// decision rounds per episode, and their ratios to the bare round trip.
+// then fleets of N = 3, 10, 30 and 100 agents on this host, as wall time per simulated tick and
+// decision rounds per episode, their ratios to the bare round trip, and discovery time.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -87,6 +87,7 @@ struct FleetFigure {
   double wall_s = 0;
   long ticks = 0;
   long rounds = 0;
+  double discovery_s = 0;  // the coordinator's start until every process joined
 };
 
 FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {}) {
@@ -110,6 +111,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.area = side;
   fig.episodes = episodes;
   fig.wall_s = j["run_wall_s"].get<double>();
+  if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
   if (j.contains("runs")) {
     for (const auto& r : j["runs"]) {
       fig.ticks += r["ticks"].get<long>();
@@ -152,6 +154,8 @@ int run_bench_dds(const Common& c, int episodes) {
   figs.push_back(fleet(c, 3, s.area.width, episodes));
   figs.push_back(fleet(c, 10, 100, std::max(1, episodes / 2)));
   figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
+  // Above 30 agents on one host, launch starts a discovery server of the run's own.
+  figs.push_back(fleet(c, 100, 300, 1));
   // The cost of a lossy network: the N = 3 fleet over UDP only, then with Fast DDS's test
   // transport dropping 10 % and 30 % of the RTPS data messages (reliable QoS recovers them;
   // the results are bit-identical, tests/test_dds.cpp).
@@ -180,7 +184,7 @@ int run_bench_dds(const Common& c, int episodes) {
     const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
     const double per_round = f.wall_s * 1e6 / static_cast<double>(f.rounds);
     fl.push_back({{"agents", f.agents}, {"area_m", f.area}, {"episodes", f.episodes}, {"wall_s", f.wall_s},
-                  {"ticks", f.ticks}, {"rounds", f.rounds},
+                  {"ticks", f.ticks}, {"rounds", f.rounds}, {"discovery_s", f.discovery_s},
                   {"rounds_per_episode", static_cast<double>(f.rounds) / f.episodes},
                   {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
                   {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
@@ -206,14 +210,14 @@ int run_bench_dds(const Common& c, int episodes) {
   }
   std::printf("bare Fast DDS round trip (2 processes, %s): p50 %.1f us, p90 %.1f us, mean %.1f us (%d samples)\n",
               j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples);
-  std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s\n", "agents", "area", "episodes", "ticks", "rounds/episode",
-              "us/sim-tick", "us/round", "tick/RTT", "round/RTT");
+  std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s %12s\n", "agents", "area", "episodes", "ticks",
+              "rounds/episode", "us/sim-tick", "us/round", "tick/RTT", "round/RTT", "discovery s");
   for (const auto& f : fl)
-    std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %12.3f %12.2f\n", f["agents"].get<int>(),
+    std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %12.3f %12.2f %12.2f\n", f["agents"].get<int>(),
                 (std::to_string(static_cast<int>(f["area_m"].get<double>())) + " m").c_str(), f["episodes"].get<int>(),
                 f["ticks"].get<long>(), f["rounds_per_episode"].get<double>(), f["wall_us_per_tick"].get<double>(),
                 f["wall_us_per_round"].get<double>(), f["tick_to_round_trip"].get<double>(),
-                f["round_to_round_trip"].get<double>());
+                f["round_to_round_trip"].get<double>(), f["discovery_s"].get<double>());
   std::printf("target: <= 0.5 x the round trip per simulated tick at N = 3: %.3f\n", fl[0]["tick_to_round_trip"].get<double>());
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");
