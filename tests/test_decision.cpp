@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "uavcov/decision.h"
+#include "uavcov/rng.h"
+#include <cmath>
 
 using namespace uavcov;
 using uavcov::test::set_of;
@@ -137,4 +139,36 @@ TEST_CASE("Brain case 2 steps through covered points towards the nearest free on
   CHECK(d.restricted.empty());
   CHECK(d.action == 2);  // right, towards (3, 6)
   CHECK(d.target == Cell{3, 4});
+}
+
+TEST_CASE("nearest_unallocated's ring search gives the linear scan's answer", "[decision]") {
+  Rng rng(19);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Grid g(5 + rng.uniform() * 150, 5 + rng.uniform() * 150, 4.5);
+    CellSet map(g.cells());
+    const double fill = rng.uniform();
+    for (int c = 0; c < g.cells(); ++c)
+      if (rng.uniform() < fill) map.set(c);
+    std::vector<NeighbourView> nb;
+    for (int k = 0; k < 4; ++k)
+      nb.push_back(NeighbourView{k, kNoCell, g.cell(static_cast<int>(rng.below(static_cast<std::uint64_t>(g.cells())))), &map});
+    // Positions inside, on cell borders and a little outside the area.
+    Vec2 p(rng.uniform() * 1.2 * g.width() - 0.1 * g.width(), rng.uniform() * 1.2 * g.height() - 0.1 * g.height());
+    if (trial % 5 == 0) p = Vec2(g.cell_width() * static_cast<double>(rng.below(4)), g.cell_height() * 2);
+    Cell want = kNoCell;
+    double best = INFINITY;
+    for (int i = 0; i < g.cells(); ++i) {
+      const Cell c = g.cell(i);
+      bool taken = map.test(i);
+      for (const auto& v : nb) taken = taken || v.next == c;
+      if (taken) continue;
+      const double d2 = (g.centre(c) - p).squaredNorm();
+      if (d2 < best) {
+        best = d2;
+        want = c;
+      }
+    }
+    INFO("trial " << trial);
+    CHECK(nearest_unallocated(g, map, nb.data(), 4, p) == want);
+  }
 }

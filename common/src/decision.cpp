@@ -1,5 +1,6 @@
 #include "uavcov/decision.h"
 
+#include <algorithm>
 #include <limits>
 
 #include "uavcov/sweep.h"
@@ -70,19 +71,40 @@ ActionSet restricted_actions(const Grid& g, Cell current, const CellSet& map, co
 }
 
 Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView* nb, int count, const Vec2& position) {
-  Cell best = kNoCell;
+  // Rings of cells around the one holding `position`, outwards: every centre in ring k (the
+  // cells k rows or columns away) is at least (k - 1/2) cells away along one axis, so once
+  // that bound passes the best distance found, no farther ring can hold a closer point. The
+  // result is the linear scan's (the smallest distance; ties: the lowest index), in time
+  // that grows with the distance to the answer, not with the map.
+  const Cell at = g.nearest(position);
+  const double side = std::min(g.cell_width(), g.cell_height());
+  int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < g.cells(); ++i) {
-    if (map.test(i)) continue;
-    const Cell c = g.cell(i);
-    if (allocated(c, nb, count)) continue;
+  auto consider = [&](int row, int col) {
+    const Cell c{row, col};
+    const int i = g.index(c);
+    if (map.test(i) || allocated(c, nb, count)) return;
     const double d2 = (g.centre(c) - position).squaredNorm();
-    if (d2 < best_d2) {
+    if (d2 < best_d2 || (d2 == best_d2 && i < best)) {
       best_d2 = d2;
-      best = c;
+      best = i;
+    }
+  };
+  const int rings = std::max({at.row, g.rows() - 1 - at.row, at.col, g.cols() - 1 - at.col});
+  for (int k = 0; k <= rings; ++k) {
+    const double bound = (k - 0.5) * side * (1 - 1e-9);
+    if (k > 0 && bound > 0 && bound * bound > best_d2) break;
+    const int r0 = at.row - k, r1 = at.row + k, c0 = at.col - k, c1 = at.col + k;
+    for (int col = std::max(c0, 0); col <= std::min(c1, g.cols() - 1); ++col) {
+      if (r0 >= 0) consider(r0, col);
+      if (r1 < g.rows() && r1 != r0) consider(r1, col);
+    }
+    for (int row = std::max(r0 + 1, 0); row <= std::min(r1 - 1, g.rows() - 1); ++row) {
+      if (c0 >= 0) consider(row, c0);
+      if (c1 < g.cols() && c1 != c0) consider(row, c1);
     }
   }
-  return best;
+  return best < 0 ? kNoCell : g.cell(best);
 }
 
 int step_towards(const Grid& g, Cell current, Cell goal, const NeighbourView* nb, int count) {

@@ -31,7 +31,7 @@ World::World(const Scenario& s, const Grid& g)
       p_(n_), v_(n_), u_(n_), w_(n_), current_(n_), next_(n_), last_reached_(n_), arrival_coverings_(n_), hovering_(n_), nbr_(n_), coverings_(g.cells()),
       visits_(n_), shared_map_(n_, CellSet(g.cells())), staged_map_(n_, CellSet(g.cells())), staged_next_(n_),
       staged_hover_(n_), staged_(n_), views_(n_), loser_(n_),
-      linked_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ > 0 ? n_ - 1 : 0) / 2),
+      prev_nbr_(n_),
       s_(&s),
       filter_(s),
       schedule_(s),
@@ -88,7 +88,7 @@ void World::reset(const std::vector<Vec2>& starts, int episode, const std::vecto
       versions_[static_cast<std::size_t>(i)].push_back(Version{-1, current_[i], next_[i], shared_map_[i]});
     }
   }
-  std::fill(linked_.begin(), linked_.end(), 0);
+  for (auto& l : nbr_) l.clear();
 }
 
 void World::lose(int i, LossCause cause) {
@@ -126,35 +126,75 @@ void World::sense() {
         lose(i, LossCause::Scripted);
         killed_now_.push_back(i);
       }
+  // Pairs are looked for only within R = max(r_c, record.near_miss), through buckets of side
+  // R: linear in N for a spread-out fleet instead of all N (N - 1) / 2 pairs. Beyond R a pair
+  // is neither linked nor a near miss; it can only lower the minimum separation while that
+  // is still above R, and then every pair is measured.
+  std::swap(nbr_, prev_nbr_);
   for (int i = 0; i < n_; ++i) nbr_[i].clear();
   bool near = false;
-  std::size_t pair = 0;
   new_links_ = tick_ == 0;
-  const bool everyone = living_ == n_;
-  for (int i = 0; i < n_; ++i) {
-    for (int j = i + 1; j < n_; ++j, ++pair) {
-      if (!everyone && (!alive_[static_cast<std::size_t>(i)] || !alive_[static_cast<std::size_t>(j)])) {
-        linked_[pair] = 0;
-        continue;
+  double dmin2 = std::numeric_limits<double>::infinity();
+  auto pair_at = [&](int i, int j) {  // i < j, both alive
+    const double d2 = (p_[j] - p_[i]).squaredNorm();
+    dmin2 = std::min(dmin2, d2);
+    near = near || d2 < near2_;
+    if (d2 <= rc2_) {
+      nbr_[i].push_back(j);
+      nbr_[j].push_back(i);
+    }
+  };
+  const double R = std::sqrt(std::max(rc2_, near2_));
+  if (!(min_sep_ <= R)) {  // every pair (also the first tick: min_sep_ is infinite)
+    for (int i = 0; i < n_; ++i) {
+      if (!alive_[static_cast<std::size_t>(i)]) continue;
+      for (int j = i + 1; j < n_; ++j)
+        if (alive_[static_cast<std::size_t>(j)]) pair_at(i, j);
+    }
+  } else {
+    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+    for (int i = 0; i < n_; ++i)
+      if (alive_[static_cast<std::size_t>(i)]) {
+        x0 = std::min(x0, p_[i].x());
+        y0 = std::min(y0, p_[i].y());
+        x1 = std::max(x1, p_[i].x());
+        y1 = std::max(y1, p_[i].y());
       }
-      const double d2 = (p_[j] - p_[i]).squaredNorm();
-      const char linked = d2 <= rc2_;
-      new_links_ = new_links_ || (linked && !linked_[pair]);
-      linked_[pair] = linked;
-      if (d2 < min_sep_ * min_sep_) {
-        min_sep_ = std::sqrt(d2);
-        min_sep_tick_ = tick_;
+    // Buckets at least R wide, and at most 2^20 a side.
+    const double side = std::max({R, (x1 - x0) / 1048576.0, (y1 - y0) / 1048576.0});
+    bucket_.clear();
+    for (int i = 0; i < n_; ++i)
+      if (alive_[static_cast<std::size_t>(i)]) {
+        const auto bx = static_cast<std::uint64_t>((p_[i].x() - x0) / side);
+        const auto by = static_cast<std::uint64_t>((p_[i].y() - y0) / side);
+        bucket_.push_back({bx << 32 | by, i});
       }
-      near = near || d2 < near2_;
-      if (linked) {
-        nbr_[i].push_back(j);
-        nbr_[j].push_back(i);
+    std::sort(bucket_.begin(), bucket_.end());
+    for (const auto& [key, i] : bucket_) {
+      const std::uint64_t bx = key >> 32, by = key & 0xffffffffULL;
+      for (std::uint64_t x = bx == 0 ? 0 : bx - 1; x <= bx + 1; ++x) {
+        const std::uint64_t ylo = by == 0 ? 0 : by - 1;
+        auto it = std::lower_bound(bucket_.begin(), bucket_.end(), std::pair<std::uint64_t, int>{x << 32 | ylo, -1});
+        for (; it != bucket_.end() && it->first <= (x << 32 | (by + 1)); ++it)
+          if (it->second > i) pair_at(i, it->second);
       }
     }
+    // nbr_[i] in increasing id order, as every other loop over neighbours expects.
+    for (int i = 0; i < n_; ++i) std::sort(nbr_[i].begin(), nbr_[i].end());
   }
+  if (dmin2 < min_sep_ * min_sep_) {
+    min_sep_ = std::sqrt(dmin2);
+    min_sep_tick_ = tick_;
+  }
+  // A link that appeared: in nbr_ now, not at the last sense().
+  for (int i = 0; i < n_ && !new_links_; ++i)
+    for (int j : nbr_[i])
+      if (j > i && !std::binary_search(prev_nbr_[i].begin(), prev_nbr_[i].end(), j)) {
+        new_links_ = true;
+        break;
+      }
   near_miss_ticks_ += near;
   if (!p_hist_.empty()) p_hist_[static_cast<std::size_t>(tick_) % p_hist_.size()] = p_;
-  // nbr_[i] is in increasing id order: j < i were appended while visiting j, before j > i.
   for (int i = 0; i < n_; ++i) {
     if (hovering_[i] || !alive_[static_cast<std::size_t>(i)]) continue;
     if ((p_[i] - grid_.centre(next_[i])).squaredNorm() < eps2_) {

@@ -163,7 +163,8 @@ class World {
   std::vector<std::vector<NeighbourView>> views_;
   std::vector<DecisionTask> tasks_;
   std::vector<char> loser_;
-  std::vector<char> linked_;  // pair (i < j) within r_c at the last sense()
+  std::vector<std::vector<int>> prev_nbr_;              // nbr_ of the last sense(): new links
+  std::vector<std::pair<std::uint64_t, int>> bucket_;  // sense(): (bucket, agent), sorted
   bool new_links_ = false;
 
   double min_sep_ = 0;
