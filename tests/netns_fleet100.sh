@@ -62,10 +62,16 @@ on 0 "$server_bin" -i 0 -l "$net.1" -p 11811 > "$work/server.log" 2>&1 & pids+=(
 sleep 1
 t0=$(date +%s.%N)
 on 0 "$bin" world "${common[@]}" --log-level warn --domain "$domain" 2> "$work/world.log" & pids+=($!)
+# Agents in waves of $wave, one wave every $gap s: Fast DDS's discovery server stops matching
+# when ~100 participants register at the same instant (eProsima/Fast-DDS#5767, #6383; seen
+# here with 2.9.1: 35 of 100 agents never matched the coordinator).
+wave=${WAVE:-10}
+gap=${GAP:-2}
 half=$(( n / 2 ))
 for i in $(seq 0 $(( n - 1 ))); do
   host=$(( i < half ? 1 : 2 ))
   on "$host" "$bin" agent --id "$i" --algo miq "${common[@]}" --log-level warn --domain "$domain" 2> "$work/agent-$i.log" & pids+=($!)
+  if [ $(( (i + 1) % wave )) = 0 ]; then sleep "$gap"; fi
 done
 on 0 "$bin" coordinator "${common[@]}" --domain "$domain" --json --log-level info > "$work/net.json" 2> "$work/coordinator.log" &
 coord=$!
@@ -79,17 +85,17 @@ for _ in $(seq 2400); do
   kill -0 "$coord" 2> /dev/null || break
   sleep 0.1
 done
+# Memory: every uavcov process's resident set (ps, one call per sample), the largest of the
+# samples taken every 0.5 s from the run's start to its end.
 declare -A rss role
 if [ -n "$started" ]; then
-  for _ in 1 2 3; do
-    for p in $(pgrep -f "^$bin (world|agent|coordinator) .*--domain $domain( |$)"); do
-      kb=$(awk '/^VmRSS/ {print $2}' "/proc/$p/status" 2> /dev/null)
-      [ -n "$kb" ] || continue
+  while kill -0 "$coord" 2> /dev/null; do
+    while read -r p kb r; do
       [ "${rss[$p]:-0}" -lt "$kb" ] && rss[$p]=$kb
-      cmd=$(tr '\0' ' ' < "/proc/$p/cmdline" 2> /dev/null)
-      case "$cmd" in *" agent "*) role[$p]=agent ;; *" world "*) role[$p]=world ;; *" coordinator "*) role[$p]=coordinator ;; esac
-    done
-    sleep 1
+      role[$p]=$r
+    done < <(ps -eo pid=,rss=,args= | awk -v d="$domain" -v b="$bin" \
+               '$3 == b && ($4 == "world" || $4 == "agent" || $4 == "coordinator") && $0 ~ ("--domain " d "( |$)") {print $1, $2, $4}')
+    sleep 0.5
   done
 fi
 wait "$coord"
@@ -98,7 +104,9 @@ t1=$(date +%s.%N)
 fail=0
 if [ "$status" != 0 ] || [ -z "$started" ]; then
   echo "FAIL: the $n-agent fleet did not finish (coordinator exit $status)"
-  tail -5 "$work/coordinator.log" "$work/world.log"
+  tail -n 5 "$work/coordinator.log" "$work/world.log"
+  keep="/tmp/uavcov-fleet100-failed-$$"
+  cp -r "$work" "$keep" && echo "logs kept in $keep"
   exit 1
 fi
 field() { /usr/bin/python3 -c "import json,sys; j=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
