@@ -178,6 +178,11 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : id
       pq.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
     auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
     udp->maxInitialPeersRange = static_cast<std::uint32_t>(net.max_initial_peers);
+    // The system default (212 KiB here) overflows when a hundred participants discover each
+    // other through one server (RcvbufErrors by the ten thousand; docs/architecture.md): ask
+    // for 4 MiB (the kernel caps it at net.core.rmem_max / wmem_max).
+    udp->receiveBufferSize = 4u << 20;
+    udp->sendBufferSize = 4u << 20;
     pq.transport().user_transports.push_back(udp);
   }
   std::vector<std::string> peers;

@@ -154,8 +154,14 @@ int run_bench_dds(const Common& c, int episodes) {
   figs.push_back(fleet(c, 3, s.area.width, episodes));
   figs.push_back(fleet(c, 10, 100, std::max(1, episodes / 2)));
   figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
-  // Above 30 agents on one host, launch starts a discovery server of the run's own.
-  figs.push_back(fleet(c, 100, 300, 1));
+  // Above 30 agents on one host, launch starts a discovery server of the run's own. At 100
+  // on this 2-core host the launch fails (docs/architecture.md): the row says so.
+  std::string failed_100;
+  try {
+    figs.push_back(fleet(c, 100, 300, 1));
+  } catch (const std::exception& e) {
+    failed_100 = e.what();
+  }
   // The cost of a lossy network: the N = 3 fleet over UDP only, then with Fast DDS's test
   // transport dropping 10 % and 30 % of the RTPS data messages (reliable QoS recovers them;
   // the results are bit-identical, tests/test_dds.cpp).
@@ -189,6 +195,7 @@ int run_bench_dds(const Common& c, int episodes) {
                   {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
                   {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
   }
+  if (!failed_100.empty()) fl.push_back({{"agents", 100}, {"area_m", 300}, {"error", failed_100}});
   j["fleets"] = fl;
   nlohmann::json tl = nlohmann::json::array();
   const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);
@@ -212,12 +219,19 @@ int run_bench_dds(const Common& c, int episodes) {
               j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples);
   std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s %12s\n", "agents", "area", "episodes", "ticks",
               "rounds/episode", "us/sim-tick", "us/round", "tick/RTT", "round/RTT", "discovery s");
-  for (const auto& f : fl)
+  for (const auto& f : fl) {
+    if (f.contains("error")) {
+      std::printf("%-8d %-10s did not run: %s\n", f["agents"].get<int>(),
+                  (std::to_string(static_cast<int>(f["area_m"].get<double>())) + " m").c_str(),
+                  f["error"].get<std::string>().c_str());
+      continue;
+    }
     std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %12.3f %12.2f %12.2f\n", f["agents"].get<int>(),
                 (std::to_string(static_cast<int>(f["area_m"].get<double>())) + " m").c_str(), f["episodes"].get<int>(),
                 f["ticks"].get<long>(), f["rounds_per_episode"].get<double>(), f["wall_us_per_tick"].get<double>(),
                 f["wall_us_per_round"].get<double>(), f["tick_to_round_trip"].get<double>(),
                 f["round_to_round_trip"].get<double>(), f["discovery_s"].get<double>());
+  }
   std::printf("target: <= 0.5 x the round trip per simulated tick at N = 3: %.3f\n", fl[0]["tick_to_round_trip"].get<double>());
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");

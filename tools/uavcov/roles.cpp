@@ -19,6 +19,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <cmath>
 #include <vector>
 
 #include "commands.h"
@@ -272,6 +273,10 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
 // The largest fleet `launch` starts on one host with Fast DDS's simple discovery; above it,
 // a discovery server of its own (docs/architecture.md).
 constexpr int kMaxAgentsSimpleDiscovery = 30;
+// With a discovery server of the launch's own, agents start kAgentWave at a time, one wave
+// every kAgentWaveGap seconds.
+constexpr int kAgentWave = 10;
+constexpr double kAgentWaveGap = 1.5;
 
 // A free UDP port on 127.0.0.1 (the kernel's choice; free when asked).
 int free_udp_port() {
@@ -296,7 +301,7 @@ struct DiscoveryServer {
   ShmTracker shm;
   void start(const std::string& bin, int port) {
     c = spawn("discovery server", {bin, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, false, "");
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its files exist by now
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // listening, and its files exist, by now
     shm.sample(c.pid);
   }
   ~DiscoveryServer() {
@@ -357,6 +362,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // PDP.cpp:1140 (eProsima/Fast-DDS#4188; DDS-NOTES.md 12): a larger fleet gets a discovery
   // server of its own, new for this run (one reused across runs lost some: docs/architecture.md).
   DiscoveryServer server;
+  int wave = s.agents.count;  // agents started at once
   if (s.agents.count > kMaxAgentsSimpleDiscovery && s.network.discovery_server.empty()) {
     const std::string bin = "/usr/bin/fast-discovery-server";
     if (::access(bin.c_str(), X_OK) != 0)
@@ -370,6 +376,13 @@ int run_launch(const Common& common, const LaunchArgs& a) {
                  "aborts with this many processes on one host)",
                  s.agents.count, kMaxAgentsSimpleDiscovery, where);
     shared.insert(shared.end(), {"--set", "network.discovery_server=" + where});
+    // The discovery server stops matching when ~100 participants register at the same
+    // instant (eProsima/Fast-DDS#5767; here 100 agents at once never all joined): the agents
+    // start in waves, and the processes wait that much longer for each other.
+    const double pauses = std::ceil(static_cast<double>(s.agents.count) / kAgentWave) + 1;
+    shared.insert(shared.end(), {"--set", "network.discovery_timeout=" +
+                                              std::to_string(s.network.discovery_timeout + pauses * kAgentWaveGap)});
+    wave = kAgentWave;
   }
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -394,7 +407,12 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   };
   const bool show_progress = a.train && stderr_is_terminal();
   try {
+    const bool waves = wave < s.agents.count;
+    auto pause = [&] {
+      if (waves) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
+    };
     start("world", "world", {"world"}, false);
+    pause();
     std::vector<std::string> coord = {"coordinator", "--json", "--algo", a.algo, "--episodes", std::to_string(a.episodes)};
     if (a.train) coord.push_back("--train");
     if (show_progress) coord.push_back("--progress-json");
@@ -402,7 +420,11 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     if (!save.empty()) coord.insert(coord.end(), {"--save", save});
     if (!a.resume.empty()) coord.insert(coord.end(), {"--resume", a.resume});
     start("coordinator", "coordinator", coord, true);
-    for (int i = 0; i < s.agents.count; ++i) start("agent " + std::to_string(i), "agent-" + std::to_string(i), agent_args(i, false), false);
+    pause();
+    for (int i = 0; i < s.agents.count; ++i) {
+      if (i > 0 && i % wave == 0) pause();
+      start("agent " + std::to_string(i), "agent-" + std::to_string(i), agent_args(i, false), false);
+    }
   } catch (...) {
     stop_all(children);
     throw;
