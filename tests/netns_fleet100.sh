@@ -18,37 +18,7 @@ server_bin=/usr/bin/fast-discovery-server
 
 tag="uf$(( $$ % 100000 ))"
 net="10.$(( 100 + ($$ + 37) % 100 )).$(( ($$ + 11) % 250 ))"
-domain=""
-for d in $(seq 201 232); do
-  exec {lockfd}> "/tmp/uavcov-domain-$d.lock" || continue
-  if flock -n "$lockfd"; then domain=$d; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "FAIL: no free DDS domain"; exit 1; }
-work=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done
-  sleep 0.5
-  for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null; done
-  for i in 0 1 2; do ip netns del "${tag}h$i" 2> /dev/null; done
-  ip link del "${tag}br" 2> /dev/null
-  rm -rf "$work"
-}
-trap cleanup EXIT
-
-if ! ip netns add "${tag}h0" 2> /dev/null; then echo "SKIP: cannot create network namespaces here"; exit 77; fi
-ip link add "${tag}br" type bridge || exit 1
-ip link set "${tag}br" up
-for i in 0 1 2; do
-  [ "$i" = 0 ] || ip netns add "${tag}h$i"
-  ip link add "${tag}v$i" type veth peer name "${tag}p$i"
-  ip link set "${tag}p$i" netns "${tag}h$i"
-  ip link set "${tag}v$i" master "${tag}br" up
-  ip netns exec "${tag}h$i" ip link set lo up
-  ip netns exec "${tag}h$i" ip addr add "$net.$((i + 1))/24" dev "${tag}p$i"
-  ip netns exec "${tag}h$i" ip link set "${tag}p$i" up
-done
+. "$(dirname "$0")/netns_hosts.sh"
 
 # 100 UAVs on 300 m x 300 m (a 48 x 48 map); deadlines sized for 102 processes on 2 cores.
 common=(--set area.width=300 --set area.height=300 --set "agents.count=$n" --set network.transport=udp

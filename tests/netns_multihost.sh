@@ -16,39 +16,7 @@ if ! command -v ip > /dev/null; then echo "SKIP: no ip command (iproute2)"; exit
 
 tag="uc$(( $$ % 100000 ))"
 net="10.$(( 100 + $$ % 100 )).$(( $$ % 250 ))"
-# A domain no other run of this test holds (201..232; reserve_domain() uses 1..200).
-domain=""
-for d in $(seq 201 232); do
-  exec {lockfd}> "/tmp/uavcov-domain-$d.lock" || continue
-  if flock -n "$lockfd"; then domain=$d; break; fi
-  exec {lockfd}>&-
-done
-[ -n "$domain" ] || { echo "FAIL: no free DDS domain"; exit 1; }
-work=$(mktemp -d)
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done
-  sleep 0.2
-  for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null; done
-  for i in 0 1 2; do ip netns del "${tag}h$i" 2> /dev/null; done
-  ip link del "${tag}br" 2> /dev/null
-  rm -rf "$work"
-}
-trap cleanup EXIT
-
-if ! ip netns add "${tag}h0" 2> /dev/null; then echo "SKIP: cannot create network namespaces here"; exit 77; fi
-ip link add "${tag}br" type bridge || exit 1
-ip link set "${tag}br" up
-for i in 0 1 2; do
-  [ "$i" = 0 ] || ip netns add "${tag}h$i"
-  ip link add "${tag}v$i" type veth peer name "${tag}p$i"
-  ip link set "${tag}p$i" netns "${tag}h$i"
-  ip link set "${tag}v$i" master "${tag}br" up
-  ip netns exec "${tag}h$i" ip link set lo up
-  ip netns exec "${tag}h$i" ip addr add "$net.$((i + 1))/24" dev "${tag}p$i"
-  ip netns exec "${tag}h$i" ip link set "${tag}p$i" up
-  ip netns exec "${tag}h$i" ip route add 224.0.0.0/4 dev "${tag}p$i"
-done
+. "$(dirname "$0")/netns_hosts.sh"
 
 scenario="$src/scenarios/paper/fixed-start.yaml"
 common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20 --log-level warn)

@@ -76,7 +76,7 @@ TEST_CASE("the sweep division gives every cell to one agent, in connected region
                             << " cells");
 }
 
-TEST_CASE("a lost agent's region goes to the living; theirs stay theirs, whatever the order of the losses", "[sweep][faults]") {
+TEST_CASE("a lost agent's region goes to the living, and theirs stay theirs", "[sweep][faults]") {
   Rng rng(5);
   for (int trial = 0; trial < 200; ++trial) {
     const Grid g(20 + rng.uniform() * 80, 20 + rng.uniform() * 80, 4.5);
@@ -149,7 +149,7 @@ TEST_CASE("sweep covers every area it is given, deterministically", "[sweep]") {
   }
 }
 
-TEST_CASE("sweep decides through the decision interface: planned steps to adjacent γ points, a hover at the end",
+TEST_CASE("sweep decides through the decision interface: steps to adjacent γ points along its own region's path",
           "[sweep]") {
   const Scenario s = test::paper(50);
   Engine e(s, Algorithm::Sweep);
