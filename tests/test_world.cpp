@@ -5,6 +5,8 @@
 #include "uavcov/eval.h"
 #include "uavcov/world.h"
 
+#include <cmath>
+
 using namespace uavcov;
 
 namespace {
@@ -111,5 +113,41 @@ TEST_CASE("neighbours never keep the same next γ point after a tick's decisions
       for (int k = 0; k < 30; ++k) e.run(initial_positions(e.scenario(), 1, static_cast<std::uint64_t>(k)), opt);
       CHECK(pairs > 0);
     }
+  }
+}
+
+TEST_CASE("a large fleet's neighbour sets and minimum separation, found through buckets, are every pair's", "[world]") {
+  // 100 UAVs (above World::kAllPairsBelow): the bucket search of sense() against all pairs.
+  for (const char* rc : {"10", "50"}) {
+    const Scenario s = test::with(test::paper(50), {"agents.count=100", "area.width=300", "area.height=300",
+                                                    std::string("comm.radius=") + rc});
+    REQUIRE(s.agents.count > World::kAllPairsBelow);
+    Engine e(s, Algorithm::Miq);
+    double min_d2 = INFINITY;
+    int ticks = 0, mismatches = 0;
+    EpisodeOptions opt;
+    opt.on_tick = [&](const World& w) {
+      const auto& p = w.positions();
+      for (int i = 0; i < w.agents(); ++i) {
+        std::vector<int> want;
+        for (int j = 0; j < w.agents(); ++j) {
+          if (j == i) continue;
+          const double d2 = (p[j] - p[i]).squaredNorm();
+          if (d2 <= s.comm_radius * s.comm_radius) want.push_back(j);
+        }
+        mismatches += w.neighbours(i) != want;
+      }
+      ++ticks;
+    };
+    opt.trajectory = true;  // every tick's positions, the last one's too
+    const EpisodeResult r = e.run(initial_positions(s, s.seed, 0), opt);
+    const int n = s.agents.count;
+    for (std::size_t t = 0; t < r.positions.size(); t += static_cast<std::size_t>(n))
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j)
+          min_d2 = std::min(min_d2, (r.positions[t + static_cast<std::size_t>(j)] - r.positions[t + static_cast<std::size_t>(i)]).squaredNorm());
+    INFO("r_c = " << rc << ", " << ticks << " ticks");
+    CHECK(mismatches == 0);
+    CHECK(r.min_separation == std::sqrt(min_d2));
   }
 }

@@ -76,8 +76,6 @@ Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView*
   // that bound passes the best distance found, no farther ring can hold a closer point. The
   // result is the linear scan's (the smallest distance; ties: the lowest index), in time
   // that grows with the distance to the answer, not with the map.
-  const Cell at = g.nearest(position);
-  const double side = std::min(g.cell_width(), g.cell_height());
   int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
   auto consider = [&](int row, int col) {
@@ -90,6 +88,12 @@ Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView*
       best = i;
     }
   };
+  if (g.cells() <= 256) {  // a small map: the plain scan is cheaper
+    for (int i = 0; i < g.cells(); ++i) consider(i / g.cols(), i % g.cols());
+    return best < 0 ? kNoCell : g.cell(best);
+  }
+  const Cell at = g.nearest(position);
+  const double side = std::min(g.cell_width(), g.cell_height());
   const int rings = std::max({at.row, g.rows() - 1 - at.row, at.col, g.cols() - 1 - at.col});
   for (int k = 0; k <= rings; ++k) {
     const double bound = (k - 0.5) * side * (1 - 1e-9);

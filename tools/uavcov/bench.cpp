@@ -20,13 +20,14 @@ struct Figure {
   long episodes = 0;
 };
 
-Figure measure(const std::string& name, const Scenario& s, Algorithm algo, const EpisodeOptions& opt, double seconds) {
+Figure measure(const std::string& name, const Scenario& s, Algorithm algo, const EpisodeOptions& opt, double seconds,
+               int inits = 64, int warm_up = 8) {
   Engine engine(s, algo);
   std::vector<std::vector<Vec2>> starts;
-  for (int k = 0; k < 64; ++k) starts.push_back(initial_positions(s, s.seed, static_cast<std::uint64_t>(k)));
+  for (int k = 0; k < inits; ++k) starts.push_back(initial_positions(s, s.seed, static_cast<std::uint64_t>(k)));
   using clock = std::chrono::steady_clock;
-  // Warm up, then run whole rounds over the 64 initial conditions until `seconds` pass.
-  for (int k = 0; k < 8; ++k) engine.run(starts[k], opt);
+  // Warm up, then run whole rounds over the initial conditions until `seconds` pass.
+  for (int k = 0; k < warm_up; ++k) engine.run(starts[static_cast<std::size_t>(k % inits)], opt);
   long episodes = 0, ticks = 0;
   std::uint64_t sink = 0;
   const auto t0 = clock::now();
@@ -99,6 +100,22 @@ int run_bench(const Common& c, double seconds) {
   const int train_episodes = std::max(200, static_cast<int>(seconds * 4000));
   figs.push_back(measure_training("training miq, paper fixed start", fixed, Algorithm::Miq, train_episodes));
   figs.push_back(measure_training("training mcq, paper fixed start", fixed, Algorithm::Mcq, train_episodes));
+
+  // At scale (issue 12): 100 UAVs on 300 m x 300 m, 1000 UAVs on 1 km x 1 km, a few
+  // initial conditions each (an episode of 1000 takes seconds).
+  auto scaled = [&](int n, double side) {
+    Scenario x = paper;
+    apply_override(x, "agents.count=" + std::to_string(n));
+    apply_override(x, "area.width=" + std::to_string(side));
+    apply_override(x, "area.height=" + std::to_string(side));
+    x.validate();
+    return x;
+  };
+  const Scenario s100 = scaled(100, 300), s1000 = scaled(1000, 1000);
+  figs.push_back(measure("N=100 300x300 miq", s100, Algorithm::Miq, summary, 0, 4, 1));
+  figs.push_back(measure("N=100 300x300 sweep", s100, Algorithm::Sweep, summary, 0, 4, 1));
+  figs.push_back(measure("N=1000 1000x1000 miq (1 episode)", s1000, Algorithm::Miq, summary, 0, 1, 0));
+  figs.push_back(measure("N=1000 1000x1000 sweep (1 episode; its division 5 s of it)", s1000, Algorithm::Sweep, summary, 0, 1, 0));
 
   const double target = 20000.0;
   if (c.json) {

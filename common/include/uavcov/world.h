@@ -89,6 +89,10 @@ class World {
 
   void integrate();
 
+  // sense() measures every pair of a fleet of at most this many; a larger one through
+  // buckets (the same result).
+  static constexpr int kAllPairsBelow = 48;
+
   int tick() const { return tick_; }
   int episode() const { return episode_; }
   double time() const { return tick_ * dt_; }
