@@ -206,3 +206,13 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
   std::remove(dup.c_str());
   std::remove(fifo.c_str());
 }
+
+TEST_CASE("launch refuses up front a fleet larger than one host was measured to start, naming the figure and the way out",
+          "[cli][bad-input]") {
+  const uavcov::test::Shell o = uavcov::test::shell(std::string(UAVCOV_BIN) +
+                                                    " launch --set agents.count=100 --set area.width=300 "
+                                                    "--set area.height=300 2>&1");
+  CHECK(o.status == 2);
+  CHECK(o.out.find("more than 90 agents were measured not to get through discovery on one host") != std::string::npos);
+  CHECK(o.out.find("network.discovery_server") != std::string::npos);
+}

@@ -1,6 +1,6 @@
 // `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
 // a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
-// then fleets of N = 3, 10, 30 and 100 agents on this host, as wall time per simulated tick and
+// then fleets of N = 3, 10, 30 and 90 agents on this host, as wall time per simulated tick and
 // decision rounds per episode, their ratios to the bare round trip, and discovery time.
 #include <signal.h>
 #include <sys/wait.h>
@@ -154,11 +154,11 @@ int run_bench_dds(const Common& c, int episodes) {
   figs.push_back(fleet(c, 3, s.area.width, episodes));
   figs.push_back(fleet(c, 10, 100, std::max(1, episodes / 2)));
   figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
-  // Above 30 agents on one host, launch starts a discovery server of the run's own. At 100
-  // on this 2-core host the launch fails (docs/architecture.md): the row says so.
+  // Above 30 agents on one host, launch starts a discovery server of the run's own; above
+  // 90 it refuses (docs/architecture.md): 90 is this table's largest fleet on one host.
   std::string failed_100;
   try {
-    figs.push_back(fleet(c, 100, 300, 1));
+    figs.push_back(fleet(c, 90, 270, 1));
   } catch (const std::exception& e) {
     failed_100 = e.what();
   }
@@ -195,7 +195,7 @@ int run_bench_dds(const Common& c, int episodes) {
                   {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
                   {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
   }
-  if (!failed_100.empty()) fl.push_back({{"agents", 100}, {"area_m", 300}, {"error", failed_100}});
+  if (!failed_100.empty()) fl.push_back({{"agents", 90}, {"area_m", 270}, {"error", failed_100}});
   j["fleets"] = fl;
   nlohmann::json tl = nlohmann::json::array();
   const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);

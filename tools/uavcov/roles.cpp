@@ -276,6 +276,8 @@ constexpr int kMaxAgentsSimpleDiscovery = 30;
 // With a discovery server of the launch's own, agents start kAgentWave at a time, one wave
 // every kAgentWaveGap seconds.
 constexpr int kAgentWave = 10;
+// The most agents measured to start on one host (90 did, 100 did not).
+constexpr int kMaxAgentsOneHost = 90;
 constexpr double kAgentWaveGap = 1.5;
 
 // A free UDP port on 127.0.0.1 (the kernel's choice; free when asked).
@@ -361,6 +363,14 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // Fast DDS 2.9.1's simple discovery with more than 30 participants on one host aborts in
   // PDP.cpp:1140 (eProsima/Fast-DDS#4188; DDS-NOTES.md 12): a larger fleet gets a discovery
   // server of its own, new for this run (one reused across runs lost some: docs/architecture.md).
+  // Measured on a 2-core host (docs/architecture.md): 90 agents start with a server of the
+  // launch's own, 100 do not (the world never hears the coordinator through the server).
+  if (s.agents.count > kMaxAgentsOneHost && s.network.discovery_server.empty())
+    throw std::invalid_argument(
+        "agents.count = " + std::to_string(s.agents.count) + ": launch starts every process on this host, and more than " +
+        std::to_string(kMaxAgentsOneHost) + " agents were measured not to get through discovery on one host "
+        "(docs/architecture.md, \"100 agent processes on three hosts\"); spread the roles over several hosts "
+        "(tests/netns_fleet100.sh shows how), or set network.discovery_server to a server of yours to try anyway");
   DiscoveryServer server;
   int wave = s.agents.count;  // agents started at once
   if (s.agents.count > kMaxAgentsSimpleDiscovery && s.network.discovery_server.empty()) {
