@@ -217,8 +217,6 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     learner_owned = std::make_unique<McqLearner>(s, grid, id);
   else if (algo == Algorithm::Miq)
     learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
-  if (!learns(algo) && (!job.load.empty() || !job.save.empty()))
-    throw ScenarioError(std::string("--load/--save: --algo ") + algorithm_name(algo) + " has no Q-table");
   Learner* learner = learner_owned.get();
   std::uint64_t learned = 0;  // learning episodes behind the table
   if (!job.load.empty()) {    // before joining: a bad checkpoint is refused up front

@@ -65,29 +65,6 @@ void grow(const Grid& g, Division& d, const std::vector<char>& alive) {
   }
 }
 
-// Whether agent a's region stays 4-connected without cell `without`.
-bool connected_without(const Grid& g, const Division& d, int a, int without, int size) {
-  int start = -1;
-  for (int c = 0; c < g.cells() && start < 0; ++c)
-    if (c != without && d.owner[static_cast<std::size_t>(c)] == a) start = c;
-  if (start < 0) return true;
-  std::vector<char> seen(static_cast<std::size_t>(g.cells()), 0);
-  std::vector<int> stack{start};
-  seen[static_cast<std::size_t>(start)] = 1;
-  int reached = 0;
-  while (!stack.empty()) {
-    const int c = stack.back();
-    stack.pop_back();
-    ++reached;
-    for (int b : four(g, c))
-      if (b >= 0 && b != without && !seen[static_cast<std::size_t>(b)] && d.owner[static_cast<std::size_t>(b)] == a) {
-        seen[static_cast<std::size_t>(b)] = 1;
-        stack.push_back(b);
-      }
-  }
-  return reached == size - (without >= 0 && d.owner[static_cast<std::size_t>(without)] == a ? 1 : 0);
-}
-
 // The cells of a region whose removal leaves it connected and not empty: not its
 // articulation points (its seed may go: the seed stays the point its distances are measured
 // from). Tarjan's low-link, iterative (a region may hold tens of thousands of cells), from
@@ -268,8 +245,15 @@ std::vector<int> region_sizes(const Division& d, int agents) {
 }
 
 bool region_connected(const Grid& g, const Division& d, int agent) {
-  const std::vector<int> size = region_sizes(d, static_cast<int>(d.seeds.size()));
-  return connected_without(g, d, agent, -1, size[static_cast<std::size_t>(agent)]);
+  int start = -1, size = 0;
+  for (int c = 0; c < g.cells(); ++c)
+    if (d.owner[static_cast<std::size_t>(c)] == agent) {
+      if (start < 0) start = c;
+      ++size;
+    }
+  if (start < 0) return true;
+  std::vector<char> removable(static_cast<std::size_t>(g.cells()), 0);
+  return static_cast<int>(Articulation(g.cells()).region(g, d, start, removable).size()) == size;
 }
 
 Division divide_area(const Grid& g, const std::vector<Vec2>& starts, const std::vector<char>& alive) {

@@ -131,12 +131,17 @@ void expand(const std::string& file, const Spec& sp, const std::string& part, Ba
   std::vector<std::string> algos = {"miq"};
   if (sp["algos"]) {
     algos = scalar_list(file, sp["algos"], pre + "algos");
-    for (const auto& a : algos)
-      if (a != "mcq" && a != "miq" && a != "sweep")
+    for (const auto& a : algos) {
+      Algorithm algo = Algorithm::Miq;
+      try {
+        algo = parse_algorithm(a);
+      } catch (const ScenarioError&) {
         bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq, sweep)");
-      else if (a == "sweep" && kind.mode != "episodes")
-        bad(file, sp["algos"], pre + "algos", "sweep is a planner that does not learn: mode " + kind.mode +
-                                                   " trains (sweep runs in mode episodes)");
+      }
+      if (!learns(algo) && kind.mode != "episodes")
+        bad(file, sp["algos"], pre + "algos", a + " is a planner that does not learn: mode " + kind.mode +
+                                                   " trains (" + a + " runs in mode episodes)");
+    }
   }
   std::vector<std::string> seeds;
   if (sp["seeds"]) {

@@ -156,11 +156,11 @@ int run_bench_dds(const Common& c, int episodes) {
   figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
   // Above 30 agents on one host, launch starts a discovery server of the run's own; above
   // 90 it refuses (docs/architecture.md): 90 is this table's largest fleet on one host.
-  std::string failed_100;
+  std::string failed_90;
   try {
     figs.push_back(fleet(c, 90, 270, 1));
   } catch (const std::exception& e) {
-    failed_100 = e.what();
+    failed_90 = e.what();
   }
   // The cost of a lossy network: the N = 3 fleet over UDP only, then with Fast DDS's test
   // transport dropping 10 % and 30 % of the RTPS data messages (reliable QoS recovers them;
@@ -195,7 +195,7 @@ int run_bench_dds(const Common& c, int episodes) {
                   {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
                   {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
   }
-  if (!failed_100.empty()) fl.push_back({{"agents", 90}, {"area_m", 270}, {"error", failed_100}});
+  if (!failed_90.empty()) fl.push_back({{"agents", 90}, {"area_m", 270}, {"error", failed_90}});
   j["fleets"] = fl;
   nlohmann::json tl = nlohmann::json::array();
   const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);

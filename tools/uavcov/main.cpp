@@ -32,6 +32,14 @@ int fail(int status, const std::string& msg) {
 }
 }  // namespace
 
+namespace {
+// --algo: every algorithm's name is accepted here; commands that need a learner refuse sweep
+// themselves, saying why (parse_learning_algorithm).
+void add_algo(CLI::App* app, std::string& algo, const std::string& help) {
+  app->add_option("--algo", algo, help)->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace uavcov::cli;
   CLI::App app{"uavcov: multi-UAV dynamic area coverage learned with reinforcement learning"};
@@ -49,15 +57,13 @@ int main(int argc, char** argv) {
 
   auto* episode = app.add_subcommand("episode", "one untrained episode");
   add_common(episode, common);
-  episode->add_option("--algo", algo, "mcq | miq | sweep (the classical baseline: no learning)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  add_algo(episode, algo, "mcq | miq | sweep (the classical baseline: no learning)");
   episode->add_option("--init", init, "which initial condition of the seed (eval's run index)")->check(kDecimal);
   episode->add_option("--out", out_dir, "folder for trajectory.csv, coverage.csv and episode.json");
 
   auto* eval = app.add_subcommand("eval", "K episodes from K initial conditions (untrained, or --trained): T mean and variance");
   add_common(eval, common);
-  eval->add_option("--algo", algo, "mcq | miq | sweep (the classical baseline: no learning)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  add_algo(eval, algo, "mcq | miq | sweep (the classical baseline: no learning)");
   eval->add_option("--inits", inits, "number of initial conditions K")->check(CLI::Range(1, 1000000));
 
   eval->add_flag("--trained", trained, "train per initial condition, then report the greedy runs");
@@ -66,8 +72,7 @@ int main(int argc, char** argv) {
 
   auto* train = app.add_subcommand("train", "train MC-Q or MI-Q from one initial condition, then a greedy test");
   add_common(train, common);
-  train->add_option("--algo", train_args.algo, "mcq | miq (sweep does not learn)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  add_algo(train, train_args.algo, "mcq | miq (sweep does not learn)");
   train->add_option("--init", train_args.init, "which initial condition of the seed (fixed positions if given)")
       ->check(kDecimal);
   train->add_option("--episodes", train_args.episodes, "maximum episodes (default: mcq.episodes / miq.episodes)")
@@ -83,8 +88,7 @@ int main(int argc, char** argv) {
   auto* launch = app.add_subcommand("launch", "world, coordinator and N agent processes over DDS on this host");
   add_common(launch, common);
   launch->add_option("scenario_file", positional_scenario, "scenario YAML file (or --scenario)");
-  launch->add_option("--algo", launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  add_algo(launch, launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)");
   launch->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   launch->add_flag("--train", launch_args.train, "untrained episode, training, greedy test (like `train`)");
@@ -106,15 +110,13 @@ int main(int argc, char** argv) {
   add_common(agent, common);
   agent->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   agent->add_option("--id", agent_id, "agent id 0..N-1")->required();
-  agent->add_option("--algo", launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  add_algo(agent, launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)");
   agent->add_option("--save", launch_args.save, "checkpoint folder: write DIR/agent-<id>.e<E>.qt when asked");
   agent->add_option("--load", launch_args.load, "start from this agent's table of the checkpoint in DIR");
   auto* coordinator = app.add_subcommand("coordinator", "the episode lifecycle; prints the run's result");
   add_common(coordinator, common);
   coordinator->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
-  coordinator->add_option("--algo", launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  add_algo(coordinator, launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)");
   coordinator->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");

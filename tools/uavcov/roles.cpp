@@ -223,12 +223,21 @@ std::string self_exe() {
   return buf;
 }
 
+namespace {
+// --algo of a launch or role: one that learns wherever the command trains or keeps tables.
+Algorithm algorithm_of(const LaunchArgs& a, const std::string& command) {
+  if (a.train || !a.load.empty() || !a.save.empty() || !a.resume.empty())
+    return parse_learning_algorithm(a.algo, command + (a.train ? " --train" : " --load/--save/--resume"));
+  return parse_algorithm(a.algo);
+}
+}  // namespace
+
 int run_world_role(const Common& c, int domain) { return runtime::run_world(c.load(), domain); }
 
 int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
   runtime::AgentJob job;
   job.id = id;
-  job.algo = parse_algorithm(a.algo);
+  job.algo = algorithm_of(a, "agent");
   job.save = a.save;
   job.load = a.load;
   const Scenario s = c.load();
@@ -239,9 +248,7 @@ int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   const Scenario s = c.load();
   runtime::CoordinatorJob job;
-  job.algo = a.train || !a.save.empty() || !a.resume.empty()
-                 ? parse_learning_algorithm(a.algo, "coordinator --train/--save/--resume")
-                 : parse_algorithm(a.algo);
+  job.algo = algorithm_of(a, "coordinator");
   job.episodes = a.episodes;
   job.train = a.train;
   job.train_episodes = a.train_episodes;
@@ -303,7 +310,7 @@ struct DiscoveryServer {
   ShmTracker shm;
   void start(const std::string& bin, int port) {
     c = spawn("discovery server", {bin, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, false, "");
-    std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // listening, and its files exist, by now
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its files exist by now
     shm.sample(c.pid);
   }
   ~DiscoveryServer() {
@@ -317,19 +324,16 @@ struct DiscoveryServer {
 
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
-  if (a.train || !a.load.empty() || !a.save.empty() || !a.resume.empty())
-    parse_learning_algorithm(a.algo, a.train ? "launch --train" : "launch --load/--save/--resume");
-  else
-    parse_algorithm(a.algo);
+  const Algorithm algo = algorithm_of(a, "launch");
   // Folders a finished run will write to are checked now, not after the run.
   if (!a.out.empty()) check_writable_folder(a.out, "--out");
   if (!a.save.empty()) check_writable_folder(a.save, "--save");
-  if (!a.load.empty()) read_checkpoint(a.load, parse_algorithm(a.algo), s);
+  if (!a.load.empty()) read_checkpoint(a.load, algo, s);
   if (!a.resume.empty()) {
     if (!a.train) throw std::invalid_argument("--resume: only with --train");
     if (!a.load.empty()) throw std::invalid_argument("--resume: give --resume or --load, not both");
     check_writable_folder(a.resume, "--resume");
-    read_checkpoint(a.resume, parse_algorithm(a.algo), s);
+    read_checkpoint(a.resume, algo, s);
   }
   const std::string save = a.save.empty() ? a.resume : a.save;
   if (a.checkpoint_every > 0 && save.empty()) throw std::invalid_argument("--checkpoint-every: needs --save or --resume");
