@@ -7,7 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <thread>
 
@@ -200,6 +203,15 @@ class XiServer : public dds::fdds::DataReaderListener {
   dds::Rejections& rejected_;
   std::vector<dds::fdds::DataWriter*> answer_;  // by asker
 };
+
+// The world's decision requests, answered on Fast DDS's listener thread the moment they
+// arrive (docs/architecture.md, "Synchronisation cost"): `on_data` is set before the reader
+// is made, and the listener outlives the participant.
+class RequestListener : public dds::fdds::DataReaderListener {
+ public:
+  std::function<void(dds::fdds::DataReader*)> on_data;
+  void on_data_available(dds::fdds::DataReader* r) override { on_data(r); }
+};
 }  // namespace
 
 int run_agent(const Scenario& s, int domain, const AgentJob& job) {
@@ -237,9 +249,15 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     int who = -1, ep = -1;
     if (std::sscanf(h, "%d:%d", &who, &ep) == 2 && who == id) die_at_reward = ep;
   }
+  // The agent's state belongs to whichever thread holds `state_mu`: the main loop, or Fast
+  // DDS's listener thread answering a request. Declared before the participant, so that a
+  // late callback finds `closing` set instead of state that is gone.
+  std::mutex state_mu;
+  bool closing = false;
+  RequestListener request_listener;
+  request_listener.on_data = [](dds::fdds::DataReader*) {};
   dds::Bus bus(domain, s.network, dds::security::agent_identity(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
   auto* decisions = bus.writer(dds::agent_topic(dds::kTopicDecision, id),
                                dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
@@ -286,6 +304,122 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   dds::RunFollower follower(control, join, static_cast<std::int16_t>(id), s.agents.count, bus.prefix(),
                             dds::contract_of(s, "agent " + std::to_string(id), algorithm_name(algo)), rejected);
   dds::Heartbeats hb(bus, 0, s.network.deadline, &follower.members());
+  std::exception_ptr listener_failed;
+  auto take_requests = [&](dds::fdds::DataReader* r) {
+    // Requests of an episode whose start has not reached us yet wait (the world may hear the
+    // coordinator before we do); requests of older episodes or runs are dropped.
+    dds::drain_info<msg::DecisionRequest>(r, [&](const msg::DecisionRequest& m, const dds::fdds::SampleInfo& info) {
+      // Kept only from the world's participant: nobody else may ask this agent (a flood of
+      // requests from elsewhere is refused and counted, never queued).
+      const dds::Prefix from = dds::prefix_of(info);
+      if (run != 0 && !follower.members().is(dds::Members::world(), from)) {
+        rejected.add("decision request", "sender " + std::to_string(m.header().sender()) + " (participant " +
+                                             dds::show(from) + ")",
+                     "not the world of this run");
+        return;
+      }
+      if (m.agent() != id || (run != 0 && m.header().run() != run)) return;
+      // Before the run's start reached us, the world is not known yet: keep a bounded few.
+      if (pending.size() >= 64) {
+        rejected.add("decision request", "participant " + dds::show(from), "more than 64 waiting for their episode");
+        return;
+      }
+      pending.push_back(Pending{m, from});
+    });
+  };
+  // Answers the pending requests whose episode has started here; true when some are left
+  // for the main thread.
+  auto answer = [&](bool on_listener) {
+    bool left = false;
+    for (std::size_t k = 0; k < pending.size();) {
+      const msg::DecisionRequest& m = pending[k].m;
+      const auto& h = m.header();
+      if (run == 0 || h.episode() >= follower.next_episode()) {  // its episode has not started here yet
+        ++k;
+        left = true;
+        continue;
+      }
+      // Now the world is known: a request kept before the start from someone else goes.
+      if (!follower.members().is(dds::Members::world(), pending[k].from)) {
+        rejected.add("decision request", "participant " + dds::show(pending[k].from), "not the world of this run");
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+        continue;
+      }
+      if (h.run() != run || h.episode() != episode || !in_episode) {
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));  // stale
+        continue;
+      }
+      if (m.reason() == msg::REASON_KILLED) {
+        spdlog::warn("scripted kill (faults.processes): agent {} ends itself at episode {} tick {}", id, h.episode(),
+                     h.tick());
+        spdlog::default_logger()->flush();
+        ::raise(SIGKILL);
+      }
+      // The main thread stalls (the participant's threads go on, as in a process whose main
+      // loop hangs), and answers what may wait on the network: MC-Q's learning asks its
+      // neighbours, whose answers this listener thread itself delivers.
+      if (on_listener && ((stall.tick >= 0 && h.tick() >= stall.tick) ||
+                          (mcq != nullptr && brain == learning_owned.get() && learner->training()))) {
+        ++k;
+        left = true;
+        continue;
+      }
+      if (stall.tick >= 0 && h.tick() >= stall.tick) {
+        spdlog::warn("scripted stall (faults.processes): {} s of wall time at episode {} tick {}", stall.seconds,
+                     h.episode(), h.tick());
+        std::this_thread::sleep_for(std::chrono::duration<double>(stall.seconds));
+        stall = ProcessSchedule::Stall{};
+      }
+      DecisionRequest req;
+      try {
+        req = dds::request_of(m, grid, s.agents.count, id, views, maps, alive);
+      } catch (const dds::DdsError& e) {  // the world's own request, malformed: refused, and the world hears nothing
+        rejected.add("decision request", "the world (participant " + dds::show(pending[k].from) + ")", e.what());
+        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+        continue;
+      }
+      // The deferred updates of earlier ticks (none for MI-Q). MC-Q's updates of this tick stay
+      // deferred, as in-process until the tick's end: a neighbour asking at this tick must not
+      // see them, and a conflict re-plan later in the tick redoes them.
+      if (mcq != nullptr && brain == learning_owned.get())
+        mcq->commit_before_tick(h.tick());
+      else
+        brain->policy().commit();
+      const Decision d = brain->decide(req);
+      msg::GammaDecision out;
+      out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
+      dds::decision_msg(d, brain->map(), m.round(), out);
+      dds::send(decisions, out);
+      pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+    return left;
+  };
+  request_listener.on_data = [&](dds::fdds::DataReader* r) {
+    std::unique_lock<std::mutex> lock(state_mu, std::try_to_lock);
+    if (!lock.owns_lock()) {  // the main thread is busy: it takes the request when it is done
+      bus.wake();
+      return;
+    }
+    if (closing || listener_failed) return;
+    try {  // nothing may be thrown into Fast DDS: the main thread rethrows it
+      take_requests(r);
+      if (answer(true)) bus.wake();
+    } catch (...) {
+      listener_failed = std::current_exception();
+      bus.wake();
+    }
+  };
+  auto* requests = bus.reader(dds::request_topic(id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()),
+                              &request_listener);
+  // On the way out (a return or an exception), before the state goes: no callback touches it.
+  struct Closing {
+    std::mutex& mu;
+    bool& closing;
+    ~Closing() {
+      std::lock_guard<std::mutex> l(mu);
+      closing = true;
+    }
+  } closing_guard{state_mu, closing};
   dds::WaitWatch discovery(s.network.discovery_timeout);
   // Ready only once every writer has matched its readers (see world_node.cpp).
   dds::MatchList needed;
@@ -300,6 +434,8 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
     server->need(needed);
   }
   for (;;) {
+    std::unique_lock<std::mutex> lock(state_mu);
+    if (listener_failed) std::rethrow_exception(listener_failed);
     if (follower.run() == 0) {  // before a run only: nothing of this in the tick loop
       bus.check_start(needed, dds::hang_seconds(s.agents.count));
       follower.announce(needed.check());
@@ -348,77 +484,8 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
       return 0;
     }
     run = follower.run();
-    // Requests of an episode whose start has not reached us yet wait (the world may hear the
-    // coordinator before we do); requests of older episodes or runs are dropped.
-    dds::drain_info<msg::DecisionRequest>(requests, [&](const msg::DecisionRequest& m, const dds::fdds::SampleInfo& info) {
-      // Kept only from the world's participant: nobody else may ask this agent (a flood of
-      // requests from elsewhere is refused and counted, never queued).
-      const dds::Prefix from = dds::prefix_of(info);
-      if (run != 0 && !follower.members().is(dds::Members::world(), from)) {
-        rejected.add("decision request", "sender " + std::to_string(m.header().sender()) + " (participant " +
-                                             dds::show(from) + ")",
-                     "not the world of this run");
-        return;
-      }
-      if (m.agent() != id || (run != 0 && m.header().run() != run)) return;
-      // Before the run's start reached us, the world is not known yet: keep a bounded few.
-      if (pending.size() >= 64) {
-        rejected.add("decision request", "participant " + dds::show(from), "more than 64 waiting for their episode");
-        return;
-      }
-      pending.push_back(Pending{m, from});
-    });
-    for (std::size_t k = 0; k < pending.size();) {
-      const msg::DecisionRequest& m = pending[k].m;
-      const auto& h = m.header();
-      if (run == 0 || h.episode() >= follower.next_episode()) {  // its episode has not started here yet
-        ++k;
-        continue;
-      }
-      // Now the world is known: a request kept before the start from someone else goes.
-      if (!follower.members().is(dds::Members::world(), pending[k].from)) {
-        rejected.add("decision request", "participant " + dds::show(pending[k].from), "not the world of this run");
-        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
-        continue;
-      }
-      if (h.run() != run || h.episode() != episode || !in_episode) {
-        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));  // stale
-        continue;
-      }
-      if (m.reason() == msg::REASON_KILLED) {
-        spdlog::warn("scripted kill (faults.processes): agent {} ends itself at episode {} tick {}", id, h.episode(),
-                     h.tick());
-        spdlog::default_logger()->flush();
-        ::raise(SIGKILL);
-      }
-      if (stall.tick >= 0 && h.tick() >= stall.tick) {
-        spdlog::warn("scripted stall (faults.processes): {} s of wall time at episode {} tick {}", stall.seconds,
-                     h.episode(), h.tick());
-        std::this_thread::sleep_for(std::chrono::duration<double>(stall.seconds));
-        stall = ProcessSchedule::Stall{};
-      }
-      DecisionRequest req;
-      try {
-        req = dds::request_of(m, grid, s.agents.count, id, views, maps, alive);
-      } catch (const dds::DdsError& e) {  // the world's own request, malformed: refused, and the world hears nothing
-        rejected.add("decision request", "the world (participant " + dds::show(pending[k].from) + ")", e.what());
-        pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
-        continue;
-      }
-      // The deferred updates of earlier ticks (none for MI-Q). MC-Q's updates of this tick stay
-      // deferred, as in-process until the tick's end: a neighbour asking at this tick must not
-      // see them, and a conflict re-plan later in the tick redoes them.
-      if (mcq != nullptr && brain == learning_owned.get())
-        mcq->commit_before_tick(h.tick());
-      else
-        brain->policy().commit();
-      const Decision d = brain->decide(req);
-      msg::GammaDecision out;
-      out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
-      dds::decision_msg(d, brain->map(), m.round(), out);
-      dds::send(decisions, out);
-      pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
-    }
+    take_requests(requests);
+    answer(false);
     dds::drain_info<msg::EpisodicReward>(rewards, [&](const msg::EpisodicReward& m, const dds::fdds::SampleInfo& info) {
       const auto& h = m.header();
       const dds::Prefix from = dds::prefix_of(info);
@@ -489,6 +556,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
                                 std::to_string(s.network.discovery_timeout) + " s",
                             "coordinator");
     }
+    lock.unlock();
     bus.wait(0.1);
   }
 }

@@ -3,7 +3,9 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <optional>
 #include <set>
 
@@ -139,6 +141,7 @@ class DdsRunner : public EpisodeRunner {
           return;
         }
         world_rejected_ = m.rejected();
+        add_profile(m.profile(), m.ticks(), m.rounds());
         have = true;
       });
       if (have) break;
@@ -236,6 +239,24 @@ class DdsRunner : public EpisodeRunner {
   const std::vector<std::uint64_t>& q_checksums() const { return q_checksums_; }
   // Every UAV lost during the run, with the wall time the coordinator learnt of it.
   const nlohmann::json& lost_log() const { return lost_log_; }
+  // Where the world's wall time went, over every episode of the run (msg::WallProfile):
+  // per round and per simulated tick, in µs. Wall time: not part of any result.
+  nlohmann::json wall_profile() const {
+    const auto& p = profile_;
+    const double rounds = static_cast<double>(std::max<long>(1, rounds_)), ticks = static_cast<double>(std::max<long>(1, ticks_));
+    const double rounds_s = p.fanout() + p.first() + p.barrier();
+    return {{"episodes_s", p.episode()},
+            {"rounds", rounds_},
+            {"ticks", ticks_},
+            {"requests_per_round", static_cast<double>(p.requests()) / rounds},
+            {"decision_ticks_per_tick", static_cast<double>(p.decision_ticks()) / ticks},
+            {"rounds_per_tick", static_cast<double>(rounds_) / ticks},
+            {"us_per_round", {{"fanout", p.fanout() * 1e6 / rounds},
+                              {"first_decision", p.first() * 1e6 / rounds},
+                              {"barrier", p.barrier() * 1e6 / rounds},
+                              {"between_rounds", (p.episode() - rounds_s) * 1e6 / rounds}}},
+            {"us_per_tick", {{"rounds", rounds_s * 1e6 / ticks}, {"between_rounds", (p.episode() - rounds_s) * 1e6 / ticks}}}};
+  }
   // Every sample refused by this coordinator, the world and the agents (their last word).
   nlohmann::json rejected() const {
     std::map<std::string, long> all = rejected_.counts();
@@ -247,6 +268,20 @@ class DdsRunner : public EpisodeRunner {
   }
 
  private:
+  // Only a profile of finite, non-negative figures counts (a bad one is refused as a whole).
+  void add_profile(const msg::WallProfile& p, long ticks, long rounds) {
+    for (double x : {p.episode(), p.fanout(), p.first(), p.barrier()})
+      if (!std::isfinite(x) || x < 0 || x > 1e7) return;
+    if (p.requests() < 0 || p.decision_ticks() < 0 || p.decision_ticks() > ticks) return;
+    profile_.episode(profile_.episode() + p.episode());
+    profile_.fanout(profile_.fanout() + p.fanout());
+    profile_.first(profile_.first() + p.first());
+    profile_.barrier(profile_.barrier() + p.barrier());
+    profile_.requests(profile_.requests() + p.requests());
+    profile_.decision_ticks(profile_.decision_ticks() + p.decision_ticks());
+    ticks_ += ticks;
+    rounds_ += rounds;
+  }
   void lost(const LostAgent& l) {
     if (!alive_[static_cast<std::size_t>(l.agent)]) return;
     alive_[static_cast<std::size_t>(l.agent)] = 0;
@@ -441,6 +476,8 @@ class DdsRunner : public EpisodeRunner {
   std::vector<char> alive_, ready_;
   std::vector<char> joined_ready_ = std::vector<char>(static_cast<std::size_t>(s_.agents.count) + 2, 0);
   nlohmann::json lost_log_ = nlohmann::json::array();
+  msg::WallProfile profile_;
+  long ticks_ = 0, rounds_ = 0;
   Clock::time_point t0_;
   dds::fdds::DataWriter* control_;
   dds::fdds::DataWriter* reward_;
@@ -517,6 +554,7 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
   j["scenario"] = scenario_json(s, job.scenario_file);
   j["faults"] = faults_json(s);
   j["lost_agents_detected"] = runner.lost_log();
+  j["wall_profile"] = runner.wall_profile();
   j["rejected"] = runner.rejected();
   if (!j.contains("ticks")) j["ticks"] = runner.total_ticks();
   return j;

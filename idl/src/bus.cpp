@@ -215,6 +215,7 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : id
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw DdsError("cannot create the DDS publisher/subscriber");
   waitset_.attach_condition(guard_);
+  waitset_.attach_condition(wake_);
   stop_handle_ = proc::add_stop_callback([this] { guard_.set_trigger_value(true); });
 }
 
@@ -287,8 +288,12 @@ bool Bus::wait(double seconds) {
   const auto s = static_cast<std::int32_t>(seconds);
   const auto ns = static_cast<std::uint32_t>((seconds - s) * 1e9);
   const RC rc = waitset_.wait(active, Duration_t(s, ns));
+  // Reset before the caller looks at anything: a wake() from now on is not lost.
+  if (wake_.get_trigger_value()) wake_.set_trigger_value(false);
   return rc == RC::RETCODE_OK;
 }
+
+void Bus::wake() { wake_.set_trigger_value(true); }
 
 void Bus::stop() {
   stopped_ = true;

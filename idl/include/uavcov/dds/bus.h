@@ -117,6 +117,9 @@ class Bus {
   // Blocks until some reader has data, stop() is called or a stop signal arrives
   // (process.h), or `seconds` pass. False on timeout.
   bool wait(double seconds);
+  // Makes the next (or the current) wait() return at once: a listener thread hands work to
+  // the thread that waits.
+  void wake();
   void stop();
   bool stopped() const;
   // This participant's GUID prefix (who this process is on the bus).
@@ -151,6 +154,7 @@ class Bus {
   std::vector<fdds::Topic*> topics_;
   fdds::WaitSet waitset_;
   fdds::GuardCondition guard_;
+  fdds::GuardCondition wake_;
   std::atomic<bool> stopped_{false};
   int stop_handle_ = 0;
 };
