@@ -41,12 +41,18 @@ class DdsFleet : public Fleet {
                      ? schedule_.role_kill_tick(FaultRole::World)
                      : -1;
     checked_ = Clock::now();
+    profile_ = Profile{};
+    profile_.t0 = checked_;
   }
   void start(const World&) override {}
 
   void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
               std::vector<const CellSet*>& maps) override {
     const int tick = tasks.front().request.tick, round = tasks.front().request.round;
+    const auto t_begin = Clock::now();
+    if (tick != profile_.last_tick) ++profile_.decision_ticks;
+    profile_.last_tick = tick;
+    profile_.requests += static_cast<long>(tasks.size());
     std::vector<int> slot(static_cast<std::size_t>(s_.agents.count), -1);
     for (std::size_t k = 0; k < tasks.size(); ++k) {
       msg::DecisionRequest m;
@@ -59,6 +65,9 @@ class DdsFleet : public Fleet {
     maps.assign(tasks.size(), nullptr);
     std::vector<char> done(tasks.size(), 0);
     std::size_t got = 0;
+    const auto t_sent = Clock::now();
+    Clock::time_point t_first{};
+    profile_.fanout += t_sent - t_begin;
     auto missing = [&] {
       std::vector<int> ids;
       for (std::size_t k = 0; k < tasks.size(); ++k)
@@ -98,7 +107,7 @@ class DdsFleet : public Fleet {
             decisions[k] = dec;
             maps[k] = &buf;
             done[k] = 1;
-            ++got;
+            if (got++ == 0) t_first = Clock::now();
           } catch (const dds::DdsError& e) {
             rejected_.add("γ decision", who, e.what());
           }
@@ -123,6 +132,10 @@ class DdsFleet : public Fleet {
       }
       bus_.wait(0.05);
     }
+    const auto t_end = Clock::now();
+    if (t_first == Clock::time_point{}) t_first = t_end;  // every asked agent was lost
+    profile_.first += t_first - t_sent;
+    profile_.barrier += t_end - t_first;
   }
   void end_tick() override {
     hb_.beat(run_, episode_);
@@ -158,6 +171,14 @@ class DdsFleet : public Fleet {
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
     m.rejected(rejected_.json());
+    msg::WallProfile p;
+    p.episode(seconds(Clock::now() - profile_.t0));
+    p.fanout(seconds(profile_.fanout));
+    p.first(seconds(profile_.first));
+    p.barrier(seconds(profile_.barrier));
+    p.requests(static_cast<std::int32_t>(profile_.requests));
+    p.decision_ticks(static_cast<std::int32_t>(profile_.decision_ticks));
+    m.profile(p);
     // A test hook: UAVCOV_TEST_DROP_REPORT=<episode> leaves that episode's report unsent, as
     // a transport that loses it would (tests/test_dds.cpp).
     if (const char* h = std::getenv("UAVCOV_TEST_DROP_REPORT"); h && std::to_string(episode_) == h) {
@@ -184,6 +205,15 @@ class DdsFleet : public Fleet {
   std::uint32_t episode_ = 0;
   int kill_tick_ = -1;
   Clock::time_point checked_{};
+  // Where the episode's wall time goes (msg::WallProfile, uavcov bench --dds).
+  struct Profile {
+    Clock::time_point t0{};
+    Clock::duration fanout{}, first{}, barrier{};
+    long requests = 0, decision_ticks = 0;
+    int last_tick = -1;
+  };
+  Profile profile_;
+  static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 };
 
 }  // namespace
