@@ -293,6 +293,47 @@ TEST_CASE("the safety layer over DDS is bit-identical to in-process, and keeps i
   CHECK(j["min_separation"].get<double>() == r.min_separation);
 }
 
+TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own; the world's wall profile adds up", "[dds][scale]") {
+  // Above 10 agents simple discovery's lease announcements (every participant's to every
+  // other, four per network.liveliness) cost more than the fleet's own traffic.
+  const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
+  for (int n : {10, 12}) {
+    INFO(n << " agents");
+    const std::vector<std::string> sets = {"agents.count=" + std::to_string(n), "area.width=100", "area.height=100"};
+    const Scenario s = load_scenario(file, sets);
+    Engine e(s, Algorithm::Miq);
+    EpisodeResult r[2] = {e.run(initial_positions(s, s.seed, 0)), e.run(initial_positions(s, s.seed, 1))};
+    std::string args;
+    for (const auto& x : sets) args += " --set " + x;
+    const std::string err = "/tmp/uavcov-ds-" + std::to_string(::getpid()) + ".err";
+    const Out l = sh("timeout 120 " + bin + " launch " + file + args + " --episodes 2 --json --domain " +
+                     std::to_string(domain_for(38)) + " 2>" + err);
+    const Out log = sh("cat " + err + "; rm -f " + err);
+    INFO(log.out);
+    REQUIRE(l.status == 0);
+    CHECK((log.out.find("a discovery server of this run's own on 127.0.0.1:") != std::string::npos) == (n > 10));
+    const auto j = nlohmann::json::parse(l.out);
+    REQUIRE(j["runs"].size() == 2);
+    long ticks = 0, rounds = 0;
+    for (int k = 0; k < 2; ++k) {
+      CHECK(j["runs"][k]["trajectory_hash"] == hex64(r[k].hash));
+      ticks += r[k].ticks;
+      rounds += r[k].rounds;
+    }
+    // The profile counts what the episodes did; its times are wall time, only sane.
+    const auto& p = j["wall_profile"];
+    CHECK(p["ticks"].get<long>() == ticks);
+    CHECK(p["rounds"].get<long>() == rounds);
+    CHECK(p["rounds_per_tick"].get<double>() == Approx(static_cast<double>(rounds) / ticks));
+    CHECK(p["requests_per_round"].get<double>() >= 1.0);
+    CHECK(p["decision_ticks_per_tick"].get<double>() > 0.0);
+    CHECK(p["decision_ticks_per_tick"].get<double>() <= p["rounds_per_tick"].get<double>());
+    for (const char* k : {"fanout", "first_decision", "barrier", "between_rounds"}) CHECK(p["us_per_round"][k].get<double>() >= 0.0);
+    CHECK(p["episodes_s"].get<double>() > 0.0);
+    CHECK(p["episodes_s"].get<double>() <= j["wall_s"].get<double>());
+  }
+}
+
 TEST_CASE("40 agent processes on one host start ten times in a row, each run bit-identical to in-process", "[dds][scale]") {
   // Above 30 agents `launch` starts a discovery server of the run's own: Fast DDS 2.9.1's
   // simple discovery aborts with this many processes on one host (PDP.cpp:1140).

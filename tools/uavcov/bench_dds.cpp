@@ -1,6 +1,6 @@
 // `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
 // a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
-// then fleets of N = 3, 10, 30 and 90 agents on this host, as wall time per simulated tick and
+// then fleets of N = 3, 10, 30 and 90 agents (--agents) on this host, as wall time per simulated tick and
 // decision rounds per episode, their ratios to the bare round trip, and discovery time.
 #include <signal.h>
 #include <sys/wait.h>
@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <cstdio>
 #include <iostream>
@@ -26,6 +27,7 @@ constexpr const char* kPong = "uavcov_bench_pong";
 
 struct RoundTrip {
   double p50_us = 0, p90_us = 0, mean_us = 0;
+  double write_p50_us = 0;  // the synchronous write() alone, the sender's share of one way
   int samples = 0;
 };
 
@@ -52,12 +54,13 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     while ((dds::matched(w) < 1 || dds::matched(r) < 1) && Clock::now() < until)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the other side match too
-    std::vector<double> us;
+    std::vector<double> us, writes;
     msg::AgentStatus m;
     for (int k = 0; k < count + 100; ++k) {
       m.header(dds::stamp(1, 0, k, 0));
       const auto t0 = Clock::now();
       w->write(&m);
+      if (k >= 100) writes.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
       bool got = false;
       while (!got) {
         if (!bus.wait(2.0)) throw dds::DdsError("bench ping: no answer from the pong process");
@@ -69,6 +72,8 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     stop.header(dds::stamp(1, 0, -1, 0));
     w->write(&stop);
     w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    std::sort(writes.begin(), writes.end());
+    rt.write_p50_us = writes[writes.size() / 2];
     std::sort(us.begin(), us.end());
     rt.samples = static_cast<int>(us.size());
     rt.p50_us = us[us.size() / 2];
@@ -88,6 +93,7 @@ struct FleetFigure {
   long ticks = 0;
   long rounds = 0;
   double discovery_s = 0;  // the coordinator's start until every process joined
+  nlohmann::json profile;  // the world's wall profile (coordinator JSON "wall_profile")
 };
 
 FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {}) {
@@ -112,6 +118,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.episodes = episodes;
   fig.wall_s = j["run_wall_s"].get<double>();
   if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
+  if (j.contains("wall_profile")) fig.profile = j["wall_profile"];
   if (j.contains("runs")) {
     for (const auto& r : j["runs"]) {
       fig.ticks += r["ticks"].get<long>();
@@ -145,22 +152,29 @@ int run_pong(const Common& c, int domain) {
   return 0;
 }
 
-int run_bench_dds(const Common& c, int episodes) {
+int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   const Scenario s = c.load();
   const int domain = dds::reserve_domain();
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   const RoundTrip rt = ping(s, domain, 2000);
+  // The N = 3 fleet on the scenario's own area, then fleets on areas that grow with them
+  // (10 on 100 m, 30 on 150 m, 90 on 270 m; others 30 m x sqrt(N)). Above 10 agents launch
+  // starts a discovery server of the run's own; above 90 it refuses (docs/architecture.md).
+  std::sort(agents.begin(), agents.end());
+  agents.erase(std::unique(agents.begin(), agents.end()), agents.end());
+  agents.erase(std::remove(agents.begin(), agents.end(), 3), agents.end());
+  agents.insert(agents.begin(), 3);
   std::vector<FleetFigure> figs;
-  figs.push_back(fleet(c, 3, s.area.width, episodes));
-  figs.push_back(fleet(c, 10, 100, std::max(1, episodes / 2)));
-  figs.push_back(fleet(c, 30, 150, std::max(1, episodes / 4)));
-  // Above 30 agents on one host, launch starts a discovery server of the run's own; above
-  // 90 it refuses (docs/architecture.md): 90 is this table's largest fleet on one host.
-  std::string failed_90;
-  try {
-    figs.push_back(fleet(c, 90, 270, 1));
-  } catch (const std::exception& e) {
-    failed_90 = e.what();
+  std::vector<std::pair<int, std::string>> failed;
+  for (int n : agents) {
+    const double side = n == 3 ? s.area.width : n == 10 ? 100 : n == 30 ? 150 : n == 90 ? 270 : 10 * std::round(3 * std::sqrt(n));
+    const int eps = n == 3 ? episodes : n <= 10 ? std::max(1, episodes / 2) : n <= 30 ? std::max(1, episodes / 4) : 1;
+    try {
+      figs.push_back(fleet(c, n, side, eps));
+    } catch (const std::exception& e) {
+      if (n == 3) throw;
+      failed.emplace_back(n, e.what());
+    }
   }
   // The cost of a lossy network: the N = 3 fleet over UDP only, then with Fast DDS's test
   // transport dropping 10 % and 30 % of the RTPS data messages (reliable QoS recovers them;
@@ -184,7 +198,8 @@ int run_bench_dds(const Common& c, int episodes) {
   std::filesystem::remove_all(sec_dir);
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
-  j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples}};
+  j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
+                        {"write_p50", rt.write_p50_us}};
   nlohmann::json fl = nlohmann::json::array();
   for (const auto& f : figs) {
     const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
@@ -193,9 +208,18 @@ int run_bench_dds(const Common& c, int episodes) {
                   {"ticks", f.ticks}, {"rounds", f.rounds}, {"discovery_s", f.discovery_s},
                   {"rounds_per_episode", static_cast<double>(f.rounds) / f.episodes},
                   {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
-                  {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us}});
+                  {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us},
+                  {"wall_profile", f.profile}});
+    // The floor of a round with no overhead at all: the bare round trip, plus the world's
+    // further writes (its requests go out one after the other), so per tick:
+    // rounds/tick x (RTT + (requests/round - 1) x one write).
+    if (f.profile.is_object()) {
+      const double floor_us = f.profile["rounds_per_tick"].get<double>() *
+                              (rt.p50_us + (f.profile["requests_per_round"].get<double>() - 1) * rt.write_p50_us);
+      fl.back()["tick_floor_to_round_trip"] = floor_us / rt.p50_us;
+    }
   }
-  if (!failed_90.empty()) fl.push_back({{"agents", 90}, {"area_m", 270}, {"error", failed_90}});
+  for (const auto& [n, why] : failed) fl.push_back({{"agents", n}, {"error", why}});
   j["fleets"] = fl;
   nlohmann::json tl = nlohmann::json::array();
   const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);
@@ -215,15 +239,14 @@ int run_bench_dds(const Common& c, int episodes) {
     std::cout << j.dump() << std::endl;
     return 0;
   }
-  std::printf("bare Fast DDS round trip (2 processes, %s): p50 %.1f us, p90 %.1f us, mean %.1f us (%d samples)\n",
-              j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples);
+  std::printf("bare Fast DDS round trip (2 processes, %s): p50 %.1f us, p90 %.1f us, mean %.1f us (%d samples); "
+              "one write() p50 %.1f us\n",
+              j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples, rt.write_p50_us);
   std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s %12s\n", "agents", "area", "episodes", "ticks",
               "rounds/episode", "us/sim-tick", "us/round", "tick/RTT", "round/RTT", "discovery s");
   for (const auto& f : fl) {
     if (f.contains("error")) {
-      std::printf("%-8d %-10s did not run: %s\n", f["agents"].get<int>(),
-                  (std::to_string(static_cast<int>(f["area_m"].get<double>())) + " m").c_str(),
-                  f["error"].get<std::string>().c_str());
+      std::printf("%-8d did not run: %s\n", f["agents"].get<int>(), f["error"].get<std::string>().c_str());
       continue;
     }
     std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %12.3f %12.2f %12.2f\n", f["agents"].get<int>(),
@@ -232,7 +255,23 @@ int run_bench_dds(const Common& c, int episodes) {
                 f["wall_us_per_round"].get<double>(), f["tick_to_round_trip"].get<double>(),
                 f["round_to_round_trip"].get<double>(), f["discovery_s"].get<double>());
   }
-  std::printf("target: <= 0.5 x the round trip per simulated tick at N = 3: %.3f\n", fl[0]["tick_to_round_trip"].get<double>());
+  std::printf("goals: tick/RTT <= 0.5 at N = 10, <= 2 at N = 30\n");
+  std::printf("\nWhere the world's wall time goes, per round (us; first: requests written to the first decision taken,\n"
+              "barrier: the first decision to the last) and per simulated tick:\n");
+  std::printf("(floor: rounds/tick x (RTT + (req/round - 1) x one write), a round with no overhead at all, / RTT)\n");
+  std::printf("%-8s %10s %10s %10s %10s %10s %10s %12s %12s %12s\n", "agents", "req/round", "rounds/tick", "fan-out", "first",
+              "barrier", "between", "dec-ticks", "us/tick", "floor/RTT");
+  for (const auto& f : fl) {
+    if (f.contains("error") || !f.contains("wall_profile") || f["wall_profile"].is_null()) continue;
+    const auto& p = f["wall_profile"];
+    const auto& r = p["us_per_round"];
+    std::printf("%-8d %10.2f %10.3f %10.1f %10.1f %10.1f %10.1f %12.3f %12.1f %12.3f\n", f["agents"].get<int>(),
+                p["requests_per_round"].get<double>(), p["rounds_per_tick"].get<double>(), r["fanout"].get<double>(),
+                r["first_decision"].get<double>(), r["barrier"].get<double>(), r["between_rounds"].get<double>(),
+                p["decision_ticks_per_tick"].get<double>(),
+                p["us_per_tick"]["rounds"].get<double>() + p["us_per_tick"]["between_rounds"].get<double>(),
+                f["tick_floor_to_round_trip"].get<double>());
+  }
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");
   for (const auto& t : tl)

@@ -56,7 +56,7 @@ int run_launch(const Common& c, const LaunchArgs& a);
 int run_pong(const Common& c, int domain);
 // The path of the running uavcov binary (to start the process roles).
 std::string self_exe();
-int run_bench_dds(const Common& c, int episodes);
+int run_bench_dds(const Common& c, int episodes, std::vector<int> agents);
 
 int run_train(const Common& c, const TrainArgs& a);
 int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);

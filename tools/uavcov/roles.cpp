@@ -278,10 +278,17 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
 }
 
 // The largest fleet `launch` starts on one host with Fast DDS's simple discovery; above it,
-// a discovery server of its own (docs/architecture.md).
-constexpr int kMaxAgentsSimpleDiscovery = 30;
-// With a discovery server of the launch's own, agents start kAgentWave at a time, one wave
-// every kAgentWaveGap seconds.
+// a discovery server of its own (docs/architecture.md): above 30 agents simple discovery
+// aborts, and above 10 its lease announcements, every participant's to every other four
+// times per network.liveliness, cost more than the fleet's own traffic (N = 30: 4,000
+// datagrams a second; the fleet's wall time per simulated tick falls by 38 % with a server).
+// With DDS Security the server would be a participant without credentials: simple
+// discovery up to 30 agents then.
+constexpr int kMaxAgentsSimpleDiscovery = 10;
+constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
+// Above 30 agents, with a discovery server of the launch's own, agents start kAgentWave at a
+// time, one wave every kAgentWaveGap seconds.
+constexpr int kMaxAgentsAtOnce = 30;
 constexpr int kAgentWave = 10;
 // The most agents measured to start on one host (90 did, 100 did not).
 constexpr int kMaxAgentsOneHost = 90;
@@ -377,19 +384,26 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         "(tests/netns_fleet100.sh shows how), or set network.discovery_server to a server of yours to try anyway");
   DiscoveryServer server;
   int wave = s.agents.count;  // agents started at once
-  if (s.agents.count > kMaxAgentsSimpleDiscovery && s.network.discovery_server.empty()) {
+  bool own_server = false;
+  const int simple_max = s.network.security_enabled ? kMaxAgentsSimpleDiscoverySecured : kMaxAgentsSimpleDiscovery;
+  if (s.agents.count > simple_max && s.network.discovery_server.empty()) {
     const std::string bin = "/usr/bin/fast-discovery-server";
     if (::access(bin.c_str(), X_OK) != 0)
       throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) + " > " +
-                                  std::to_string(kMaxAgentsSimpleDiscovery) + " on one host needs a discovery server, and " + bin +
+                                  std::to_string(simple_max) + " on one host needs a discovery server, and " + bin +
                                   " (Debian's fastdds-tools) is missing; or set network.discovery_server to one of yours");
     const int port = free_udp_port();
     const std::string where = "127.0.0.1:" + std::to_string(port);
     server.start(bin, port);
-    spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} (Fast DDS 2.9.1's simple discovery "
-                 "aborts with this many processes on one host)",
-                 s.agents.count, kMaxAgentsSimpleDiscovery, where);
+    own_server = true;
+    spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
+                 where,
+                 s.agents.count > kMaxAgentsAtOnce
+                     ? "Fast DDS 2.9.1's simple discovery aborts with this many processes on one host"
+                     : "simple discovery's lease announcements would cost more than the fleet's own traffic");
     shared.insert(shared.end(), {"--set", "network.discovery_server=" + where});
+  }
+  if (own_server && s.agents.count > kMaxAgentsAtOnce) {
     // The discovery server stops matching when ~100 participants register at the same
     // instant (eProsima/Fast-DDS#5767; here 100 agents at once never all joined): the agents
     // start in waves, and the processes wait that much longer for each other.
