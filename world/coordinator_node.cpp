@@ -255,7 +255,10 @@ class DdsRunner : public EpisodeRunner {
                               {"first_decision", p.first() * 1e6 / rounds},
                               {"barrier", p.barrier() * 1e6 / rounds},
                               {"between_rounds", (p.episode() - rounds_s) * 1e6 / rounds}}},
-            {"us_per_tick", {{"rounds", rounds_s * 1e6 / ticks}, {"between_rounds", (p.episode() - rounds_s) * 1e6 / ticks}}}};
+            {"us_per_tick", {{"rounds", rounds_s * 1e6 / ticks}, {"between_rounds", (p.episode() - rounds_s) * 1e6 / ticks}}},
+            // The whole host's busy CPU time (every process on it, all cores) while the episodes ran.
+            {"host_cpu_us_per_round", p.host_cpu() < 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() * 1e6 / rounds)},
+            {"host_cores_busy", p.host_cpu() < 0 || p.episode() <= 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() / p.episode())}};
   }
   // Every sample refused by this coordinator, the world and the agents (their last word).
   nlohmann::json rejected() const {
@@ -279,6 +282,9 @@ class DdsRunner : public EpisodeRunner {
     profile_.barrier(profile_.barrier() + p.barrier());
     profile_.requests(profile_.requests() + p.requests());
     profile_.decision_ticks(profile_.decision_ticks() + p.decision_ticks());
+    // The host's CPU time counts only while every episode's is known.
+    profile_.host_cpu(profile_.host_cpu() < 0 || p.host_cpu() < 0 || !std::isfinite(p.host_cpu()) ? -1.0
+                                                                                                  : profile_.host_cpu() + p.host_cpu());
     ticks_ += ticks;
     rounds_ += rounds;
   }

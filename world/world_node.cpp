@@ -43,6 +43,7 @@ class DdsFleet : public Fleet {
     checked_ = Clock::now();
     profile_ = Profile{};
     profile_.t0 = checked_;
+    profile_.cpu0 = proc::host_busy_seconds();
   }
   void start(const World&) override {}
 
@@ -178,6 +179,8 @@ class DdsFleet : public Fleet {
     p.barrier(seconds(profile_.barrier));
     p.requests(static_cast<std::int32_t>(profile_.requests));
     p.decision_ticks(static_cast<std::int32_t>(profile_.decision_ticks));
+    const double cpu1 = proc::host_busy_seconds();
+    p.host_cpu(profile_.cpu0 >= 0 && cpu1 >= profile_.cpu0 ? cpu1 - profile_.cpu0 : -1);
     m.profile(p);
     // A test hook: UAVCOV_TEST_DROP_REPORT=<episode> leaves that episode's report unsent, as
     // a transport that loses it would (tests/test_dds.cpp).
@@ -211,6 +214,7 @@ class DdsFleet : public Fleet {
     Clock::duration fanout{}, first{}, barrier{};
     long requests = 0, decision_ticks = 0;
     int last_tick = -1;
+    double cpu0 = -1;  // proc::host_busy_seconds() at the start
   };
   Profile profile_;
   static double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }

@@ -346,6 +346,10 @@ const std::vector<Field>& fields() {
         "network.discovery_timeout", "s of wall time to wait for every process to appear", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::liveliness>>(
         "network.liveliness", "s: an agent process unheard this long (its DDS participant lease) is lost", closed(0.1, 3600)));
+    t.push_back(dbl<In<&S::network, &NetworkConfig::heartbeat_period>>(
+        "network.heartbeat_period",
+        "s between a reliable writer's heartbeats while samples are unacknowledged: how soon a lost sample is sent again",
+        closed(0.001, 10)));
     t.push_back(choice<In<&S::network, &NetworkConfig::security_enabled>>(
         "security.enabled", "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
         {"false", "true"}));

@@ -137,7 +137,8 @@ class Bus::Listener : public fdds::DomainParticipantListener {
 };
 
 
-Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity) : identity_(identity), secured_(net.security_enabled) {
+Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity)
+    : identity_(identity), secured_(net.security_enabled), heartbeat_period_(net.heartbeat_period) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name("uavcov " + identity);
   if (secured_) {
@@ -256,7 +257,11 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
   // sample of shared memory per writer: off; the shared-memory transport still carries them.
   q.data_sharing().off();
   q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
-  q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(0, 50'000'000);
+  {
+    const double h = heartbeat_period_;
+    const auto hs = static_cast<std::int32_t>(h);
+    q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(hs, static_cast<std::uint32_t>((h - hs) * 1e9));
+  }
   fdds::DataWriter* w = publisher_->create_datawriter(topic(name, type), q);
   if (!w) throw DdsError("cannot create a writer on " + name + denied_hint());
   return w;

@@ -8,6 +8,8 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -126,6 +128,20 @@ void remove_stop_callback(int handle) {
 void die_with_parent(int parent) {
   ::prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (::getppid() != parent) ::_exit(kExitFailed);  // it died before the prctl
+}
+
+double host_busy_seconds() {
+  std::FILE* f = std::fopen("/proc/stat", "r");
+  if (!f) return -1;
+  unsigned long long v[8] = {};
+  const int n = std::fscanf(f, "cpu %llu %llu %llu %llu %llu %llu %llu %llu", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
+                            &v[6], &v[7]);
+  std::fclose(f);
+  if (n < 5) return -1;
+  unsigned long long busy = 0;  // user nice system [idle iowait] irq softirq [steal]; guest is in user
+  for (int k = 0; k < std::min(n, 7); ++k)
+    if (k != 3 && k != 4) busy += v[k];
+  return static_cast<double>(busy) / static_cast<double>(::sysconf(_SC_CLK_TCK));
 }
 
 }  // namespace uavcov::proc

@@ -16,6 +16,7 @@
 
 #include "commands.h"
 #include "uavcov/dds/convert.h"
+#include "uavcov/dds/process.h"
 #include "uavcov/dds/security.h"
 
 namespace uavcov::cli {
@@ -28,6 +29,7 @@ constexpr const char* kPong = "uavcov_bench_pong";
 struct RoundTrip {
   double p50_us = 0, p90_us = 0, mean_us = 0;
   double write_p50_us = 0;  // the synchronous write() alone, the sender's share of one way
+  double host_cpu_us = -1;  // the host's busy CPU time per round trip, both processes and the kernel
   int samples = 0;
 };
 
@@ -56,7 +58,9 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the other side match too
     std::vector<double> us, writes;
     msg::AgentStatus m;
+    double cpu0 = -1;
     for (int k = 0; k < count + 100; ++k) {
+      if (k == 100) cpu0 = proc::host_busy_seconds();
       m.header(dds::stamp(1, 0, k, 0));
       const auto t0 = Clock::now();
       w->write(&m);
@@ -72,6 +76,8 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     stop.header(dds::stamp(1, 0, -1, 0));
     w->write(&stop);
     w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    const double cpu1 = proc::host_busy_seconds();
+    if (cpu0 >= 0 && cpu1 >= cpu0) rt.host_cpu_us = (cpu1 - cpu0) * 1e6 / count;
     std::sort(writes.begin(), writes.end());
     rt.write_p50_us = writes[writes.size() / 2];
     std::sort(us.begin(), us.end());
@@ -199,7 +205,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
-                        {"write_p50", rt.write_p50_us}};
+                        {"write_p50", rt.write_p50_us}, {"host_cpu_per_round_trip", rt.host_cpu_us}};
   nlohmann::json fl = nlohmann::json::array();
   for (const auto& f : figs) {
     const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
@@ -217,6 +223,12 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
       const double floor_us = f.profile["rounds_per_tick"].get<double>() *
                               (rt.p50_us + (f.profile["requests_per_round"].get<double>() - 1) * rt.write_p50_us);
       fl.back()["tick_floor_to_round_trip"] = floor_us / rt.p50_us;
+      // And the floor of the CPU it needs: each request and its answer are the two messages
+      // of a bare round trip, on every core at once.
+      if (rt.host_cpu_us > 0)
+        fl.back()["tick_cpu_floor_to_round_trip"] = f.profile["rounds_per_tick"].get<double>() *
+                                                     f.profile["requests_per_round"].get<double>() * rt.host_cpu_us /
+                                                     static_cast<double>(::sysconf(_SC_NPROCESSORS_ONLN)) / rt.p50_us;
     }
   }
   for (const auto& [n, why] : failed) fl.push_back({{"agents", n}, {"error", why}});
@@ -240,8 +252,9 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
     return 0;
   }
   std::printf("bare Fast DDS round trip (2 processes, %s): p50 %.1f us, p90 %.1f us, mean %.1f us (%d samples); "
-              "one write() p50 %.1f us\n",
-              j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples, rt.write_p50_us);
+              "one write() p50 %.1f us; host CPU %.1f us per round trip\n",
+              j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples, rt.write_p50_us,
+              rt.host_cpu_us);
   std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s %12s\n", "agents", "area", "episodes", "ticks",
               "rounds/episode", "us/sim-tick", "us/round", "tick/RTT", "round/RTT", "discovery s");
   for (const auto& f : fl) {
@@ -259,18 +272,24 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   std::printf("\nWhere the world's wall time goes, per round (us; first: requests written to the first decision taken,\n"
               "barrier: the first decision to the last) and per simulated tick:\n");
   std::printf("(floor: rounds/tick x (RTT + (req/round - 1) x one write), a round with no overhead at all, / RTT)\n");
-  std::printf("%-8s %10s %10s %10s %10s %10s %10s %12s %12s %12s\n", "agents", "req/round", "rounds/tick", "fan-out", "first",
-              "barrier", "between", "dec-ticks", "us/tick", "floor/RTT");
+  std::printf("(CPU floor: rounds/tick x req/round x the host CPU of a bare round trip / cores, / RTT)\n");
+  std::printf("(host CPU: the whole host's busy CPU time per round, all processes; cores busy: of %ld)\n", ::sysconf(_SC_NPROCESSORS_ONLN));
+  std::printf("%-8s %10s %10s %10s %10s %10s %10s %10s %10s %10s %10s %12s %11s\n", "agents", "req/round", "rounds/tick",
+              "fan-out", "first", "barrier", "between", "dec-ticks", "us/tick", "floor/RTT", "CPU floor", "host CPU us",
+              "cores busy");
   for (const auto& f : fl) {
     if (f.contains("error") || !f.contains("wall_profile") || f["wall_profile"].is_null()) continue;
     const auto& p = f["wall_profile"];
     const auto& r = p["us_per_round"];
-    std::printf("%-8d %10.2f %10.3f %10.1f %10.1f %10.1f %10.1f %12.3f %12.1f %12.3f\n", f["agents"].get<int>(),
+    const auto num = [&](const char* k) { return p[k].is_number() ? p[k].get<double>() : -1.0; };
+    std::printf("%-8d %10.2f %10.3f %10.1f %10.1f %10.1f %10.1f %10.3f %10.1f %10.3f %10.3f %12.0f %11.2f\n",
+                f["agents"].get<int>(),
                 p["requests_per_round"].get<double>(), p["rounds_per_tick"].get<double>(), r["fanout"].get<double>(),
                 r["first_decision"].get<double>(), r["barrier"].get<double>(), r["between_rounds"].get<double>(),
                 p["decision_ticks_per_tick"].get<double>(),
                 p["us_per_tick"]["rounds"].get<double>() + p["us_per_tick"]["between_rounds"].get<double>(),
-                f["tick_floor_to_round_trip"].get<double>());
+                f["tick_floor_to_round_trip"].get<double>(), f.value("tick_cpu_floor_to_round_trip", -1.0),
+                num("host_cpu_us_per_round"), num("host_cores_busy"));
   }
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");

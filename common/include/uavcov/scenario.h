@@ -121,6 +121,7 @@ struct NetworkConfig {
   int max_initial_peers = 32;    // participants tried per peer address
   double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
   double liveliness = 1.0;       // s: an agent process unheard this long (its DDS participant lease) is lost
+  double heartbeat_period = 0.05;  // s between a reliable writer's heartbeats while samples are unacknowledged
   double test_loss = 0.0;        // fraction of RTPS data messages dropped by Fast DDS's test UDP transport
   double discovery_timeout = 30.0;  // s of wall time to wait for every process to appear
 };

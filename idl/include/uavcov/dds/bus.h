@@ -1,6 +1,6 @@
 // One DDS participant per process for its whole life, its topics, and a wait for data.
 // QoS (explicit on both sides of every topic, DDS-NOTES.md pitfalls 1, 2, 8, 9):
-//   RELIABLE, VOLATILE, KEEP_LAST 1024, heartbeat 50 ms, synchronous publishing;
+//   RELIABLE, VOLATILE, KEEP_LAST 1024, heartbeat network.heartbeat_period (50 ms), synchronous publishing;
 //   participant lease 5 s announced every 1 s (pitfall 7).
 // Transports: shared memory + UDPv4, or UDPv4 only (network.transport); initial peers
 // (network.peers, maxInitialPeersRange = network.max_initial_peers) or a discovery server
@@ -146,6 +146,7 @@ class Bus {
   std::string denied_hint() const;
   std::string identity_;
   bool secured_ = false;
+  double heartbeat_period_ = 0.05;  // network.heartbeat_period
   class Listener;
   std::unique_ptr<Listener> listener_;
   fdds::DomainParticipant* participant_ = nullptr;

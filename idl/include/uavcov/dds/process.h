@@ -60,4 +60,9 @@ void remove_stop_callback(int handle);
 // immediate exit if it already has. `parent` is the pid before the fork.
 void die_with_parent(int parent);
 
+// The CPU time this host has been busy since boot, all cores, in seconds (/proc/stat: all
+// but idle, iowait and steal; 10 ms resolution); -1 where it cannot be read. For wall-time figures
+// (uavcov bench --dds), never for a result.
+double host_busy_seconds();
+
 }  // namespace uavcov::proc
