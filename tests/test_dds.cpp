@@ -293,7 +293,7 @@ TEST_CASE("the safety layer over DDS is bit-identical to in-process, and keeps i
   CHECK(j["min_separation"].get<double>() == r.min_separation);
 }
 
-TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own; the world's wall profile adds up", "[dds][scale]") {
+TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, and the world's wall profile adds up", "[dds][scale]") {
   // Above 10 agents simple discovery's lease announcements (every participant's to every
   // other, four per network.liveliness) cost more than the fleet's own traffic.
   const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
