@@ -844,6 +844,17 @@ class Intruder {
 };
 }  // namespace
 
+TEST_CASE("network.heartbeat_period sets every reliable writer's heartbeat period", "[dds]") {
+  for (double h : {0.05, 0.2, 1.5}) {
+    NetworkConfig net;
+    net.heartbeat_period = h;
+    uavcov::dds::Bus bus(domain_for(39), net, "bench-ping");
+    auto* w = bus.writer("uavcov_test_heartbeat", uavcov::dds::fdds::TypeSupport(new msg::HeartbeatPubSubType()));
+    const auto& t = w->get_qos().reliable_writer_qos().times.heartbeatPeriod;
+    CHECK(t.seconds + t.nanosec * 1e-9 == Approx(h).margin(1e-9));
+  }
+}
+
 TEST_CASE("a hostile participant's forgeries are refused and counted: the result is bit-identical to an undisturbed run",
           "[dds][trust]") {
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
