@@ -141,7 +141,8 @@ class DdsRunner : public EpisodeRunner {
           return;
         }
         world_rejected_ = m.rejected();
-        add_profile(m.profile(), m.ticks(), m.rounds());
+        if (!add_profile(m.profile(), m.ticks(), m.rounds()))
+          rejected_.add("episode report", who, "its wall profile: a time that is negative, not finite or above 10^7 s, or a count out of range");
         have = true;
       });
       if (have) break;
@@ -271,11 +272,12 @@ class DdsRunner : public EpisodeRunner {
   }
 
  private:
-  // Only a profile of finite, non-negative figures counts (a bad one is refused as a whole).
-  void add_profile(const msg::WallProfile& p, long ticks, long rounds) {
+  // Only a profile of finite, non-negative figures counts; a bad one is refused as a whole
+  // (false), the episode's result is kept.
+  bool add_profile(const msg::WallProfile& p, long ticks, long rounds) {
     for (double x : {p.episode(), p.fanout(), p.first(), p.barrier()})
-      if (!std::isfinite(x) || x < 0 || x > 1e7) return;
-    if (p.requests() < 0 || p.decision_ticks() < 0 || p.decision_ticks() > ticks) return;
+      if (!std::isfinite(x) || x < 0 || x > 1e7) return false;
+    if (p.requests() < 0 || p.decision_ticks() < 0 || p.decision_ticks() > ticks) return false;
     profile_.episode(profile_.episode() + p.episode());
     profile_.fanout(profile_.fanout() + p.fanout());
     profile_.first(profile_.first() + p.first());
@@ -287,6 +289,7 @@ class DdsRunner : public EpisodeRunner {
                                                                                                   : profile_.host_cpu() + p.host_cpu());
     ticks_ += ticks;
     rounds_ += rounds;
+    return true;
   }
   void lost(const LostAgent& l) {
     if (!alive_[static_cast<std::size_t>(l.agent)]) return;
