@@ -157,7 +157,14 @@ class XiServer : public dds::fdds::DataReaderListener {
     for (std::size_t j = 0; j < answer_.size(); ++j)
       if (answer_[j]) m.need(answer_[j], 1, dds::security::agent_identity(static_cast<int>(j)));
   }
+  // After close() no callback touches anything but this object (which outlives the participant).
+  void close() {
+    std::lock_guard<std::mutex> l(mu_);
+    closed_ = true;
+  }
   void on_data_available(dds::fdds::DataReader* reader) override {
+    std::lock_guard<std::mutex> l(mu_);
+    if (closed_) return;
     msg::XiQuery q;
     dds::fdds::SampleInfo info;
     while (reader->take_next_sample(&q, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
@@ -202,6 +209,8 @@ class XiServer : public dds::fdds::DataReaderListener {
   const dds::SharedMembers& members_;
   dds::Rejections& rejected_;
   std::vector<dds::fdds::DataWriter*> answer_;  // by asker
+  std::mutex mu_;
+  bool closed_ = false;
 };
 
 // The world's decision requests, answered on Fast DDS's listener thread the moment they
@@ -256,6 +265,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   bool closing = false;
   RequestListener request_listener;
   request_listener.on_data = [](dds::fdds::DataReader*) {};
+  std::unique_ptr<XiServer> server;  // MC-Q's ξ answers, on the listener thread too
   dds::Bus bus(domain, s.network, dds::security::agent_identity(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
@@ -268,7 +278,6 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
 
   Brain untrained(grid, id, make_untrained_policy(algo, s.decision.tie_break, grid, id));
   std::unique_ptr<DdsPeers> peers;
-  std::unique_ptr<XiServer> server;
   McqLearner* mcq = dynamic_cast<McqLearner*>(learner);
   if (mcq != nullptr) {
     peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, s.network.deadline, run, members, rejected);
@@ -415,11 +424,15 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   struct Closing {
     std::mutex& mu;
     bool& closing;
+    std::unique_ptr<XiServer>& server;
     ~Closing() {
-      std::lock_guard<std::mutex> l(mu);
-      closing = true;
+      {
+        std::lock_guard<std::mutex> l(mu);
+        closing = true;
+      }
+      if (server) server->close();
     }
-  } closing_guard{state_mu, closing};
+  } closing_guard{state_mu, closing, server};
   dds::WaitWatch discovery(s.network.discovery_timeout);
   // Ready only once every writer has matched its readers (see world_node.cpp).
   dds::MatchList needed;

@@ -952,10 +952,17 @@ TEST_CASE("a process whose endpoints never match a participant discovered long a
   REQUIRE(o.status == 0);
   const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + file);
   CHECK(nlohmann::json::parse(o.out)["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
-  for (int i = 0; i < 3; ++i)
-    CHECK_THAT(sh("cat " + dir + "/logs/agent-" + std::to_string(i) + ".log").out,
-               Catch::Matchers::Contains("uavcov coordinator was discovered 4 s ago and its endpoints have still not matched") &&
-                   Catch::Matchers::Contains("starting again with a new participant (1 of 3)"));
+  // Each agent starts again once. It names the coordinator, or the world when the world's
+  // endpoints have not matched either by then: the world starts again too (the hook hangs
+  // its coordinator endpoints as well), and on a loaded host its new participant may not have
+  // matched the agent's when the agent looks (seen once in CI, 2026-12-17).
+  for (int i = 0; i < 3; ++i) {
+    const std::string log = sh("cat " + dir + "/logs/agent-" + std::to_string(i) + ".log").out;
+    INFO(log);
+    CHECK((log.find("uavcov coordinator was discovered 4 s ago and its endpoints have still not matched") != std::string::npos ||
+           log.find("uavcov world was discovered 4 s ago and its endpoints have still not matched") != std::string::npos));
+    CHECK_THAT(log, Catch::Matchers::Contains("starting again with a new participant (1 of 3)"));
+  }
   std::filesystem::remove_all(dir);
 }
 

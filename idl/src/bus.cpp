@@ -58,6 +58,8 @@ class Bus::Listener : public fdds::DomainParticipantListener {
       spdlog::debug("participant {} ({}) discovered", name, show(p));
     } else if (info.status == S::REMOVED_PARTICIPANT || info.status == S::DROPPED_PARTICIPANT) {
       seen_.erase(p);
+      // Kept for take_removed(); a process that never takes them keeps the latest 1024.
+      if (removed_.size() >= 1024) removed_.erase(removed_.begin());
       removed_.push_back(p);
       gone_.insert(p);
       spdlog::debug("participant {} ({}) {}", name, show(p), info.status == S::REMOVED_PARTICIPANT ? "left" : "dropped (lease expired)");

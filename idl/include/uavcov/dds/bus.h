@@ -126,7 +126,7 @@ class Bus {
   std::array<std::uint8_t, 12> prefix() const;
   // Throws proc::Stopped once stopped: the role's loops call it where they wait.
   void check_stop() const;
-  // The participants that left or were dropped since the last call.
+  // The participants that left or were dropped since the last call (the latest 1024).
   std::vector<std::array<std::uint8_t, 12>> take_removed();
   // Whether the participant `p` left or was dropped (its lease, network.liveliness, lapsed:
   // its process died or stopped) and has not been discovered again since. This is how a
