@@ -43,10 +43,7 @@ Vec2 Motion::tracking(const Vec2& p, const Vec2& v, const Vec2& target) const {
 
 Vec2 Motion::next_velocity(const Vec2& v, const Vec2& u) const {
   Vec2 v_next = v + u * c_.dt;
-  if (c_.speed_limit == SpeedLimit::Clamp) {
-    const double s2 = v_next.squaredNorm();
-    if (s2 > c_.v_max * c_.v_max) v_next *= c_.v_max / std::sqrt(s2);
-  }
+  if (c_.speed_limit == SpeedLimit::Clamp) clamp_speed(v_next, c_.v_max);
   return v_next;
 }
 

@@ -18,10 +18,7 @@ SafetyFilter::SafetyFilter(double d, double v_max, double dt) : d_(d), v_max_(v_
   range2_ = r * r;
 }
 
-void SafetyFilter::clamp(Vec2& w) const {
-  const double s2 = w.squaredNorm();
-  if (s2 > v_max_ * v_max_) w *= v_max_ / std::sqrt(s2);
-}
+void SafetyFilter::clamp(Vec2& w) const { clamp_speed(w, v_max_); }
 
 double SafetyFilter::gap(const Pair& c, const std::vector<Vec2>& p, const std::vector<Vec2>& v,
                          const std::vector<Vec2>& w) const {
