@@ -14,9 +14,11 @@ done
 work=$(mktemp -d)
 pids=()
 cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2> /dev/null; done
+  # A pid here is the background shell of on(); its child (timeout, which ip netns exec
+  # became) goes first, or it outlives the test (a discovery server did, for 10 minutes).
+  for p in "${pids[@]}"; do pkill -P "$p" 2> /dev/null; kill "$p" 2> /dev/null; done
   sleep 0.5
-  for p in "${pids[@]}"; do kill -9 "$p" 2> /dev/null; done
+  for p in "${pids[@]}"; do pkill -9 -P "$p" 2> /dev/null; kill -9 "$p" 2> /dev/null; done
   for i in 0 1 2; do ip netns del "${tag}h$i" 2> /dev/null; done
   ip link del "${tag}br" 2> /dev/null
   rm -rf "$work"
