@@ -264,7 +264,6 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   std::mutex state_mu;
   bool closing = false;
   RequestListener request_listener;
-  request_listener.on_data = [](dds::fdds::DataReader*) {};
   std::unique_ptr<XiServer> server;  // MC-Q's ξ answers, on the listener thread too
   dds::Bus bus(domain, s.network, dds::security::agent_identity(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));

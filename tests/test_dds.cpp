@@ -331,12 +331,17 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
     for (const char* k : {"fanout", "first_decision", "barrier", "between_rounds"}) CHECK(p["us_per_round"][k].get<double>() >= 0.0);
     CHECK(p["episodes_s"].get<double>() > 0.0);
     CHECK(p["episodes_s"].get<double>() <= j["wall_s"].get<double>());
+    CHECK(p["us_per_tick"].get<double>() == Approx(p["episodes_s"].get<double>() * 1e6 / ticks));
+    REQUIRE(p["host_cores_busy"].is_number());  // /proc/stat is there on Linux
+    CHECK(p["host_cores_busy"].get<double>() > 0.0);
+    CHECK(p["host_cpu_us_per_round"].get<double>() > 0.0);
   }
 }
 
 TEST_CASE("40 agent processes on one host start ten times in a row, each run bit-identical to in-process", "[dds][scale]") {
-  // Above 30 agents `launch` starts a discovery server of the run's own: Fast DDS 2.9.1's
-  // simple discovery aborts with this many processes on one host (PDP.cpp:1140).
+  // Above 10 agents `launch` starts a discovery server of the run's own, and above 30 it
+  // starts the agents in waves: Fast DDS 2.9.1's simple discovery aborts with this many
+  // processes on one host (PDP.cpp:1140).
   const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
   const std::string sets = " --set agents.count=40 --set area.width=150 --set area.height=150";
   const Scenario s = load_scenario(file, {"agents.count=40", "area.width=150", "area.height=150"});

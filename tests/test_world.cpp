@@ -117,11 +117,11 @@ TEST_CASE("neighbours never keep the same next γ point after a tick's decisions
 }
 
 TEST_CASE("a large fleet's neighbour sets and minimum separation, found through buckets, are every pair's", "[world]") {
-  // 100 UAVs (above World::kAllPairsBelow): the bucket search of sense() against all pairs.
+  // 100 UAVs (above World::kAllPairsUpTo): the bucket search of sense() against all pairs.
   for (const char* rc : {"10", "50"}) {
     const Scenario s = test::with(test::paper(50), {"agents.count=100", "area.width=300", "area.height=300",
                                                     std::string("comm.radius=") + rc});
-    REQUIRE(s.agents.count > World::kAllPairsBelow);
+    REQUIRE(s.agents.count > World::kAllPairsUpTo);
     Engine e(s, Algorithm::Miq);
     double min_d2 = INFINITY;
     int ticks = 0, mismatches = 0;

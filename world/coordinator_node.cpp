@@ -256,7 +256,7 @@ class DdsRunner : public EpisodeRunner {
                               {"first_decision", p.first() * 1e6 / rounds},
                               {"barrier", p.barrier() * 1e6 / rounds},
                               {"between_rounds", (p.episode() - rounds_s) * 1e6 / rounds}}},
-            {"us_per_tick", {{"rounds", rounds_s * 1e6 / ticks}, {"between_rounds", (p.episode() - rounds_s) * 1e6 / ticks}}},
+            {"us_per_tick", p.episode() * 1e6 / ticks},
             // The whole host's busy CPU time (every process on it, all cores) while the episodes ran.
             {"host_cpu_us_per_round", p.host_cpu() < 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() * 1e6 / rounds)},
             {"host_cores_busy", p.host_cpu() < 0 || p.episode() <= 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() / p.episode())}};

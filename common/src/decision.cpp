@@ -88,7 +88,8 @@ Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView*
       best = i;
     }
   };
-  if (g.cells() <= 256) {  // a small map: the plain scan is cheaper
+  constexpr int kPlainScanUpTo = 256;  // cells: on a small map the plain scan is cheaper
+  if (g.cells() <= kPlainScanUpTo) {
     for (int i = 0; i < g.cells(); ++i) consider(i / g.cols(), i % g.cols());
     return best < 0 ? kNoCell : g.cell(best);
   }

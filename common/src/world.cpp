@@ -147,7 +147,7 @@ void World::sense() {
   const double R = std::sqrt(std::max(rc2_, near2_));
   // Every pair for a small fleet (cheaper than the buckets) and while the minimum
   // separation is above R (also the first tick: it is infinite).
-  if (n_ <= kAllPairsBelow || !(min_sep_ <= R)) {
+  if (n_ <= kAllPairsUpTo || !(min_sep_ <= R)) {
     for (int i = 0; i < n_; ++i) {
       if (!alive_[static_cast<std::size_t>(i)]) continue;
       for (int j = i + 1; j < n_; ++j)

@@ -31,6 +31,14 @@ using eprosima::fastrtps::rtps::IPLocator;
 using eprosima::fastrtps::rtps::Locator_t;
 using RC = eprosima::fastrtps::types::ReturnCode_t;
 
+namespace {
+// Seconds as a DDS duration.
+Duration_t duration_of(double seconds) {
+  const auto s = static_cast<std::int32_t>(seconds);
+  return Duration_t(s, static_cast<std::uint32_t>((seconds - s) * 1e9));
+}
+}  // namespace
+
 // Who was discovered, authenticated or refused, and who left (a process that left before a
 // run is forgotten by the coordinator). Fast DDS says nothing of a refused participant.
 class Bus::Listener : public fdds::DomainParticipantListener {
@@ -160,13 +168,8 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity)
   }
   // The participant lease is how a dead process is noticed (docs/faults.md): network.liveliness,
   // announced four times per lease.
-  {
-    const double l = net.liveliness, a = net.liveliness / 4;
-    const auto ls = static_cast<std::int32_t>(l), as = static_cast<std::int32_t>(a);
-    pq.wire_protocol().builtin.discovery_config.leaseDuration = Duration_t(ls, static_cast<std::uint32_t>((l - ls) * 1e9));
-    pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
-        Duration_t(as, static_cast<std::uint32_t>((a - as) * 1e9));
-  }
+  pq.wire_protocol().builtin.discovery_config.leaseDuration = duration_of(net.liveliness);
+  pq.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = duration_of(net.liveliness / 4);
   pq.transport().use_builtin_transports = false;
   if (net.test_loss > 0) {
     // Fast DDS's test transport: UDPv4 that drops a fraction of the RTPS DATA (and DATA_FRAG)
@@ -259,11 +262,7 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
   // sample of shared memory per writer: off; the shared-memory transport still carries them.
   q.data_sharing().off();
   q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
-  {
-    const double h = heartbeat_period_;
-    const auto hs = static_cast<std::int32_t>(h);
-    q.reliable_writer_qos().times.heartbeatPeriod = Duration_t(hs, static_cast<std::uint32_t>((h - hs) * 1e9));
-  }
+  q.reliable_writer_qos().times.heartbeatPeriod = duration_of(heartbeat_period_);
   fdds::DataWriter* w = publisher_->create_datawriter(topic(name, type), q);
   if (!w) throw DdsError("cannot create a writer on " + name + denied_hint());
   return w;
@@ -292,9 +291,7 @@ fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, f
 
 bool Bus::wait(double seconds) {
   fdds::ConditionSeq active;
-  const auto s = static_cast<std::int32_t>(seconds);
-  const auto ns = static_cast<std::uint32_t>((seconds - s) * 1e9);
-  const RC rc = waitset_.wait(active, Duration_t(s, ns));
+  const RC rc = waitset_.wait(active, duration_of(seconds));
   // Reset before the caller looks at anything: a wake() from now on is not lost.
   if (wake_.get_trigger_value()) wake_.set_trigger_value(false);
   return rc == RC::RETCODE_OK;

@@ -101,7 +101,7 @@ int run_bench(const Common& c, double seconds) {
   figs.push_back(measure_training("training miq, paper fixed start", fixed, Algorithm::Miq, train_episodes));
   figs.push_back(measure_training("training mcq, paper fixed start", fixed, Algorithm::Mcq, train_episodes));
 
-  // At scale (issue 12): 100 UAVs on 300 m x 300 m, 1000 UAVs on 1 km x 1 km, a few
+  // At scale: 100 UAVs on 300 m x 300 m, 1000 UAVs on 1 km x 1 km, a few
   // initial conditions each (an episode of 1000 takes seconds).
   auto scaled = [&](int n, double side) {
     Scenario x = paper;
@@ -115,7 +115,7 @@ int run_bench(const Common& c, double seconds) {
   figs.push_back(measure("N=100 300x300 miq", s100, Algorithm::Miq, summary, 0, 4, 1));
   figs.push_back(measure("N=100 300x300 sweep", s100, Algorithm::Sweep, summary, 0, 4, 1));
   figs.push_back(measure("N=1000 1000x1000 miq (1 episode)", s1000, Algorithm::Miq, summary, 0, 1, 0));
-  figs.push_back(measure("N=1000 1000x1000 sweep (1 episode; its division 5 s of it)", s1000, Algorithm::Sweep, summary, 0, 1, 0));
+  figs.push_back(measure("N=1000 1000x1000 sweep (1 episode)", s1000, Algorithm::Sweep, summary, 0, 1, 0));
 
   const double target = 20000.0;
   if (c.json) {

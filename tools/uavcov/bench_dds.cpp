@@ -206,6 +206,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
                         {"write_p50", rt.write_p50_us}, {"host_cpu_per_round_trip", rt.host_cpu_us}};
+  const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
   nlohmann::json fl = nlohmann::json::array();
   for (const auto& f : figs) {
     const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
@@ -228,7 +229,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
       if (rt.host_cpu_us > 0)
         fl.back()["tick_cpu_floor_to_round_trip"] = f.profile["rounds_per_tick"].get<double>() *
                                                      f.profile["requests_per_round"].get<double>() * rt.host_cpu_us /
-                                                     static_cast<double>(::sysconf(_SC_NPROCESSORS_ONLN)) / rt.p50_us;
+                                                     static_cast<double>(cores) / rt.p50_us;
     }
   }
   for (const auto& [n, why] : failed) fl.push_back({{"agents", n}, {"error", why}});
@@ -273,7 +274,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
               "barrier: the first decision to the last) and per simulated tick:\n");
   std::printf("(floor: rounds/tick x (RTT + (req/round - 1) x one write), a round with no overhead at all, / RTT)\n");
   std::printf("(CPU floor: rounds/tick x req/round x the host CPU of a bare round trip / cores, / RTT)\n");
-  std::printf("(host CPU: the whole host's busy CPU time per round, all processes; cores busy: of %ld)\n", ::sysconf(_SC_NPROCESSORS_ONLN));
+  std::printf("(host CPU: the whole host's busy CPU time per round, all processes; cores busy: of %ld)\n", cores);
   std::printf("%-8s %10s %10s %10s %10s %10s %10s %10s %10s %10s %10s %12s %11s\n", "agents", "req/round", "rounds/tick",
               "fan-out", "first", "barrier", "between", "dec-ticks", "us/tick", "floor/RTT", "CPU floor", "host CPU us",
               "cores busy");
@@ -287,7 +288,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
                 p["requests_per_round"].get<double>(), p["rounds_per_tick"].get<double>(), r["fanout"].get<double>(),
                 r["first_decision"].get<double>(), r["barrier"].get<double>(), r["between_rounds"].get<double>(),
                 p["decision_ticks_per_tick"].get<double>(),
-                p["us_per_tick"]["rounds"].get<double>() + p["us_per_tick"]["between_rounds"].get<double>(),
+                p["us_per_tick"].get<double>(),
                 f["tick_floor_to_round_trip"].get<double>(), f.value("tick_cpu_floor_to_round_trip", -1.0),
                 num("host_cpu_us_per_round"), num("host_cores_busy"));
   }

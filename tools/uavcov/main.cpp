@@ -30,9 +30,7 @@ int fail(int status, const std::string& msg) {
   proc::log_error_to_file(msg);
   return status;
 }
-}  // namespace
 
-namespace {
 // --algo: every algorithm's name is accepted here; commands that need a learner refuse sweep
 // themselves, saying why (parse_learning_algorithm).
 void add_algo(CLI::App* app, std::string& algo, const std::string& help) {

@@ -371,9 +371,11 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     shared.insert(shared.end(), {"--set", "network.transport=udp"});
   }
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
-  // Fast DDS 2.9.1's simple discovery with more than 30 participants on one host aborts in
-  // PDP.cpp:1140 (eProsima/Fast-DDS#4188; DDS-NOTES.md 12): a larger fleet gets a discovery
-  // server of its own, new for this run (one reused across runs lost some: docs/architecture.md).
+  // Above kMaxAgentsSimpleDiscovery agents the fleet gets a discovery server of its own, new
+  // for this run (one reused across runs lost some: docs/architecture.md): Fast DDS 2.9.1's
+  // simple discovery aborts above 30 participants on one host in PDP.cpp:1140
+  // (eProsima/Fast-DDS#4188; DDS-NOTES.md 12), and above 10 its announcements cost more than
+  // the fleet's traffic.
   // Measured on a 2-core host (docs/architecture.md): 90 agents start with a server of the
   // launch's own, 100 do not (the world never hears the coordinator through the server).
   if (s.agents.count > kMaxAgentsOneHost && s.network.discovery_server.empty())
@@ -383,8 +385,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         "(docs/architecture.md, \"100 agent processes on three hosts\"); spread the roles over several hosts "
         "(tests/netns_fleet100.sh shows how), or set network.discovery_server to a server of yours to try anyway");
   DiscoveryServer server;
-  int wave = s.agents.count;  // agents started at once
-  bool own_server = false;
+  bool waves = false;  // agents started kAgentWave at a time
   const int simple_max = s.network.security_enabled ? kMaxAgentsSimpleDiscoverySecured : kMaxAgentsSimpleDiscovery;
   if (s.agents.count > simple_max && s.network.discovery_server.empty()) {
     const std::string bin = "/usr/bin/fast-discovery-server";
@@ -395,22 +396,21 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     const int port = free_udp_port();
     const std::string where = "127.0.0.1:" + std::to_string(port);
     server.start(bin, port);
-    own_server = true;
     spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
                  where,
                  s.agents.count > kMaxAgentsAtOnce
                      ? "Fast DDS 2.9.1's simple discovery aborts with this many processes on one host"
                      : "simple discovery's lease announcements would cost more than the fleet's own traffic");
     shared.insert(shared.end(), {"--set", "network.discovery_server=" + where});
-  }
-  if (own_server && s.agents.count > kMaxAgentsAtOnce) {
     // The discovery server stops matching when ~100 participants register at the same
-    // instant (eProsima/Fast-DDS#5767; here 100 agents at once never all joined): the agents
-    // start in waves, and the processes wait that much longer for each other.
-    const double pauses = std::ceil(static_cast<double>(s.agents.count) / kAgentWave) + 1;
-    shared.insert(shared.end(), {"--set", "network.discovery_timeout=" +
-                                              std::to_string(s.network.discovery_timeout + pauses * kAgentWaveGap)});
-    wave = kAgentWave;
+    // instant (eProsima/Fast-DDS#5767; here 100 agents at once never all joined): above 30
+    // the agents start in waves, and the processes wait that much longer for each other.
+    waves = s.agents.count > kMaxAgentsAtOnce;
+    if (waves) {
+      const double pauses = std::ceil(static_cast<double>(s.agents.count) / kAgentWave) + 1;
+      shared.insert(shared.end(), {"--set", "network.discovery_timeout=" +
+                                                std::to_string(s.network.discovery_timeout + pauses * kAgentWaveGap)});
+    }
   }
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -435,7 +435,6 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   };
   const bool show_progress = a.train && stderr_is_terminal();
   try {
-    const bool waves = wave < s.agents.count;
     auto pause = [&] {
       if (waves) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
     };
@@ -450,7 +449,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     start("coordinator", "coordinator", coord, true);
     pause();
     for (int i = 0; i < s.agents.count; ++i) {
-      if (i > 0 && i % wave == 0) pause();
+      if (i > 0 && i % kAgentWave == 0) pause();
       start("agent " + std::to_string(i), "agent-" + std::to_string(i), agent_args(i, false), false);
     }
   } catch (...) {

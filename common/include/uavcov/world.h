@@ -91,7 +91,7 @@ class World {
 
   // sense() measures every pair of a fleet of at most this many; a larger one through
   // buckets (the same result).
-  static constexpr int kAllPairsBelow = 48;
+  static constexpr int kAllPairsUpTo = 48;
 
   int tick() const { return tick_; }
   int episode() const { return episode_; }
