@@ -265,7 +265,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   bool closing = false;
   RequestListener request_listener;
   std::unique_ptr<XiServer> server;  // MC-Q's ξ answers, on the listener thread too
-  dds::Bus bus(domain, s.network, dds::security::agent_identity(id));
+  dds::Bus bus(domain, s.network, dds::security::agent_identity(id), dds::participant_id_of(id));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   auto* rewards = bus.reader(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
   auto* decisions = bus.writer(dds::agent_topic(dds::kTopicDecision, id),

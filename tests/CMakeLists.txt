@@ -37,7 +37,7 @@ target_compile_definitions(uavcov_tests PRIVATE
 add_dependencies(uavcov_tests uavcov)
 # A test case whose name matches nothing must fail, not pass quietly (--warn NoTests).
 # Test cases tagged [serial] watch host-wide state (/dev/shm, processes): they run alone.
-catch_discover_tests(uavcov_tests TEST_SPEC "~[serial]~[scale]" EXTRA_ARGS --warn NoTests)
+catch_discover_tests(uavcov_tests TEST_SPEC "~[serial]~[scale]~[scale100]" EXTRA_ARGS --warn NoTests)
 # CTest splits a name at ';' and treats '[' ']' as list brackets: test names use neither.
 add_test(NAME test_names_are_plain
          COMMAND bash -c "! $<TARGET_FILE:uavcov_tests> --list-test-names-only | grep -n '[][;]'")
@@ -46,6 +46,9 @@ set_tests_properties(serial_host_state PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 # [scale]: 40 agent processes at once, ten times: alone, so that nothing else loads the host.
 add_test(NAME fleet_40_agents COMMAND uavcov_tests "[scale]" --warn NoTests)
 set_tests_properties(fleet_40_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+# [scale100]: 100 agent processes on this one host, alone too.
+add_test(NAME fleet_100_agents COMMAND uavcov_tests "[scale100]" --warn NoTests)
+set_tests_properties(fleet_100_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
 
 # Three network namespaces as three hosts (root only; skipped otherwise).
 add_test(NAME netns_multihost

@@ -207,12 +207,17 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
   std::remove(fifo.c_str());
 }
 
-TEST_CASE("launch refuses up front a fleet larger than one host was measured to start, naming the figure and the way out",
+TEST_CASE("launch refuses up front a fleet larger than one host's ports of a domain hold, naming the figure and the way out",
           "[cli][bad-input]") {
-  const uavcov::test::Shell o = uavcov::test::shell(std::string(UAVCOV_BIN) +
-                                                    " launch --set agents.count=100 --set area.width=300 "
-                                                    "--set area.height=300 2>&1");
+  const std::string bin = UAVCOV_BIN;
+  const uavcov::test::Shell o =
+      uavcov::test::shell(bin + " launch --set agents.count=119 --set area.width=330 --set area.height=330 2>&1");
   CHECK(o.status == 2);
-  CHECK(o.out.find("more than 90 agents were measured not to get through discovery on one host") != std::string::npos);
-  CHECK(o.out.find("network.discovery_server") != std::string::npos);
+  CHECK(o.out.find("one host's ports of a DDS domain hold 118 agents besides the world and the coordinator") != std::string::npos);
+  CHECK(o.out.find("spread the roles over several hosts") != std::string::npos);
+  // A server of one's own does not lift it: the ports are the same.
+  const uavcov::test::Shell own = uavcov::test::shell(bin + " launch --set agents.count=119 --set area.width=330 --set "
+                                                            "area.height=330 --set network.discovery_server=127.0.0.1:1 2>&1");
+  CHECK(own.status == 2);
+  CHECK(own.out.find("hold 118 agents") != std::string::npos);
 }

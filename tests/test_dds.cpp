@@ -3,7 +3,9 @@
 // (timeout), and `uavcov launch` stops its children whatever happens.
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -367,6 +369,30 @@ TEST_CASE("40 agent processes on one host start ten times in a row, each run bit
   CHECK(ok == 10);
   CHECK(sh("pgrep -f '^/usr/bin/fast-discovery-server -i 0 -l 127.0.0.1' | wc -l").out == "0\n");  // stopped with each run
   CHECK(new_files(before) == "");  // and its shared-memory files removed
+}
+
+TEST_CASE("100 agent processes on one host run an episode bit-identical to in-process", "[dds][scale100]") {
+  // Each role has a participant id of its own (dds::participant_id_of). With the ids Fast
+  // DDS 2.9.1 picks by trying ports, processes started at the same instant got crossed ports
+  // and one of them never discovered anyone: 6 of 6 launches of 100 agents failed.
+  const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
+  const std::vector<std::string> sets = {"agents.count=100", "area.width=300", "area.height=300"};
+  const Scenario s = load_scenario(file, sets);
+  Engine e(s, Algorithm::Miq);
+  const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
+  std::string args;
+  for (const auto& x : sets) args += " --set " + x;
+  const int domain = domain_for(40);
+  const std::string err = "/tmp/uavcov-100-" + std::to_string(::getpid()) + ".err";
+  const Out l = sh("timeout 300 " + bin + " launch " + file + args + " --json --domain " + std::to_string(domain) + " 2>" + err);
+  const Out log = sh("tail -c 3000 " + err + "; rm -f " + err);
+  INFO(log.out);
+  REQUIRE(l.status == 0);
+  const auto j = nlohmann::json::parse(l.out);
+  CHECK(j["trajectory_hash"] == hex64(r.hash));
+  CHECK(j["T"].get<double>() == r.T);
+  CHECK(j["lost_agents_detected"].empty());
+  CHECK(fleet_processes(domain) == 0);
 }
 
 TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
@@ -858,6 +884,32 @@ TEST_CASE("network.heartbeat_period sets every reliable writer's heartbeat perio
     const auto& t = w->get_qos().reliable_writer_qos().times.heartbeatPeriod;
     CHECK(t.seconds + t.nanosec * 1e-9 == Approx(h).margin(1e-9));
   }
+}
+
+TEST_CASE("each role's participant has the RTPS participant id of its role, and so its ports", "[dds]") {
+  using uavcov::dds::participant_id_of;
+  CHECK(participant_id_of(uavcov::dds::kSenderWorld) == 0);
+  CHECK(participant_id_of(uavcov::dds::kSenderCoordinator) == 1);
+  CHECK(participant_id_of(0) == 2);
+  CHECK(participant_id_of(117) == uavcov::dds::kMaxParticipantId);
+  CHECK(participant_id_of(118) == -1);  // the next domain's ports: Fast DDS picks
+  CHECK(participant_id_of(-3) == -1);
+  // The participant of agent 5 holds the metatraffic unicast port of id 7 (RTPS port
+  // formula, DDS-NOTES.md 6): nobody else on this host can take it.
+  const int domain = domain_for(41);
+  NetworkConfig net;
+  uavcov::dds::Bus bus(domain, net, "agent-5", participant_id_of(5));
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  REQUIRE(fd >= 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_ANY);
+  a.sin_port = htons(static_cast<std::uint16_t>(7400 + 250 * domain + 10 + 2 * 7));
+  const int rc = ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  const int err = errno;
+  ::close(fd);
+  CHECK(rc == -1);
+  CHECK(err == EADDRINUSE);
 }
 
 TEST_CASE("a hostile participant's forgeries are refused and counted: the result is bit-identical to an undisturbed run",

@@ -55,7 +55,24 @@ class DdsRunner : public EpisodeRunner {
         if (!joined_ready_[static_cast<std::size_t>(dds::Members::agent(i))]) m += (m.empty() ? "" : ", ") + name_of(i);
       return m;
     };
+    // What is still missing, named: the roles not ready, then each topic short of its peers.
+    auto pending = [&] {
+      std::string m = missing();
+      auto add = [&](const std::string& what) { m += (m.empty() ? "" : "; ") + what; };
+      auto count = [&](const char* topic, int got, int want) {
+        if (got < want) add(std::string(topic) + " matched " + std::to_string(got) + " of " + std::to_string(want));
+      };
+      count(dds::kTopicControl, dds::matched(control_), n + 1);
+      count(dds::kTopicReward, dds::matched(reward_), n);
+      count(dds::kTopicReport, dds::matched(report_), 1);
+      std::string st;
+      for (int i = 0; i < n; ++i)
+        if (dds::matched(status_[static_cast<std::size_t>(i)]) < 1) st += (st.empty() ? "" : ", ") + std::to_string(i);
+      if (!st.empty()) add("the status topics of agents " + st + " not matched");
+      return m.empty() ? std::string("everyone, for half a second") : m;
+    };
     auto settled = Clock::now();
+    auto said = Clock::now();
     // Another coordinator's heartbeat on this domain: a run is already here.
     for (;;) {
       take_joins(true);
@@ -75,11 +92,15 @@ class DdsRunner : public EpisodeRunner {
       if (all && Clock::now() - settled > std::chrono::milliseconds(500)) return;
       bus_.check_stop();
       hb_.beat();
-      watch.note([&] { return missing().empty() ? std::string("topic matching") : missing(); });
+      watch.note(pending);
+      if (Clock::now() - said > std::chrono::seconds(5)) {
+        said = Clock::now();
+        spdlog::info("still waiting {:.1f} s for: {}", watch.elapsed(), pending());
+      }
       if (watch.expired()) {
         const std::string who = missing();
         throw dds::PeerSilent("waited network.discovery_timeout = " + std::to_string(s_.network.discovery_timeout) +
-                                  " s for: " + (who.empty() ? std::string("topic matching") : who),
+                                  " s for: " + pending(),
                               who.empty() ? std::string("a process that joined but did not match") : who);
       }
       bus_.wait(0.05);
@@ -506,7 +527,7 @@ std::string hexs(const std::vector<std::uint64_t>& v) {
 }  // namespace
 
 nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
-  dds::Bus bus(domain, s.network, "coordinator");
+  dds::Bus bus(domain, s.network, "coordinator", dds::participant_id_of(dds::kSenderCoordinator));
   const std::uint64_t run_id = dds::fresh_run_id();
   DdsRunner runner(bus, s, run_id, dds::contract_of(s, "coordinator", algorithm_name(job.algo)), domain);
   spdlog::info("on domain {}: waiting for the world and {} agents", domain, s.agents.count);

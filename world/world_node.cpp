@@ -223,7 +223,7 @@ class DdsFleet : public Fleet {
 }  // namespace
 
 int run_world(const Scenario& s, int domain) {
-  dds::Bus bus(domain, s.network, "world");
+  dds::Bus bus(domain, s.network, "world", dds::participant_id_of(dds::kSenderWorld));
   auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
   std::vector<dds::fdds::DataReader*> decisions;
   std::vector<dds::fdds::DataWriter*> requests;

@@ -1,5 +1,6 @@
 #include "uavcov/dds/bus.h"
 
+#include "uavcov/dds/convert.h"
 #include "uavcov/dds/security.h"
 #include "uavcov/dds/trust.h"
 
@@ -147,10 +148,18 @@ class Bus::Listener : public fdds::DomainParticipantListener {
 };
 
 
-Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity)
+int participant_id_of(int sender) {
+  const int id = sender == kSenderWorld ? 0 : sender == kSenderCoordinator ? 1 : sender + 2;
+  return sender < kSenderCoordinator || id > kMaxParticipantId ? -1 : id;
+}
+
+Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id)
     : identity_(identity), secured_(net.security_enabled), heartbeat_period_(net.heartbeat_period) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name("uavcov " + identity);
+  // A port Fast DDS finds taken (a process of another run left on this host) it replaces by
+  // another (builtin mutation_tries), as it does for an id it picks.
+  if (participant_id >= 0) pq.wire_protocol().participant_id = participant_id;
   if (secured_) {
     // DDS Security (docs/security.md): checked first, since Fast DDS refuses a wrong file
     // without saying which or why.
@@ -216,6 +225,7 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity)
                                                                                   fdds::StatusMask::none());
   if (!participant_)
     throw DdsError("cannot create the DDS participant on domain " + std::to_string(domain) +
+                   (participant_id >= 0 ? " with participant id " + std::to_string(participant_id) : std::string()) +
                    (secured_ ? " with the security files of " + identity + " in " + net.security : std::string()));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

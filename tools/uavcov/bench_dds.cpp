@@ -1,6 +1,6 @@
 // `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
 // a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
-// then fleets of N = 3, 10, 30 and 90 agents (--agents) on this host, as wall time per simulated tick and
+// then fleets of N = 3, 10, 30 and 100 agents (--agents) on this host, as wall time per simulated tick and
 // decision rounds per episode, their ratios to the bare round trip, and discovery time.
 #include <signal.h>
 #include <sys/wait.h>
@@ -164,8 +164,9 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   const RoundTrip rt = ping(s, domain, 2000);
   // The N = 3 fleet on the scenario's own area, then fleets on areas that grow with them
-  // (10 on 100 m, 30 on 150 m, 90 on 270 m; others 30 m x sqrt(N)). Above 10 agents launch
-  // starts a discovery server of the run's own; above 90 it refuses (docs/architecture.md).
+  // (10 on 100 m, 30 on 150 m, 90 on 270 m; others 30 m x sqrt(N): 100 on 300 m). Above 10
+  // agents launch starts a discovery server of the run's own; above 118 it refuses
+  // (docs/architecture.md).
   std::sort(agents.begin(), agents.end());
   agents.erase(std::unique(agents.begin(), agents.end()), agents.end());
   agents.erase(std::remove(agents.begin(), agents.end(), 3), agents.end());

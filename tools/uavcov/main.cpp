@@ -167,12 +167,12 @@ int main(int argc, char** argv) {
   bench->add_option("--seconds", seconds, "time per measurement")->check(CLI::Range(0.05, 600.0));
   bool bench_dds = false;
   int bench_episodes = 8;
-  bench->add_flag("--dds", bench_dds, "the distributed runtime: round trip, fleets of 3, 10, 30, 90 agents");
+  bench->add_flag("--dds", bench_dds, "the distributed runtime: round trip, fleets of 3, 10, 30, 100 agents");
   bench->add_option("--episodes", bench_episodes, "episodes of the N = 3 fleet with --dds")->check(CLI::Range(1, 10000));
-  std::vector<int> bench_agents = {3, 10, 30, 90};
+  std::vector<int> bench_agents = {3, 10, 30, 100};
   bench->add_option("--agents", bench_agents, "the fleet sizes of --dds (3 comes first in any case)")
       ->delimiter(',')
-      ->check(CLI::Range(1, 90));
+      ->check(CLI::Range(1, 118));
   auto* pong = app.add_subcommand("dds-pong", "the echo side of bench --dds (internal)");
   pong->group("");
   add_common(pong, common);

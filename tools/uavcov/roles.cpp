@@ -290,8 +290,10 @@ constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
 // time, one wave every kAgentWaveGap seconds.
 constexpr int kMaxAgentsAtOnce = 30;
 constexpr int kAgentWave = 10;
-// The most agents measured to start on one host (90 did, 100 did not).
-constexpr int kMaxAgentsOneHost = 90;
+// The most agents one host can carry: each role has a participant id of its own
+// (dds::participant_id_of), and ids above dds::kMaxParticipantId would take the next
+// domain's ports.
+constexpr int kMaxAgentsOneHost = dds::kMaxParticipantId - 1;
 constexpr double kAgentWaveGap = 1.5;
 
 // A free UDP port on 127.0.0.1 (the kernel's choice; free when asked).
@@ -376,14 +378,16 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // simple discovery aborts above 30 participants on one host in PDP.cpp:1140
   // (eProsima/Fast-DDS#4188; DDS-NOTES.md 12), and above 10 its announcements cost more than
   // the fleet's traffic.
-  // Measured on a 2-core host (docs/architecture.md): 90 agents start with a server of the
-  // launch's own, 100 do not (the world never hears the coordinator through the server).
-  if (s.agents.count > kMaxAgentsOneHost && s.network.discovery_server.empty())
+  // Each role has a participant id of its own, and the ports of one domain hold 120 of them
+  // (docs/architecture.md): 118 agents with the world and the coordinator. A server of the
+  // user's own is no way around that: the ports stay the same.
+  if (s.agents.count > kMaxAgentsOneHost)
     throw std::invalid_argument(
-        "agents.count = " + std::to_string(s.agents.count) + ": launch starts every process on this host, and more than " +
-        std::to_string(kMaxAgentsOneHost) + " agents were measured not to get through discovery on one host "
-        "(docs/architecture.md, \"100 agent processes on three hosts\"); spread the roles over several hosts "
-        "(tests/netns_fleet100.sh shows how), or set network.discovery_server to a server of yours to try anyway");
+        "agents.count = " + std::to_string(s.agents.count) + ": launch starts every process on this host, and one " +
+        "host's ports of a DDS domain hold " + std::to_string(kMaxAgentsOneHost) +
+        " agents besides the world and the coordinator (docs/architecture.md, \"Fleets of more than 10 agents on one "
+        "host\"); spread the roles over several hosts (docs/architecture.md, \"100 agent processes on three hosts\"; "
+        "tests/netns_fleet100.sh shows how)");
   DiscoveryServer server;
   bool waves = false;  // agents started kAgentWave at a time
   const int simple_max = s.network.security_enabled ? kMaxAgentsSimpleDiscoverySecured : kMaxAgentsSimpleDiscovery;

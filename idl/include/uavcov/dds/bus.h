@@ -101,11 +101,22 @@ inline std::string join_topic(int sender) { return sender < 0 ? std::string(kTop
 
 class MatchList;
 
+// The RTPS participant id of a role (sender: kSenderWorld, kSenderCoordinator or an agent
+// id): the world 0, the coordinator 1, agent i i + 2. Its ports follow from it (7400 + 250
+// domain + 10 + 2 id, and + 1), so processes that start at the same instant on one host
+// never race for them: with ids Fast DDS picks by trying ports, 100 agents started together
+// on one host got crossed ports and one of them never discovered anyone
+// (docs/architecture.md, "Fleets of more than 10 agents on one host"). Above
+// kMaxParticipantId the ports would run into the next domain's: -1 there, Fast DDS picks.
+constexpr int kMaxParticipantId = 119;
+int participant_id_of(int sender);
+
 class Bus {
  public:
   // `identity`: who this process is ("world", "coordinator", "agent-<i>"; security.h). The
   // participant is named "uavcov <identity>"; with security.enabled it authenticates as it.
-  Bus(int domain, const NetworkConfig& net, const std::string& identity);
+  // `participant_id`: its RTPS participant id (participant_id_of), -1: the first free one.
+  Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id = -1);
   ~Bus();
   Bus(const Bus&) = delete;
   Bus& operator=(const Bus&) = delete;
