@@ -271,3 +271,19 @@ TEST_CASE("every key has a default, bounds and a meaning", "[scenario]") {
   }
   CHECK_FALSE(scenario_rules().empty());
 }
+
+TEST_CASE("network.heartbeat_period defaults to 0.05 s per 10 agents within 0.05-0.5 s; a value given is kept", "[scenario]") {
+  CHECK(Scenario{}.network.heartbeat_period == 0);  // the key's default: resolved by load_scenario
+  const std::pair<int, double> by_size[] = {{1, 0.05}, {3, 0.05}, {10, 0.05}, {30, 0.15}, {100, 0.5}, {118, 0.5}};
+  for (const auto& [n, want] : by_size) {
+    INFO(n << " agents");
+    CHECK(load_scenario("", {"agents.count=" + std::to_string(n), "area.width=400", "area.height=400"})
+              .network.heartbeat_period == Approx(want));
+  }
+  CHECK(load_scenario("", {"agents.count=100", "area.width=300", "area.height=300", "network.heartbeat_period=0.05"})
+            .network.heartbeat_period == 0.05);
+  CHECK(error_of("", {"network.heartbeat_period=0.0005"}) ==
+        "--set network.heartbeat_period=0.0005: key 'network.heartbeat_period': value 0.0005 out of range (must be 0, the "
+        "default for the fleet's size, or 0.001 .. 10)");
+  CHECK_THAT(error_of("", {"network.heartbeat_period=11"}), Contains("out of range"));
+}

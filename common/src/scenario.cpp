@@ -1,5 +1,6 @@
 #include "uavcov/scenario.h"
 
+#include <algorithm>
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
@@ -348,8 +349,9 @@ const std::vector<Field>& fields() {
         "network.liveliness", "s: an agent process unheard this long (its DDS participant lease) is lost", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::heartbeat_period>>(
         "network.heartbeat_period",
-        "s between a reliable writer's heartbeats while samples are unacknowledged: how soon a lost sample is sent again",
-        closed(0.001, 10)));
+        "s between a reliable writer's heartbeats while samples are unacknowledged: how soon a lost sample is sent "
+        "again; 0: 0.05 s per 10 agents, within 0.05-0.5 s",
+        closed(0, 10)));
     t.push_back(choice<In<&S::network, &NetworkConfig::security_enabled>>(
         "security.enabled", "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
         {"false", "true"}));
@@ -713,10 +715,13 @@ void apply_override(Scenario& s, const std::string& assignment) {
   s.origin[key] = where;
 }
 
+double auto_heartbeat_period(int agents) { return std::clamp(0.005 * agents, 0.05, 0.5); }
+
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
   Scenario s = path.empty() ? Scenario{} : load_scenario_file(path);
   for (const auto& o : overrides) apply_override(s, o);
   s.validate();
+  if (s.network.heartbeat_period == 0) s.network.heartbeat_period = auto_heartbeat_period(s.agents.count);
   return s;
 }
 
@@ -733,6 +738,9 @@ void Scenario::validate() const {
     const bool high_bad = r.hi_open ? !(v < r.hi) : !(v <= r.hi);
     if (low_bad || high_bad) fail(where(f.key), f.key, "value " + fmt(v) + " out of range (must be " + bounds_of(r) + ")");
   }
+  if (network.heartbeat_period != 0 && network.heartbeat_period < 0.001)
+    fail(where("network.heartbeat_period"), "network.heartbeat_period",
+         "value " + fmt(network.heartbeat_period) + " out of range (must be 0, the default for the fleet's size, or 0.001 .. 10)");
   if (!(reward.c1_T > reward.c2_T))
     fail(where("reward.c1_T"), "reward.c1_T",
          "value " + fmt(reward.c1_T) + " must be greater than reward.c2_T = " + fmt(reward.c2_T));

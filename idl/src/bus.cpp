@@ -154,7 +154,10 @@ int participant_id_of(int sender) {
 }
 
 Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id)
-    : identity_(identity), secured_(net.security_enabled), heartbeat_period_(net.heartbeat_period) {
+    : identity_(identity),
+      secured_(net.security_enabled),
+      // 0: a NetworkConfig that no scenario resolved (load_scenario does): the smallest default.
+      heartbeat_period_(net.heartbeat_period > 0 ? net.heartbeat_period : auto_heartbeat_period(1)) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name("uavcov " + identity);
   // A port Fast DDS finds taken (a process of another run left on this host) it replaces by

@@ -112,6 +112,12 @@ struct TrainingConfig {
 
 // The distributed runtime's network (DDS-NOTES.md). Ignored in-process.
 enum class Transport { ShmUdp, Udp };
+// network.heartbeat_period's default for a fleet of `agents`: 0.05 s per 10 agents, within
+// 0.05-0.5 s. Every reliable writer with a sample not yet acknowledged heartbeats once a
+// period, and its reader answers each, so a fixed period makes that traffic grow with the
+// fleet; at 100 agents it was 1.7 times the fleet's own data (docs/architecture.md).
+double auto_heartbeat_period(int agents);
+
 struct NetworkConfig {
   Transport transport = Transport::Udp;  // UDPv4 only, or shared memory + UDPv4 (docs/architecture.md)
   std::string peers;             // comma-separated IPv4 unicast initial peers ("" = multicast)
@@ -121,7 +127,9 @@ struct NetworkConfig {
   int max_initial_peers = 32;    // participants tried per peer address
   double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
   double liveliness = 1.0;       // s: an agent process unheard this long (its DDS participant lease) is lost
-  double heartbeat_period = 0.05;  // s between a reliable writer's heartbeats while samples are unacknowledged
+  // s between a reliable writer's heartbeats while samples are unacknowledged; 0 (the key's
+  // default): auto_heartbeat_period(agents.count), which load_scenario puts here.
+  double heartbeat_period = 0;
   double test_loss = 0.0;        // fraction of RTPS data messages dropped by Fast DDS's test UDP transport
   double discovery_timeout = 30.0;  // s of wall time to wait for every process to appear
 };
