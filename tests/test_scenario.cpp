@@ -272,7 +272,7 @@ TEST_CASE("every key has a default, bounds and a meaning", "[scenario]") {
   CHECK_FALSE(scenario_rules().empty());
 }
 
-TEST_CASE("network.heartbeat_period defaults to 0.05 s per 10 agents within 0.05-0.5 s; a value given is kept", "[scenario]") {
+TEST_CASE("network.heartbeat_period defaults to 0.05 s per 10 agents within 0.05-0.5 s, and a value given is kept", "[scenario]") {
   CHECK(Scenario{}.network.heartbeat_period == 0);  // the key's default: resolved by load_scenario
   const std::pair<int, double> by_size[] = {{1, 0.05}, {3, 0.05}, {10, 0.05}, {30, 0.15}, {100, 0.5}, {118, 0.5}};
   for (const auto& [n, want] : by_size) {
