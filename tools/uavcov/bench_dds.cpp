@@ -7,9 +7,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <numeric>
+#include <random>
 #include <cstdio>
 #include <iostream>
 #include <thread>
@@ -24,6 +27,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr const char* kPing = "uavcov_bench_ping";
 constexpr const char* kPong = "uavcov_bench_pong";
+std::string bare_topic(const char* base, int id) { return std::string(base) + "_" + std::to_string(id); }
 
 
 struct RoundTrip {
@@ -137,10 +141,161 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   return fig;
 }
 
+// One pong of the bare fleet: echoes on its own topics, on Fast DDS's listener thread, as
+// an agent answers its requests.
+int bare_pong(const Scenario& s, int domain, int id) {
+  dds::Bus bus(domain, s.network, "bench-pong-" + std::to_string(id), dds::participant_id_of(id));
+  dds::fdds::DataWriter* w =
+      bus.writer(bare_topic(kPong, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  struct Echo : dds::fdds::DataReaderListener {
+    dds::fdds::DataWriter* w = nullptr;
+    dds::Bus* bus = nullptr;
+    std::atomic<bool> done{false};
+    void on_data_available(dds::fdds::DataReader* r) override {
+      dds::drain<msg::AgentStatus>(r, [&](const msg::AgentStatus& m) {
+        if (m.header().tick() < 0) {
+          done = true;
+          bus->wake();
+          return;
+        }
+        w->write(const_cast<msg::AgentStatus*>(&m));
+      });
+    }
+  } echo;
+  echo.w = w;
+  echo.bus = &bus;
+  dds::fdds::DataReader* r =
+      bus.reader(bare_topic(kPing, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()), &echo);
+  const auto until = Clock::now() + std::chrono::seconds(120);
+  while (!echo.done && Clock::now() < until) bus.wait(0.5);
+  r->set_listener(nullptr);  // before the echo goes
+  return 0;
+}
+
+// The fleet's message pattern with nothing else: n pong processes that echo on the listener
+// thread, and this process asking `per_round` of them on average per round (as many
+// requests as the fleet's world wrote, to agents drawn at random), waiting for all the
+// answers, then the next round. The same QoS and transport as the fleet, its heartbeat
+// period too.
+constexpr int kBareFleetUpTo = 30;  // simple discovery carries this many on one host (DDS-NOTES.md 12)
+
+struct BareFleet {
+  double us_per_round = 0, host_cpu_us_per_round = -1;
+  int rounds = 0;
+};
+
+BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, double heartbeat, int rounds) {
+  NetworkConfig net = s.network;
+  net.heartbeat_period = heartbeat;
+  // A discovery server where launch would start one: the fleet's discovery traffic too.
+  std::shared_ptr<void> server;
+  if (n > kMaxAgentsSimpleDiscovery && net.discovery_server.empty())
+    server = start_local_discovery_server("the bare fleet of " + std::to_string(n), net.discovery_server);
+  // The Bus hands the server to Fast DDS through ROS_DISCOVERY_SERVER; the later
+  // participants of this process must not inherit it.
+  const char* env = std::getenv("ROS_DISCOVERY_SERVER");
+  const std::string saved = env ? env : "";
+  dds::Bus bus(domain, net, "bench-ping");
+  if (env) ::setenv("ROS_DISCOVERY_SERVER", saved.c_str(), 1); else ::unsetenv("ROS_DISCOVERY_SERVER");
+  std::vector<dds::fdds::DataWriter*> w;
+  std::vector<dds::fdds::DataReader*> r;
+  for (int i = 0; i < n; ++i) {
+    w.push_back(bus.writer(bare_topic(kPing, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
+    r.push_back(bus.reader(bare_topic(kPong, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
+  }
+  std::vector<pid_t> pongs;
+  const std::string exe = self_exe(), d = std::to_string(domain);
+  for (int i = 0; i < n; ++i) {
+    const pid_t child = ::fork();
+    if (child == 0) {
+      std::vector<std::string> a = {exe, "dds-pong", "--domain", d, "--id", std::to_string(i), "--set",
+                                    "network.heartbeat_period=" + std::to_string(heartbeat)};
+      if (!net.discovery_server.empty()) a.insert(a.end(), {"--set", "network.discovery_server=" + net.discovery_server});
+      if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
+      std::vector<char*> argv;
+      for (auto& x : a) argv.push_back(x.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    pongs.push_back(child);
+  }
+  BareFleet b;
+  auto stop = [&] {
+    msg::AgentStatus m;
+    m.header(dds::stamp(1, 0, -1, 0));
+    for (auto* x : w) x->write(&m);
+    for (auto* x : w) x->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+    for (pid_t p : pongs) {
+      int st;
+      ::waitpid(p, &st, 0);
+    }
+  };
+  try {
+    const auto until = Clock::now() + std::chrono::seconds(30);
+    auto all_matched = [&] {
+      for (int i = 0; i < n; ++i)
+        if (dds::matched(w[static_cast<std::size_t>(i)]) < 1 || dds::matched(r[static_cast<std::size_t>(i)]) < 1) return false;
+      return true;
+    };
+    while (!all_matched()) {
+      if (Clock::now() > until) throw dds::DdsError("bench bare fleet: " + std::to_string(n) + " pongs did not match in 30 s");
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the other sides match too
+    std::mt19937 rng(1);
+    std::vector<int> order(static_cast<std::size_t>(n));
+    std::vector<char> got(static_cast<std::size_t>(n));
+    const int whole = static_cast<int>(per_round);
+    std::bernoulli_distribution one_more(per_round - whole);
+    const int warm = 100;
+    double cpu0 = -1;
+    Clock::time_point t0{};
+    for (int k = 0; k < warm + rounds; ++k) {
+      if (k == warm) {
+        cpu0 = proc::host_busy_seconds();
+        t0 = Clock::now();
+      }
+      const int ask = std::clamp(whole + (one_more(rng) ? 1 : 0), 1, n);
+      std::iota(order.begin(), order.end(), 0);
+      for (int q = 0; q < ask; ++q) std::swap(order[static_cast<std::size_t>(q)],
+                                              order[static_cast<std::size_t>(q + static_cast<int>(rng() % static_cast<unsigned>(n - q)))]);
+      msg::AgentStatus m;
+      m.header(dds::stamp(1, 0, k, 0));
+      for (int q = 0; q < ask; ++q) {
+        got[static_cast<std::size_t>(order[static_cast<std::size_t>(q)])] = 0;
+        w[static_cast<std::size_t>(order[static_cast<std::size_t>(q)])]->write(&m);
+      }
+      for (int left = ask; left > 0;) {
+        if (!bus.wait(2.0)) throw dds::DdsError("bench bare fleet: no answer within 2 s");
+        for (int q = 0; q < ask; ++q) {
+          const auto a = static_cast<std::size_t>(order[static_cast<std::size_t>(q)]);
+          dds::drain<msg::AgentStatus>(r[a], [&](const msg::AgentStatus& x) {
+            if (x.header().tick() == k && !got[a]) {
+              got[a] = 1;
+              --left;
+            }
+          });
+        }
+      }
+    }
+    b.rounds = rounds;
+    b.us_per_round = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / rounds;
+    const double cpu1 = proc::host_busy_seconds();
+    if (cpu0 >= 0 && cpu1 >= cpu0) b.host_cpu_us_per_round = (cpu1 - cpu0) * 1e6 / rounds;
+  } catch (...) {
+    stop();
+    throw;
+  }
+  stop();
+  return b;
+}
+
 }  // namespace
 
-int run_pong(const Common& c, int domain) {
+int run_pong(const Common& c, int domain, int id) {
   const Scenario s = c.load();
+  if (id >= 0) return bare_pong(s, domain, id);
   dds::Bus bus(domain, s.network, "bench-pong");
   auto* r = bus.reader(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
   auto* w = bus.writer(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
@@ -203,6 +358,14 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   const RoundTrip rt_sec = ping(secured, domain, 2000);
   const FleetFigure sec_fleet = fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=" + sec_dir});
   std::filesystem::remove_all(sec_dir);
+  // The fleets' message pattern with nothing else, up to 30 agents. Last: a participant of
+  // this process that was a discovery server's client leaves later ones unable to match.
+  std::vector<std::pair<int, BareFleet>> bare;
+  for (const auto& f : figs) {
+    if (f.agents > kBareFleetUpTo || !f.profile.is_object()) continue;
+    const double hb = s.origin.count("network.heartbeat_period") ? s.network.heartbeat_period : auto_heartbeat_period(f.agents);
+    bare.emplace_back(f.agents, bare_fleet(s, domain, f.agents, f.profile["requests_per_round"].get<double>(), hb, 3000));
+  }
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
@@ -233,6 +396,14 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
                                                      static_cast<double>(cores) / rt.p50_us;
     }
   }
+  for (auto& f : fl)
+    for (const auto& [n, b] : bare)
+      if (f["agents"] == n) {
+        const double rpt = f["wall_profile"]["rounds_per_tick"].get<double>();
+        f["bare_fleet"] = {{"rounds", b.rounds}, {"us_per_round", b.us_per_round},
+                           {"tick_to_round_trip", b.us_per_round * rpt / rt.p50_us},
+                           {"host_cpu_us_per_round", b.host_cpu_us_per_round}};
+      }
   for (const auto& [n, why] : failed) fl.push_back({{"agents", n}, {"error", why}});
   j["fleets"] = fl;
   nlohmann::json tl = nlohmann::json::array();
@@ -292,6 +463,19 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
                 p["us_per_tick"].get<double>(),
                 f["tick_floor_to_round_trip"].get<double>(), f.value("tick_cpu_floor_to_round_trip", -1.0),
                 num("host_cpu_us_per_round"), num("host_cores_busy"));
+  }
+  std::printf("\nThe same messages with nothing else: N pong processes that echo on the listener thread, asked as many\n"
+              "per round as the fleet's world asked, at random (uavcov's QoS, transport and heartbeat period);\n"
+              "per tick: x the fleet's rounds per tick:\n");
+  std::printf("%-8s %10s %12s %12s %12s %14s\n", "agents", "req/round", "us/round", "tick/RTT", "fleet/bare", "host CPU us");
+  for (const auto& f : fl) {
+    if (!f.contains("bare_fleet")) continue;
+    const auto& b = f["bare_fleet"];
+    std::printf("%-8d %10.2f %12.1f %12.3f %12.2f %14.0f\n", f["agents"].get<int>(),
+                f["wall_profile"]["requests_per_round"].get<double>(), b["us_per_round"].get<double>(),
+                b["tick_to_round_trip"].get<double>(),
+                f["tick_to_round_trip"].get<double>() / b["tick_to_round_trip"].get<double>(),
+                b["host_cpu_us_per_round"].get<double>());
   }
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");

@@ -1,4 +1,5 @@
 #pragma once
+#include <memory>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <cstdint>
@@ -53,7 +54,15 @@ int run_world_role(const Common& c, int domain);
 int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a);
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a);
 int run_launch(const Common& c, const LaunchArgs& a);
-int run_pong(const Common& c, int domain);
+// A Fast DDS discovery server of this process's own on a free port of 127.0.0.1, stopped
+// (and its shared-memory files removed) when the last copy of the handle goes; `where`
+// gets its IP:PORT. `what` names who needs it in the error when fast-discovery-server is
+// missing.
+std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where);
+// Above this many agents launch gives a fleet on one host a discovery server of its own.
+constexpr int kMaxAgentsSimpleDiscovery = 10;
+// `id` >= 0: a pong of bench --dds's bare fleet (its own topics, answers on the listener).
+int run_pong(const Common& c, int domain, int id);
 // The path of the running uavcov binary (to start the process roles).
 std::string self_exe();
 int run_bench_dds(const Common& c, int episodes, std::vector<int> agents);

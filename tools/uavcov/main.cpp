@@ -177,6 +177,8 @@ int main(int argc, char** argv) {
   pong->group("");
   add_common(pong, common);
   pong->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  int pong_id = -1;
+  pong->add_option("--id", pong_id, "a pong of the bare fleet")->check(CLI::Range(0, 117));
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string sub = argv[1];
@@ -272,7 +274,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes, bench_agents) : run_bench(common, seconds);
-    if (*pong) return run_pong(common, domain);
+    if (*pong) return run_pong(common, domain, pong_id);
   } catch (const proc::Stopped&) {
     const int sig = proc::stop_signal();
     spdlog::info("stopped by signal {} ({})", sig, sig > 0 ? strsignal(sig) : "?");

@@ -277,14 +277,13 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   return 0;
 }
 
-// The largest fleet `launch` starts on one host with Fast DDS's simple discovery; above it,
-// a discovery server of its own (docs/architecture.md): above 30 agents simple discovery
+// kMaxAgentsSimpleDiscovery (commands.h): the largest fleet `launch` starts on one host with
+// Fast DDS's simple discovery; above it, a discovery server of its own (docs/architecture.md): above 30 agents simple discovery
 // aborts, and above 10 its lease announcements, every participant's to every other four
 // times per network.liveliness, cost more than the fleet's own traffic (N = 30: 4,000
 // datagrams a second; the fleet's wall time per simulated tick falls by 38 % with a server).
 // With DDS Security the server would be a participant without credentials: simple
 // discovery up to 30 agents then.
-constexpr int kMaxAgentsSimpleDiscovery = 10;
 constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
 // Above 30 agents, with a discovery server of the launch's own, agents start kAgentWave at a
 // time, one wave every kAgentWaveGap seconds.
@@ -330,6 +329,18 @@ struct DiscoveryServer {
     shm.release();
   }
 };
+
+std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where) {
+  const std::string bin = "/usr/bin/fast-discovery-server";
+  if (::access(bin.c_str(), X_OK) != 0)
+    throw std::invalid_argument(what + " on one host needs a discovery server, and " + bin +
+                                " (Debian's fastdds-tools) is missing; or set network.discovery_server to one of yours");
+  auto server = std::make_shared<DiscoveryServer>();
+  const int port = free_udp_port();
+  server->start(bin, port);
+  where = "127.0.0.1:" + std::to_string(port);
+  return server;
+}
 
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
@@ -388,18 +399,13 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         " agents besides the world and the coordinator (docs/architecture.md, \"Fleets of more than 10 agents on one "
         "host\"); spread the roles over several hosts (docs/architecture.md, \"100 agent processes on three hosts\"; "
         "tests/netns_fleet100.sh shows how)");
-  DiscoveryServer server;
+  std::shared_ptr<void> server;  // a discovery server of this run's own, stopped with it
   bool waves = false;  // agents started kAgentWave at a time
   const int simple_max = s.network.security_enabled ? kMaxAgentsSimpleDiscoverySecured : kMaxAgentsSimpleDiscovery;
   if (s.agents.count > simple_max && s.network.discovery_server.empty()) {
-    const std::string bin = "/usr/bin/fast-discovery-server";
-    if (::access(bin.c_str(), X_OK) != 0)
-      throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) + " > " +
-                                  std::to_string(simple_max) + " on one host needs a discovery server, and " + bin +
-                                  " (Debian's fastdds-tools) is missing; or set network.discovery_server to one of yours");
-    const int port = free_udp_port();
-    const std::string where = "127.0.0.1:" + std::to_string(port);
-    server.start(bin, port);
+    std::string where;
+    server = start_local_discovery_server(
+        "agents.count = " + std::to_string(s.agents.count) + " > " + std::to_string(simple_max), where);
     spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
                  where,
                  s.agents.count > kMaxAgentsAtOnce
