@@ -395,6 +395,18 @@ TEST_CASE("100 agent processes on one host run an episode bit-identical to in-pr
   CHECK(fleet_processes(domain) == 0);
 }
 
+TEST_CASE("a coordinator that cannot start its run names every role and topic it still waits for", "[dds][bad-input]") {
+  // Alone on its domain: nobody joins and none of its topics match.
+  const Out o = sh("timeout 60 " + std::string(UAVCOV_BIN) + " coordinator --json --episodes 1 --domain " +
+                   std::to_string(domain_for(42)) + " --set network.discovery_timeout=1.5 2>&1");
+  INFO(o.out);
+  CHECK(o.status == 3);
+  CHECK_THAT(o.out, Catch::Matchers::Contains("waited network.discovery_timeout = 1.5"));
+  CHECK_THAT(o.out, Catch::Matchers::Contains(" s for: world, agent 0, agent 1, agent 2; uavcov_episode_control matched 0 of 4; "
+                                              "uavcov_episodic_reward matched 0 of 3; uavcov_episode_report matched 0 of 1; "
+                                              "the status topics of agents 0, 1, 2 not matched"));
+}
+
 TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
   const int domain = domain_for(9);
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";

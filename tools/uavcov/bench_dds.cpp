@@ -167,7 +167,7 @@ int bare_pong(const Scenario& s, int domain, int id) {
   dds::fdds::DataReader* r =
       bus.reader(bare_topic(kPing, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()), &echo);
   const auto until = Clock::now() + std::chrono::seconds(120);
-  while (!echo.done && Clock::now() < until) bus.wait(0.5);
+  while (!echo.done && !bus.stopped() && Clock::now() < until) bus.wait(0.5);
   r->set_listener(nullptr);  // before the echo goes
   return 0;
 }
@@ -221,12 +221,13 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, dou
     pongs.push_back(child);
   }
   BareFleet b;
-  auto stop = [&] {
+  auto stop = [&](bool failed) {
     msg::AgentStatus m;
     m.header(dds::stamp(1, 0, -1, 0));
     for (auto* x : w) x->write(&m);
     for (auto* x : w) x->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
     for (pid_t p : pongs) {
+      if (failed) ::kill(p, SIGTERM);  // one that never matched did not hear the stop
       int st;
       ::waitpid(p, &st, 0);
     }
@@ -284,10 +285,10 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, dou
     const double cpu1 = proc::host_busy_seconds();
     if (cpu0 >= 0 && cpu1 >= cpu0) b.host_cpu_us_per_round = (cpu1 - cpu0) * 1e6 / rounds;
   } catch (...) {
-    stop();
+    stop(true);
     throw;
   }
-  stop();
+  stop(false);
   return b;
 }
 

@@ -278,10 +278,11 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
 }
 
 // kMaxAgentsSimpleDiscovery (commands.h): the largest fleet `launch` starts on one host with
-// Fast DDS's simple discovery; above it, a discovery server of its own (docs/architecture.md): above 30 agents simple discovery
-// aborts, and above 10 its lease announcements, every participant's to every other four
-// times per network.liveliness, cost more than the fleet's own traffic (N = 30: 4,000
-// datagrams a second; the fleet's wall time per simulated tick falls by 38 % with a server).
+// Fast DDS's simple discovery; above it, a discovery server of its own (docs/architecture.md):
+// above 30 agents simple discovery aborts, and above 10 its lease announcements, every
+// participant's to every other four times per network.liveliness, cost more than the fleet's
+// own traffic (N = 30: 4,000 datagrams a second; the fleet's wall time per simulated tick
+// falls by 38 % with a server).
 // With DDS Security the server would be a participant without credentials: simple
 // discovery up to 30 agents then.
 constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
