@@ -21,14 +21,17 @@ target_link_libraries(uavcov_msgs PUBLIC fastrtps fastcdr)
 
 find_package(spdlog REQUIRED)
 find_package(OpenSSL REQUIRED)
-# The build id of the contract (trust.h): version, commit, compiler.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE UAVCOV_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT UAVCOV_COMMIT)
-  set(UAVCOV_COMMIT "no-git")
-endif()
-set(UAVCOV_BUILD_ID "uavcov ${PROJECT_VERSION} ${UAVCOV_COMMIT} ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_BUILD_TYPE}")
+# The build id of the contract (trust.h): version, commit (taken at every build, with
+# "-dirty" for uncommitted changes: build_id.cmake), compiler.
+set(UAVCOV_BUILD_ID_H ${CMAKE_CURRENT_BINARY_DIR}/gen_build_id/uavcov_build_id.h)
+add_custom_target(uavcov_build_id
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${UAVCOV_BUILD_ID_H}
+          "-DREST=uavcov ${PROJECT_VERSION} @COMMIT@ ${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_BUILD_TYPE}"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_id.cmake
+  BYPRODUCTS ${UAVCOV_BUILD_ID_H}
+  COMMENT "uavcov build id")
 add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp src/follower.cpp src/process.cpp src/security.cpp src/trust.cpp)
-set_source_files_properties(src/trust.cpp PROPERTIES COMPILE_DEFINITIONS "UAVCOV_BUILD_ID=\"${UAVCOV_BUILD_ID}\"")
+add_dependencies(uavcov_dds uavcov_build_id)
+target_include_directories(uavcov_dds PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen_build_id)
 target_include_directories(uavcov_dds PUBLIC include)
 target_link_libraries(uavcov_dds PUBLIC uavcov_msgs uavcov_core spdlog::spdlog OpenSSL::Crypto)

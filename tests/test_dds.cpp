@@ -898,6 +898,21 @@ TEST_CASE("network.heartbeat_period sets every reliable writer's heartbeat perio
   }
 }
 
+TEST_CASE("the build id of the contract names the commit the binary was built from", "[dds]") {
+  // Taken at every build (idl/build_id.cmake), not when CMake configured the tree.
+  const Out head = sh("git -C " + test::source_dir() + " rev-parse --short=12 HEAD 2>/dev/null");
+  if (head.status != 0 || head.out.size() < 12) {
+    WARN("not a git checkout: the build id says no-git");
+    CHECK_THAT(uavcov::dds::build_id(), Catch::Matchers::Contains(" no-git "));
+    return;
+  }
+  const std::string commit = head.out.substr(0, 12);
+  INFO(uavcov::dds::build_id());
+  CHECK_THAT(uavcov::dds::build_id(), Catch::Matchers::StartsWith("uavcov "));
+  CHECK_THAT(uavcov::dds::build_id(), Catch::Matchers::Contains(" " + commit + " ") ||
+                                          Catch::Matchers::Contains(" " + commit + "-dirty "));
+}
+
 TEST_CASE("each role's participant has the RTPS participant id of its role, and so its ports", "[dds]") {
   using uavcov::dds::participant_id_of;
   CHECK(participant_id_of(uavcov::dds::kSenderWorld) == 0);

@@ -8,9 +8,7 @@
 
 #include "uavcov/dds/bus.h"
 
-#ifndef UAVCOV_BUILD_ID
-#define UAVCOV_BUILD_ID "unknown"
-#endif
+#include "uavcov_build_id.h"  // UAVCOV_BUILD_ID, written at every build (idl/build_id.cmake)
 
 namespace uavcov::dds {
 
