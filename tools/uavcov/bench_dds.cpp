@@ -15,6 +15,7 @@
 #include <random>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include "commands.h"
@@ -176,7 +177,9 @@ int bare_pong(const Scenario& s, int domain, int id) {
 // thread, and this process asking `per_round` of them on average per round (as many
 // requests as the fleet's world wrote, to agents drawn at random), waiting for all the
 // answers, then the next round. The same QoS and transport as the fleet, its heartbeat
-// period too.
+// period too (network.heartbeat_period, resolved by the bench). It runs in a process of its
+// own (uavcov dds-pong --bare-fleet): a participant that was a discovery server's client
+// leaves later participants of its process unable to match.
 constexpr int kBareFleetUpTo = 30;  // simple discovery carries this many on one host (DDS-NOTES.md 12)
 
 struct BareFleet {
@@ -184,9 +187,9 @@ struct BareFleet {
   int rounds = 0;
 };
 
-BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, double heartbeat, int rounds) {
+BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int rounds) {
   NetworkConfig net = s.network;
-  net.heartbeat_period = heartbeat;
+  const double heartbeat = net.heartbeat_period;
   // A discovery server where launch would start one: the fleet's discovery traffic too.
   std::shared_ptr<void> server;
   if (n > kMaxAgentsSimpleDiscovery && net.discovery_server.empty())
@@ -314,10 +317,69 @@ int run_pong(const Common& c, int domain, int id) {
   return 0;
 }
 
-int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
+int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a) {
+  const Scenario s = c.load();
+  const BareFleet b = bare_fleet(s, domain, a.agents, a.requests, a.rounds);
+  nlohmann::json j = {{"rounds", b.rounds}, {"us_per_round", b.us_per_round}, {"host_cpu_us_per_round", b.host_cpu_us_per_round}};
+  std::cout << j.dump() << std::endl;
+  return 0;
+}
+
+namespace {
+
+// A bare fleet in a process of its own (run_bare_fleet), with the fleet's scenario and
+// heartbeat period.
+BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_round, double heartbeat, int rounds) {
+  std::string cmd = "timeout 300 " + self_exe() + " dds-pong --log-level warn --domain " + std::to_string(domain) +
+                    " --bare-fleet " + std::to_string(n) + " --requests " + std::to_string(std::max(1.0, per_round)) +
+                    " --rounds " + std::to_string(rounds);
+  if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
+  for (const auto& x : c.sets) cmd += " --set '" + x + "'";
+  cmd += " --set network.heartbeat_period=" + std::to_string(heartbeat);
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) throw std::runtime_error("bench --dds: cannot start the bare fleet of " + std::to_string(n));
+  std::string out;
+  char buf[4096];
+  std::size_t got;
+  while ((got = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, got);
+  if (pclose(f) != 0) throw std::runtime_error("bench --dds: the bare fleet of " + std::to_string(n) + " failed");
+  const auto j = nlohmann::json::parse(out);
+  BareFleet b;
+  b.rounds = j["rounds"].get<int>();
+  b.us_per_round = j["us_per_round"].get<double>();
+  b.host_cpu_us_per_round = j["host_cpu_us_per_round"].get<double>();
+  return b;
+}
+
+struct Spread {
+  double median = 0, min = 0, max = 0;
+};
+
+Spread spread(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return {n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2, v.front(), v.back()};
+}
+
+nlohmann::json to_json(const Spread& x) { return {{"median", x.median}, {"min", x.min}, {"max", x.max}}; }
+
+// One run of a fleet of up to 30 agents with what it is measured against: the round trip
+// just before it, and its bare fleet just after.
+struct Turn {
+  RoundTrip rt;
+  FleetFigure fleet;
+  bool has_bare = false;
+  BareFleet bare;
+};
+
+}  // namespace
+
+int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int turns) {
   const Scenario s = c.load();
   const int domain = dds::reserve_domain();
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
+  // The headline round trip, before everything else: the N = 3 fleet's of the first turn,
+  // and what the loss and security figures are measured against.
   const RoundTrip rt = ping(s, domain, 2000);
   // The N = 3 fleet on the scenario's own area, then fleets on areas that grow with them
   // (10 on 100 m, 30 on 150 m, 90 on 270 m; others 30 m x sqrt(N): 100 on 300 m). Above 10
@@ -327,18 +389,38 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   agents.erase(std::unique(agents.begin(), agents.end()), agents.end());
   agents.erase(std::remove(agents.begin(), agents.end(), 3), agents.end());
   agents.insert(agents.begin(), 3);
-  std::vector<FleetFigure> figs;
+  // Turn 1 runs every fleet; turns 2.. again each fleet of up to 30 agents, so that the
+  // goals' ratios are medians of runs taken in turn, each against the round trip measured
+  // just before it (this machine's speed drifts by tens of percent within minutes).
+  std::vector<Turn> first;                // turn 1, one per fleet that ran
+  std::map<int, std::vector<Turn>> runs;  // every turn of the fleets of up to 30 agents
   std::vector<std::pair<int, std::string>> failed;
-  for (int n : agents) {
-    const double side = n == 3 ? s.area.width : n == 10 ? 100 : n == 30 ? 150 : n == 90 ? 270 : 10 * std::round(3 * std::sqrt(n));
-    const int eps = n == 3 ? episodes : n <= 10 ? std::max(1, episodes / 2) : n <= 30 ? std::max(1, episodes / 4) : 1;
-    try {
-      figs.push_back(fleet(c, n, side, eps));
-    } catch (const std::exception& e) {
-      if (n == 3) throw;
-      failed.emplace_back(n, e.what());
+  for (int t = 0; t < turns; ++t)
+    for (int n : agents) {
+      if (t > 0 && n > kBareFleetUpTo) continue;
+      const double side = n == 3 ? s.area.width : n == 10 ? 100 : n == 30 ? 150 : n == 90 ? 270 : 10 * std::round(3 * std::sqrt(n));
+      const int eps = n == 3 ? episodes : n <= 10 ? std::max(1, episodes / 2) : n <= 30 ? std::max(1, episodes / 4) : 1;
+      Turn x;
+      try {
+        x.rt = t == 0 && n == 3 ? rt : ping(s, domain, 1000);
+        x.fleet = fleet(c, n, side, eps);
+      } catch (const std::exception& e) {
+        if (n == 3 && t == 0) throw;
+        failed.emplace_back(n, (t > 0 ? "turn " + std::to_string(t + 1) + ": " : std::string()) + e.what());
+        continue;
+      }
+      if (n <= kBareFleetUpTo && x.fleet.profile.is_object()) {
+        const double hb = s.origin.count("network.heartbeat_period") ? s.network.heartbeat_period : auto_heartbeat_period(n);
+        try {
+          x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), hb, 3000);
+          x.has_bare = true;
+        } catch (const std::exception& e) {
+          failed.emplace_back(n, "turn " + std::to_string(t + 1) + ", its bare fleet: " + e.what());
+        }
+        runs[n].push_back(x);
+      }
+      if (t == 0) first.push_back(x);
     }
-  }
   // The cost of a lossy network: the N = 3 fleet over UDP only, then with Fast DDS's test
   // transport dropping 10 % and 30 % of the RTPS data messages (reliable QoS recovers them;
   // the results are bit-identical, tests/test_dds.cpp).
@@ -359,54 +441,69 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
   const RoundTrip rt_sec = ping(secured, domain, 2000);
   const FleetFigure sec_fleet = fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=" + sec_dir});
   std::filesystem::remove_all(sec_dir);
-  // The fleets' message pattern with nothing else, up to 30 agents. Last: a participant of
-  // this process that was a discovery server's client leaves later ones unable to match.
-  std::vector<std::pair<int, BareFleet>> bare;
-  for (const auto& f : figs) {
-    if (f.agents > kBareFleetUpTo || !f.profile.is_object()) continue;
-    const double hb = s.origin.count("network.heartbeat_period") ? s.network.heartbeat_period : auto_heartbeat_period(f.agents);
-    bare.emplace_back(f.agents, bare_fleet(s, domain, f.agents, f.profile["requests_per_round"].get<double>(), hb, 3000));
-  }
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
                         {"write_p50", rt.write_p50_us}, {"host_cpu_per_round_trip", rt.host_cpu_us}};
   const long cores = ::sysconf(_SC_NPROCESSORS_ONLN);
-  nlohmann::json fl = nlohmann::json::array();
-  for (const auto& f : figs) {
+  // A fleet's ratios, against the round trip measured just before it.
+  const auto ratios = [&](const Turn& x) {
+    const FleetFigure& f = x.fleet;
+    const RoundTrip& r = x.rt;
     const double per_tick = f.wall_s * 1e6 / static_cast<double>(f.ticks);
     const double per_round = f.wall_s * 1e6 / static_cast<double>(f.rounds);
-    fl.push_back({{"agents", f.agents}, {"area_m", f.area}, {"episodes", f.episodes}, {"wall_s", f.wall_s},
-                  {"ticks", f.ticks}, {"rounds", f.rounds}, {"discovery_s", f.discovery_s},
-                  {"rounds_per_episode", static_cast<double>(f.rounds) / f.episodes},
-                  {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
-                  {"tick_to_round_trip", per_tick / rt.p50_us}, {"round_to_round_trip", per_round / rt.p50_us},
-                  {"wall_profile", f.profile}});
+    nlohmann::json o = {{"agents", f.agents}, {"area_m", f.area}, {"episodes", f.episodes}, {"wall_s", f.wall_s},
+                        {"ticks", f.ticks}, {"rounds", f.rounds}, {"discovery_s", f.discovery_s},
+                        {"rounds_per_episode", static_cast<double>(f.rounds) / f.episodes},
+                        {"round_trip_us", r.p50_us},
+                        {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
+                        {"tick_to_round_trip", per_tick / r.p50_us}, {"round_to_round_trip", per_round / r.p50_us},
+                        {"wall_profile", f.profile}};
     // The floor of a round with no overhead at all: the bare round trip, plus the world's
     // further writes (its requests go out one after the other), so per tick:
     // rounds/tick x (RTT + (requests/round - 1) x one write).
     if (f.profile.is_object()) {
-      const double floor_us = f.profile["rounds_per_tick"].get<double>() *
-                              (rt.p50_us + (f.profile["requests_per_round"].get<double>() - 1) * rt.write_p50_us);
-      fl.back()["tick_floor_to_round_trip"] = floor_us / rt.p50_us;
+      const double rpt = f.profile["rounds_per_tick"].get<double>();
+      const double rpr = f.profile["requests_per_round"].get<double>();
+      o["tick_floor_to_round_trip"] = rpt * (r.p50_us + (rpr - 1) * r.write_p50_us) / r.p50_us;
       // And the floor of the CPU it needs: each request and its answer are the two messages
       // of a bare round trip, on every core at once.
-      if (rt.host_cpu_us > 0)
-        fl.back()["tick_cpu_floor_to_round_trip"] = f.profile["rounds_per_tick"].get<double>() *
-                                                     f.profile["requests_per_round"].get<double>() * rt.host_cpu_us /
-                                                     static_cast<double>(cores) / rt.p50_us;
+      if (r.host_cpu_us > 0)
+        o["tick_cpu_floor_to_round_trip"] = rpt * rpr * r.host_cpu_us / static_cast<double>(cores) / r.p50_us;
+      if (x.has_bare)
+        o["bare_fleet"] = {{"rounds", x.bare.rounds}, {"us_per_round", x.bare.us_per_round},
+                           {"tick_to_round_trip", x.bare.us_per_round * rpt / r.p50_us},
+                           {"host_cpu_us_per_round", x.bare.host_cpu_us_per_round}};
     }
-  }
-  for (auto& f : fl)
-    for (const auto& [n, b] : bare)
-      if (f["agents"] == n) {
-        const double rpt = f["wall_profile"]["rounds_per_tick"].get<double>();
-        f["bare_fleet"] = {{"rounds", b.rounds}, {"us_per_round", b.us_per_round},
-                           {"tick_to_round_trip", b.us_per_round * rpt / rt.p50_us},
-                           {"host_cpu_us_per_round", b.host_cpu_us_per_round}};
-      }
+    return o;
+  };
+  nlohmann::json fl = nlohmann::json::array();
+  for (const auto& x : first) fl.push_back(ratios(x));
   for (const auto& [n, why] : failed) fl.push_back({{"agents", n}, {"error", why}});
   j["fleets"] = fl;
+  // The medians of the turns: the goals are judged on these.
+  nlohmann::json it = nlohmann::json::array();
+  for (const auto& [n, xs] : runs) {
+    std::vector<double> rtt, fleet_r, bare_r, over;
+    nlohmann::json each = nlohmann::json::array();
+    for (const auto& x : xs) {
+      const nlohmann::json o = ratios(x);
+      each.push_back(o);
+      rtt.push_back(x.rt.p50_us);
+      fleet_r.push_back(o["tick_to_round_trip"].get<double>());
+      if (!o.contains("bare_fleet")) continue;
+      bare_r.push_back(o["bare_fleet"]["tick_to_round_trip"].get<double>());
+      over.push_back(fleet_r.back() / bare_r.back());
+    }
+    nlohmann::json e = {{"agents", n}, {"turns", xs.size()}, {"round_trip_us", to_json(spread(rtt))},
+                        {"tick_to_round_trip", to_json(spread(fleet_r))}, {"runs", each}};
+    if (!bare_r.empty()) {
+      e["bare_tick_to_round_trip"] = to_json(spread(bare_r));
+      e["fleet_to_bare"] = to_json(spread(over));
+    }
+    it.push_back(e);
+  }
+  j["in_turn"] = it;
   nlohmann::json tl = nlohmann::json::array();
   const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);
   for (const auto& [p, f] : lossy) {
@@ -429,17 +526,18 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
               "one write() p50 %.1f us; host CPU %.1f us per round trip\n",
               j["transport"].get<std::string>().c_str(), rt.p50_us, rt.p90_us, rt.mean_us, rt.samples, rt.write_p50_us,
               rt.host_cpu_us);
-  std::printf("%-8s %-10s %9s %10s %14s %14s %14s %12s %12s %12s\n", "agents", "area", "episodes", "ticks",
-              "rounds/episode", "us/sim-tick", "us/round", "tick/RTT", "round/RTT", "discovery s");
+  std::printf("turn 1 (tick/RTT and round/RTT against a round trip measured just before each fleet):\n");
+  std::printf("%-8s %-10s %9s %10s %14s %14s %14s %10s %12s %12s %12s\n", "agents", "area", "episodes", "ticks",
+              "rounds/episode", "us/sim-tick", "us/round", "RTT us", "tick/RTT", "round/RTT", "discovery s");
   for (const auto& f : fl) {
     if (f.contains("error")) {
       std::printf("%-8d did not run: %s\n", f["agents"].get<int>(), f["error"].get<std::string>().c_str());
       continue;
     }
-    std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %12.3f %12.2f %12.2f\n", f["agents"].get<int>(),
+    std::printf("%-8d %-10s %9d %10ld %14.1f %14.1f %14.1f %10.1f %12.3f %12.2f %12.2f\n", f["agents"].get<int>(),
                 (std::to_string(static_cast<int>(f["area_m"].get<double>())) + " m").c_str(), f["episodes"].get<int>(),
                 f["ticks"].get<long>(), f["rounds_per_episode"].get<double>(), f["wall_us_per_tick"].get<double>(),
-                f["wall_us_per_round"].get<double>(), f["tick_to_round_trip"].get<double>(),
+                f["wall_us_per_round"].get<double>(), f["round_trip_us"].get<double>(), f["tick_to_round_trip"].get<double>(),
                 f["round_to_round_trip"].get<double>(), f["discovery_s"].get<double>());
   }
   std::printf("goals: tick/RTT <= 0.5 at N = 10, <= 2 at N = 30\n");
@@ -477,6 +575,34 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents) {
                 b["tick_to_round_trip"].get<double>(),
                 f["tick_to_round_trip"].get<double>() / b["tick_to_round_trip"].get<double>(),
                 b["host_cpu_us_per_round"].get<double>());
+  }
+  std::printf("\nIn turn, %d turns (each: a round trip, the fleet, its bare fleet; a turn's ratios against its own\n"
+              "round trip); median [min, max]:\n", turns);
+  std::printf("%-8s %6s %22s %26s %26s %22s  %s\n", "agents", "turns", "RTT us", "fleet tick/RTT", "bare tick/RTT",
+              "fleet/bare", "goal");
+  const auto cell = [](const nlohmann::json& x, const char* fmt) {
+    char b[96];
+    std::snprintf(b, sizeof b, fmt, x["median"].get<double>(), x["min"].get<double>(), x["max"].get<double>());
+    return std::string(b);
+  };
+  for (const auto& e : it) {
+    const int n = e["agents"].get<int>();
+    const double goal = n == 10 ? 0.5 : n == 30 ? 2.0 : 0;
+    std::string verdict = "-";
+    if (goal > 0) {
+      char b[160];
+      std::snprintf(b, sizeof b, "<= %.1f: fleet %s", goal,
+                    e["tick_to_round_trip"]["median"].get<double>() <= goal ? "meets it" : "does not");
+      verdict = b;
+      if (e.contains("bare_tick_to_round_trip"))
+        verdict += e["bare_tick_to_round_trip"]["median"].get<double>() <= goal ? ", bare fleet within it"
+                                                                                 : ", bare fleet above it too";
+    }
+    std::printf("%-8d %6d %22s %26s %26s %22s  %s\n", n, e["turns"].get<int>(),
+                cell(e["round_trip_us"], "%.1f [%.1f, %.1f]").c_str(),
+                cell(e["tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str(),
+                e.contains("bare_tick_to_round_trip") ? cell(e["bare_tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str() : "-",
+                e.contains("fleet_to_bare") ? cell(e["fleet_to_bare"], "%.2f [%.2f, %.2f]").c_str() : "-", verdict.c_str());
   }
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");

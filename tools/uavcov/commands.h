@@ -63,9 +63,19 @@ std::shared_ptr<void> start_local_discovery_server(const std::string& what, std:
 constexpr int kMaxAgentsSimpleDiscovery = 10;
 // `id` >= 0: a pong of bench --dds's bare fleet (its own topics, answers on the listener).
 int run_pong(const Common& c, int domain, int id);
+// The asking side of bench --dds's bare fleet of `agents` pongs, in a process of its own:
+// `requests` per round on average, `rounds` rounds; prints one JSON line.
+struct BareFleetArgs {
+  int agents = 0;
+  double requests = 1;
+  int rounds = 3000;
+};
+int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a);
 // The path of the running uavcov binary (to start the process roles).
 std::string self_exe();
-int run_bench_dds(const Common& c, int episodes, std::vector<int> agents);
+// `turns`: how many times the fleets of up to 30 agents, their bare fleets and a round trip
+// before each run in turn (the goals' medians).
+int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int turns);
 
 int run_train(const Common& c, const TrainArgs& a);
 int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);

@@ -173,12 +173,20 @@ int main(int argc, char** argv) {
   bench->add_option("--agents", bench_agents, "the fleet sizes of --dds (3 comes first in any case)")
       ->delimiter(',')
       ->check(CLI::Range(1, 118));
+  int bench_turns = 3;
+  bench->add_option("--turns", bench_turns,
+                    "with --dds: runs of each fleet of up to 30 agents, its bare fleet and a round trip, in turn")
+      ->check(CLI::Range(1, 20));
   auto* pong = app.add_subcommand("dds-pong", "the echo side of bench --dds (internal)");
   pong->group("");
   add_common(pong, common);
   pong->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   int pong_id = -1;
   pong->add_option("--id", pong_id, "a pong of the bare fleet")->check(CLI::Range(0, 117));
+  BareFleetArgs bare;
+  pong->add_option("--bare-fleet", bare.agents, "ask a bare fleet of this many pongs")->check(CLI::Range(1, 117));
+  pong->add_option("--requests", bare.requests, "the bare fleet's requests per round")->check(CLI::Range(1.0, 117.0));
+  pong->add_option("--rounds", bare.rounds, "the bare fleet's rounds")->check(CLI::Range(1, 1000000));
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string sub = argv[1];
@@ -273,8 +281,8 @@ int main(int argc, char** argv) {
                 << std::endl;
       return 0;
     }
-    if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes, bench_agents) : run_bench(common, seconds);
-    if (*pong) return run_pong(common, domain, pong_id);
+    if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes, bench_agents, bench_turns) : run_bench(common, seconds);
+    if (*pong) return bare.agents > 0 ? run_bare_fleet(common, domain, bare) : run_pong(common, domain, pong_id);
   } catch (const proc::Stopped&) {
     const int sig = proc::stop_signal();
     spdlog::info("stopped by signal {} ({})", sig, sig > 0 ? strsignal(sig) : "?");
