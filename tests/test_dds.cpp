@@ -340,6 +340,26 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
   }
 }
 
+TEST_CASE("bench --dds's bare fleet asks its pongs from a process of its own, with a discovery server above 10", "[dds][scale]") {
+  // uavcov dds-pong --bare-fleet: every round's answers come back, and nothing is left running.
+  const std::string bin = UAVCOV_BIN;
+  for (int n : {3, 12}) {
+    INFO(n << " pongs");
+    const std::string err = "/tmp/uavcov-bare-" + std::to_string(::getpid()) + ".err";
+    const Out o = sh("timeout 120 " + bin + " dds-pong --bare-fleet " + std::to_string(n) +
+                     " --requests 1.6 --rounds 300 --domain " + std::to_string(domain_for(43)) + " 2>" + err);
+    const Out log = sh("cat " + err + "; rm -f " + err);
+    INFO(log.out);
+    REQUIRE(o.status == 0);
+    const auto j = nlohmann::json::parse(o.out);
+    CHECK(j["rounds"].get<int>() == 300);
+    CHECK(j["us_per_round"].get<double>() > 0.0);
+    CHECK(j["host_cpu_us_per_round"].get<double>() > 0.0);
+    CHECK((log.out.find("a discovery server of this run's own") != std::string::npos) == (n > 10));
+  }
+  CHECK(sh("pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
+}
+
 TEST_CASE("40 agent processes on one host start ten times in a row, each run bit-identical to in-process", "[dds][scale]") {
   // Above 10 agents `launch` starts a discovery server of the run's own, and above 30 it
   // starts the agents in waves: Fast DDS 2.9.1's simple discovery aborts with this many

@@ -18,6 +18,8 @@
 #include <map>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
 #include "commands.h"
 #include "uavcov/dds/convert.h"
 #include "uavcov/dds/process.h"
@@ -192,8 +194,10 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   const double heartbeat = net.heartbeat_period;
   // A discovery server where launch would start one: the fleet's discovery traffic too.
   std::shared_ptr<void> server;
-  if (n > kMaxAgentsSimpleDiscovery && net.discovery_server.empty())
+  if (n > kMaxAgentsSimpleDiscovery && net.discovery_server.empty()) {
     server = start_local_discovery_server("the bare fleet of " + std::to_string(n), net.discovery_server);
+    spdlog::info("the bare fleet of {}: a discovery server of this run's own on {}", n, net.discovery_server);
+  }
   // The Bus hands the server to Fast DDS through ROS_DISCOVERY_SERVER; the later
   // participants of this process must not inherit it.
   const char* env = std::getenv("ROS_DISCOVERY_SERVER");
