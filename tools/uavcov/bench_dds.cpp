@@ -1,7 +1,9 @@
 // `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
 // a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
 // then fleets of N = 3, 10, 30 and 100 agents (--agents) on this host, as wall time per simulated tick and
-// decision rounds per episode, their ratios to the bare round trip, and discovery time.
+// decision rounds per episode, their ratios to the bare round trip, and discovery time; up to
+// 30 agents also the bare fleet (the same messages with nothing else), and --turns runs of
+// each in turn with a round trip before each, whose medians the goals are judged on.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -109,6 +111,18 @@ struct FleetFigure {
   nlohmann::json profile;  // the world's wall profile (coordinator JSON "wall_profile")
 };
 
+// Runs `cmd` (a uavcov command with --json) and parses what it prints; `what` names it in the error.
+nlohmann::json json_of(const std::string& cmd, const std::string& what) {
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) throw std::runtime_error("bench --dds: cannot start " + what);
+  std::string out;
+  char buf[65536];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
+  if (pclose(f) != 0) throw std::runtime_error("bench --dds: " + what + " failed");
+  return nlohmann::json::parse(out);
+}
+
 FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {}) {
   const std::string exe = self_exe();
   std::string cmd = "timeout 600 " + exe + " launch --json --episodes " + std::to_string(episodes);
@@ -117,14 +131,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   cmd += " --set agents.count=" + std::to_string(agents) + " --set area.width=" + std::to_string(side) +
          " --set area.height=" + std::to_string(side);
   for (const auto& e : extra) cmd += " --set '" + e + "'";
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) throw std::runtime_error("bench --dds: cannot start launch");
-  std::string out;
-  char buf[65536];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-  if (pclose(f) != 0) throw std::runtime_error("bench --dds: the N = " + std::to_string(agents) + " fleet failed");
-  const auto j = nlohmann::json::parse(out);
+  const auto j = json_of(cmd, "the N = " + std::to_string(agents) + " fleet");
   FleetFigure fig;
   fig.agents = agents;
   fig.area = side;
@@ -340,14 +347,7 @@ BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_roun
   if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
   for (const auto& x : c.sets) cmd += " --set '" + x + "'";
   cmd += " --set network.heartbeat_period=" + std::to_string(heartbeat);
-  FILE* f = popen(cmd.c_str(), "r");
-  if (!f) throw std::runtime_error("bench --dds: cannot start the bare fleet of " + std::to_string(n));
-  std::string out;
-  char buf[4096];
-  std::size_t got;
-  while ((got = fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, got);
-  if (pclose(f) != 0) throw std::runtime_error("bench --dds: the bare fleet of " + std::to_string(n) + " failed");
-  const auto j = nlohmann::json::parse(out);
+  const auto j = json_of(cmd, "the bare fleet of " + std::to_string(n));
   BareFleet b;
   b.rounds = j["rounds"].get<int>();
   b.us_per_round = j["us_per_round"].get<double>();
