@@ -17,7 +17,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 RCS = [10, 20, 30, 40, 50, 60]
-ROWS, SUMMARY = [], []
 
 
 def load(path):
@@ -48,12 +47,12 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
-def trajectories(res, figs):
+def trajectories(res, figs, rows_all):
     fig, axes = plt.subplots(2, 2, figsize=(10, 10))
     for col, algo in enumerate(["mcq", "miq"]):
         for row, kind in enumerate(["untrained", "trained"]):
             ax = axes[row][col]
-            rows = read_csv(os.path.join(res, trajectory_row(ROWS, algo)["files"], kind, "trajectory.csv"))
+            rows = read_csv(os.path.join(res, trajectory_row(rows_all, algo)["files"], kind, "trajectory.csv"))
             agents = sorted({int(r["agent"]) for r in rows})
             for a in agents:
                 xs = [float(r["x"]) for r in rows if int(r["agent"]) == a]
@@ -76,11 +75,11 @@ def trajectories(res, figs):
     plt.close(fig)
 
 
-def coverage(res, figs):
+def coverage(res, figs, rows_all):
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for algo in ["mcq", "miq"]:
         for kind, style in [("untrained", "--"), ("trained", "-")]:
-            rows = read_csv(os.path.join(res, trajectory_row(ROWS, algo)["files"], kind, "coverage.csv"))
+            rows = read_csv(os.path.join(res, trajectory_row(rows_all, algo)["files"], kind, "coverage.csv"))
             ax.plot([float(r["time"]) for r in rows], [float(r["covered_area_m2"]) for r in rows], style,
                     label=f"{kind} {algo}")
     ax.set_xlabel("time (s)")
@@ -93,10 +92,10 @@ def coverage(res, figs):
     plt.close(fig)
 
 
-def sweep(res, figs):
+def sweep(figs, summary):
     # data[(algo, rc)] = the trained cell, with its untrained cell under "untrained".
     cells = {}
-    for c in SUMMARY:
+    for c in summary:
         if c.get("part") in ("untrained", "trained"):
             cells[(c["part"], c["algo"], int(float(c["overrides"]["comm.radius"])))] = c
     data = {}
@@ -129,12 +128,12 @@ def sweep(res, figs):
     return data
 
 
-def convergence(res, figs):
+def convergence(figs, rows_all):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     conv = {}
     for ax, algo in zip(axes, ["mcq", "miq"]):
         for rc in [20, 40, 60]:
-            j = next((r for r in ROWS if r.get("part") == "convergence" and r["algo"] == algo and
+            j = next((r for r in rows_all if r.get("part") == "convergence" and r["algo"] == algo and
                       int(float(r["overrides"]["comm.radius"])) == rc), None)
             if j is None:
                 continue
@@ -159,7 +158,7 @@ def convergence(res, figs):
     return conv
 
 
-def tables(res, figs, data, conv):
+def tables(figs, data, conv, rows_all):
     lines = ["| r_c (m) | untrained MC-Q T̄ | s² | trained MC-Q T̄ | s² | untrained MI-Q T̄ | s² | trained MI-Q T̄ | s² "
              "| sweep baseline T̄ | s² |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -184,7 +183,7 @@ def tables(res, figs, data, conv):
                 lines.append(f"| {algo} | {rc} | {j['T_untrained']:.1f} | {j['T']:.1f} | {j['T_best']:.1f} | "
                              f"{j['episodes']} | {j['converged']} |")
     for algo in ["mcq", "miq"]:
-        j = trajectory_row(ROWS, algo)
+        j = trajectory_row(rows_all, algo)
         lines.append(f"| {algo} (Fig. 6.1) | 50 | {j['T_untrained']:.1f} | {j['T']:.1f} | "
                      f"{j['T_best']:.1f} | {j['episodes']} | {j['converged']} |")
     with open(os.path.join(figs, "tables.md"), "w") as f:
@@ -196,14 +195,13 @@ def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     res, figs = sys.argv[1], sys.argv[2]
-    global ROWS, SUMMARY
-    ROWS, SUMMARY = batch(res)
+    rows, summary = batch(res)
     os.makedirs(figs, exist_ok=True)
-    trajectories(res, figs)
-    coverage(res, figs)
-    data = sweep(res, figs)
-    conv = convergence(res, figs)
-    tables(res, figs, data, conv)
+    trajectories(res, figs, rows)
+    coverage(res, figs, rows)
+    data = sweep(figs, summary)
+    conv = convergence(figs, rows)
+    tables(figs, data, conv, rows)
 
 
 if __name__ == "__main__":
