@@ -1,9 +1,9 @@
 // `uavcov bench --dds`: the synchronisation cost of the distributed runtime, in one run:
 // a bare Fast DDS ping-pong between two processes with the project's QoS and transport,
 // then fleets of N = 3, 10, 30 and 100 agents (--agents) on this host, as wall time per simulated tick and
-// decision rounds per episode, their ratios to the bare round trip, and discovery time; up to
-// 30 agents also the bare fleet (the same messages with nothing else), and --turns runs of
-// each in turn with a round trip before each, whose medians the goals are judged on.
+// decision rounds per episode, their ratios to the bare round trip, and discovery time; for
+// each fleet its bare fleet (the same messages with nothing else); and --turns runs of each
+// fleet of up to 30 agents in turn, a round trip before each, whose medians the goals are judged on.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -189,7 +189,8 @@ int bare_pong(const Scenario& s, int domain, int id) {
 // period too (network.heartbeat_period, resolved by the bench). It runs in a process of its
 // own (uavcov dds-pong --bare-fleet): a participant that was a discovery server's client
 // leaves later participants of its process unable to match.
-constexpr int kBareFleetUpTo = 30;  // simple discovery carries this many on one host (DDS-NOTES.md 12)
+// Fleets of up to this many agents run --turns times (the goals' sizes); larger ones once.
+constexpr int kTurnsUpTo = 30;
 
 struct BareFleet {
   double us_per_round = 0, host_cpu_us_per_round = -1;
@@ -209,7 +210,7 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   // participants of this process must not inherit it.
   const char* env = std::getenv("ROS_DISCOVERY_SERVER");
   const std::string saved = env ? env : "";
-  dds::Bus bus(domain, net, "bench-ping");
+  dds::Bus bus(domain, net, "bench-ping", dds::participant_id_of(dds::kSenderWorld));
   if (env) ::setenv("ROS_DISCOVERY_SERVER", saved.c_str(), 1); else ::unsetenv("ROS_DISCOVERY_SERVER");
   std::vector<dds::fdds::DataWriter*> w;
   std::vector<dds::fdds::DataReader*> r;
@@ -219,7 +220,10 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   }
   std::vector<pid_t> pongs;
   const std::string exe = self_exe(), d = std::to_string(domain);
+  // As launch starts agents: above 30, with its own server, ten at a time, 1.5 s apart.
+  const bool waves = server && n > kMaxAgentsAtOnce;
   for (int i = 0; i < n; ++i) {
+    if (waves && i % kAgentWave == 0) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
     const pid_t child = ::fork();
     if (child == 0) {
       std::vector<std::string> a = {exe, "dds-pong", "--domain", d, "--id", std::to_string(i), "--set",
@@ -247,14 +251,14 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     }
   };
   try {
-    const auto until = Clock::now() + std::chrono::seconds(30);
+    const auto until = Clock::now() + std::chrono::seconds(30 + (waves ? 2 * n / kAgentWave : 0));
     auto all_matched = [&] {
       for (int i = 0; i < n; ++i)
         if (dds::matched(w[static_cast<std::size_t>(i)]) < 1 || dds::matched(r[static_cast<std::size_t>(i)]) < 1) return false;
       return true;
     };
     while (!all_matched()) {
-      if (Clock::now() > until) throw dds::DdsError("bench bare fleet: " + std::to_string(n) + " pongs did not match in 30 s");
+      if (Clock::now() > until) throw dds::DdsError("bench bare fleet: " + std::to_string(n) + " pongs did not all match");
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the other sides match too
@@ -367,7 +371,7 @@ Spread spread(std::vector<double> v) {
 
 nlohmann::json to_json(const Spread& x) { return {{"median", x.median}, {"min", x.min}, {"max", x.max}}; }
 
-// One run of a fleet of up to 30 agents with what it is measured against: the round trip
+// One run of a fleet with what it is measured against: the round trip
 // just before it, and its bare fleet just after.
 struct Turn {
   RoundTrip rt;
@@ -401,7 +405,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   std::vector<std::pair<int, std::string>> failed;
   for (int t = 0; t < turns; ++t)
     for (int n : agents) {
-      if (t > 0 && n > kBareFleetUpTo) continue;
+      if (t > 0 && n > kTurnsUpTo) continue;
       const double side = n == 3 ? s.area.width : n == 10 ? 100 : n == 30 ? 150 : n == 90 ? 270 : 10 * std::round(3 * std::sqrt(n));
       const int eps = n == 3 ? episodes : n <= 10 ? std::max(1, episodes / 2) : n <= 30 ? std::max(1, episodes / 4) : 1;
       Turn x;
@@ -413,7 +417,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
         failed.emplace_back(n, (t > 0 ? "turn " + std::to_string(t + 1) + ": " : std::string()) + e.what());
         continue;
       }
-      if (n <= kBareFleetUpTo && x.fleet.profile.is_object()) {
+      if (x.fleet.profile.is_object()) {
         const double hb = s.origin.count("network.heartbeat_period") ? s.network.heartbeat_period : auto_heartbeat_period(n);
         try {
           x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), hb, 3000);
@@ -421,7 +425,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
         } catch (const std::exception& e) {
           failed.emplace_back(n, "turn " + std::to_string(t + 1) + ", its bare fleet: " + e.what());
         }
-        runs[n].push_back(x);
+        if (n <= kTurnsUpTo) runs[n].push_back(x);
       }
       if (t == 0) first.push_back(x);
     }

@@ -61,6 +61,11 @@ int run_launch(const Common& c, const LaunchArgs& a);
 std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where);
 // Above this many agents launch gives a fleet on one host a discovery server of its own.
 constexpr int kMaxAgentsSimpleDiscovery = 10;
+// Above 30 agents, with a discovery server of the launch's own, agents start kAgentWave at a
+// time, one wave every kAgentWaveGap seconds (so do bench --dds's bare fleet's pongs).
+constexpr int kMaxAgentsAtOnce = 30;
+constexpr int kAgentWave = 10;
+constexpr double kAgentWaveGap = 1.5;
 // `id` >= 0: a pong of bench --dds's bare fleet (its own topics, answers on the listener).
 int run_pong(const Common& c, int domain, int id);
 // The asking side of bench --dds's bare fleet of `agents` pongs, in a process of its own:

@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
   int pong_id = -1;
   pong->add_option("--id", pong_id, "a pong of the bare fleet")->check(CLI::Range(0, 117));
   BareFleetArgs bare;
-  pong->add_option("--bare-fleet", bare.agents, "ask a bare fleet of this many pongs")->check(CLI::Range(1, 117));
+  pong->add_option("--bare-fleet", bare.agents, "ask a bare fleet of this many pongs")->check(CLI::Range(1, 118));
   pong->add_option("--requests", bare.requests, "the bare fleet's requests per round")->check(CLI::Range(1.0, 117.0));
   pong->add_option("--rounds", bare.rounds, "the bare fleet's rounds")->check(CLI::Range(1, 1000000));
 

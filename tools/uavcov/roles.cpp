@@ -286,15 +286,11 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
 // With DDS Security the server would be a participant without credentials: simple
 // discovery up to 30 agents then.
 constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
-// Above 30 agents, with a discovery server of the launch's own, agents start kAgentWave at a
-// time, one wave every kAgentWaveGap seconds.
-constexpr int kMaxAgentsAtOnce = 30;
-constexpr int kAgentWave = 10;
+
 // The most agents one host can carry: each role has a participant id of its own
 // (dds::participant_id_of), and ids above dds::kMaxParticipantId would take the next
 // domain's ports.
 constexpr int kMaxAgentsOneHost = dds::kMaxParticipantId - 1;
-constexpr double kAgentWaveGap = 1.5;
 
 // A free UDP port on 127.0.0.1 (the kernel's choice; free when asked).
 int free_udp_port() {
