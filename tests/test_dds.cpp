@@ -341,9 +341,10 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
 }
 
 TEST_CASE("bench --dds's bare fleet asks its pongs from a process of its own, with a discovery server above 10", "[dds][scale]") {
-  // uavcov dds-pong --bare-fleet: every round's answers come back, and nothing is left running.
+  // uavcov dds-pong --bare-fleet: every round's answers come back, and nothing is left running;
+  // above 30 pongs they start in waves, as launch's agents do.
   const std::string bin = UAVCOV_BIN;
-  for (int n : {3, 12}) {
+  for (int n : {3, 12, 40}) {
     INFO(n << " pongs");
     const std::string err = "/tmp/uavcov-bare-" + std::to_string(::getpid()) + ".err";
     const Out o = sh("timeout 120 " + bin + " dds-pong --bare-fleet " + std::to_string(n) +
