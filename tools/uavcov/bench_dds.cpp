@@ -19,6 +19,7 @@
 #include <iostream>
 #include <map>
 #include <thread>
+#include <tuple>
 
 #include <spdlog/spdlog.h>
 
@@ -189,8 +190,6 @@ int bare_pong(const Scenario& s, int domain, int id) {
 // period too (network.heartbeat_period, resolved by the bench). It runs in a process of its
 // own (uavcov dds-pong --bare-fleet): a participant that was a discovery server's client
 // leaves later participants of its process unable to match.
-// Fleets of up to this many agents run --turns times (the goals' sizes); larger ones once.
-constexpr int kTurnsUpTo = 30;
 
 struct BareFleet {
   double us_per_round = 0, host_cpu_us_per_round = -1;
@@ -206,12 +205,7 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     server = start_local_discovery_server("the bare fleet of " + std::to_string(n), net.discovery_server);
     spdlog::info("the bare fleet of {}: a discovery server of this run's own on {}", n, net.discovery_server);
   }
-  // The Bus hands the server to Fast DDS through ROS_DISCOVERY_SERVER; the later
-  // participants of this process must not inherit it.
-  const char* env = std::getenv("ROS_DISCOVERY_SERVER");
-  const std::string saved = env ? env : "";
   dds::Bus bus(domain, net, "bench-ping", dds::participant_id_of(dds::kSenderWorld));
-  if (env) ::setenv("ROS_DISCOVERY_SERVER", saved.c_str(), 1); else ::unsetenv("ROS_DISCOVERY_SERVER");
   std::vector<dds::fdds::DataWriter*> w;
   std::vector<dds::fdds::DataReader*> r;
   for (int i = 0; i < n; ++i) {
@@ -220,8 +214,10 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   }
   std::vector<pid_t> pongs;
   const std::string exe = self_exe(), d = std::to_string(domain);
-  // As launch starts agents: above 30, with its own server, ten at a time, 1.5 s apart.
+  // As launch starts agents: above kMaxAgentsAtOnce, with its own server, kAgentWave at a
+  // time, kAgentWaveGap apart; and waits that much longer for them to match.
   const bool waves = server && n > kMaxAgentsAtOnce;
+  const double wave_pauses = waves ? std::ceil(static_cast<double>(n) / kAgentWave) * kAgentWaveGap : 0;
   for (int i = 0; i < n; ++i) {
     if (waves && i % kAgentWave == 0) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
     const pid_t child = ::fork();
@@ -251,7 +247,8 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     }
   };
   try {
-    const auto until = Clock::now() + std::chrono::seconds(30 + (waves ? 2 * n / kAgentWave : 0));
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(30 + wave_pauses));
     auto all_matched = [&] {
       for (int i = 0; i < n; ++i)
         if (dds::matched(w[static_cast<std::size_t>(i)]) < 1 || dds::matched(r[static_cast<std::size_t>(i)]) < 1) return false;
@@ -342,15 +339,15 @@ int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a) {
 
 namespace {
 
-// A bare fleet in a process of its own (run_bare_fleet), with the fleet's scenario and
-// heartbeat period.
-BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_round, double heartbeat, int rounds) {
+// A bare fleet of n in a process of its own (run_bare_fleet), with the fleet's scenario and
+// agents.count, so that it resolves network.heartbeat_period as the fleet's processes do.
+BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_round, int rounds) {
   std::string cmd = "timeout 300 " + self_exe() + " dds-pong --log-level warn --domain " + std::to_string(domain) +
                     " --bare-fleet " + std::to_string(n) + " --requests " + std::to_string(std::max(1.0, per_round)) +
                     " --rounds " + std::to_string(rounds);
   if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
   for (const auto& x : c.sets) cmd += " --set '" + x + "'";
-  cmd += " --set network.heartbeat_period=" + std::to_string(heartbeat);
+  cmd += " --set agents.count=" + std::to_string(n);
   const auto j = json_of(cmd, "the bare fleet of " + std::to_string(n));
   BareFleet b;
   b.rounds = j["rounds"].get<int>();
@@ -380,6 +377,9 @@ struct Turn {
   BareFleet bare;
 };
 
+// Fleets of up to this many agents run --turns times (the goals' sizes); larger ones once.
+constexpr int kTurnsUpTo = 30;
+
 }  // namespace
 
 int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int turns) {
@@ -402,7 +402,10 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   // just before it (this machine's speed drifts by tens of percent within minutes).
   std::vector<Turn> first;                // turn 1, one per fleet that ran
   std::map<int, std::vector<Turn>> runs;  // every turn of the fleets of up to 30 agents
+  // What did not run: turn 1's fleets are rows of their own; later turns and bare fleets are
+  // listed apart, the rest of their fleet's figures stand.
   std::vector<std::pair<int, std::string>> failed;
+  std::vector<std::tuple<int, int, std::string>> missing;  // agents, turn, why
   for (int t = 0; t < turns; ++t)
     for (int n : agents) {
       if (t > 0 && n > kTurnsUpTo) continue;
@@ -414,16 +417,16 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
         x.fleet = fleet(c, n, side, eps);
       } catch (const std::exception& e) {
         if (n == 3 && t == 0) throw;
-        failed.emplace_back(n, (t > 0 ? "turn " + std::to_string(t + 1) + ": " : std::string()) + e.what());
+        if (t == 0) failed.emplace_back(n, e.what());
+        else missing.emplace_back(n, t + 1, e.what());
         continue;
       }
       if (x.fleet.profile.is_object()) {
-        const double hb = s.origin.count("network.heartbeat_period") ? s.network.heartbeat_period : auto_heartbeat_period(n);
         try {
-          x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), hb, 3000);
+          x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), 3000);
           x.has_bare = true;
         } catch (const std::exception& e) {
-          failed.emplace_back(n, "turn " + std::to_string(t + 1) + ", its bare fleet: " + e.what());
+          missing.emplace_back(n, t + 1, std::string("its bare fleet: ") + e.what());
         }
         if (n <= kTurnsUpTo) runs[n].push_back(x);
       }
@@ -512,6 +515,9 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
     it.push_back(e);
   }
   j["in_turn"] = it;
+  nlohmann::json ms = nlohmann::json::array();
+  for (const auto& [n, t, why] : missing) ms.push_back({{"agents", n}, {"turn", t}, {"error", why}});
+  j["not_run"] = ms;
   nlohmann::json tl = nlohmann::json::array();
   const double base = lossy.front().second.wall_s * 1e6 / static_cast<double>(lossy.front().second.ticks);
   for (const auto& [p, f] : lossy) {
@@ -612,6 +618,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                 e.contains("bare_tick_to_round_trip") ? cell(e["bare_tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str() : "-",
                 e.contains("fleet_to_bare") ? cell(e["fleet_to_bare"], "%.2f [%.2f, %.2f]").c_str() : "-", verdict.c_str());
   }
+  for (const auto& [n, t, why] : missing) std::printf("N = %d, turn %d did not run: %s\n", n, t, why.c_str());
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
   std::printf("%-10s %9s %10s %14s %16s\n", "test_loss", "episodes", "ticks", "us/sim-tick", "x UDP, no loss");
   for (const auto& t : tl)
