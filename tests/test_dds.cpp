@@ -271,6 +271,20 @@ TEST_CASE("a UAV process that dies between episodes is lost through its liveline
   CHECK(fleet_processes(domain) == 0);
 }
 
+TEST_CASE("a world that cannot end after the coordinator ended the run is stopped, and the result stands", "[dds][faults]") {
+  // As a participant teardown that hangs in Fast DDS: the world logs "run over" and never exits.
+  const int domain = domain_for(6);
+  const std::string err = "/tmp/uavcov-hang-" + std::to_string(::getpid()) + ".err";
+  const Out o = hooked_launch("UAVCOV_TEST_HANG_AT_EXIT=1", "--episodes 2", domain, "2>" + err);
+  const Out log = sh("cat " + err + "; rm -f " + err);
+  INFO(log.out);
+  REQUIRE(o.status == 0);
+  CHECK(log.out.find("still runs 10 s after the coordinator ended the run: stopped") != std::string::npos);
+  const auto j = nlohmann::json::parse(o.out);
+  CHECK(j["runs"].size() == 2);
+  CHECK(fleet_processes(domain) == 0);
+}
+
 TEST_CASE("a world report lost in transport ends the run with that reason instead of a wait that never ends", "[dds][faults]") {
   const int domain = domain_for(6);
   const Out o = hooked_launch("UAVCOV_TEST_DROP_REPORT=2", "--train --train-episodes 5 --set network.deadline=2", domain, "2>&1");

@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <cstdlib>
+#include <thread>
 #include <spdlog/spdlog.h>
 
 #include "uavcov/dds/follower.h"
@@ -273,6 +274,12 @@ int run_world(const Scenario& s, int domain) {
     if (!on) {
       spdlog::info("run over after {} episodes{}", follower.next_episode(),
                    rejected.total() > 0 ? "; refused " + std::to_string(rejected.total()) + " samples: " + rejected.json() : "");
+      // A test hook: UAVCOV_TEST_HANG_AT_EXIT=1 keeps the world from ending, as a teardown that
+      // hangs in Fast DDS would (tests/test_dds.cpp).
+      if (std::getenv("UAVCOV_TEST_HANG_AT_EXIT")) {
+        spdlog::warn("test hook UAVCOV_TEST_HANG_AT_EXIT: the world does not end");
+        for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
+      }
       return 0;
     }
     bus.check_stop();

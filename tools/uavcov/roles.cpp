@@ -502,6 +502,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   };
   std::vector<int> respawns(static_cast<std::size_t>(s.agents.count), 0);
   std::chrono::steady_clock::time_point done_at{};  // the world and the coordinator ended well
+  std::chrono::steady_clock::time_point coordinator_done_at{};  // the coordinator ended well
   while (!proc::stop_requested()) {
     take_output();
     sample();
@@ -546,6 +547,19 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       all = all && c.exited;
     }
     if (failed >= 0 || all) break;
+    // The coordinator is done (it has the result): a world that cannot end is stopped after
+    // ten seconds. Fast DDS 2.9.1 can hang deleting a participant of a large fleet: once in
+    // about 40 launches of 40 agents the world logged "run over" and never exited.
+    if (children[1].exited && !children[0].exited) {
+      const auto now = std::chrono::steady_clock::now();
+      if (coordinator_done_at == std::chrono::steady_clock::time_point{}) coordinator_done_at = now;
+      if (now - coordinator_done_at > std::chrono::seconds(10)) {
+        spdlog::warn("{} (pid {}) still runs 10 s after the coordinator ended the run: stopped", children[0].role,
+                     children[0].pid);
+        stop_all(children);
+        break;
+      }
+    }
     // The world and the coordinator are done: an agent that cannot end (stopped, stalled) is
     // stopped after two seconds.
     if (children[0].exited && children[1].exited) {
