@@ -14,6 +14,7 @@
 #include <fstream>
 #include <set>
 #include <cstdio>
+#include <sstream>
 #include <string>
 #include <atomic>
 #include <cmath>
@@ -373,6 +374,25 @@ TEST_CASE("bench --dds's bare fleet asks its pongs from a process of its own, wi
     CHECK((log.out.find("a discovery server of this run's own") != std::string::npos) == (n > 10));
   }
   CHECK(sh("pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
+}
+
+TEST_CASE("a bare fleet's asker stopped by SIGTERM exits 143 at once and stops its pongs", "[dds]") {
+  // Found on 2026-12-18: it went on waiting for answers after the stop, each wait returning at
+  // once, a busy loop that outlived `timeout` by half an hour and skewed every measurement taken
+  // meanwhile. The rounds would take minutes: it must end within seconds of the signal.
+  const std::string bin = UAVCOV_BIN;
+  const Out o = sh("(" + bin + " dds-pong --bare-fleet 3 --requests 1.5 --rounds 1000000 --domain " +
+                   std::to_string(domain_for(44)) + " --log-level off >/dev/null & A=$!; sleep 4; kill -TERM $A; " +
+                   "S=$(date +%s.%N); timeout 10 tail --pid=$A -f /dev/null || { pkill -9 -P $A; kill -9 $A; }; " +
+                   "echo \"$(echo \"$(date +%s.%N) - $S\" | bc)\"; wait $A; echo $?)");
+  INFO(o.out);
+  std::istringstream in(o.out);
+  double took = -1;
+  int status = -1;
+  in >> took >> status;
+  CHECK(took < 5.0);  // a deadline for a process that never ends, not a speed target
+  CHECK(status == 143);
+  CHECK(sh("sleep 1; pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
 }
 
 TEST_CASE("40 agent processes on one host start ten times in a row, each run bit-identical to in-process", "[dds][scale]") {

@@ -78,6 +78,7 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
       bool got = false;
       while (!got) {
         if (!bus.wait(2.0)) throw dds::DdsError("bench ping: no answer from the pong process");
+        bus.check_stop();  // a stop makes every wait return at once: never a busy loop
         dds::drain<msg::AgentStatus>(r, [&](const msg::AgentStatus& a) { got = got || a.header().tick() == k; });
       }
       if (k >= 100) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
@@ -256,6 +257,7 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     };
     while (!all_matched()) {
       if (Clock::now() > until) throw dds::DdsError("bench bare fleet: " + std::to_string(n) + " pongs did not all match");
+      bus.check_stop();
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the other sides match too
@@ -284,6 +286,7 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
       }
       for (int left = ask; left > 0;) {
         if (!bus.wait(2.0)) throw dds::DdsError("bench bare fleet: no answer within 2 s");
+        bus.check_stop();  // a stop makes every wait return at once: never a busy loop
         for (int q = 0; q < ask; ++q) {
           const auto a = static_cast<std::size_t>(order[static_cast<std::size_t>(q)]);
           dds::drain<msg::AgentStatus>(r[a], [&](const msg::AgentStatus& x) {
@@ -318,6 +321,7 @@ int run_pong(const Common& c, int domain, int id) {
   const auto until = Clock::now() + std::chrono::seconds(60);
   for (bool done = false; !done && Clock::now() < until;) {
     bus.wait(1.0);
+    bus.check_stop();
     dds::drain<msg::AgentStatus>(r, [&](const msg::AgentStatus& m) {
       if (m.header().tick() < 0) {
         done = true;
