@@ -352,6 +352,14 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
     REQUIRE(p["host_cores_busy"].is_number());  // /proc/stat is there on Linux
     CHECK(p["host_cores_busy"].get<double>() > 0.0);
     CHECK(p["host_cpu_us_per_round"].get<double>() > 0.0);
+    // The same without the run's first episode (its warm-up): the second episode's alone.
+    REQUIRE(j.contains("wall_profile_warm"));
+    const auto& w = j["wall_profile_warm"];
+    CHECK(w["ticks"].get<long>() == r[1].ticks);
+    CHECK(w["rounds"].get<long>() == r[1].rounds);
+    CHECK(w["episodes_s"].get<double>() > 0.0);
+    CHECK(w["episodes_s"].get<double>() < p["episodes_s"].get<double>());
+    CHECK(w["us_per_tick"].get<double>() == Approx(w["episodes_s"].get<double>() * 1e6 / r[1].ticks));
   }
 }
 

@@ -263,25 +263,11 @@ class DdsRunner : public EpisodeRunner {
   const nlohmann::json& lost_log() const { return lost_log_; }
   // Where the world's wall time went, over every episode of the run (msg::WallProfile):
   // per round and per simulated tick, in µs. Wall time: not part of any result.
-  nlohmann::json wall_profile() const {
-    const auto& p = profile_;
-    const double rounds = static_cast<double>(std::max<long>(1, rounds_)), ticks = static_cast<double>(std::max<long>(1, ticks_));
-    const double rounds_s = p.fanout() + p.first() + p.barrier();
-    return {{"episodes_s", p.episode()},
-            {"rounds", rounds_},
-            {"ticks", ticks_},
-            {"requests_per_round", static_cast<double>(p.requests()) / rounds},
-            {"decision_ticks_per_tick", static_cast<double>(p.decision_ticks()) / ticks},
-            {"rounds_per_tick", static_cast<double>(rounds_) / ticks},
-            {"us_per_round", {{"fanout", p.fanout() * 1e6 / rounds},
-                              {"first_decision", p.first() * 1e6 / rounds},
-                              {"barrier", p.barrier() * 1e6 / rounds},
-                              {"between_rounds", (p.episode() - rounds_s) * 1e6 / rounds}}},
-            {"us_per_tick", p.episode() * 1e6 / ticks},
-            // The whole host's busy CPU time (every process on it, all cores) while the episodes ran.
-            {"host_cpu_us_per_round", p.host_cpu() < 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() * 1e6 / rounds)},
-            {"host_cores_busy", p.host_cpu() < 0 || p.episode() <= 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() / p.episode())}};
-  }
+  nlohmann::json wall_profile() const { return all_.json(); }
+  // The same over the episodes after the run's first, its warm-up (the first episodes after
+  // discovery run slower: 2 episodes of 30 agents cost 20 % more per tick than 128); null
+  // with one episode.
+  nlohmann::json wall_profile_warm() const { return warm_.rounds > 0 ? warm_.json() : nlohmann::json(); }
   // Every sample refused by this coordinator, the world and the agents (their last word).
   nlohmann::json rejected() const {
     std::map<std::string, long> all = rejected_.counts();
@@ -299,17 +285,8 @@ class DdsRunner : public EpisodeRunner {
     for (double x : {p.episode(), p.fanout(), p.first(), p.barrier()})
       if (!std::isfinite(x) || x < 0 || x > 1e7) return false;
     if (p.requests() < 0 || p.decision_ticks() < 0 || p.decision_ticks() > ticks) return false;
-    profile_.episode(profile_.episode() + p.episode());
-    profile_.fanout(profile_.fanout() + p.fanout());
-    profile_.first(profile_.first() + p.first());
-    profile_.barrier(profile_.barrier() + p.barrier());
-    profile_.requests(profile_.requests() + p.requests());
-    profile_.decision_ticks(profile_.decision_ticks() + p.decision_ticks());
-    // The host's CPU time counts only while every episode's is known.
-    profile_.host_cpu(profile_.host_cpu() < 0 || p.host_cpu() < 0 || !std::isfinite(p.host_cpu()) ? -1.0
-                                                                                                  : profile_.host_cpu() + p.host_cpu());
-    ticks_ += ticks;
-    rounds_ += rounds;
+    if (profiled_++ > 0) warm_.add(p, ticks, rounds);
+    all_.add(p, ticks, rounds);
     return true;
   }
   void lost(const LostAgent& l) {
@@ -506,8 +483,43 @@ class DdsRunner : public EpisodeRunner {
   std::vector<char> alive_, ready_;
   std::vector<char> joined_ready_ = std::vector<char>(static_cast<std::size_t>(s_.agents.count) + 2, 0);
   nlohmann::json lost_log_ = nlohmann::json::array();
-  msg::WallProfile profile_;
-  long ticks_ = 0, rounds_ = 0;
+  // Sums of the episodes' wall profiles, checked by add_profile().
+  struct Profile {
+    msg::WallProfile p;
+    long ticks = 0, rounds = 0;
+    void add(const msg::WallProfile& e, long t, long r) {
+      p.episode(p.episode() + e.episode());
+      p.fanout(p.fanout() + e.fanout());
+      p.first(p.first() + e.first());
+      p.barrier(p.barrier() + e.barrier());
+      p.requests(p.requests() + e.requests());
+      p.decision_ticks(p.decision_ticks() + e.decision_ticks());
+      // The host's CPU time counts only while every episode's is known.
+      p.host_cpu(p.host_cpu() < 0 || e.host_cpu() < 0 || !std::isfinite(e.host_cpu()) ? -1.0 : p.host_cpu() + e.host_cpu());
+      ticks += t;
+      rounds += r;
+    }
+    nlohmann::json json() const {
+      const double n = static_cast<double>(std::max<long>(1, rounds)), t = static_cast<double>(std::max<long>(1, ticks));
+      const double rounds_s = p.fanout() + p.first() + p.barrier();
+      return {{"episodes_s", p.episode()},
+              {"rounds", rounds},
+              {"ticks", ticks},
+              {"requests_per_round", static_cast<double>(p.requests()) / n},
+              {"decision_ticks_per_tick", static_cast<double>(p.decision_ticks()) / t},
+              {"rounds_per_tick", static_cast<double>(rounds) / t},
+              {"us_per_round", {{"fanout", p.fanout() * 1e6 / n},
+                                {"first_decision", p.first() * 1e6 / n},
+                                {"barrier", p.barrier() * 1e6 / n},
+                                {"between_rounds", (p.episode() - rounds_s) * 1e6 / n}}},
+              {"us_per_tick", p.episode() * 1e6 / t},
+              // The whole host's busy CPU time (every process on it, all cores) while the episodes ran.
+              {"host_cpu_us_per_round", p.host_cpu() < 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() * 1e6 / n)},
+              {"host_cores_busy", p.host_cpu() < 0 || p.episode() <= 0 ? nlohmann::json() : nlohmann::json(p.host_cpu() / p.episode())}};
+    }
+  };
+  Profile all_, warm_;
+  long profiled_ = 0;  // episodes whose profile counts
   Clock::time_point t0_;
   dds::fdds::DataWriter* control_;
   dds::fdds::DataWriter* reward_;
@@ -585,6 +597,7 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
   j["faults"] = faults_json(s);
   j["lost_agents_detected"] = runner.lost_log();
   j["wall_profile"] = runner.wall_profile();
+  if (const auto w = runner.wall_profile_warm(); !w.is_null()) j["wall_profile_warm"] = w;
   j["rejected"] = runner.rejected();
   if (!j.contains("ticks")) j["ticks"] = runner.total_ticks();
   return j;

@@ -110,7 +110,8 @@ struct FleetFigure {
   long ticks = 0;
   long rounds = 0;
   double discovery_s = 0;  // the coordinator's start until every process joined
-  nlohmann::json profile;  // the world's wall profile (coordinator JSON "wall_profile")
+  nlohmann::json profile;       // the world's wall profile (coordinator JSON "wall_profile")
+  nlohmann::json profile_warm;  // the same without the run's first episode ("wall_profile_warm")
 };
 
 // Runs `cmd` (a uavcov command with --json) and parses what it prints; `what` names it in the error.
@@ -141,6 +142,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.wall_s = j["run_wall_s"].get<double>();
   if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
   if (j.contains("wall_profile")) fig.profile = j["wall_profile"];
+  if (j.contains("wall_profile_warm")) fig.profile_warm = j["wall_profile_warm"];
   if (j.contains("runs")) {
     for (const auto& r : j["runs"]) {
       fig.ticks += r["ticks"].get<long>();
@@ -414,7 +416,10 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
     for (int n : agents) {
       if (t > 0 && n > kTurnsUpTo) continue;
       const double side = n == 3 ? s.area.width : n == 10 ? 100 : n == 30 ? 150 : n == 90 ? 270 : 10 * std::round(3 * std::sqrt(n));
-      const int eps = n == 3 ? episodes : n <= 10 ? std::max(1, episodes / 2) : n <= 30 ? std::max(1, episodes / 4) : 1;
+      // Long enough runs that a fleet's start (its first episodes after discovery run up to
+      // 20 % slower per tick) weighs little, as the bare fleet leaves out its first 100 rounds:
+      // 16 episodes by default (30 agents: 7,000 rounds), larger fleets 2.
+      const int eps = n <= kTurnsUpTo ? 2 * episodes : std::max(2, episodes / 4);
       Turn x;
       try {
         x.rt = t == 0 && n == 3 ? rt : ping(s, domain, 1000);
@@ -473,7 +478,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                         {"round_trip_us", r.p50_us},
                         {"wall_us_per_tick", per_tick}, {"wall_us_per_round", per_round},
                         {"tick_to_round_trip", per_tick / r.p50_us}, {"round_to_round_trip", per_round / r.p50_us},
-                        {"wall_profile", f.profile}};
+                        {"wall_profile", f.profile}, {"wall_profile_warm", f.profile_warm}};
     // The floor of a round with no overhead at all: the bare round trip, plus the world's
     // further writes (its requests go out one after the other), so per tick:
     // rounds/tick x (RTT + (requests/round - 1) x one write).
