@@ -388,9 +388,9 @@ TEST_CASE("a bare fleet's asker stopped by SIGTERM exits 143 at once and stops i
   // Found on 2026-12-18: it went on waiting for answers after the stop, each wait returning at
   // once, a busy loop that outlived `timeout` by half an hour and skewed every measurement taken
   // meanwhile. The rounds would take minutes: it must end within seconds of the signal.
-  const std::string bin = UAVCOV_BIN;
-  const Out o = sh("(" + bin + " dds-pong --bare-fleet 3 --requests 1.5 --rounds 1000000 --domain " +
-                   std::to_string(domain_for(44)) + " --log-level off >/dev/null & A=$!; sleep 4; kill -TERM $A; " +
+  const std::string bin = UAVCOV_BIN, d = std::to_string(domain_for(44));
+  const Out o = sh("(" + bin + " dds-pong --bare-fleet 3 --requests 1.5 --rounds 1000000 --domain " + d +
+                   " --log-level off >/dev/null & A=$!; sleep 4; kill -TERM $A; " +
                    "S=$(date +%s.%N); timeout 10 tail --pid=$A -f /dev/null || { pkill -9 -P $A; kill -9 $A; }; " +
                    "echo \"$(echo \"$(date +%s.%N) - $S\" | bc)\"; wait $A; echo $?)");
   INFO(o.out);
@@ -400,6 +400,16 @@ TEST_CASE("a bare fleet's asker stopped by SIGTERM exits 143 at once and stops i
   in >> took >> status;
   CHECK(took < 5.0);  // a deadline for a process that never ends, not a speed target
   CHECK(status == 143);
+  CHECK(sh("sleep 1; pgrep -f '^" + bin + " dds-pong --domain " + d + " ' | wc -l").out == "0\n");  // its pongs
+}
+
+TEST_CASE("bench --dds stopped by SIGTERM exits 143 and leaves no pong behind", "[dds][serial]") {
+  // [serial]: it counts every dds-pong on the host. The signal lands in a fleet, a bare fleet or
+  // a round trip; the bench stops at its next step, and the round trip's pong stops with it.
+  const std::string bin = UAVCOV_BIN;
+  const Out o = sh("(" + bin + " bench --dds --agents 3 --turns 2 --episodes 1 --log-level off >/dev/null & A=$!; " +
+                   "sleep 3; kill -TERM $A; timeout 60 tail --pid=$A -f /dev/null || kill -9 $A; wait $A; echo $?)");
+  CHECK(o.out == "143\n");
   CHECK(sh("sleep 1; pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
 }
 

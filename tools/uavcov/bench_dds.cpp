@@ -57,6 +57,17 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
+  // On a failure or a stop the pong is stopped too, not left to its own 60 s.
+  struct Reap {
+    pid_t pid;
+    bool waited = false;
+    ~Reap() {
+      if (waited) return;
+      ::kill(pid, SIGTERM);
+      int st;
+      ::waitpid(pid, &st, 0);
+    }
+  } reap{child};
   RoundTrip rt;
   {
     dds::Bus bus(domain, s.network, "bench-ping");
@@ -99,6 +110,7 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
   }
   int st;
   ::waitpid(child, &st, 0);
+  reap.waited = true;
   return rt;
 }
 
@@ -425,7 +437,8 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
         x.rt = t == 0 && n == 3 ? rt : ping(s, domain, 1000);
         x.fleet = fleet(c, n, side, eps);
       } catch (const std::exception& e) {
-        if (n == 3 && t == 0) throw;
+        // A stop signal ends the bench (exit 128 + signal); it is not a fleet that failed.
+        if ((n == 3 && t == 0) || proc::stop_requested()) throw;
         if (t == 0) failed.emplace_back(n, e.what());
         else missing.emplace_back(n, t + 1, e.what());
         continue;
@@ -435,6 +448,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
           x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), 3000);
           x.has_bare = true;
         } catch (const std::exception& e) {
+          if (proc::stop_requested()) throw;
           missing.emplace_back(n, t + 1, std::string("its bare fleet: ") + e.what());
         }
         if (n <= kTurnsUpTo) runs[n].push_back(x);
