@@ -114,6 +114,8 @@ TEST_CASE("one untrained episode over DDS is bit-identical to the in-process eng
     CHECK(j["processes"][0]["role"] == "world");
     CHECK(j["processes"][1]["role"] == "coordinator");
     CHECK(j["processes"][4]["id"] == 2);
+    CHECK(j["wall_profile"]["episodes"] == 1);
+    CHECK(!j.contains("wall_profile_warm"));  // one episode: no warm-up to leave out
   }
 }
 
@@ -355,6 +357,8 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
     // The same without the run's first episode (its warm-up): the second episode's alone.
     REQUIRE(j.contains("wall_profile_warm"));
     const auto& w = j["wall_profile_warm"];
+    CHECK(p["episodes"].get<long>() == 2);
+    CHECK(w["episodes"].get<long>() == 1);
     CHECK(w["ticks"].get<long>() == r[1].ticks);
     CHECK(w["rounds"].get<long>() == r[1].rounds);
     CHECK(w["episodes_s"].get<double>() > 0.0);
@@ -406,10 +410,14 @@ TEST_CASE("a bare fleet's asker stopped by SIGTERM exits 143 at once and stops i
 TEST_CASE("bench --dds stopped by SIGTERM exits 143 and leaves no pong behind", "[dds][serial]") {
   // [serial]: it counts every dds-pong on the host. The signal lands in a fleet, a bare fleet or
   // a round trip; the bench stops at its next step, and the round trip's pong stops with it.
-  const std::string bin = UAVCOV_BIN;
-  const Out o = sh("(" + bin + " bench --dds --agents 3 --turns 2 --episodes 1 --log-level off >/dev/null & A=$!; " +
-                   "sleep 3; kill -TERM $A; timeout 60 tail --pid=$A -f /dev/null || kill -9 $A; wait $A; echo $?)");
+  // At 3 s it is in its first turn; a bench that took the stop for a failed fleet would go on
+  // to its three lossy fleets (each launch logs "processes started").
+  const std::string bin = UAVCOV_BIN, err = "/tmp/uavcov-bench-stop-" + std::to_string(::getpid()) + ".err";
+  const Out o = sh("(" + bin + " bench --dds --agents 3 --turns 2 --episodes 1 --log-level off >/dev/null 2>" + err +
+                   " & A=$!; sleep 3; kill -TERM $A; timeout 60 tail --pid=$A -f /dev/null || kill -9 $A; wait $A; echo $?)");
+  const Out launches = sh("grep -c 'processes started' " + err + "; rm -f " + err);
   CHECK(o.out == "143\n");
+  CHECK(std::stoi(launches.out) <= 2);
   CHECK(sh("sleep 1; pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
 }
 

@@ -267,7 +267,7 @@ class DdsRunner : public EpisodeRunner {
   // The same over the episodes after the run's first, its warm-up (the first episodes after
   // discovery run slower: 2 episodes of 30 agents cost 20 % more per tick than 128); null
   // with one episode.
-  nlohmann::json wall_profile_warm() const { return warm_.rounds > 0 ? warm_.json() : nlohmann::json(); }
+  nlohmann::json wall_profile_warm() const { return warm_.episodes > 0 ? warm_.json() : nlohmann::json(); }
   // Every sample refused by this coordinator, the world and the agents (their last word).
   nlohmann::json rejected() const {
     std::map<std::string, long> all = rejected_.counts();
@@ -285,7 +285,7 @@ class DdsRunner : public EpisodeRunner {
     for (double x : {p.episode(), p.fanout(), p.first(), p.barrier()})
       if (!std::isfinite(x) || x < 0 || x > 1e7) return false;
     if (p.requests() < 0 || p.decision_ticks() < 0 || p.decision_ticks() > ticks) return false;
-    if (profiled_++ > 0) warm_.add(p, ticks, rounds);
+    if (all_.episodes > 0) warm_.add(p, ticks, rounds);
     all_.add(p, ticks, rounds);
     return true;
   }
@@ -486,7 +486,7 @@ class DdsRunner : public EpisodeRunner {
   // Sums of the episodes' wall profiles, checked by add_profile().
   struct Profile {
     msg::WallProfile p;
-    long ticks = 0, rounds = 0;
+    long episodes = 0, ticks = 0, rounds = 0;
     void add(const msg::WallProfile& e, long t, long r) {
       p.episode(p.episode() + e.episode());
       p.fanout(p.fanout() + e.fanout());
@@ -496,13 +496,15 @@ class DdsRunner : public EpisodeRunner {
       p.decision_ticks(p.decision_ticks() + e.decision_ticks());
       // The host's CPU time counts only while every episode's is known.
       p.host_cpu(p.host_cpu() < 0 || e.host_cpu() < 0 || !std::isfinite(e.host_cpu()) ? -1.0 : p.host_cpu() + e.host_cpu());
+      ++episodes;
       ticks += t;
       rounds += r;
     }
     nlohmann::json json() const {
       const double n = static_cast<double>(std::max<long>(1, rounds)), t = static_cast<double>(std::max<long>(1, ticks));
       const double rounds_s = p.fanout() + p.first() + p.barrier();
-      return {{"episodes_s", p.episode()},
+      return {{"episodes", episodes},
+              {"episodes_s", p.episode()},
               {"rounds", rounds},
               {"ticks", ticks},
               {"requests_per_round", static_cast<double>(p.requests()) / n},
@@ -519,7 +521,6 @@ class DdsRunner : public EpisodeRunner {
     }
   };
   Profile all_, warm_;
-  long profiled_ = 0;  // episodes whose profile counts
   Clock::time_point t0_;
   dds::fdds::DataWriter* control_;
   dds::fdds::DataWriter* reward_;

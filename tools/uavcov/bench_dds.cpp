@@ -43,31 +43,8 @@ struct RoundTrip {
   int samples = 0;
 };
 
-RoundTrip ping(const Scenario& s, int domain, int count) {
-  const pid_t child = ::fork();
-  if (child == 0) {
-    const std::string exe = self_exe(), d = std::to_string(domain);
-    std::vector<std::string> a = {exe, "dds-pong", "--domain", d};
-    if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
-    if (s.network.security_enabled)
-      a.insert(a.end(), {"--set", "security.enabled=true", "--set", "security.dir=" + s.network.security});
-    std::vector<char*> argv;
-    for (auto& x : a) argv.push_back(x.data());
-    argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  // On a failure or a stop the pong is stopped too, not left to its own 60 s.
-  struct Reap {
-    pid_t pid;
-    bool waited = false;
-    ~Reap() {
-      if (waited) return;
-      ::kill(pid, SIGTERM);
-      int st;
-      ::waitpid(pid, &st, 0);
-    }
-  } reap{child};
+// The round trip against `pong`, a dds-pong process already started.
+RoundTrip ping_pong(const Scenario& s, int domain, int count, Child& pong) {
   RoundTrip rt;
   {
     dds::Bus bus(domain, s.network, "bench-ping");
@@ -108,10 +85,23 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
     rt.p90_us = us[us.size() * 9 / 10];
     for (double x : us) rt.mean_us += x / static_cast<double>(us.size());
   }
-  int st;
-  ::waitpid(child, &st, 0);
-  reap.waited = true;
+  ::waitpid(pong.pid, &pong.status, 0);  // it ends on the stop sample
+  pong.exited = true;
   return rt;
+}
+
+RoundTrip ping(const Scenario& s, int domain, int count) {
+  std::vector<std::string> a = {self_exe(), "dds-pong", "--domain", std::to_string(domain)};
+  if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
+  if (s.network.security_enabled)
+    a.insert(a.end(), {"--set", "security.enabled=true", "--set", "security.dir=" + s.network.security});
+  std::vector<Child> pong = {spawn("bench pong", a, false, "")};
+  try {
+    return ping_pong(s, domain, count, pong.front());
+  } catch (...) {  // a failure or a stop: the pong stops too, not left to its own 60 s
+    stop_all(pong);
+    throw;
+  }
 }
 
 struct FleetFigure {
@@ -227,7 +217,7 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     w.push_back(bus.writer(bare_topic(kPing, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
     r.push_back(bus.reader(bare_topic(kPong, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
   }
-  std::vector<pid_t> pongs;
+  std::vector<Child> pongs;
   const std::string exe = self_exe(), d = std::to_string(domain);
   // As launch starts agents: above kMaxAgentsAtOnce, with its own server, kAgentWave at a
   // time, kAgentWaveGap apart; and waits that much longer for them to match.
@@ -235,19 +225,11 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   const double wave_pauses = waves ? std::ceil(static_cast<double>(n) / kAgentWave) * kAgentWaveGap : 0;
   for (int i = 0; i < n; ++i) {
     if (waves && i % kAgentWave == 0) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
-    const pid_t child = ::fork();
-    if (child == 0) {
-      std::vector<std::string> a = {exe, "dds-pong", "--domain", d, "--id", std::to_string(i), "--set",
-                                    "network.heartbeat_period=" + std::to_string(heartbeat)};
-      if (!net.discovery_server.empty()) a.insert(a.end(), {"--set", "network.discovery_server=" + net.discovery_server});
-      if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
-      std::vector<char*> argv;
-      for (auto& x : a) argv.push_back(x.data());
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
-    }
-    pongs.push_back(child);
+    std::vector<std::string> a = {exe, "dds-pong", "--domain", d, "--id", std::to_string(i), "--set",
+                                  "network.heartbeat_period=" + std::to_string(heartbeat)};
+    if (!net.discovery_server.empty()) a.insert(a.end(), {"--set", "network.discovery_server=" + net.discovery_server});
+    if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
+    pongs.push_back(spawn("bench pong " + std::to_string(i), a, false, ""));
   }
   BareFleet b;
   auto stop = [&](bool failed) {
@@ -255,10 +237,13 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     m.header(dds::stamp(1, 0, -1, 0));
     for (auto* x : w) x->write(&m);
     for (auto* x : w) x->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
-    for (pid_t p : pongs) {
-      if (failed) ::kill(p, SIGTERM);  // one that never matched did not hear the stop
-      int st;
-      ::waitpid(p, &st, 0);
+    if (failed) {  // one that never matched did not hear the stop
+      stop_all(pongs);
+      return;
+    }
+    for (Child& p : pongs) {
+      ::waitpid(p.pid, &p.status, 0);
+      p.exited = true;
     }
   };
   try {

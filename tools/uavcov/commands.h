@@ -1,6 +1,7 @@
 #pragma once
 #include <memory>
 #include <CLI/CLI.hpp>
+#include <sys/types.h>
 #include <nlohmann/json.hpp>
 #include <cstdint>
 #include <string>
@@ -78,6 +79,21 @@ struct BareFleetArgs {
 int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a);
 // The path of the running uavcov binary (to start the process roles).
 std::string self_exe();
+// A uavcov process started by this one (launch's roles, bench --dds's pongs).
+struct Child {
+  std::string role;  // "world", "coordinator", "agent 2"
+  std::string log;   // its log file
+  pid_t pid = -1;
+  int out_fd = -1;   // the coordinator's stdout
+  bool exited = false;
+  int status = 0;
+};
+// Starts `args` (args[0] the binary) in a process group of its own that gets SIGTERM when
+// this process dies; stdout to a pipe (`capture`: Child::out_fd) or to /dev/null.
+Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log);
+// SIGTERM to every child still running (each stops cleanly: entities deleted, shared
+// memory released); SIGKILL to any still there after 3 s.
+void stop_all(std::vector<Child>& children);
 // `turns`: how many times the fleets of up to 30 agents, their bare fleets and a round trip
 // before each run in turn (the goals' medians).
 int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int turns);

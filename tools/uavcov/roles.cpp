@@ -41,14 +41,7 @@ std::string hostname() {
   return buf;
 }
 
-struct Child {
-  std::string role;  // "world", "coordinator", "agent 2"
-  std::string log;   // its log file
-  pid_t pid = -1;
-  int out_fd = -1;   // the coordinator's stdout
-  bool exited = false;
-  int status = 0;
-};
+}  // namespace
 
 Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log) {
   int pipefd[2] = {-1, -1};
@@ -91,8 +84,6 @@ Child spawn(const std::string& role, const std::vector<std::string>& args, bool 
   return c;
 }
 
-// SIGTERM to every child still running (each stops cleanly: entities deleted, shared
-// memory released); SIGKILL to any still there after 3 s.
 void stop_all(std::vector<Child>& children) {
   for (auto& c : children)
     if (!c.exited) ::kill(-c.pid, SIGTERM);
@@ -114,6 +105,8 @@ void stop_all(std::vector<Child>& children) {
     }
   }
 }
+
+namespace {
 
 std::string describe(int status) {
   if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
