@@ -111,7 +111,9 @@ TEST_CASE("a bad batch file is refused before anything runs, naming the file, li
   CHECK_THAT(refuse("mode: episodes\n"), Contains("key 'base': the base scenario file is required"));
   CHECK_THAT(refuse("base: " + base() + "\nalgos: [miq, qlearn]\n"), Contains("key 'algos': 'qlearn' (allowed: mcq, miq, sweep)"));
   CHECK_THAT(refuse("base: " + base() + "\nmode: train\nalgos: [sweep]\n"),
-             Contains("key 'algos': sweep is a planner that does not learn: mode train trains"));
+             Contains("key 'algos': sweep is a planner that does not learn: mode train trains (sweep runs in modes episodes and trajectory)"));
+  CHECK_THAT(refuse("base: " + base() + "\nmode: curve\nalgos: [miq, sweep]\n"),
+             Contains("key 'algos': sweep is a planner that does not learn: mode curve trains"));
   std::filesystem::remove_all(dir);
 }
 
@@ -223,13 +225,13 @@ TEST_CASE("uavcov plot draws T and s² against the swept key as PNG and SVG imag
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("a batch of parts runs each part its own way, applies when-rules to their grid points only, and plots trajectories", "[batch][plot]") {
+TEST_CASE("a batch of parts runs each part its own way, applies when-rules to their grid points only, and plots trajectories\, the sweep baseline's too", "[batch][plot]") {
   const std::string dir = tmp("parts");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string fixed = uavcov::test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   const std::string f = write(dir + "/b.yaml", "parts:\n"
-                                                   "  paths: {base: " + fixed + ", mode: trajectory, algos: [miq], episodes: 30}\n"
+                                                   "  paths: {base: " + fixed + ", mode: trajectory, algos: [miq, sweep], episodes: 30}\n"
                                                    "  sweep:\n    base: " + base() + "\n    algos: [mcq, miq]\n    inits: 3\n"
                                                    "    grid: {comm.radius: [10, 50]}\n"
                                                    "    when:\n      - {if: {algo: miq, comm.radius: 10}, set: {motion.v_max: 2.5}}\n");
@@ -237,9 +239,22 @@ TEST_CASE("a batch of parts runs each part its own way, applies when-rules to th
   INFO(o.out);
   REQUIRE(o.status == 0);
   const auto rs = rows(dir + "/out");
-  REQUIRE(rs.size() == 1 + 4 * 3);
-  int adjusted = 0;
+  REQUIRE(rs.size() == 2 + 4 * 3);
+  int adjusted = 0, planned = 0;
   for (const auto& r : rs) {
+    if (r["part"] == "paths" && r["algo"] == "sweep") {  // a planner: its one episode, as `uavcov episode` runs it
+      ++planned;
+      CHECK(r["mode"] == "trajectory");
+      const json e = json::parse(sh(bin + " episode --algo sweep --scenario " + fixed + " --json").out);
+      CHECK(r["T"] == e["T"]);
+      CHECK(r["covered"] == e["covered"]);
+      CHECK(r["min_separation"] == e["min_separation"]);
+      CHECK(r["T_untrained"].is_null());
+      const json ep = json::parse(std::ifstream(dir + "/out/" + r["files"].get<std::string>() + "/planned/episode.json"));
+      CHECK(ep["trajectory_hash"] == e["trajectory_hash"]);
+      CHECK_FALSE(std::filesystem::exists(dir + "/out/" + r["files"].get<std::string>() + "/trained"));
+      continue;
+    }
     if (r["part"] == "paths") {
       CHECK(r["mode"] == "trajectory");
       // The same training by hand: the row's T and the trained episode's files agree with it.
@@ -263,9 +278,10 @@ TEST_CASE("a batch of parts runs each part its own way, applies when-rules to th
     CHECK(json::parse(e.out)["runs"][r["init"].get<int>()]["T"] == r["T"]);
   }
   CHECK(adjusted == 3);
-  // The summary: one cell per part and grid point; the adjusted cell says what was changed.
+  CHECK(planned == 1);
+  // The summary: one cell per part, algorithm and grid point; the adjusted cell says what was changed.
   const json summary = json::parse(std::ifstream(dir + "/out/summary.json"));
-  CHECK(summary.size() == 1 + 4);
+  CHECK(summary.size() == 2 + 4);
   const Out md = sh("cat " + dir + "/out/summary.md");
   CHECK_THAT(md.out, Catch::Matchers::Contains("| sweep | miq (motion.v_max=2.5) | 10 |"));
   // Figures 6.1 and 6.2 from the trajectory part; the sweep from the other.
@@ -287,7 +303,8 @@ TEST_CASE("a batch of parts runs each part its own way, applies when-rules to th
   CHECK(by_run(rows(dir + "/merged")) == by_run(rs));
   for (const auto& r : rs)
     if (r["part"] == "paths")
-      CHECK(std::filesystem::exists(dir + "/merged/" + r["files"].get<std::string>() + "/trained/trajectory.csv"));
+      CHECK(std::filesystem::exists(dir + "/merged/" + r["files"].get<std::string>() +
+                                    (r["algo"] == "sweep" ? "/planned" : "/trained") + "/trajectory.csv"));
   std::filesystem::remove_all(dir);
 }
 

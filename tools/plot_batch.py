@@ -10,8 +10,9 @@ as PNG and SVG:
                   several base scenarios, one figure per base (T_vs_<key>_<base>);
   var_vs_<key>    the variance s² (6.3) against the same key (Figure 6.4-style);
   convergence     T per training episode of every `curve` row (Figure 6.5-style);
-  trajectories    the untrained and trained paths of every `trajectory` row, o at the
-                  start and x at the end, on the γ grid (Figure 6.1-style);
+  trajectories    the untrained and trained paths of every `trajectory` row (a planner's
+                  one planned episode), o at the start and x at the end, on the γ grid
+                  (Figure 6.1-style);
   coverage        the covered area against time of the same episodes (Figure 6.2-style).
 Rows of mode episodes are labelled "untrained", of mode train "trained" when both are in
 the batch (the four methods of Figures 6.3 and 6.4); the sweep baseline is "sweep baseline".
@@ -168,13 +169,18 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def kinds_of(r):
+    """The episodes a trajectory row recorded: a learner's untrained and trained, a planner's one."""
+    return ("planned",) if r["algo"] in PLANNERS else ("untrained", "trained")
+
+
 def episode_files(res, rows):
-    """(row, kind, trajectory rows, coverage rows) of every trajectory row's two episodes."""
+    """(row, kind, trajectory rows, coverage rows) of every trajectory row's episodes."""
     out = []
     for r in rows:
         if r.get("mode") != "trajectory":
             continue
-        for kind in ("untrained", "trained"):
+        for kind in kinds_of(r):
             d = os.path.join(res, r["files"], kind)
             try:
                 out.append((r, kind, read_csv(os.path.join(d, "trajectory.csv")), read_csv(os.path.join(d, "coverage.csv"))))
@@ -196,10 +202,14 @@ def trajectories(res, rows, out, written):
     for r, _, _, _ in eps:
         if r not in runs:
             runs.append(r)
-    fig, axes = plt.subplots(2, len(runs), figsize=(5 * len(runs), 10), squeeze=False)
+    nrows = max(len(kinds_of(r)) for r in runs)  # 1 when every row is a planner's
+    fig, axes = plt.subplots(nrows, len(runs), figsize=(5 * len(runs), 5 * nrows), squeeze=False)
     for col, r in enumerate(runs):
         w, h = r.get("area", [None, None])
-        for row, kind in enumerate(("untrained", "trained")):
+        kinds = kinds_of(r)
+        if len(kinds) < nrows:  # a planner's one episode beside learners: its second panel stays empty
+            axes[1][col].axis("off")
+        for row, kind in enumerate(kinds):
             ax = axes[row][col]
             traj = next(t for rr, k, t, _ in eps if rr is r and k == kind)
             for a in sorted({int(p["agent"]) for p in traj}):
@@ -229,7 +239,7 @@ def coverage(res, rows, out, written):
     fig, ax = plt.subplots(figsize=(8, 4.8))
     for r, kind, _, cov in eps:
         ax.plot([float(c["time"]) for c in cov], [float(c["covered_area_m2"]) for c in cov],
-                "-" if kind == "trained" else "--", label=f"{kind} {name_of(r)}")
+                "--" if kind == "untrained" else "-", label=f"{kind} {name_of(r)}")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("covered area (m²)")
     ax.set_title("Covered area over time")

@@ -138,9 +138,10 @@ void expand(const std::string& file, const Spec& sp, const std::string& part, Ba
       } catch (const ScenarioError&) {
         bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq, sweep)");
       }
-      if (!learns(algo) && kind.mode != "episodes")
+      // A planner's trajectory is its one episode (job_command); train and curve train.
+      if (!learns(algo) && kind.mode != "episodes" && kind.mode != "trajectory")
         bad(file, sp["algos"], pre + "algos", a + " is a planner that does not learn: mode " + kind.mode +
-                                                   " trains (" + a + " runs in mode episodes)");
+                                                   " trains (" + a + " runs in modes episodes and trajectory)");
     }
   }
   std::vector<std::string> seeds;
@@ -366,6 +367,9 @@ std::vector<std::string> job_command(const Batch& b, const BatchJob& j, const st
     if (k.mode == "episodes") a.insert(a.end(), {"--episodes", std::to_string(k.inits)});
     else a.push_back("--train");
     if (k.mode != "episodes" && k.episodes > 0) a.insert(a.end(), {"--train-episodes", std::to_string(k.episodes)});
+  } else if (k.mode == "trajectory" && !learns(parse_algorithm(j.algo))) {
+    // A planner learns nothing: its one episode (of initial condition 0), as `episode` runs it.
+    a.insert(a.end(), {"episode", "--scenario", k.base_path, "--algo", j.algo, "--out", out + "/" + files_of(j) + "/planned"});
   } else if (k.mode == "curve" || k.mode == "trajectory") {
     a.insert(a.end(), {"train", "--scenario", k.base_path, "--algo", j.algo});
     if (k.episodes > 0) a.insert(a.end(), {"--episodes", std::to_string(k.episodes)});
@@ -406,7 +410,8 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
   if (kind.mode == "curve" || kind.mode == "trajectory" || (kind.runner == "fleet" && kind.mode == "train")) {
     json row = base;
     row["init"] = 0;
-    const json& fin = r.contains("final") ? r["final"] : json::object();
+    // `train` prints its greedy test episode as "final"; `episode` (a planner's trajectory) is one.
+    const json& fin = r.contains("final") ? r["final"] : kind.mode == "trajectory" ? r : json::object();
     row["T"] = num(fin, "T");
     row["covered"] = fin.contains("covered") ? fin["covered"] : json();
     row["min_separation"] = num(fin, "min_separation");
