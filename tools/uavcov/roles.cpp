@@ -285,6 +285,13 @@ constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
 // domain's ports.
 constexpr int kMaxAgentsOneHost = dds::kMaxParticipantId - 1;
 
+// The most MC-Q agents one host's discovery matched: MC-Q's ξ exchange gives each agent a
+// query and an answer writer to every other agent, 2 (N - 1) endpoints more than MI-Q's 7,
+// and with launch's discovery server Fast DDS 2.9.1 matched them all at 50 agents (2 of 2
+// launches, 12.7-13.3 s of discovery) and never at 55 or 60 (3 of 3, one given 160 s):
+// docs/architecture.md, "Fleets of more than 10 agents on one host".
+constexpr int kMaxMcqAgentsOneHost = 50;
+
 // A free UDP port on 127.0.0.1 (the kernel's choice; free when asked).
 int free_udp_port() {
   const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
@@ -335,6 +342,13 @@ std::shared_ptr<void> start_local_discovery_server(const std::string& what, std:
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
   const Algorithm algo = algorithm_of(a, "launch");
+  if (algo == Algorithm::Mcq && s.agents.count > kMaxMcqAgentsOneHost)
+    throw std::invalid_argument(
+        "agents.count = " + std::to_string(s.agents.count) + " with --algo mcq: launch starts every process on this host, " +
+        "and MC-Q's ξ exchange gives each agent a query and an answer writer to every other agent; Fast DDS 2.9.1 " +
+        "matched them all with at most 50 MC-Q agents on one host, and never with 55 or 60 (docs/architecture.md, " +
+        "\"Fleets of more than 10 agents on one host\"): use at most " + std::to_string(kMaxMcqAgentsOneHost) +
+        " agents, or --algo miq, which exchanges nothing (up to " + std::to_string(kMaxAgentsOneHost) + ")");
   // Folders a finished run will write to are checked now, not after the run.
   if (!a.out.empty()) check_writable_folder(a.out, "--out");
   if (!a.save.empty()) check_writable_folder(a.save, "--save");
