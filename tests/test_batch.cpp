@@ -225,7 +225,7 @@ TEST_CASE("uavcov plot draws T and s² against the swept key as PNG and SVG imag
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("a batch of parts runs each part its own way, applies when-rules to their grid points only, and plots trajectories\, the sweep baseline's too", "[batch][plot]") {
+TEST_CASE("a batch of parts runs each part its own way, applies when-rules to their grid points only, and plots trajectories (the sweep baseline's too)", "[batch][plot]") {
   const std::string dir = tmp("parts");
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
@@ -319,4 +319,26 @@ TEST_CASE("every shipped batch file loads", "[batch]") {
     CHECK_THAT(o.out, Catch::Matchers::Contains(" jobs in shard 1/100000"));
     std::filesystem::remove_all(dir);
   }
+}
+
+TEST_CASE("a batch keeps every worker busy: short jobs run beside a long one instead of after it", "[batch]") {
+  // Two workers; the jobs in file order: a short one, a long training, three short ones. A
+  // batch that waited on the long job's output once the first short one ended (as one did:
+  // its poll results fell out of step with its jobs when a job ended) ran the other short
+  // jobs only after the long one, so its row came second.
+  const std::string dir = tmp("busy");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string f = write(dir + "/b.yaml", "parts:\n"
+                                                   "  first: {base: " + base() + ", mode: episodes}\n"
+                                                   "  long: {base: " + base() + ", mode: episodes, inits: 2000,\n"
+                                                   "         set: {agents.count: 10, area.width: 100, area.height: 100}}\n"
+                                                   "  short: {base: " + base() + ", mode: episodes, grid: {comm.radius: [10, 20, 30]}}\n");
+  const Out o = sh(bin + " batch " + f + " --jobs 2 --out " + dir + "/out 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  // The parts in the order their rows were written (the long job's 2,000 rows at once).
+  const Out order = sh("grep -o '\"part\":\"[a-z]*\"' " + dir + "/out/runs.jsonl | uniq -c | awk '{print $1, $2}'");
+  CHECK(order.out == "1 \"part\":\"first\"\n3 \"part\":\"short\"\n2000 \"part\":\"long\"\n");
+  std::filesystem::remove_all(dir);
 }

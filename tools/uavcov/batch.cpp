@@ -710,23 +710,9 @@ int run_batch(const BatchArgs& a) {
   while (next < todo.size() || !running.empty()) {
     while (next < todo.size() && static_cast<int>(running.size()) < workers) {
       const BatchJob& j = b.jobs[todo[next]];
-      int p[2];
-      if (::pipe2(p, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-      const std::string log = a.out + "/logs/" + j.id + ".log";
-      const std::vector<std::string> cmd = job_command(b, j, a.out);
-      const pid_t pid = ::fork();
-      if (pid == 0) {
-        ::dup2(p[1], 1);
-        const int lf = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (lf >= 0) ::dup2(lf, 2);
-        std::vector<char*> argv;
-        for (const auto& x : cmd) argv.push_back(const_cast<char*>(x.c_str()));
-        argv.push_back(nullptr);
-        ::execv(argv[0], argv.data());
-        ::_exit(127);
-      }
-      ::close(p[1]);
-      running.push_back({pid, p[0], "", todo[next], std::chrono::steady_clock::now()});
+      // Its result on a pipe, its log in logs/; it gets SIGTERM if the batch dies.
+      const Child c = spawn("job " + j.id, job_command(b, j, a.out), true, a.out + "/logs/" + j.id + ".log", true);
+      running.push_back({c.pid, c.out_fd, "", todo[next], std::chrono::steady_clock::now()});
       ++next;
     }
     std::vector<pollfd> fds;
@@ -773,7 +759,10 @@ int run_batch(const BatchArgs& a) {
       }
       ++finished;
       progress();
+      // Its poll result goes with it: the next job's must not be read as this one's (a read
+      // of a job with nothing to say would stall every other worker until it ended).
       running.erase(running.begin() + static_cast<long>(k));
+      fds.erase(fds.begin() + static_cast<long>(k));
     }
   }
   ::close(fd);

@@ -89,8 +89,10 @@ struct Child {
   int status = 0;
 };
 // Starts `args` (args[0] the binary) in a process group of its own that gets SIGTERM when
-// this process dies; stdout to a pipe (`capture`: Child::out_fd) or to /dev/null.
-Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log);
+// this process dies; stdout to a pipe (`capture`: Child::out_fd, non-blocking) or to
+// /dev/null; stderr to the file `log` (`stderr_to_log`, truncated) or this process's.
+Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log,
+            bool stderr_to_log = false);
 // SIGTERM to every child still running (each stops cleanly: entities deleted, shared
 // memory released); SIGKILL to any still there after 3 s.
 void stop_all(std::vector<Child>& children);

@@ -43,9 +43,10 @@ std::string hostname() {
 
 }  // namespace
 
-Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log) {
-  int pipefd[2] = {-1, -1};
-  if (capture && ::pipe(pipefd) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+Child spawn(const std::string& role, const std::vector<std::string>& args, bool capture, const std::string& log,
+            bool stderr_to_log) {
+  int pipefd[2] = {-1, -1};  // close-on-exec: no other child inherits this one's pipe
+  if (capture && ::pipe2(pipefd, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
@@ -65,11 +66,15 @@ Child spawn(const std::string& role, const std::vector<std::string>& args, bool 
       const int devnull = ::open("/dev/null", O_WRONLY);
       ::dup2(devnull, 1);
     }
+    if (stderr_to_log) {
+      const int lf = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (lf >= 0) ::dup2(lf, 2);
+    }
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     ::execv(argv[0], argv.data());
-    std::fprintf(stderr, "uavcov launch: cannot start %s: %s\n", role.c_str(), std::strerror(errno));
+    std::fprintf(stderr, "uavcov: cannot start %s (%s): %s\n", role.c_str(), argv[0], std::strerror(errno));
     ::_exit(127);
   }
   Child c;
