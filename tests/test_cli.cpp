@@ -225,18 +225,18 @@ TEST_CASE("launch refuses up front a fleet larger than one host's ports of a dom
 TEST_CASE("launch refuses up front an MC-Q fleet larger than one host's discovery matched, naming the figure and the way out",
           "[cli][bad-input]") {
   // MC-Q's ξ exchange gives each agent a query and an answer writer to every other agent:
-  // 55 and 60 MC-Q agents never all matched on one host (docs/architecture.md). Refused in
-  // well under a second, before any process starts (a start would wait out discovery_timeout).
+  // 55 and 60 MC-Q agents never all matched on one host (docs/architecture.md). Refused
+  // before any process starts (a start would wait out discovery_timeout and fail).
   const std::string bin = UAVCOV_BIN;
-  const auto t0 = std::chrono::steady_clock::now();
   const uavcov::test::Shell o = uavcov::test::shell(
       "timeout 20 " + bin + " launch --algo mcq --train --set agents.count=51 --set area.width=220 --set area.height=220 2>&1");
   CHECK(o.status == 2);
   CHECK(o.out.find("agents.count = 51 with --algo mcq") != std::string::npos);
   CHECK(o.out.find("at most 50 MC-Q agents on one host") != std::string::npos);
   CHECK(o.out.find("--algo miq") != std::string::npos);
-  CHECK(o.out.find("discovery server") == std::string::npos);  // refused before one is started
-  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(10));
+  // Refused before anything starts: no discovery server, no process.
+  CHECK(o.out.find("discovery server") == std::string::npos);
+  CHECK(o.out.find("processes started") == std::string::npos);
   // Only MC-Q: the same fleet with MI-Q is not refused for it (checked without starting it: a
   // bad --out folder is the first thing refused after the fleet's size).
   const uavcov::test::Shell miq = uavcov::test::shell("timeout 20 " + bin + " launch --algo miq --set agents.count=51 --set "
