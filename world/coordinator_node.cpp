@@ -394,6 +394,9 @@ class DdsRunner : public EpisodeRunner {
     take_statuses();
     for (int i = 0; i < s_.agents.count; ++i) {
       if (alive_[static_cast<std::size_t>(i)]) continue;
+      // A scripted restart brings its new process back at the episode the script names, as
+      // in-process, even when it is ready earlier (launch starts it at once after the kill).
+      if (schedule_.any_restart(i) && !schedule_.alive_at_start(i, ep)) continue;
       if (schedule_.restarts_at(i, ep)) {
         dds::WaitWatch watch(s_.network.discovery_timeout);
         while (!ready_[static_cast<std::size_t>(i)]) {
@@ -408,9 +411,6 @@ class DdsRunner : public EpisodeRunner {
           bus_.wait(0.05);
         }
       }
-      // A new process of a scripted restart rejoins at the episode the script names, as
-      // in-process, even when it is ready earlier (it starts at once after the kill).
-      if (ready_[static_cast<std::size_t>(i)] && schedule_.any_restart(i) && !schedule_.alive_at_start(i, ep)) continue;
       if (ready_[static_cast<std::size_t>(i)]) {
         spdlog::info("agent {} rejoins at episode {}", i, ep);
         alive_[static_cast<std::size_t>(i)] = 1;
