@@ -297,7 +297,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   spdlog::info("agent {} ({}) on domain {}: waiting for the coordinator", id, algorithm_name(algo), domain);
 
   std::uint32_t episode = 0;
-  bool in_episode = false;
+  bool in_episode = false, flew = false;
   const ProcessSchedule schedule(s);
   ProcessSchedule::Stall stall;
   std::vector<NeighbourView> views;
@@ -448,7 +448,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   for (;;) {
     std::unique_lock<std::mutex> lock(state_mu);
     if (listener_failed) std::rethrow_exception(listener_failed);
-    if (follower.run() == 0) {  // before a run only: nothing of this in the tick loop
+    if (!follower.flown()) {  // before flying only (a restart's process is bound first): nothing of this in the tick loop
       bus.check_start(needed, dds::hang_seconds(s.agents.count));
       follower.announce(needed.check());
     }
@@ -458,7 +458,8 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
             in_episode = false;
             return;
           }
-          if (run == 0) spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
+          if (!flew) spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
+          flew = true;
           members.set(follower.members());
           stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};
           if (e.mode != EpisodeMode::Untrained && learner == nullptr)

@@ -705,6 +705,38 @@ TEST_CASE("a scripted loss and restart during training is bit-identical over DDS
   }
 }
 
+TEST_CASE("a scripted restart long after the kill rejoins at the episode the script names, not once it is ready",
+          "[dds][faults]") {
+  // launch starts the new process at once after the kill; it is ready long before episode
+  // 390 (a few hundred episodes of 3 UAVs take a few seconds). Before 2026-12-18 the
+  // coordinator let it fly from the episode after it was ready, and episodes 2..389 differed.
+  const std::string file = test::source_dir() + "/scenarios/faults/restart.yaml";
+  const std::string script = "faults.processes=[{agent: 1, kill: {episode: 1, time: 30}}, {agent: 1, restart: {episode: 390}}]";
+  const Scenario s = test::with(load_scenario(file, {}), {script});
+  Engine e(s, Algorithm::Miq);
+  const EvalResult ev = evaluate(e, s.seed, 400);
+  const auto j = launch(file + " --episodes 400 --set '" + script + "'", domain_for(26));
+  REQUIRE(j["runs"].size() == 400);
+  int differ = 0, first = -1;
+  for (std::size_t k = 0; k < 400; ++k)
+    if (j["runs"][k]["trajectory_hash"] != hex64(ev.runs[k].hash)) {
+      ++differ;
+      if (first < 0) first = static_cast<int>(k);
+    }
+  INFO("first episode that differs from in-process: " << first);
+  CHECK(differ == 0);
+  CHECK(j["T_mean"].get<double>() == ev.T_mean);
+  REQUIRE(j["lost_agents_detected"].size() == 1);
+  CHECK(j["lost_agents_detected"][0]["episode"] == 1);
+  int agent1 = 0;
+  for (const auto& p : j["processes"]) agent1 += p.value("id", -1) == 1;
+  CHECK(agent1 == 2);
+  // Without agent 1 the episodes in between differ from those with it: the test can tell.
+  const Scenario whole = test::with(load_scenario(file, {}), {"faults.processes=[]"});
+  Engine e_whole(whole, Algorithm::Miq);
+  CHECK(e_whole.run(initial_positions(whole, whole.seed, 100)).hash != ev.runs[100].hash);
+}
+
 TEST_CASE("a scripted stall shorter than the deadline changes nothing, a longer one loses the agent", "[dds][faults]") {
   const std::string file = test::source_dir() + "/scenarios/paper/rc50.yaml";
   const Scenario s = test::paper(50);

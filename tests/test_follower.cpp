@@ -123,3 +123,63 @@ TEST_CASE("the run follower binds the coordinator of the first start naming it, 
   CHECK_FALSE(poll());
   CHECK(got.size() == 2);
 }
+
+TEST_CASE("a restarted agent bound by a start it does not fly in goes on announcing its join until it flies",
+          "[follower][dds]") {
+  // The coordinator binds a lost agent's new process as soon as its first join comes, ready
+  // or not, and names it in the next start's table; it lets it fly only once a join says
+  // ready. A follower that stopped announcing when the table bound it never said ready, and
+  // the coordinator waited out network.discovery_timeout for the scripted restart.
+  const int domain = reserve_domain();
+  Bus agent(domain, NetworkConfig{}, "uavcov follower test agent");
+  Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
+  auto* rc = agent.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+  auto* wj = agent.writer(join_topic(0), fdds::TypeSupport(new msg::JoinPubSubType()));
+  auto* wc = coordinator.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
+  auto* rj = coordinator.reader(join_topic(0), fdds::TypeSupport(new msg::JoinPubSubType()));
+  wait_matched(wc, rc);
+  wait_matched(wj, rj);
+  Rejections rejected;
+  RunFollower f(rc, wj, 0, 2, agent.prefix(), contract_of(Scenario{}, "agent 0", "miq"), rejected);
+  Members m(2);
+  m.bind(Members::coordinator(), coordinator.prefix());
+  m.bind(Members::agent(0), agent.prefix());
+  // The joins the coordinator heard since the last call: how many, and whether the last said ready.
+  auto joins = [&](bool& ready) {
+    int n = 0;
+    drain_info<msg::Join>(rj, [&](const msg::Join& j, const fdds::SampleInfo&) {
+      ++n;
+      ready = j.ready();
+    });
+    return n;
+  };
+  auto announce_for = [&](bool matched) {  // a few announcements' worth (one every 200 ms)
+    for (int k = 0; k < 5; ++k) {
+      f.announce(matched);
+      std::this_thread::sleep_for(std::chrono::milliseconds(110));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  };
+  auto poll = [&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    return f.poll([](const EpisodeStart&) {});
+  };
+  bool ready = true;
+  announce_for(false);
+  CHECK(joins(ready) >= 1);
+  CHECK_FALSE(ready);
+  // Episode 2 binds this process, but agent 1 flies alone: the restart is later.
+  msg::EpisodeControl s2 = start(7, 2, msg::MODE_UNTRAINED, {1, 2, 3, 4}, m, {1});
+  wc->write(&s2);
+  CHECK(poll());
+  CHECK(f.run() == 7);
+  announce_for(true);
+  CHECK(joins(ready) >= 1);
+  CHECK(ready);
+  // Once it flies, its join is over.
+  msg::EpisodeControl s3 = start(7, 3, msg::MODE_UNTRAINED, {1, 2, 3, 4}, m, {0, 1});
+  wc->write(&s3);
+  CHECK(poll());
+  announce_for(true);
+  CHECK(joins(ready) == 0);
+}

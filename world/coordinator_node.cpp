@@ -362,7 +362,10 @@ class DdsRunner : public EpisodeRunner {
       if (starting) {
         spdlog::info("{} joined", name);
       } else {
-        spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
+        if (schedule_.any_restart(who))
+          spdlog::info("agent {} is back (a new process, {}): it rejoins at its scripted restart once ready", who, name);
+        else
+          spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
         if (j.ready()) ready_[static_cast<std::size_t>(who)] = 1;
       }
     });

@@ -100,7 +100,7 @@ RunFollower::RunFollower(fdds::DataReader* control, fdds::DataWriter* join, std:
 
 void RunFollower::announce(bool matched) {
   const auto now = std::chrono::steady_clock::now();
-  if (run_ != 0 || matched_count(join_) < 1 || now - announced_ < std::chrono::milliseconds(200)) return;
+  if (flown_ || over_ || matched_count(join_) < 1 || now - announced_ < std::chrono::milliseconds(200)) return;
   msg::Join j;
   join_msg(contract_, self_, j);
   j.ready(matched);
@@ -188,6 +188,9 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
       rejected_.add("episode control", who, err.what());
       return;
     }
+    // A restarted agent's new process is bound by the first start after its first join, ready
+    // or not, and flies once the coordinator has heard it ready: it announces until then.
+    if (self_ < 0 || e.takes_part(self_)) flown_ = true;
     on_start(e);  // outside the try: what the episode throws is not the control's fault
   });
   return !over_;

@@ -75,9 +75,11 @@ class RunFollower {
   RunFollower(fdds::DataReader* control, fdds::DataWriter* join, std::int16_t self, int agents, const Prefix& me,
               Contract contract, Rejections& rejected);
 
-  // Announces the contract every 200 ms while no run has started (once the join writer has
-  // matched the coordinator), saying whether `matched` holds (every writer of the caller has
-  // matched its readers).
+  // Announces the contract every 200 ms (once the join writer has matched the coordinator)
+  // until this process flies in an episode, saying whether `matched` holds (every writer of
+  // the caller has matched its readers). A restarted agent's new process is bound to the run
+  // by the start after its first join and flies only once a join of it said ready: it goes
+  // on announcing while bound.
   void announce(bool matched);
   // Takes the episode controls; calls `on_start` for each new episode start and
   // `on_checkpoint(learned)` for a checkpoint request. Rules: the run is that of the first
@@ -92,6 +94,8 @@ class RunFollower {
             const std::function<void(std::uint64_t learned)>& on_checkpoint = {});
 
   std::uint64_t run() const { return run_; }
+  // This process has flown in an episode of the run (the world: from the first start).
+  bool flown() const { return flown_; }
   std::uint32_t next_episode() const { return next_; }
   // Who is who in this run (the last start's table).
   const Members& members() const { return members_; }
@@ -109,6 +113,7 @@ class RunFollower {
   std::uint64_t run_ = 0;
   std::uint32_t next_ = 0;
   bool over_ = false;
+  bool flown_ = false;
   std::chrono::steady_clock::time_point announced_{};
 };
 
