@@ -345,6 +345,8 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
     CHECK(p["rounds"].get<long>() == rounds);
     CHECK(p["rounds_per_tick"].get<double>() == Approx(static_cast<double>(rounds) / ticks));
     CHECK(p["requests_per_round"].get<double>() >= 1.0);
+    CHECK(p["neighbours_per_request"].get<double>() > 0.0);  // the bench's bare fleet sends as many
+    CHECK(p["neighbours_per_request"].get<double>() <= n - 1);
     CHECK(p["decision_ticks_per_tick"].get<double>() > 0.0);
     CHECK(p["decision_ticks_per_tick"].get<double>() <= p["rounds_per_tick"].get<double>());
     for (const char* k : {"fanout", "first_decision", "barrier", "between_rounds"}) CHECK(p["us_per_round"][k].get<double>() >= 0.0);
@@ -375,7 +377,8 @@ TEST_CASE("bench --dds's bare fleet asks its pongs from a process of its own, wi
     INFO(n << " pongs");
     const std::string err = "/tmp/uavcov-bare-" + std::to_string(::getpid()) + ".err";
     const Out o = sh("timeout 120 " + bin + " dds-pong --bare-fleet " + std::to_string(n) +
-                     " --requests 1.6 --rounds 300 --domain " + std::to_string(domain_for(43)) + " 2>" + err);
+                     " --requests 1.6 --rounds 300 --neighbours 2.5 --words 3 --domain " + std::to_string(domain_for(43)) +
+                     " 2>" + err);
     const Out log = sh("cat " + err + "; rm -f " + err);
     INFO(log.out);
     REQUIRE(o.status == 0);
@@ -383,6 +386,10 @@ TEST_CASE("bench --dds's bare fleet asks its pongs from a process of its own, wi
     CHECK(j["rounds"].get<int>() == 300);
     CHECK(j["us_per_round"].get<double>() > 0.0);
     CHECK(j["host_cpu_us_per_round"].get<double>() > 0.0);
+    // The fleet's messages: requests of 2 or 3 neighbours' maps, 2.5 on average; the pongs
+    // answered with maps of 3 words (the asker refuses any other).
+    CHECK(j["neighbours_per_request"].get<double>() == Approx(2.5).margin(0.01));
+    CHECK(j["map_words"].get<int>() == 3);
     CHECK((log.out.find("a discovery server of this run's own") != std::string::npos) == (n > 10));
   }
   CHECK(sh("pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");

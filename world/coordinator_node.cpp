@@ -285,6 +285,7 @@ class DdsRunner : public EpisodeRunner {
     for (double x : {p.episode(), p.fanout(), p.first(), p.barrier()})
       if (!std::isfinite(x) || x < 0 || x > 1e7) return false;
     if (p.requests() < 0 || p.decision_ticks() < 0 || p.decision_ticks() > ticks) return false;
+    if (p.neighbours() < 0 || p.neighbours() > static_cast<std::int64_t>(p.requests()) * (s_.agents.count - 1)) return false;
     if (all_.episodes > 0) warm_.add(p, ticks, rounds);
     all_.add(p, ticks, rounds);
     return true;
@@ -493,12 +494,14 @@ class DdsRunner : public EpisodeRunner {
   struct Profile {
     msg::WallProfile p;
     long episodes = 0, ticks = 0, rounds = 0;
+    std::int64_t neighbours = 0;  // summed here: a long run's would overflow the sample's 32 bits
     void add(const msg::WallProfile& e, long t, long r) {
       p.episode(p.episode() + e.episode());
       p.fanout(p.fanout() + e.fanout());
       p.first(p.first() + e.first());
       p.barrier(p.barrier() + e.barrier());
       p.requests(p.requests() + e.requests());
+      neighbours += e.neighbours();
       p.decision_ticks(p.decision_ticks() + e.decision_ticks());
       // The host's CPU time counts only while every episode's is known.
       p.host_cpu(p.host_cpu() < 0 || e.host_cpu() < 0 || !std::isfinite(e.host_cpu()) ? -1.0 : p.host_cpu() + e.host_cpu());
@@ -514,6 +517,7 @@ class DdsRunner : public EpisodeRunner {
               {"rounds", rounds},
               {"ticks", ticks},
               {"requests_per_round", static_cast<double>(p.requests()) / n},
+              {"neighbours_per_request", static_cast<double>(neighbours) / static_cast<double>(std::max(1, p.requests()))},
               {"decision_ticks_per_tick", static_cast<double>(p.decision_ticks()) / t},
               {"rounds_per_tick", static_cast<double>(rounds) / t},
               {"us_per_round", {{"fanout", p.fanout() * 1e6 / n},

@@ -60,6 +60,7 @@ class DdsFleet : public Fleet {
       msg::DecisionRequest m;
       m.header(dds::stamp(run_, episode_, tick, dds::kSenderWorld));
       dds::request_msg(tasks[k], m);
+      profile_.neighbours += static_cast<long>(m.neighbours().size());
       dds::send(req_[static_cast<std::size_t>(tasks[k].agent)], m);
       slot[static_cast<std::size_t>(tasks[k].agent)] = static_cast<int>(k);
     }
@@ -179,6 +180,7 @@ class DdsFleet : public Fleet {
     p.first(seconds(profile_.first));
     p.barrier(seconds(profile_.barrier));
     p.requests(static_cast<std::int32_t>(profile_.requests));
+    p.neighbours(static_cast<std::int32_t>(profile_.neighbours));
     p.decision_ticks(static_cast<std::int32_t>(profile_.decision_ticks));
     const double cpu1 = proc::host_busy_seconds();
     p.host_cpu(profile_.cpu0 >= 0 && cpu1 >= profile_.cpu0 ? cpu1 - profile_.cpu0 : -1);
@@ -213,7 +215,7 @@ class DdsFleet : public Fleet {
   struct Profile {
     Clock::time_point t0{};
     Clock::duration fanout{}, first{}, barrier{};
-    long requests = 0, decision_ticks = 0;
+    long requests = 0, neighbours = 0, decision_ticks = 0;
     int last_tick = -1;
     double cpu0 = -1;  // proc::host_busy_seconds() at the start
   };

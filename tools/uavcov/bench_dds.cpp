@@ -157,31 +157,37 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   return fig;
 }
 
-// One pong of the bare fleet: echoes on its own topics, on Fast DDS's listener thread, as
-// an agent answers its requests.
-int bare_pong(const Scenario& s, int domain, int id) {
+// One pong of the bare fleet: answers on its own topics, on Fast DDS's listener thread, as
+// an agent answers its requests: a DecisionRequest with a GammaDecision of a `words`-word
+// map, and nothing decided.
+int bare_pong(const Scenario& s, int domain, int id, int words) {
   dds::Bus bus(domain, s.network, "bench-pong-" + std::to_string(id), dds::participant_id_of(id));
   dds::fdds::DataWriter* w =
-      bus.writer(bare_topic(kPong, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+      bus.writer(bare_topic(kPong, id), dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
   struct Echo : dds::fdds::DataReaderListener {
     dds::fdds::DataWriter* w = nullptr;
     dds::Bus* bus = nullptr;
+    msg::GammaDecision out;
     std::atomic<bool> done{false};
     void on_data_available(dds::fdds::DataReader* r) override {
-      dds::drain<msg::AgentStatus>(r, [&](const msg::AgentStatus& m) {
+      dds::drain<msg::DecisionRequest>(r, [&](const msg::DecisionRequest& m) {
         if (m.header().tick() < 0) {
           done = true;
           bus->wake();
           return;
         }
-        w->write(const_cast<msg::AgentStatus*>(&m));
+        out.header(m.header());
+        out.round(m.round());
+        w->write(&out);
       });
     }
   } echo;
   echo.w = w;
   echo.bus = &bus;
+  echo.out.action(1);
+  echo.out.gamma_map().assign(static_cast<std::size_t>(words), 0x5555555555555555ULL);
   dds::fdds::DataReader* r =
-      bus.reader(bare_topic(kPing, id), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()), &echo);
+      bus.reader(bare_topic(kPing, id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()), &echo);
   const auto until = Clock::now() + std::chrono::seconds(120);
   while (!echo.done && !bus.stopped() && Clock::now() < until) bus.wait(0.5);
   r->set_listener(nullptr);  // before the echo goes
@@ -199,9 +205,11 @@ int bare_pong(const Scenario& s, int domain, int id) {
 struct BareFleet {
   double us_per_round = 0, host_cpu_us_per_round = -1;
   int rounds = 0;
+  double neighbours = 0;  // per request
+  int words = 1;          // per γ-map
 };
 
-BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int rounds) {
+BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int rounds, double neighbours, int words) {
   NetworkConfig net = s.network;
   const double heartbeat = net.heartbeat_period;
   // A discovery server where launch would start one: the fleet's discovery traffic too.
@@ -214,8 +222,8 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   std::vector<dds::fdds::DataWriter*> w;
   std::vector<dds::fdds::DataReader*> r;
   for (int i = 0; i < n; ++i) {
-    w.push_back(bus.writer(bare_topic(kPing, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
-    r.push_back(bus.reader(bare_topic(kPong, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
+    w.push_back(bus.writer(bare_topic(kPing, i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
+    r.push_back(bus.reader(bare_topic(kPong, i), dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType())));
   }
   std::vector<Child> pongs;
   const std::string exe = self_exe(), d = std::to_string(domain);
@@ -225,15 +233,15 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   const double wave_pauses = waves ? std::ceil(static_cast<double>(n) / kAgentWave) * kAgentWaveGap : 0;
   for (int i = 0; i < n; ++i) {
     if (waves && i % kAgentWave == 0) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
-    std::vector<std::string> a = {exe, "dds-pong", "--domain", d, "--id", std::to_string(i), "--set",
-                                  "network.heartbeat_period=" + std::to_string(heartbeat)};
+    std::vector<std::string> a = {exe, "dds-pong", "--domain", d, "--id", std::to_string(i), "--words", std::to_string(words),
+                                  "--set", "network.heartbeat_period=" + std::to_string(heartbeat)};
     if (!net.discovery_server.empty()) a.insert(a.end(), {"--set", "network.discovery_server=" + net.discovery_server});
     if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
     pongs.push_back(spawn("bench pong " + std::to_string(i), a, false, ""));
   }
   BareFleet b;
   auto stop = [&](bool failed) {
-    msg::AgentStatus m;
+    msg::DecisionRequest m;
     m.header(dds::stamp(1, 0, -1, 0));
     for (auto* x : w) x->write(&m);
     for (auto* x : w) x->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
@@ -265,6 +273,29 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
     std::vector<char> got(static_cast<std::size_t>(n));
     const int whole = static_cast<int>(per_round);
     std::bernoulli_distribution one_more(per_round - whole);
+    // The requests: the fleet's shape (position, coverings, alive bits), with `few` or `few` + 1
+    // neighbours' maps of `words` words.
+    const int few = static_cast<int>(std::floor(neighbours));
+    auto request = [&](int count) {
+      msg::DecisionRequest m;
+      m.reason(msg::REASON_REACHED);
+      m.x(12.5);
+      m.y(37.5);
+      m.alive().assign(static_cast<std::size_t>((n + 63) / 64), ~0ULL);
+      m.neighbours().resize(static_cast<std::size_t>(count));
+      for (int j = 0; j < count; ++j) {
+        auto& x = m.neighbours()[static_cast<std::size_t>(j)];
+        x.id(static_cast<std::int16_t>(j));
+        x.current().row(1);
+        x.current().col(2);
+        x.next().row(2);
+        x.next().col(3);
+        x.gamma_map().assign(static_cast<std::size_t>(words), 0xAAAAAAAAAAAAAAAAULL);
+      }
+      return m;
+    };
+    msg::DecisionRequest less = request(few), more = request(few + 1);
+    long asked = 0, sent_neighbours = 0;
     const int warm = 100;
     double cpu0 = -1;
     Clock::time_point t0{};
@@ -277,18 +308,29 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
       std::iota(order.begin(), order.end(), 0);
       for (int q = 0; q < ask; ++q) std::swap(order[static_cast<std::size_t>(q)],
                                               order[static_cast<std::size_t>(q + static_cast<int>(rng() % static_cast<unsigned>(n - q)))]);
-      msg::AgentStatus m;
-      m.header(dds::stamp(1, 0, k, 0));
       for (int q = 0; q < ask; ++q) {
-        got[static_cast<std::size_t>(order[static_cast<std::size_t>(q)])] = 0;
-        w[static_cast<std::size_t>(order[static_cast<std::size_t>(q)])]->write(&m);
+        const int to = order[static_cast<std::size_t>(q)];
+        // As many neighbours' maps as the fleet's requests carried on average: the whole part,
+        // and one more as often as the fraction says.
+        const int nb = static_cast<int>(std::floor(static_cast<double>(asked + 1) * neighbours) -
+                                        std::floor(static_cast<double>(asked) * neighbours));
+        ++asked;
+        msg::DecisionRequest& m = nb > few ? more : less;
+        sent_neighbours += static_cast<long>(m.neighbours().size());
+        m.header(dds::stamp(1, 0, k, 0));
+        m.agent(static_cast<std::int16_t>(to));
+        got[static_cast<std::size_t>(to)] = 0;
+        w[static_cast<std::size_t>(to)]->write(&m);
       }
       for (int left = ask; left > 0;) {
         if (!bus.wait(2.0)) throw dds::DdsError("bench bare fleet: no answer within 2 s");
         bus.check_stop();  // a stop makes every wait return at once: never a busy loop
         for (int q = 0; q < ask; ++q) {
           const auto a = static_cast<std::size_t>(order[static_cast<std::size_t>(q)]);
-          dds::drain<msg::AgentStatus>(r[a], [&](const msg::AgentStatus& x) {
+          dds::drain<msg::GammaDecision>(r[a], [&](const msg::GammaDecision& x) {
+            if (x.gamma_map().size() != static_cast<std::size_t>(words))
+              throw dds::DdsError("bench bare fleet: pong " + std::to_string(a) + " answered with a map of " +
+                                  std::to_string(x.gamma_map().size()) + " words, not " + std::to_string(words));
             if (x.header().tick() == k && !got[a]) {
               got[a] = 1;
               --left;
@@ -298,6 +340,8 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
       }
     }
     b.rounds = rounds;
+    b.neighbours = asked > 0 ? static_cast<double>(sent_neighbours) / static_cast<double>(asked) : 0;
+    b.words = words;
     b.us_per_round = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / rounds;
     const double cpu1 = proc::host_busy_seconds();
     if (cpu0 >= 0 && cpu1 >= cpu0) b.host_cpu_us_per_round = (cpu1 - cpu0) * 1e6 / rounds;
@@ -311,9 +355,9 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
 
 }  // namespace
 
-int run_pong(const Common& c, int domain, int id) {
+int run_pong(const Common& c, int domain, int id, int words) {
   const Scenario s = c.load();
-  if (id >= 0) return bare_pong(s, domain, id);
+  if (id >= 0) return bare_pong(s, domain, id, words);
   dds::Bus bus(domain, s.network, "bench-pong");
   auto* r = bus.reader(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
   auto* w = bus.writer(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
@@ -334,8 +378,9 @@ int run_pong(const Common& c, int domain, int id) {
 
 int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a) {
   const Scenario s = c.load();
-  const BareFleet b = bare_fleet(s, domain, a.agents, a.requests, a.rounds);
-  nlohmann::json j = {{"rounds", b.rounds}, {"us_per_round", b.us_per_round}, {"host_cpu_us_per_round", b.host_cpu_us_per_round}};
+  const BareFleet b = bare_fleet(s, domain, a.agents, a.requests, a.rounds, a.neighbours, a.words);
+  nlohmann::json j = {{"rounds", b.rounds}, {"us_per_round", b.us_per_round}, {"host_cpu_us_per_round", b.host_cpu_us_per_round},
+                      {"neighbours_per_request", b.neighbours}, {"map_words", b.words}};
   std::cout << j.dump() << std::endl;
   return 0;
 }
@@ -344,10 +389,12 @@ namespace {
 
 // A bare fleet of n in a process of its own (run_bare_fleet), with the fleet's scenario and
 // agents.count, so that it resolves network.heartbeat_period as the fleet's processes do.
-BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_round, int rounds) {
+BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_round, int rounds, double neighbours,
+                             int words) {
   std::string cmd = "timeout 300 " + self_exe() + " dds-pong --log-level warn --domain " + std::to_string(domain) +
                     " --bare-fleet " + std::to_string(n) + " --requests " + std::to_string(std::max(1.0, per_round)) +
-                    " --rounds " + std::to_string(rounds);
+                    " --rounds " + std::to_string(rounds) + " --neighbours " + std::to_string(neighbours) +
+                    " --words " + std::to_string(words);
   if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
   for (const auto& x : c.sets) cmd += " --set '" + x + "'";
   cmd += " --set agents.count=" + std::to_string(n);
@@ -356,6 +403,8 @@ BareFleet bare_fleet_process(const Common& c, int domain, int n, double per_roun
   b.rounds = j["rounds"].get<int>();
   b.us_per_round = j["us_per_round"].get<double>();
   b.host_cpu_us_per_round = j["host_cpu_us_per_round"].get<double>();
+  b.neighbours = j["neighbours_per_request"].get<double>();
+  b.words = j["map_words"].get<int>();
   return b;
 }
 
@@ -430,7 +479,10 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
       }
       if (x.fleet.profile.is_object()) {
         try {
-          x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), 3000);
+          // The fleet's messages: its requests' average neighbours, its area's map size.
+          const int words = (Grid(side, side, s.sensing_radius).cells() + 63) / 64;
+          x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), 3000,
+                                      x.fleet.profile["neighbours_per_request"].get<double>(), words);
           x.has_bare = true;
         } catch (const std::exception& e) {
           if (proc::stop_requested()) throw;
@@ -491,6 +543,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
         o["tick_cpu_floor_to_round_trip"] = rpt * rpr * r.host_cpu_us / static_cast<double>(cores) / r.p50_us;
       if (x.has_bare)
         o["bare_fleet"] = {{"rounds", x.bare.rounds}, {"us_per_round", x.bare.us_per_round},
+                           {"neighbours_per_request", x.bare.neighbours}, {"map_words", x.bare.words},
                            {"tick_to_round_trip", x.bare.us_per_round * rpt / r.p50_us},
                            {"host_cpu_us_per_round", x.bare.host_cpu_us_per_round}};
     }
@@ -585,15 +638,18 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                 f["tick_floor_to_round_trip"].get<double>(), f.value("tick_cpu_floor_to_round_trip", -1.0),
                 num("host_cpu_us_per_round"), num("host_cores_busy"));
   }
-  std::printf("\nThe same messages with nothing else: N pong processes that echo on the listener thread, asked as many\n"
-              "per round as the fleet's world asked, at random (uavcov's QoS, transport and heartbeat period);\n"
-              "per tick: x the fleet's rounds per tick:\n");
-  std::printf("%-8s %10s %12s %12s %12s %14s\n", "agents", "req/round", "us/round", "tick/RTT", "fleet/bare", "host CPU us");
+  std::printf("\nThe same messages with nothing else: N pong processes that answer on the listener thread, asked as\n"
+              "many per round as the fleet's world asked, at random, with DecisionRequests of as many neighbours'\n"
+              "maps as the fleet's on average, and answer with a GammaDecision of its map size (uavcov's QoS,\n"
+              "transport and heartbeat period); per tick: x the fleet's rounds per tick:\n");
+  std::printf("%-8s %10s %10s %6s %12s %12s %12s %14s\n", "agents", "req/round", "neighbours", "words", "us/round", "tick/RTT",
+              "fleet/bare", "host CPU us");
   for (const auto& f : fl) {
     if (!f.contains("bare_fleet")) continue;
     const auto& b = f["bare_fleet"];
-    std::printf("%-8d %10.2f %12.1f %12.3f %12.2f %14.0f\n", f["agents"].get<int>(),
-                f["wall_profile"]["requests_per_round"].get<double>(), b["us_per_round"].get<double>(),
+    std::printf("%-8d %10.2f %10.2f %6d %12.1f %12.3f %12.2f %14.0f\n", f["agents"].get<int>(),
+                f["wall_profile"]["requests_per_round"].get<double>(), b["neighbours_per_request"].get<double>(),
+                b["map_words"].get<int>(), b["us_per_round"].get<double>(),
                 b["tick_to_round_trip"].get<double>(),
                 f["tick_to_round_trip"].get<double>() / b["tick_to_round_trip"].get<double>(),
                 b["host_cpu_us_per_round"].get<double>());

@@ -67,14 +67,19 @@ constexpr int kMaxAgentsSimpleDiscovery = 10;
 constexpr int kMaxAgentsAtOnce = 30;
 constexpr int kAgentWave = 10;
 constexpr double kAgentWaveGap = 1.5;
-// `id` >= 0: a pong of bench --dds's bare fleet (its own topics, answers on the listener).
-int run_pong(const Common& c, int domain, int id);
+// `id` >= 0: a pong of bench --dds's bare fleet (its own topics, answers on the listener
+// with a GammaDecision of a `words`-word map).
+int run_pong(const Common& c, int domain, int id, int words);
 // The asking side of bench --dds's bare fleet of `agents` pongs, in a process of its own:
-// `requests` per round on average, `rounds` rounds; prints one JSON line.
+// `requests` per round on average, `rounds` rounds; each a DecisionRequest with
+// `neighbours` neighbours' maps of `words` words on average, as the fleet's world wrote;
+// prints one JSON line.
 struct BareFleetArgs {
   int agents = 0;
   double requests = 1;
   int rounds = 3000;
+  double neighbours = 0;
+  int words = 1;
 };
 int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a);
 // The path of the running uavcov binary (to start the process roles).

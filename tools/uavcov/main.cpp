@@ -187,6 +187,9 @@ int main(int argc, char** argv) {
   pong->add_option("--bare-fleet", bare.agents, "ask a bare fleet of this many pongs")->check(CLI::Range(1, 118));
   pong->add_option("--requests", bare.requests, "the bare fleet's requests per round")->check(CLI::Range(1.0, 117.0));
   pong->add_option("--rounds", bare.rounds, "the bare fleet's rounds")->check(CLI::Range(1, 1000000));
+  pong->add_option("--neighbours", bare.neighbours, "the bare fleet's neighbours per request (the fleet's average)")
+      ->check(CLI::Range(0.0, 999.0));
+  pong->add_option("--words", bare.words, "64-bit words of a γ-map in the bare fleet's messages")->check(CLI::Range(1, 1024));
 
   if (argc > 1 && argv[1][0] != '-') {
     const std::string sub = argv[1];
@@ -282,7 +285,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes, bench_agents, bench_turns) : run_bench(common, seconds);
-    if (*pong) return bare.agents > 0 ? run_bare_fleet(common, domain, bare) : run_pong(common, domain, pong_id);
+    if (*pong) return bare.agents > 0 ? run_bare_fleet(common, domain, bare) : run_pong(common, domain, pong_id, bare.words);
   } catch (const proc::Stopped&) {
     const int sig = proc::stop_signal();
     spdlog::info("stopped by signal {} ({})", sig, sig > 0 ? strsignal(sig) : "?");
