@@ -414,6 +414,24 @@ TEST_CASE("a bare fleet's asker stopped by SIGTERM exits 143 at once and stops i
   CHECK(sh("sleep 1; pgrep -f '^" + bin + " dds-pong --domain " + d + " ' | wc -l").out == "0\n");  // its pongs
 }
 
+TEST_CASE("bench --dds's bare fleet carries the fleet's messages: as many neighbours' maps per request, maps of the area's size",
+          "[dds]") {
+  const std::string bin = UAVCOV_BIN;
+  const Out o = sh("timeout 180 " + bin + " bench --dds --agents 3 --turns 1 --episodes 1 --json --log-level off");
+  REQUIRE(o.status == 0);
+  const auto j = nlohmann::json::parse(o.out);
+  REQUIRE(j["fleets"].size() == 1);
+  const auto& f = j["fleets"][0];
+  REQUIRE(f.contains("bare_fleet"));
+  const double fleet_neighbours = f["wall_profile"]["neighbours_per_request"].get<double>();
+  CHECK(fleet_neighbours > 0.0);
+  // What the asker sent, counted by it: the fleet's average, to within one neighbour over its rounds.
+  CHECK(f["bare_fleet"]["neighbours_per_request"].get<double>() == Approx(fleet_neighbours).margin(0.01));
+  const Scenario s = test::paper(50);
+  const Grid g(s.area.width, s.area.height, s.sensing_radius);
+  CHECK(f["bare_fleet"]["map_words"].get<int>() == (g.cells() + 63) / 64);
+}
+
 TEST_CASE("bench --dds stopped by SIGTERM exits 143 and leaves no pong behind", "[dds][serial]") {
   // [serial]: it counts every dds-pong on the host. The signal lands in a fleet, a bare fleet or
   // a round trip; the bench stops at its next step, and the round trip's pong stops with it.
