@@ -198,10 +198,11 @@ int bare_pong(const Scenario& s, int domain, int id, int words) {
 // listener thread, and this process asking `per_round` of them on average per round (as many
 // requests as the fleet's world wrote, to agents drawn at random), waiting for all the
 // answers, then the next round. The messages are the fleet's: DecisionRequests with
-// `neighbours` neighbours' maps of `words` words on average, GammaDecisions of such a map. The same QoS and transport as the fleet, its heartbeat
-// period too (network.heartbeat_period, resolved by the bench). It runs in a process of its
-// own (uavcov dds-pong --bare-fleet): a participant that was a discovery server's client
-// leaves later participants of its process unable to match.
+// `neighbours` neighbours' maps of `words` words on average, GammaDecisions of such a map.
+// The same QoS and transport as the fleet, its heartbeat period too
+// (network.heartbeat_period, resolved by the bench). It runs in a process of its own (uavcov
+// dds-pong --bare-fleet): a participant that was a discovery server's client leaves later
+// participants of its process unable to match.
 
 struct BareFleet {
   double us_per_round = 0, host_cpu_us_per_round = -1;
