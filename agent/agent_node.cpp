@@ -458,7 +458,14 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
             in_episode = false;
             return;
           }
-          if (!flew) spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
+          if (!flew) {
+            spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
+            // A scripted restart's new process first flies after episode 0 (a fresh or resumed
+            // run flies episode 0 first): its table learns from here, but a checkpoint counts
+            // the run's learning episodes, one fewer than this episode's number, as in-process
+            // (Team::save after Team::restart).
+            if (e.episode > 0 && learner != nullptr) learned = e.episode - 1;
+          }
           flew = true;
           members.set(follower.members());
           stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};

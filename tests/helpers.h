@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <fstream>
 #include <initializer_list>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -16,6 +18,13 @@
 namespace uavcov::test {
 
 inline std::string source_dir() { return UAVCOV_SOURCE_DIR; }
+// The bytes of a file ("" when it cannot be read).
+inline std::string read_all(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream o;
+  o << f.rdbuf();
+  return o.str();
+}
 inline std::string paper_file(int rc) { return source_dir() + "/scenarios/paper/rc" + std::to_string(rc) + ".yaml"; }
 inline Scenario paper(int rc = 50) { return load_scenario(paper_file(rc), {}); }
 inline Scenario with(Scenario s, const std::vector<std::string>& sets) {
