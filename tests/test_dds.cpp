@@ -762,34 +762,40 @@ TEST_CASE("a scripted restart long after the kill rejoins at the episode the scr
   CHECK(e_whole.run(initial_positions(whole, whole.seed, 100)).hash != ev.runs[100].hash);
 }
 
-TEST_CASE("a restarted agent's table is checkpointed with the run's count of learning episodes, as in-process", "[dds][faults][persist]") {
+TEST_CASE("a restarted agent's table is checkpointed with the run's count of learning episodes, as in-process, and resumed",
+          "[dds][faults][persist]") {
   // Found on 2026-12-18: the first checkpoint after a scripted restart asked the new process
   // for its table as of the run's learning episodes. It held only those since its restart,
   // took the request for an error and died, and the run went on without it.
   const std::string file = test::source_dir() + "/scenarios/faults/restart.yaml";
   for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
     INFO(algorithm_name(algo));
-    Reference ref(file, algo, 20);
+    // Agent 1 is lost in episode 5 (that checkpoint is skipped) and back for episode 8: the
+    // checkpoint of 10 holds its new table.
+    Reference ref10(file, algo, 10), ref20(file, algo, 20);
+    REQUIRE(ref10.r.history.size() == 10);
     const std::string dir = "/tmp/uavcov-restart-checkpoint-" + std::to_string(::getpid()) + algorithm_name(algo);
     std::filesystem::remove_all(dir);
     std::filesystem::remove_all(dir + "-in-process");
-    const auto j = launch(file + " --algo " + algorithm_name(algo) + " --train --train-episodes 20 --save " + dir +
-                              " --checkpoint-every 5",
-                          domain_for(27));
-    CHECK(j["history"].get<std::vector<double>>() == ref.r.history);
-    CHECK(j["q_checksums"] == checksums(ref.team));
-    CHECK(j["lost_agents"].size() == 1);  // the scripted loss, and no other
-    // The last checkpoint is committed, and each of its tables is the file in-process
+    const std::string common = file + " --algo " + algorithm_name(algo) + " --train";
+    const auto j10 = launch(common + " --train-episodes 10 --save " + dir + " --checkpoint-every 5", domain_for(27));
+    CHECK(j10["history"].get<std::vector<double>>() == ref10.r.history);
+    CHECK(j10["lost_agents"].size() == 1);  // the scripted loss, and no other
+    // The checkpoint of 10 is committed, and each of its tables is the file in-process
     // training writes.
-    const auto episodes = static_cast<std::uint64_t>(ref.r.history.size());
-    CHECK(read_checkpoint(dir, algo, ref.s).episodes() == episodes);
-    ref.team.save(dir + "-in-process", episodes);
+    CHECK(read_checkpoint(dir, algo, ref10.s).episodes() == 10);
+    ref10.team.save(dir + "-in-process", 10);
     for (int i = 0; i < 3; ++i) {
       INFO("agent " << i);
-      const std::string fleet = test::read_all(agent_table_file(dir, i, episodes));
+      const std::string fleet = test::read_all(agent_table_file(dir, i, 10));
       CHECK_FALSE(fleet.empty());
-      CHECK(fleet == test::read_all(agent_table_file(dir + "-in-process", i, episodes)));
+      CHECK(fleet == test::read_all(agent_table_file(dir + "-in-process", i, 10)));
     }
+    // Resumed from it, the fleet ends as an uninterrupted run of 20 does.
+    const auto j20 = launch(common + " --train-episodes 20 --resume " + dir, domain_for(27));
+    CHECK(j20["history"].get<std::vector<double>>() == ref20.r.history);
+    CHECK(j20["q_checksums"] == checksums(ref20.team));
+    CHECK(j20["final"]["trajectory_hash"] == hex64(ref20.r.final_episode.hash));
     std::filesystem::remove_all(dir);
     std::filesystem::remove_all(dir + "-in-process");
   }
