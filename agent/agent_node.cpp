@@ -460,11 +460,10 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
           }
           if (!flew) {
             spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
-            // A scripted restart's new process first flies after episode 0 (a fresh or resumed
-            // run flies episode 0 first): its table learns from here, but a checkpoint counts
-            // the run's learning episodes, one fewer than this episode's number, as in-process
-            // (Team::save after Team::restart).
-            if (e.episode > 0 && learner != nullptr) learned = e.episode - 1;
+            // A checkpoint names the tables by the run's learning episodes, as in-process
+            // (Team::save): a table loaded with --load, or the empty one of a scripted
+            // restart's new process, counts from the run's count when it first flies.
+            learned = e.learned;
           }
           flew = true;
           members.set(follower.members());

@@ -386,10 +386,9 @@ TEST_CASE("bench --dds's bare fleet asks its pongs from a process of its own, wi
     CHECK(j["rounds"].get<int>() == 300);
     CHECK(j["us_per_round"].get<double>() > 0.0);
     CHECK(j["host_cpu_us_per_round"].get<double>() > 0.0);
-    // The fleet's messages: requests of 2 or 3 neighbours' maps, 2.5 on average; the pongs
-    // answered with maps of 3 words (the asker refuses any other).
+    // The fleet's messages: requests of 2 or 3 neighbours' maps, 2.5 on average. The pongs
+    // answered with maps of 3 words: the asker refuses any other size (exit status above).
     CHECK(j["neighbours_per_request"].get<double>() == Approx(2.5).margin(0.01));
-    CHECK(j["map_words"].get<int>() == 3);
     CHECK((log.out.find("a discovery server of this run's own") != std::string::npos) == (n > 10));
   }
   CHECK(sh("pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
@@ -415,7 +414,8 @@ TEST_CASE("a bare fleet's asker stopped by SIGTERM exits 143 at once and stops i
 }
 
 TEST_CASE("bench --dds's bare fleet carries the fleet's messages: as many neighbours' maps per request, maps of the area's size",
-          "[dds]") {
+          "[dds][serial]") {
+  // [serial]: a whole bench (its fleets, bare fleets, lossy and secured fleets) with the host to itself.
   const std::string bin = UAVCOV_BIN;
   const Out o = sh("timeout 180 " + bin + " bench --dds --agents 3 --turns 1 --episodes 1 --json --log-level off");
   REQUIRE(o.status == 0);
@@ -798,6 +798,45 @@ TEST_CASE("a restarted agent's table is checkpointed with the run's count of lea
     CHECK(j20["final"]["trajectory_hash"] == hex64(ref20.r.final_episode.hash));
     std::filesystem::remove_all(dir);
     std::filesystem::remove_all(dir + "-in-process");
+  }
+}
+
+TEST_CASE("a fleet started from a checkpoint (--load) checkpoints its tables under the run's own count, as in-process",
+          "[dds][persist]") {
+  // Found on 2026-12-18: the agents counted the loaded table's learning episodes, the
+  // coordinator the run's; at the first checkpoint every agent took the request for an error
+  // and died.
+  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
+    INFO(algorithm_name(algo));
+    const std::string a = "/tmp/uavcov-load-save-" + std::to_string(::getpid()) + algorithm_name(algo);
+    for (const char* x : {"", "-b", "-in-process"}) std::filesystem::remove_all(a + x);
+    const Scenario s = test::with(load_scenario(file, {}), {"training.stop_unchanged=0"});
+    Engine e(s, algo);
+    const auto starts = initial_positions(s, s.seed, 0);
+    TrainOptions o;
+    o.max_episodes = 10;
+    Team first(e, algo, s.seed);
+    const TrainResult r1 = train(e, first, starts, o);
+    save_checkpoint(a, first, s, r1.history);
+    Team second(e, algo, s.seed);
+    second.load(a, 10);
+    const TrainResult r2 = train(e, second, starts, o);
+    second.save(a + "-in-process", 10);
+    const auto j = launch(file + " --algo " + algorithm_name(algo) + " --set training.stop_unchanged=0 --train --train-episodes 10 --load " +
+                              a + " --save " + a + "-b --checkpoint-every 5",
+                          domain_for(28));
+    CHECK(j["history"].get<std::vector<double>>() == r2.history);
+    CHECK(j["q_checksums"] == checksums(second));
+    CHECK(j["lost_agents"].empty());
+    CHECK(read_checkpoint(a + "-b", algo, s).episodes() == 10);
+    for (int i = 0; i < s.agents.count; ++i) {
+      INFO("agent " << i);
+      const std::string fleet = test::read_all(agent_table_file(a + "-b", i, 10));
+      CHECK_FALSE(fleet.empty());
+      CHECK(fleet == test::read_all(agent_table_file(a + "-in-process", i, 10)));
+    }
+    for (const char* x : {"", "-b", "-in-process"}) std::filesystem::remove_all(a + x);
   }
 }
 

@@ -180,6 +180,8 @@ TEST_CASE("a restarted agent bound by a start it does not fly in goes on announc
   msg::EpisodeControl s3 = start(7, 3, msg::MODE_UNTRAINED, {1, 2, 3, 4}, m, {0, 1});
   wc->write(&s3);
   CHECK(poll());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  joins(ready);  // the last announcements before it flew, however late they came
   announce_for(true);
   CHECK(joins(ready) == 0);
 }

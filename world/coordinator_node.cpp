@@ -113,6 +113,9 @@ class DdsRunner : public EpisodeRunner {
     process_faults_ = false;
     episode_ = next;
   }
+  // The learning episodes the run has had (a resumed run: its checkpoint's), told to the
+  // agents with each start: a checkpoint names their tables by it.
+  void set_learned(std::uint64_t n) { learned_ = n; }
 
   EpisodeResult run(const std::vector<Vec2>& starts, EpisodeMode mode) override {
     const int n = s_.agents.count;
@@ -137,6 +140,7 @@ class DdsRunner : public EpisodeRunner {
     c.alive(alive);
     c.process_faults(process_faults_);
     c.members(members_.bytes());
+    c.learned(learned_);
     dds::send(control_, c);
 
     // The world's report.
@@ -213,6 +217,7 @@ class DdsRunner : public EpisodeRunner {
                    agent_rejected_[static_cast<std::size_t>(st.header().sender())] = st.rejected();
                  });
     ++episode_;
+    learned_ += mode == EpisodeMode::Learning;
     total_ticks_ += r.ticks;
     return r;
   }
@@ -363,7 +368,7 @@ class DdsRunner : public EpisodeRunner {
       if (starting) {
         spdlog::info("{} joined", name);
       } else {
-        if (schedule_.any_restart(who))
+        if (schedule_.any_restart(who) && !schedule_.alive_at_start(who, static_cast<int>(episode_)))
           spdlog::info("agent {} is back (a new process, {}): it rejoins at its scripted restart once ready", who, name);
         else
           spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
@@ -486,6 +491,7 @@ class DdsRunner : public EpisodeRunner {
   std::string world_rejected_;
   std::vector<std::string> agent_rejected_ = std::vector<std::string>(static_cast<std::size_t>(s_.agents.count));
   long total_ticks_ = 0;
+  std::uint64_t learned_ = 0;
   std::vector<std::uint64_t> q_checksums_;
   std::vector<char> alive_, ready_;
   std::vector<char> joined_ready_ = std::vector<char>(static_cast<std::size_t>(s_.agents.count) + 2, 0);
@@ -494,13 +500,13 @@ class DdsRunner : public EpisodeRunner {
   struct Profile {
     msg::WallProfile p;
     long episodes = 0, ticks = 0, rounds = 0;
-    std::int64_t neighbours = 0;  // summed here: a long run's would overflow the sample's 32 bits
+    std::int64_t requests = 0, neighbours = 0;  // summed here: a long run's would overflow the sample's 32 bits
     void add(const msg::WallProfile& e, long t, long r) {
       p.episode(p.episode() + e.episode());
       p.fanout(p.fanout() + e.fanout());
       p.first(p.first() + e.first());
       p.barrier(p.barrier() + e.barrier());
-      p.requests(p.requests() + e.requests());
+      requests += e.requests();
       neighbours += e.neighbours();
       p.decision_ticks(p.decision_ticks() + e.decision_ticks());
       // The host's CPU time counts only while every episode's is known.
@@ -516,8 +522,8 @@ class DdsRunner : public EpisodeRunner {
               {"episodes_s", p.episode()},
               {"rounds", rounds},
               {"ticks", ticks},
-              {"requests_per_round", static_cast<double>(p.requests()) / n},
-              {"neighbours_per_request", static_cast<double>(neighbours) / static_cast<double>(std::max(1, p.requests()))},
+              {"requests_per_round", static_cast<double>(requests) / n},
+              {"neighbours_per_request", static_cast<double>(neighbours) / static_cast<double>(std::max<std::int64_t>(1, requests))},
               {"decision_ticks_per_tick", static_cast<double>(p.decision_ticks()) / t},
               {"rounds_per_tick", static_cast<double>(rounds) / t},
               {"us_per_round", {{"fanout", p.fanout() * 1e6 / n},
@@ -573,6 +579,7 @@ nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJ
     const auto starts = initial_positions(s, s.seed, job.init);
     std::vector<double> history;
     if (!job.resume.empty()) history = read_checkpoint(job.resume, job.algo, s).history;
+    runner.set_learned(history.size());
     const EpisodeResult untrained = runner.run(starts, EpisodeMode::Untrained);
     if (!job.resume.empty()) {
       runner.resume_at(static_cast<std::uint32_t>(history.size()) + 1);

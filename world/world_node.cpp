@@ -180,7 +180,7 @@ class DdsFleet : public Fleet {
     p.first(seconds(profile_.first));
     p.barrier(seconds(profile_.barrier));
     p.requests(static_cast<std::int32_t>(profile_.requests));
-    p.neighbours(static_cast<std::int32_t>(profile_.neighbours));
+    p.neighbours(static_cast<std::int64_t>(profile_.neighbours));
     p.decision_ticks(static_cast<std::int32_t>(profile_.decision_ticks));
     const double cpu1 = proc::host_busy_seconds();
     p.host_cpu(profile_.cpu0 >= 0 && cpu1 >= profile_.cpu0 ? cpu1 - profile_.cpu0 : -1);

@@ -165,6 +165,10 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
         throw DdsError(std::to_string(v.size()) + " start values for " + std::to_string(agents_) + " agents");
       e.episode = h.episode();
       e.process_faults = c.process_faults();
+      if (c.learned() > kMaxLearnedEpisodes)
+        throw DdsError("learned " + std::to_string(c.learned()) + " learning episodes, above " +
+                       std::to_string(kMaxLearnedEpisodes));
+      e.learned = c.learned();
       e.alive.assign(static_cast<std::size_t>(agents_), 0);
       for (std::int16_t a : c.alive()) {
         if (a < 0 || a >= agents_) throw DdsError("alive agent " + std::to_string(a) + " does not exist");

@@ -13,12 +13,16 @@
 
 namespace uavcov::dds {
 
+// The most learning episodes a run can have (--train-episodes' bound, a resumed run's included).
+constexpr std::uint64_t kMaxLearnedEpisodes = 1000000000;
+
 struct EpisodeStart {
   std::uint32_t episode = 0;
   EpisodeMode mode = EpisodeMode::Untrained;
   std::vector<Vec2> starts;
   std::vector<char> alive;       // per agent: takes part in this episode
   bool process_faults = true;    // the world's and coordinator's kills and the stalls apply
+  std::uint64_t learned = 0;     // learning episodes of the run before this one
   bool takes_part(int agent) const { return alive[static_cast<std::size_t>(agent)] != 0; }
 };
 
