@@ -177,7 +177,7 @@ int main(int argc, char** argv) {
   bench->add_option("--turns", bench_turns,
                     "with --dds: runs of each fleet of up to 30 agents, its bare fleet and a round trip, in turn")
       ->check(CLI::Range(1, 20));
-  auto* pong = app.add_subcommand("dds-pong", "the echo side of bench --dds (internal)");
+  auto* pong = app.add_subcommand("dds-pong", "the answering side of bench --dds (internal)");
   pong->group("");
   add_common(pong, common);
   pong->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
