@@ -239,15 +239,16 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   else if (algo == Algorithm::Miq)
     learner_owned = std::make_unique<MiqLearner>(s, grid, id, s.seed);
   Learner* learner = learner_owned.get();
-  std::uint64_t learned = 0;  // learning episodes behind the table
-  if (!job.load.empty()) {    // before joining: a bad checkpoint is refused up front
+  // The run's learning episodes behind the table, as a checkpoint names it: the coordinator
+  // tells the count with each start, and the first start this process flies sets it.
+  std::uint64_t learned = 0;
+  if (!job.load.empty()) {  // before joining: a bad checkpoint is refused up front
     const CheckpointInfo c = read_checkpoint(job.load, algo, s);
     const std::string file = agent_table_file(job.load, id, c.episodes());
     QTableHeader got;
     QTable t = load_qtable(file, learner_header(*learner, algo, s, 0), learner->keys().words(), &got);
     restore_learner(*learner, std::move(t), got);
-    learned = got.episodes;
-    spdlog::info("loaded {} ({} entries, {} learning episodes)", file, learner->table().size(), learned);
+    spdlog::info("loaded {} ({} entries, {} learning episodes)", file, learner->table().size(), got.episodes);
   }
 
   // A test hook: UAVCOV_TEST_DIE_AT_REWARD=<id>:<episode> makes agent <id> die (SIGKILL) when
@@ -297,7 +298,7 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
   spdlog::info("agent {} ({}) on domain {}: waiting for the coordinator", id, algorithm_name(algo), domain);
 
   std::uint32_t episode = 0;
-  bool in_episode = false, flew = false;
+  bool in_episode = false;
   const ProcessSchedule schedule(s);
   ProcessSchedule::Stall stall;
   std::vector<NeighbourView> views;
@@ -458,14 +459,12 @@ int run_agent(const Scenario& s, int domain, const AgentJob& job) {
             in_episode = false;
             return;
           }
-          if (!flew) {
+          if (!follower.flown()) {
             spdlog::info("run {:016x}: taking part from episode {}", follower.run(), e.episode);
-            // A checkpoint names the tables by the run's learning episodes, as in-process
-            // (Team::save): a table loaded with --load, or the empty one of a scripted
-            // restart's new process, counts from the run's count when it first flies.
+            // As in-process (Team::save), also for a table loaded with --load or the empty
+            // one of a scripted restart's new process.
             learned = e.learned;
           }
-          flew = true;
           members.set(follower.members());
           stall = e.process_faults ? schedule.stall(id, static_cast<int>(e.episode)) : ProcessSchedule::Stall{};
           if (e.mode != EpisodeMode::Untrained && learner == nullptr)

@@ -429,7 +429,7 @@ TEST_CASE("bench --dds's bare fleet carries the fleet's messages: as many neighb
   CHECK(f["bare_fleet"]["neighbours_per_request"].get<double>() == Approx(fleet_neighbours).margin(0.01));
   const Scenario s = test::paper(50);
   const Grid g(s.area.width, s.area.height, s.sensing_radius);
-  CHECK(f["bare_fleet"]["map_words"].get<int>() == (g.cells() + 63) / 64);
+  CHECK(f["bare_fleet"]["map_words"].get<std::size_t>() == CellSet(g.cells()).words().size());
 }
 
 TEST_CASE("bench --dds stopped by SIGTERM exits 143 and leaves no pong behind", "[dds][serial]") {

@@ -368,7 +368,7 @@ class DdsRunner : public EpisodeRunner {
       if (starting) {
         spdlog::info("{} joined", name);
       } else {
-        if (schedule_.any_restart(who) && !schedule_.alive_at_start(who, static_cast<int>(episode_)))
+        if (restart_ahead(who, static_cast<int>(episode_)))
           spdlog::info("agent {} is back (a new process, {}): it rejoins at its scripted restart once ready", who, name);
         else
           spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
@@ -397,6 +397,9 @@ class DdsRunner : public EpisodeRunner {
       });
   }
 
+  // The fault script brings agent i back at an episode after `ep` (its new process waits for it).
+  bool restart_ahead(int i, int ep) const { return schedule_.any_restart(i) && !schedule_.alive_at_start(i, ep); }
+
   // Who flies episode `ep`: the living, and the lost whose new process has announced itself
   // (a scripted restart is waited for, up to network.discovery_timeout).
   void take_part(int ep) {
@@ -405,7 +408,7 @@ class DdsRunner : public EpisodeRunner {
       if (alive_[static_cast<std::size_t>(i)]) continue;
       // A scripted restart brings its new process back at the episode the script names, as
       // in-process, even when it is ready earlier (launch starts it at once after the kill).
-      if (schedule_.any_restart(i) && !schedule_.alive_at_start(i, ep)) continue;
+      if (restart_ahead(i, ep)) continue;
       if (schedule_.restarts_at(i, ep)) {
         dds::WaitWatch watch(s_.network.discovery_timeout);
         while (!ready_[static_cast<std::size_t>(i)]) {

@@ -192,10 +192,10 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
       rejected_.add("episode control", who, err.what());
       return;
     }
+    on_start(e);  // outside the try: what the episode throws is not the control's fault
     // A restarted agent's new process is bound by the first start after its first join, ready
     // or not, and flies once the coordinator has heard it ready: it announces until then.
     if (self_ < 0 || e.takes_part(self_)) flown_ = true;
-    on_start(e);  // outside the try: what the episode throws is not the control's fault
   });
   return !over_;
 }

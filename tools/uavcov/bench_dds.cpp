@@ -482,7 +482,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
       if (x.fleet.profile.is_object()) {
         try {
           // The fleet's messages: its requests' average neighbours, its area's map size.
-          const int words = (Grid(side, side, s.sensing_radius).cells() + 63) / 64;
+          const int words = static_cast<int>(CellSet(Grid(side, side, s.sensing_radius).cells()).words().size());
           x.bare = bare_fleet_process(c, domain, n, x.fleet.profile["requests_per_round"].get<double>(), 3000,
                                       x.fleet.profile["neighbours_per_request"].get<double>(), words);
           x.has_bare = true;

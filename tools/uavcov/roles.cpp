@@ -68,7 +68,10 @@ Child spawn(const std::string& role, const std::vector<std::string>& args, bool 
     }
     if (stderr_to_log) {
       const int lf = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (lf >= 0) ::dup2(lf, 2);
+      if (lf >= 0)
+        ::dup2(lf, 2);
+      else  // its messages come here instead of being lost
+        std::fprintf(stderr, "uavcov: cannot write the log %s of %s: %s\n", log.c_str(), role.c_str(), std::strerror(errno));
     }
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));

@@ -98,7 +98,8 @@ class RunFollower {
             const std::function<void(std::uint64_t learned)>& on_checkpoint = {});
 
   std::uint64_t run() const { return run_; }
-  // This process has flown in an episode of the run (the world: from the first start).
+  // This process has flown in an episode of the run (the world: from the first start); set
+  // once `on_start` of that episode has returned, so `on_start` sees its first flight.
   bool flown() const { return flown_; }
   std::uint32_t next_episode() const { return next_; }
   // Who is who in this run (the last start's table).
