@@ -26,6 +26,7 @@ add_executable(uavcov_tests
   test_golden.cpp
   test_report.cpp
   test_follower.cpp
+  test_trust.cpp
   test_faults.cpp
   test_safety.cpp
   test_sweep.cpp

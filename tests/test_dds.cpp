@@ -1314,6 +1314,14 @@ TEST_CASE("processes that cannot form one fleet are refused within seconds, nami
   CHECK_THAT(o, Catch::Matchers::Contains("agent 1 (pid") && Catch::Matchers::Contains("runs --algo mcq, the coordinator --algo miq"));
   o = fleet("", "", " --id 1 --set decision.tie_break=highest_action", "");
   CHECK_THAT(o, Catch::Matchers::Contains("key decision.tie_break = highest_action there, lowest_action here"));
+  // issue 21: an agent that learns with other parameters (these trained on unnoticed, exit 0).
+  o = fleet("", "", " --id 1", " --set miq.p_start=0.2 --set miq.lambda_d=0.5");
+  CHECK_THAT(o, Catch::Matchers::Contains("agent 2 (pid") &&
+                    Catch::Matchers::Contains("runs another scenario: key miq.p_start = 0.2 there, 1 here") &&
+                    Catch::Matchers::Contains("status 2"));
+  // Deployment keys may differ between the processes of one fleet.
+  o = fleet(" --set network.deadline=7", "", " --id 1 --set network.heartbeat_period=0.1", "");
+  CHECK_THAT(o, Catch::Matchers::Contains("status 0"));
   // Two processes as agent 1: whichever joins second is refused and named, by the
   // coordinator before the run, or by itself when it sees the run fly the other one.
   o = fleet("", "", " --id 1", "", "--id 1");

@@ -35,6 +35,7 @@ Range left_open(double lo, double hi) { return Range{lo, hi, true, false}; }
 Range open(double lo, double hi) { return Range{lo, hi, true, true}; }
 
 enum class Kind { Double, Int, Seed, Choice, Points, String, Custom };
+using Scope = KeyScope;
 
 // Typed access to one member of a Scenario, by pointers to members: a section and a field
 // (`Scenario::motion`, `MotionConfig::dt`), or a field of the Scenario itself.
@@ -81,29 +82,35 @@ struct Field {
   void (*parse)(Scenario&, const YAML::Node&, const std::string& where) = nullptr;
   std::string (*show_value)(const Scenario&) = nullptr;
   void (*hash)(const Scenario&, const std::function<void(std::uint64_t)>& mix) = nullptr;
+  // What the key binds (KeyScope): the world of the scenario hash, a run's result, or neither.
+  Scope scope = Scope::World;
 };
 
 template <typename A>
-Field dbl(const char* key, const char* doc, Range r) {
+Field dbl(const char* key, Scope scope, const char* doc, Range r) {
   Field f{key, Kind::Double, doc, r, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+  f.scope = scope;
   f.dbl = {&A::get, &A::cget};
   return f;
 }
 template <typename A>
-Field integer(const char* key, const char* doc, Range r) {
+Field integer(const char* key, Scope scope, const char* doc, Range r) {
   Field f{key, Kind::Int, doc, r, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+  f.scope = scope;
   f.integer = {&A::get, &A::cget};
   return f;
 }
 template <typename A>
-Field text(const char* key, const char* doc) {
+Field text(const char* key, Scope scope, const char* doc) {
   Field f{key, Kind::String, doc, {}, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+  f.scope = scope;
   f.str = {&A::get, &A::cget};
   return f;
 }
 template <typename A>
-Field choice(const char* key, const char* doc, std::vector<const char*> names) {
+Field choice(const char* key, Scope scope, const char* doc, std::vector<const char*> names) {
   Field f{key, Kind::Choice, doc, {}, {}, {}, {}, {}, {}, std::move(names), &choice_get<A>, &choice_set<A>};
+  f.scope = scope;
   return f;
 }
 
@@ -262,106 +269,109 @@ const std::vector<Field>& fields() {
     {
       Field f{"seed", Kind::Seed, "run seed: initial positions, per-agent streams (decimal)", {}, {}, {}, {}, {}, {}, {},
               nullptr, nullptr};
+      f.scope = Scope::Run;
       f.seed = {&Top<&S::seed>::get, &Top<&S::seed>::cget};
       t.push_back(f);
     }
-    t.push_back(dbl<In<&S::area, &AreaConfig::width>>("area.width", "m, horizontal side m", left_open(0, 1e5)));
-    t.push_back(dbl<In<&S::area, &AreaConfig::height>>("area.height", "m, vertical side n", left_open(0, 1e5)));
-    t.push_back(integer<In<&S::agents, &AgentsConfig::count>>("agents.count", "N, number of UAVs", closed(1, 1000)));
+    t.push_back(dbl<In<&S::area, &AreaConfig::width>>("area.width", Scope::World, "m, horizontal side m", left_open(0, 1e5)));
+    t.push_back(dbl<In<&S::area, &AreaConfig::height>>("area.height", Scope::World, "m, vertical side n", left_open(0, 1e5)));
+    t.push_back(integer<In<&S::agents, &AgentsConfig::count>>("agents.count", Scope::World, "N, number of UAVs", closed(1, 1000)));
     {
       Field f{"agents.initial_positions", Kind::Points, "list of [x, y] in m inside the area; random if absent", {},
               {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.scope = Scope::World;
       using A = In<&S::agents, &AgentsConfig::initial_positions>;
       f.points = {&A::get, &A::cget};
       t.push_back(f);
     }
     t.push_back(dbl<In<&S::agents, &AgentsConfig::min_start_separation>>(
-        "agents.min_start_separation", "m, random starts are at least this far apart", closed(0, 1e4)));
-    t.push_back(dbl<Top<&S::sensing_radius>>("sensing.radius", "m, perceived radius r_s", left_open(0, 1e4)));
-    t.push_back(dbl<Top<&S::comm_radius>>("comm.radius", "m, communication distance r_c", closed(0, 1e6)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::dt>>("motion.dt", "s, time step", closed(1e-3, 5)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::v_max>>("motion.v_max", "m/s, |v_max|", closed(0.01, 100)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::d>>("motion.d", "m, avoidance distance d", left_open(0, 1000)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::h>>("motion.h", "bump function parameter h", open(0, 1)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::c_alpha>>("motion.c_alpha", "repulsion gain c^alpha", closed(0, 100)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::c1_gamma>>("motion.c1_gamma", "PD proportional gain c1^gamma",
+        "agents.min_start_separation", Scope::World, "m, random starts are at least this far apart", closed(0, 1e4)));
+    t.push_back(dbl<Top<&S::sensing_radius>>("sensing.radius", Scope::World, "m, perceived radius r_s", left_open(0, 1e4)));
+    t.push_back(dbl<Top<&S::comm_radius>>("comm.radius", Scope::World, "m, communication distance r_c", closed(0, 1e6)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::dt>>("motion.dt", Scope::World, "s, time step", closed(1e-3, 5)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::v_max>>("motion.v_max", Scope::World, "m/s, |v_max|", closed(0.01, 100)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::d>>("motion.d", Scope::World, "m, avoidance distance d", left_open(0, 1000)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::h>>("motion.h", Scope::World, "bump function parameter h", open(0, 1)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::c_alpha>>("motion.c_alpha", Scope::World, "repulsion gain c^alpha", closed(0, 100)));
+    t.push_back(dbl<In<&S::motion, &MotionConfig::c1_gamma>>("motion.c1_gamma", Scope::World, "PD proportional gain c1^gamma",
                                                              left_open(0, 100)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::c2_gamma>>("motion.c2_gamma", "PD derivative gain c2^gamma",
+    t.push_back(dbl<In<&S::motion, &MotionConfig::c2_gamma>>("motion.c2_gamma", Scope::World, "PD derivative gain c2^gamma",
                                                              closed(0, 100)));
-    t.push_back(dbl<In<&S::motion, &MotionConfig::epsilon>>("motion.epsilon", "m, reach tolerance (4.5)",
+    t.push_back(dbl<In<&S::motion, &MotionConfig::epsilon>>("motion.epsilon", Scope::World, "m, reach tolerance (4.5)",
                                                             left_open(0, 1000)));
     t.push_back(choice<In<&S::motion, &MotionConfig::speed_limit>>(
-        "motion.speed_limit", "clamp: |v| <= v_max after (3.2); none: no limit", {"clamp", "none"}));
+        "motion.speed_limit", Scope::World, "clamp: |v| <= v_max after (3.2); none: no limit", {"clamp", "none"}));
     t.push_back(choice<In<&S::motion, &MotionConfig::bump_argument>>(
-        "motion.bump_argument", "sigma: rho_h(z/d_sigma); literal: rho_h(z/d)", {"sigma", "literal"}));
-    t.push_back(dbl<In<&S::reward, &RewardConfig::r_ref>>("reward.r_ref", "maximum episodic reward", left_open(0, 1e6)));
-    t.push_back(dbl<In<&S::reward, &RewardConfig::c_r>>("reward.c_r", "repeat penalty growth c_r", closed(0, 2)));
-    t.push_back(dbl<In<&S::reward, &RewardConfig::c1_T>>("reward.c1_T", "R(T) = 0 above c1_T * T_min", left_open(1, 100)));
-    t.push_back(dbl<In<&S::reward, &RewardConfig::c2_T>>("reward.c2_T", "R(T) = r_ref at or below c2_T * T_min",
+        "motion.bump_argument", Scope::World, "sigma: rho_h(z/d_sigma); literal: rho_h(z/d)", {"sigma", "literal"}));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::r_ref>>("reward.r_ref", Scope::World, "maximum episodic reward", left_open(0, 1e6)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::c_r>>("reward.c_r", Scope::World, "repeat penalty growth c_r", closed(0, 2)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::c1_T>>("reward.c1_T", Scope::World, "R(T) = 0 above c1_T * T_min", left_open(1, 100)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::c2_T>>("reward.c2_T", Scope::World, "R(T) = r_ref at or below c2_T * T_min",
                                                          left_open(1, 100)));
     t.push_back(dbl<In<&S::reward, &RewardConfig::diagonal>>(
-        "reward.diagonal", "reward of a diagonal move to an uncovered point (a penalty)", closed(-100, 0)));
-    t.push_back(dbl<In<&S::reward, &RewardConfig::repeat>>("reward.repeat", "base of the repeat penalty",
+        "reward.diagonal", Scope::World, "reward of a diagonal move to an uncovered point (a penalty)", closed(-100, 0)));
+    t.push_back(dbl<In<&S::reward, &RewardConfig::repeat>>("reward.repeat", Scope::World, "base of the repeat penalty",
                                                            closed(-100, 0)));
     t.push_back(choice<In<&S::reward, &RewardConfig::timing>>(
-        "reward.timing", "step reward looked up when the target is reached (arrival) or chosen (choice)",
+        "reward.timing", Scope::World, "step reward looked up when the target is reached (arrival) or chosen (choice)",
         {"arrival", "choice"}));
-    t.push_back(dbl<In<&S::episode, &EpisodeConfig::init_time>>("episode.init_time", "s added to T (thesis: 0.3)",
+    t.push_back(dbl<In<&S::episode, &EpisodeConfig::init_time>>("episode.init_time", Scope::World, "s added to T (thesis: 0.3)",
                                                                 closed(0, 60)));
     t.push_back(dbl<In<&S::episode, &EpisodeConfig::timeout_factor>>(
-        "episode.timeout_factor", "stop once T > factor * N * T_min", left_open(0, 100)));
+        "episode.timeout_factor", Scope::World, "stop once T > factor * N * T_min", left_open(0, 100)));
     t.push_back(choice<In<&S::decision, &DecisionConfig::tie_break>>(
-        "decision.tie_break", "equal Q-values: lowest or highest action number", {"lowest_action", "highest_action"}));
+        "decision.tie_break", Scope::World, "equal Q-values: lowest or highest action number", {"lowest_action", "highest_action"}));
     t.push_back(choice<In<&S::decision, &DecisionConfig::conflict_rule>>(
-        "decision.conflict_rule", "same next point: closer agent keeps it (ties: lower id), or lower id keeps it",
+        "decision.conflict_rule", Scope::World, "same next point: closer agent keeps it (ties: lower id), or lower id keeps it",
         {"closer", "lower_id"}));
-    t.push_back(dbl<In<&S::mcq, &McqConfig::alpha>>("mcq.alpha", "MC-Q learning rate alpha", left_open(0, 1)));
-    t.push_back(dbl<In<&S::mcq, &McqConfig::gamma>>("mcq.gamma", "MC-Q discount gamma", closed(0, 1)));
-    t.push_back(dbl<In<&S::mcq, &McqConfig::w>>("mcq.w", "MC-Q cooperative weight w (5.2)", closed(0, 1)));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::alpha>>("mcq.alpha", Scope::Run, "MC-Q learning rate alpha", left_open(0, 1)));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::gamma>>("mcq.gamma", Scope::Run, "MC-Q discount gamma", closed(0, 1)));
+    t.push_back(dbl<In<&S::mcq, &McqConfig::w>>("mcq.w", Scope::Run, "MC-Q cooperative weight w (5.2)", closed(0, 1)));
     t.push_back(dbl<In<&S::mcq, &McqConfig::backprop_below_rc>>(
-        "mcq.backprop_below_rc", "m, Algorithm 3 back-propagation when r_c is below this", closed(0, 1e6)));
-    t.push_back(dbl<In<&S::miq, &MiqConfig::p_start>>("miq.p_start", "MI-Q exploration P_start", closed(0, 1)));
-    t.push_back(dbl<In<&S::miq, &MiqConfig::p_stop>>("miq.p_stop", "MI-Q exploration P_stop", closed(0, 1)));
-    t.push_back(dbl<In<&S::miq, &MiqConfig::lambda_d>>("miq.lambda_d", "MI-Q decay lambda_d per simulated tick",
+        "mcq.backprop_below_rc", Scope::Run, "m, Algorithm 3 back-propagation when r_c is below this", closed(0, 1e6)));
+    t.push_back(dbl<In<&S::miq, &MiqConfig::p_start>>("miq.p_start", Scope::Run, "MI-Q exploration P_start", closed(0, 1)));
+    t.push_back(dbl<In<&S::miq, &MiqConfig::p_stop>>("miq.p_stop", Scope::Run, "MI-Q exploration P_stop", closed(0, 1)));
+    t.push_back(dbl<In<&S::miq, &MiqConfig::lambda_d>>("miq.lambda_d", Scope::Run, "MI-Q decay lambda_d per simulated tick",
                                                        closed(0, 1)));
-    t.push_back(integer<In<&S::mcq, &McqConfig::episodes>>("mcq.episodes", "MC-Q N_T, maximum training episodes",
+    t.push_back(integer<In<&S::mcq, &McqConfig::episodes>>("mcq.episodes", Scope::Run, "MC-Q N_T, maximum training episodes",
                                                            closed(1, 1e9)));
-    t.push_back(integer<In<&S::miq, &MiqConfig::episodes>>("miq.episodes", "MI-Q N_T, maximum training episodes",
+    t.push_back(integer<In<&S::miq, &MiqConfig::episodes>>("miq.episodes", Scope::Run, "MI-Q N_T, maximum training episodes",
                                                            closed(1, 1e9)));
     t.push_back(integer<In<&S::training, &TrainingConfig::stop_unchanged>>(
-        "training.stop_unchanged", "stop when T is unchanged for this many episodes; 0: never", closed(0, 1e9)));
+        "training.stop_unchanged", Scope::Run, "stop when T is unchanged for this many episodes; 0: never", closed(0, 1e9)));
     t.push_back(integer<In<&S::training, &TrainingConfig::checkpoint_every>>(
-        "training.checkpoint_every", "episodes between checkpoints with --save; 0: at the end", closed(0, 1e9)));
+        "training.checkpoint_every", Scope::Deployment, "episodes between checkpoints with --save; 0: at the end", closed(0, 1e9)));
     t.push_back(choice<In<&S::network, &NetworkConfig::transport>>(
-        "network.transport", "udp: UDPv4 only; shm_udp: shared memory too (a dead or stopped peer can then make others lose samples)",
+        "network.transport", Scope::Deployment, "udp: UDPv4 only; shm_udp: shared memory too (a dead or stopped peer can then make others lose samples)",
         {"shm_udp", "udp"}));
-    t.push_back(text<In<&S::network, &NetworkConfig::peers>>("network.peers",
+    t.push_back(text<In<&S::network, &NetworkConfig::peers>>("network.peers", Scope::Deployment,
                                                              "comma-separated IPv4 initial peers; empty: multicast"));
     t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
-        "network.discovery_server", "IP:PORT of a Fast DDS discovery server; empty: none"));
+        "network.discovery_server", Scope::Deployment, "IP:PORT of a Fast DDS discovery server; empty: none"));
     t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
-        "network.max_initial_peers", "participants tried per peer address", closed(1, 120)));
+        "network.max_initial_peers", Scope::Deployment, "participants tried per peer address", closed(1, 120)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(
-        "network.deadline", "s of wall time before a silent process is called dead", closed(0.1, 3600)));
+        "network.deadline", Scope::Deployment, "s of wall time before a silent process is called dead", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::discovery_timeout>>(
-        "network.discovery_timeout", "s of wall time to wait for every process to appear", closed(0.1, 3600)));
+        "network.discovery_timeout", Scope::Deployment, "s of wall time to wait for every process to appear", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::liveliness>>(
-        "network.liveliness", "s: an agent process unheard this long (its DDS participant lease) is lost", closed(0.1, 3600)));
+        "network.liveliness", Scope::Deployment, "s: an agent process unheard this long (its DDS participant lease) is lost", closed(0.1, 3600)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::heartbeat_period>>(
-        "network.heartbeat_period",
+        "network.heartbeat_period", Scope::Deployment,
         "s between a reliable writer's heartbeats while samples are unacknowledged: how soon a lost sample is sent "
         "again; 0: 0.05 s per 10 agents, within 0.05-0.5 s",
         closed(0, 10)));
     t.push_back(choice<In<&S::network, &NetworkConfig::security_enabled>>(
-        "security.enabled", "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
+        "security.enabled", Scope::Deployment, "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
         {"false", "true"}));
     t.push_back(text<In<&S::network, &NetworkConfig::security>>(
-        "security.dir", "folder of the security files made by uavcov security init"));
+        "security.dir", Scope::Deployment, "folder of the security files made by uavcov security init"));
     t.push_back(dbl<In<&S::network, &NetworkConfig::test_loss>>(
-        "network.test_loss", "fraction of RTPS data messages Fast DDS's test UDP transport drops (UDP only)", closed(0, 0.9)));
+        "network.test_loss", Scope::Deployment, "fraction of RTPS data messages Fast DDS's test UDP transport drops (UDP only)", closed(0, 0.9)));
     {
       Field f{"faults.links", Kind::Custom, "[{from, to, loss, delay, start, end, episode}]: lost or late exchanges", {}, {},
               {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.scope = Scope::World;
       f.parse = &parse_links;
       f.show_value = [](const Scenario& s) {
         std::string o;
@@ -385,6 +395,7 @@ const std::vector<Field>& fields() {
     {
       Field f{"faults.partitions", Kind::Custom, "[{groups: [[ids], ...], start, end, episode}]: no exchange across groups",
               {}, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.scope = Scope::World;
       f.parse = &parse_partitions;
       f.show_value = [](const Scenario& s) {
         std::string o;
@@ -416,6 +427,7 @@ const std::vector<Field>& fields() {
       Field f{"faults.processes", Kind::Custom,
               "[{agent | role, kill | restart | stall: {episode, time, seconds}}]: processes that die, return or stall",
               {}, {}, {}, {}, {}, {}, {}, nullptr, nullptr};
+      f.scope = Scope::World;
       f.parse = &parse_processes;
       f.show_value = [](const Scenario& s) {
         std::string o;
@@ -443,17 +455,25 @@ const std::vector<Field>& fields() {
       t.push_back(f);
     }
     t.push_back(choice<In<&S::faults, &FaultsConfig::lost_cells>>(
-        "faults.lost_cells", "γ cells only a lost UAV knew: recover (covered again by the living) or keep",
+        "faults.lost_cells", Scope::World, "γ cells only a lost UAV knew: recover (covered again by the living) or keep",
         {"recover", "keep"}));
+    // The safety layer enters the hash only when it is on, so that the hashes of scenarios
+    // without it (and their Q-table files) stayed what they were before it existed.
     t.push_back(choice<In<&S::safety, &SafetyConfig::enabled>>(
-        "safety.enabled", "a velocity filter keeping every pair safety.min_separation apart at every tick (not in the thesis)",
+        "safety.enabled", Scope::World, "a velocity filter keeping every pair safety.min_separation apart at every tick (not in the thesis)",
         {"false", "true"}));
+    t.back().hash = [](const Scenario& s, const std::function<void(std::uint64_t)>& mix) {
+      if (!s.safety.enabled) return;
+      mix(0x5afe);
+      mix(dbits(s.safety.min_separation));
+    };
     t.push_back(dbl<In<&S::safety, &SafetyConfig::min_separation>>(
-        "safety.min_separation", "m kept between every pair of UAVs at every tick by the safety layer", closed(0.01, 1e4)));
+        "safety.min_separation", Scope::World, "m kept between every pair of UAVs at every tick by the safety layer", closed(0.01, 1e4)));
+    t.back().hash = [](const Scenario&, const std::function<void(std::uint64_t)>&) {};  // with safety.enabled
     t.push_back(dbl<In<&S::record, &RecordConfig::fine_cell>>(
-        "record.fine_cell", "m, small-square side of the covered-area curve", closed(1e-3, 1e4)));
+        "record.fine_cell", Scope::Run, "m, small-square side of the covered-area curve", closed(1e-3, 1e4)));
     t.push_back(dbl<In<&S::record, &RecordConfig::near_miss>>(
-        "record.near_miss", "m, ticks with two agents closer than this are counted", closed(0, 1e4)));
+        "record.near_miss", Scope::Run, "m, ticks with two agents closer than this are counted", closed(0, 1e4)));
     return t;
   }();
   return table;
@@ -861,6 +881,15 @@ void Scenario::validate() const {
   }
 }
 
+const char* scope_name(KeyScope s) {
+  switch (s) {
+    case KeyScope::World: return "world";
+    case KeyScope::Run: return "run";
+    case KeyScope::Deployment: return "deployment";
+  }
+  return "?";
+}
+
 std::vector<KeyInfo> scenario_keys() {
   std::vector<KeyInfo> out;
   const Scenario s;
@@ -878,7 +907,7 @@ std::vector<KeyInfo> scenario_keys() {
       case Kind::String: v = "\"" + f.str.cget(s) + "\""; b = "text"; break;
       case Kind::Custom: v = f.show_value(s); b = "a list (docs/faults.md)"; break;
     }
-    out.push_back({f.key, v, b, f.doc});
+    out.push_back({f.key, v, b, f.doc, scope_name(f.scope)});
   }
   return out;
 }
@@ -900,12 +929,6 @@ std::vector<std::string> scenario_rules() {
 }
 
 namespace {
-bool outside_hash(const std::string& key) {
-  return key.rfind("mcq.", 0) == 0 || key.rfind("miq.", 0) == 0 || key.rfind("training.", 0) == 0 ||
-         key.rfind("record.", 0) == 0 || key.rfind("network.", 0) == 0 || key.rfind("security.", 0) == 0 ||
-         key.rfind("safety.", 0) == 0;  // mixed by scenario_hash only when enabled: older hashes stay
-}
-
 std::string value_text(const Field& f, const Scenario& s) {
   switch (f.kind) {
     case Kind::Double: return fmt(f.dbl.cget(s));
@@ -927,8 +950,7 @@ std::string value_text(const Field& f, const Scenario& s) {
 std::vector<std::string> contract_values(const Scenario& s) {
   std::vector<std::string> out;
   for (const auto& f : fields())
-    if (f.kind == Kind::Seed || !outside_hash(f.key) || std::string(f.key).rfind("safety.", 0) == 0)
-      out.push_back(std::string(f.key) + "=" + value_text(f, s));
+    if (f.scope != Scope::Deployment) out.push_back(std::string(f.key) + "=" + value_text(f, s));
   return out;
 }
 
@@ -941,16 +963,22 @@ std::uint64_t scenario_hash(const Scenario& s) {
     return b;
   };
   for (const auto& f : fields()) {
-    // Learning parameters, training limits, recording and the network do not change the
-    // world a Q-table was learned in; they stay out of the hash.
-    if (outside_hash(f.key)) continue;
+    // Only the keys of the world a Q-table is learned in (KeyScope::World).
+    if (f.scope != Scope::World) continue;
+    if (f.hash) {
+      f.hash(s, mix);
+      continue;
+    }
     switch (f.kind) {
       case Kind::Double: mix(bits(f.dbl.cget(s))); break;
       case Kind::Int: mix(static_cast<std::uint64_t>(f.integer.cget(s))); break;
       case Kind::Seed: break;  // the seed picks a run, not a scenario
       case Kind::Choice: mix(static_cast<std::uint64_t>(f.get_choice(s))); break;
-      case Kind::String: break;  // only network.* so far, outside the hash
-      case Kind::Custom: f.hash(s, mix); break;
+      case Kind::String:
+        mix(f.str.cget(s).size());
+        for (unsigned char c : f.str.cget(s)) mix(c);
+        break;
+      case Kind::Custom: break;  // every custom key hashes itself (above)
       case Kind::Points:
         mix(f.points.cget(s).size());
         for (const auto& p : f.points.cget(s)) {
@@ -959,10 +987,6 @@ std::uint64_t scenario_hash(const Scenario& s) {
         }
         break;
     }
-  }
-  if (s.safety.enabled) {
-    mix(0x5afe);
-    mix(bits(s.safety.min_separation));
   }
   return h;
 }

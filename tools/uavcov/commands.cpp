@@ -95,14 +95,19 @@ int run_keys(bool json, bool markdown) {
     std::printf("its bounds, an unknown key, a key given twice or a wrong type is refused with the file, line,\n");
     std::printf("key and value. The bounds are what is physically meaningful for the model (docs/model.md,\n");
     std::printf("\"Bounds\").\n\n");
-    std::printf("| key | default | bounds | meaning |\n| --- | --- | --- | --- |\n");
+    std::printf("A key's scope says what it binds. `world`: the world a run happens in and a Q-table is learned\n");
+    std::printf("in; it is in the scenario hash (Q-table files, checkpoints, results) and in a fleet's contract.\n");
+    std::printf("`run`: a run's result but not its world (the seed, the learners' parameters); in the contract\n");
+    std::printf("only. `deployment`: how and where a run is carried out, never its result; in neither, so the\n");
+    std::printf("processes of one fleet may differ in it (docs/architecture.md, \"One contract per fleet\").\n\n");
+    std::printf("| key | default | bounds | scope | meaning |\n| --- | --- | --- | --- | --- |\n");
     auto cell = [](std::string t) {  // a '|' inside a cell would end it
       for (std::size_t p = 0; (p = t.find('|', p)) != std::string::npos; p += 2) t.replace(p, 1, "\\|");
       return t;
     };
     for (const auto& k : keys)
-      std::printf("| `%s` | %s | %s | %s |\n", k.key.c_str(), cell(k.default_value).c_str(), cell(k.bounds).c_str(),
-                  cell(k.doc).c_str());
+      std::printf("| `%s` | %s | %s | %s | %s |\n", k.key.c_str(), cell(k.default_value).c_str(), cell(k.bounds).c_str(),
+                  k.scope.c_str(), cell(k.doc).c_str());
     std::printf("\nRules between keys, checked after every key is read:\n\n");
     for (const auto& r : scenario_rules()) std::printf("- %s\n", r.c_str());
     return 0;
@@ -110,12 +115,13 @@ int run_keys(bool json, bool markdown) {
   if (json) {
     nlohmann::json j = nlohmann::json::array();
     for (const auto& k : keys)
-      j.push_back({{"key", k.key}, {"default", k.default_value}, {"bounds", k.bounds}, {"doc", k.doc}});
+      j.push_back({{"key", k.key}, {"default", k.default_value}, {"bounds", k.bounds}, {"scope", k.scope}, {"doc", k.doc}});
     std::cout << nlohmann::json{{"keys", j}, {"rules", scenario_rules()}}.dump() << std::endl;
     return 0;
   }
   for (const auto& k : keys)
-    std::printf("%-28s %-14s %-26s %s\n", k.key.c_str(), k.default_value.c_str(), k.bounds.c_str(), k.doc.c_str());
+    std::printf("%-28s %-14s %-26s %-10s %s\n", k.key.c_str(), k.default_value.c_str(), k.bounds.c_str(), k.scope.c_str(),
+                k.doc.c_str());
   std::printf("\nrules between keys:\n");
   for (const auto& r : scenario_rules()) std::printf("  %s\n", r.c_str());
   return 0;

@@ -221,14 +221,25 @@ void apply_override(Scenario& s, const std::string& assignment);
 // Load, apply overrides in order, validate. An empty path means the built-in defaults.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides);
 
-// Every key, its default value, the values it admits and its meaning, for `uavcov keys` and
-// docs. `bounds` is the key's own range ("> 0 and <= 100", or the allowed names); rules that
-// tie keys together are in `scenario_rules()`.
+// What a key binds, decided per key in the key table (docs/keys.md, column "scope"):
+//   World:      the world a run happens in and a Q-table is learned in: in scenario_hash()
+//               (Q-table files, checkpoints, results) and in the fleet's contract;
+//   Run:        not the world, but a run's result (the seed, the learners' parameters, the
+//               training's stop rule, the records' resolutions): in the contract only;
+//   Deployment: how and where a run is carried out (network.*, security.*, how often it is
+//               checkpointed), never its result: in neither, so processes may differ in it.
+enum class KeyScope { World, Run, Deployment };
+const char* scope_name(KeyScope s);  // "world", "run", "deployment"
+
+// Every key, its default value, the values it admits, its scope and its meaning, for
+// `uavcov keys` and docs. `bounds` is the key's own range ("> 0 and <= 100", or the allowed
+// names); rules that tie keys together are in `scenario_rules()`.
 struct KeyInfo {
   std::string key;
   std::string default_value;
   std::string bounds;
   std::string doc;
+  std::string scope;  // scope_name()
 };
 std::vector<KeyInfo> scenario_keys();
 // The rules validate() checks across keys, one sentence each.
@@ -251,13 +262,12 @@ std::vector<std::string> parse_peers(const std::string& peers);
 // network.discovery_server "a.b.c.d:PORT"; false if it is not that.
 bool parse_host_port(const std::string& text, std::string& ip, int& port);
 
-// A stable hash of the world a run happens in: every key except the seed, the learners'
-// parameters (mcq.*, miq.*), training.*, record.* and network.*. Identifies the scenario in
-// Q-table files and results.
+// A stable hash of the world a run happens in: the keys of scope World. Identifies the
+// scenario in Q-table files, checkpoints and results.
 std::uint64_t scenario_hash(const Scenario& s);
-// "key=value" for the seed and every key the hash covers, in the key table's order: what
-// every process of a fleet must agree on (the shortest decimal that reads back the same
-// double, the choice's name, a list as flow YAML).
+// "key=value" of every key whose scope is not Deployment, in the key table's order: every
+// key that can change a result, which every process of a fleet must agree on (the shortest
+// decimal that reads back the same double, the choice's name, a list as flow YAML).
 std::vector<std::string> contract_values(const Scenario& s);
 
 }  // namespace uavcov
