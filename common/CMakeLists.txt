@@ -7,6 +7,7 @@ add_library(uavcov_core STATIC
   src/motion.cpp
   src/reward.cpp
   src/decision.cpp
+  src/agent_core.cpp
   src/qtable.cpp
   src/learners.cpp
   src/persist.cpp

@@ -53,10 +53,13 @@ void CoverageRecorder::add(const Vec2& p) {
 Engine::Engine(const Scenario& s, Algorithm algo)
     : scenario_(s), grid_(s.area.width, s.area.height, s.sensing_radius), world_(scenario_, grid_) {
   for (int i = 0; i < s.agents.count; ++i)
-    brains_.push_back(std::make_unique<Brain>(grid_, i, make_untrained_policy(algo, s.decision.tie_break, grid_, i)));
+    agents_.push_back(std::make_unique<AgentCore>(grid_, i, make_untrained_policy(algo, s.decision.tie_break, grid_, i)));
 }
 
-void Engine::set_policy(int i, std::unique_ptr<Policy> p) { brains_[i] = std::make_unique<Brain>(grid_, i, std::move(p)); }
+Policy& Engine::policy(int i) {
+  AgentCore& a = agent(i);
+  return a.learner() != nullptr ? *a.learner() : a.policy();
+}
 
 namespace {
 // The result hash: the world's trajectory hash mixed with T and the covered flag.
@@ -167,8 +170,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
 
 void LocalFleet::start(const World& w) {
   // At tick 0 the positions are the starts.
-  for (std::size_t i = 0; i < brains_->size(); ++i)
-    (*brains_)[i]->reset(w.current(static_cast<int>(i)), w.episode(), w.positions(), w.alive_mask());
+  for (auto& a : *agents_) a->start(w.episode(), mode_, w.positions(), w.alive_mask());
 }
 
 void LocalFleet::decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
@@ -176,18 +178,14 @@ void LocalFleet::decide(const std::vector<DecisionTask>& tasks, std::vector<Deci
   decisions.clear();
   maps.clear();
   for (const DecisionTask& t : tasks) {
-    Brain& b = *(*brains_)[static_cast<std::size_t>(t.agent)];
-    decisions.push_back(b.decide(t.request));
-    maps.push_back(&b.map());
+    AgentCore& a = *(*agents_)[static_cast<std::size_t>(t.agent)];
+    decisions.push_back(a.decide(t.request));
+    maps.push_back(&a.map());
   }
 }
 
-void LocalFleet::end_tick() {
-  for (auto& b : *brains_) b->policy().commit();
-}
-
 void LocalFleet::finish(const EpisodeResult& r, const World& w) {
-  for (std::size_t i = 0; i < brains_->size(); ++i) {
+  for (std::size_t i = 0; i < agents_->size(); ++i) {
     if (!w.alive(static_cast<int>(i))) continue;  // a lost UAV does not learn from this episode
     const auto& nb = w.neighbours(static_cast<int>(i));
     EpisodeEnd end;
@@ -196,13 +194,19 @@ void LocalFleet::finish(const EpisodeResult& r, const World& w) {
     end.ticks = r.ticks;
     end.neighbours = nb.data();
     end.neighbour_count = static_cast<int>(nb.size());
-    (*brains_)[i]->policy().end_episode(end);
+    (*agents_)[i]->learn(end);
   }
-  for (auto& b : *brains_) b->policy().commit();
+  // Every agent has learned: what they deferred for their neighbours' questions is applied.
+  for (auto& a : *agents_) a->settle();
 }
 
 EpisodeResult Engine::run(const std::vector<Vec2>& starts, const EpisodeOptions& opt) {
-  LocalFleet fleet(brains_);
+  EpisodeMode mode = EpisodeMode::Untrained;
+  if (opt.mode)
+    mode = *opt.mode;
+  else if (const Learner* l = agents_.front()->learner())
+    mode = l->training() ? EpisodeMode::Learning : EpisodeMode::Greedy;
+  LocalFleet fleet(agents_, mode);
   return run_episode(scenario_, grid_, world_, fleet, starts, opt);
 }
 

@@ -16,7 +16,7 @@ Team::Team(Engine& engine, Algorithm algo, std::uint64_t run_seed) : engine_(&en
   for (int i = 0; i < engine.scenario().agents.count; ++i) {
     std::unique_ptr<Learner> l = make(i);
     learners_.push_back(l.get());
-    engine.set_policy(i, std::move(l));
+    engine.set_learner(i, std::move(l));
   }
   link_peers();
 }
@@ -28,8 +28,8 @@ std::unique_ptr<Learner> Team::make(int i) {
 
 void Team::link_peers() {
   if (algo_ != Algorithm::Mcq) return;
-  std::vector<const McqLearner*> mcq;
-  for (auto* l : learners_) mcq.push_back(static_cast<const McqLearner*>(l));
+  std::vector<McqLearner*> mcq;
+  for (auto* l : learners_) mcq.push_back(static_cast<McqLearner*>(l));
   peers_ = std::make_unique<InProcessPeers>(mcq);
   for (auto* l : learners_) static_cast<McqLearner*>(l)->set_peers(peers_.get());
 }
@@ -39,7 +39,7 @@ void Team::restart(int i) {
   std::unique_ptr<Learner> l = make(i);
   l->set_training(training);
   learners_[static_cast<std::size_t>(i)] = l.get();
-  engine_->set_policy(i, std::move(l));
+  engine_->set_learner(i, std::move(l));
   link_peers();
 }
 
@@ -126,7 +126,6 @@ void Team::load(const std::string& dir, std::uint64_t episodes) {
 }
 
 EpisodeResult LocalRunner::run(const std::vector<Vec2>& starts, EpisodeMode mode) {
-  if (mode == EpisodeMode::Untrained) throw std::logic_error("LocalRunner: the team's learners are installed");
   const int episode = next_++;
   const Scenario& s = engine_->scenario();
   if (!s.faults.processes.empty()) {
@@ -134,9 +133,9 @@ EpisodeResult LocalRunner::run(const std::vector<Vec2>& starts, EpisodeMode mode
     for (int i = 0; i < team_->size(); ++i)
       if (schedule.restarts_at(i, episode)) team_->restart(i);
   }
-  team_->set_training(mode == EpisodeMode::Learning);
   EpisodeOptions opt;
   opt.episode = episode;
+  opt.mode = mode;
   return engine_->run(starts, opt);
 }
 

@@ -122,6 +122,13 @@ class Policy {
   virtual void end_episode(const EpisodeEnd& e) { (void)e; }
 };
 
+// Which policy flies an episode.
+enum class EpisodeMode : std::uint8_t {
+  Untrained = 0,  // the untrained policies (all-zero Q-tables, no exploration)
+  Learning = 1,   // the learners explore and update
+  Greedy = 2,     // the learners' greedy policy, no exploration, no updates (the trained test)
+};
+
 // Sweep: the classical baseline of sweep.h (no learning; not part of the thesis).
 enum class Algorithm { Mcq, Miq, Sweep };
 const char* algorithm_name(Algorithm a);

@@ -3,10 +3,12 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <memory>
 #include <stdexcept>
 #include <vector>
 
+#include "uavcov/agent_core.h"
 #include "uavcov/decision.h"
 #include "uavcov/grid.h"
 #include "uavcov/scenario.h"
@@ -23,6 +25,9 @@ class SimulationError : public std::runtime_error {
 
 struct EpisodeOptions {
   int episode = 0;             // the run's episode number (faults.h: which faults apply)
+  // Which policies fly (AgentCore::start). Unset: the learners where a Team installed them,
+  // learning or greedy as the team was set (Team::set_training), else the untrained ones.
+  std::optional<EpisodeMode> mode;
   std::vector<char> alive;     // agents taking part (empty: all); see ProcessSchedule
   bool trajectory = false;     // record every tick's positions and next γ points
   bool coverage_curve = false; // record the fine-grid covered area per tick (Fig. 6.2)
@@ -100,17 +105,19 @@ class Fleet {
   virtual void finish(const EpisodeResult& r, const World& w) = 0;
 };
 
+// The in-process fleet: every agent's AgentCore, called in turn.
 class LocalFleet : public Fleet {
  public:
-  explicit LocalFleet(std::vector<std::unique_ptr<Brain>>& brains) : brains_(&brains) {}
+  LocalFleet(std::vector<std::unique_ptr<AgentCore>>& agents, EpisodeMode mode) : agents_(&agents), mode_(mode) {}
   void start(const World& w) override;
   void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions,
               std::vector<const CellSet*>& maps) override;
-  void end_tick() override;
+  void end_tick() override {}
   void finish(const EpisodeResult& r, const World& w) override;
 
  private:
-  std::vector<std::unique_ptr<Brain>>* brains_;
+  std::vector<std::unique_ptr<AgentCore>>* agents_;
+  EpisodeMode mode_;
 };
 
 // One episode: the world's tick loop (world.h) with the agents behind `fleet`. Throws
@@ -126,15 +133,18 @@ class Engine {
 
   const Scenario& scenario() const { return scenario_; }
   const Grid& grid() const { return grid_; }
-  // Replaces agent i's policy (the learners plug in here).
-  void set_policy(int i, std::unique_ptr<Policy> p);
-  Policy& policy(int i) { return brains_[static_cast<std::size_t>(i)]->policy(); }
+  // Agent i's learner, for learning and greedy episodes (a Team installs them).
+  void set_learner(int i, std::unique_ptr<Learner> l) { agents_[static_cast<std::size_t>(i)]->set_learner(std::move(l)); }
+  AgentCore& agent(int i) { return *agents_[static_cast<std::size_t>(i)]; }
+  // The policy that flies agent i when no mode is given: its learner if it has one, else its
+  // untrained policy.
+  Policy& policy(int i);
 
  private:
   Scenario scenario_;
   Grid grid_;
   World world_;
-  std::vector<std::unique_ptr<Brain>> brains_;
+  std::vector<std::unique_ptr<AgentCore>> agents_;
 };
 
 }  // namespace uavcov

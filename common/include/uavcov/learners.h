@@ -187,18 +187,17 @@ class MiqLearner : public Learner {
   std::vector<std::pair<std::int32_t, int>> memory_;
 };
 
-// The in-process PeerTables: direct reads of the other learners' committed tables.
+// The in-process PeerTables: the other learners' tables as of the asker's moment, read
+// directly (McqLearner::xi_at), as an agent process answers its neighbours over DDS.
 class InProcessPeers : public PeerTables {
  public:
-  explicit InProcessPeers(std::vector<const McqLearner*> all) : all_(std::move(all)) {}
-  bool xi(int neighbour, XiWhen, const std::uint64_t* key, int action, double reward, double& out) const override {
-    // In-process every tick's updates are committed at its end: the committed table is the
-    // table as of any moment of the next tick.
-    return all_[static_cast<std::size_t>(neighbour)]->xi_committed(key, action, reward, out);
+  explicit InProcessPeers(std::vector<McqLearner*> all) : all_(std::move(all)) {}
+  bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
+    return all_[static_cast<std::size_t>(neighbour)]->xi_at(when, key, action, reward, out);
   }
 
  private:
-  std::vector<const McqLearner*> all_;
+  std::vector<McqLearner*> all_;
 };
 
 }  // namespace uavcov

@@ -93,12 +93,6 @@ struct TrainResult {
 // The faults of an episode, if any acted (false: nothing to record).
 bool episode_faults(const EpisodeResult& r, EpisodeFaults& out);
 
-enum class EpisodeMode : std::uint8_t {
-  Untrained = 0,  // the untrained policies (all-zero Q-tables, no exploration)
-  Learning = 1,   // the learners explore and update
-  Greedy = 2,     // the learners' greedy policy, no exploration, no updates (the trained test)
-};
-
 // Runs one episode in a mode: in-process (LocalRunner) or over DDS (the coordinator).
 class EpisodeRunner {
  public:
