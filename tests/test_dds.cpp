@@ -25,6 +25,7 @@
 #include "uavcov/dds/convert.h"
 #include "uavcov/dds/security.h"
 #include "uavcov/dds/trust.h"
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
@@ -940,21 +941,21 @@ class Intruder {
  public:
   // `blind`: forges even without having read a run id (one it makes up).
   Intruder(int domain, int agents, bool blind = false) : bus_(domain, NetworkConfig{}, "intruder"), n_(agents), blind_(blind) {
+    // "intruder" is no role of the table: the table does not restrict its endpoints.
     using namespace uavcov::dds;
-    control_r_ = bus_.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-    control_w_ = bus_.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-    report_w_ = bus_.writer(kTopicReport, fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-    reward_w_ = bus_.writer(kTopicReward, fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
-    join_w_ = bus_.writer(join_topic(1), fdds::TypeSupport(new msg::JoinPubSubType()));
-    beat_w_ = bus_.writer(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()));
+    control_r_ = bus_.reader(topic(TopicId::Control));
+    control_w_ = bus_.writer(topic(TopicId::Control));
+    report_w_ = bus_.writer(topic(TopicId::Report));
+    reward_w_ = bus_.writer(topic(TopicId::Reward));
+    join_w_ = bus_.writer(topic(TopicId::Join), 1);
+    beat_w_ = bus_.writer(topic(TopicId::Heartbeat));
     for (int i = 0; i < agents; ++i) {
-      req_r_.push_back(bus_.reader(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
-      req_w_.push_back(bus_.writer(request_topic(i), fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
-      // With the agents' liveliness QoS, so that the world's readers match it.
-      dec_w_.push_back(bus_.writer(agent_topic(kTopicDecision, i), fdds::TypeSupport(new msg::GammaDecisionPubSubType())));
-      status_w_.push_back(bus_.writer(agent_topic(kTopicStatus, i), fdds::TypeSupport(new msg::AgentStatusPubSubType())));
-      xiq_w_.push_back(bus_.writer(agent_topic(kTopicXiQuery, i), fdds::TypeSupport(new msg::XiQueryPubSubType())));
-      xia_w_.push_back(bus_.writer(agent_topic(kTopicXiAnswer, i), fdds::TypeSupport(new msg::XiAnswerPubSubType())));
+      req_r_.push_back(bus_.reader(topic(TopicId::Request), i));
+      req_w_.push_back(bus_.writer(topic(TopicId::Request), i));
+      dec_w_.push_back(bus_.writer(topic(TopicId::Decision), i));
+      status_w_.push_back(bus_.writer(topic(TopicId::Status), i));
+      xiq_w_.push_back(bus_.writer(topic(TopicId::XiQuery), i));
+      xia_w_.push_back(bus_.writer(topic(TopicId::XiAnswer), i));
     }
   }
   void start() {
@@ -1108,7 +1109,7 @@ TEST_CASE("network.heartbeat_period sets every reliable writer's heartbeat perio
     NetworkConfig net;
     net.heartbeat_period = h;
     uavcov::dds::Bus bus(domain_for(39), net, "bench-ping");
-    auto* w = bus.writer("uavcov_test_heartbeat", uavcov::dds::fdds::TypeSupport(new msg::HeartbeatPubSubType()));
+    auto* w = bus.writer(uavcov::dds::topic(uavcov::dds::TopicId::BenchPing));
     const auto& t = w->get_qos().reliable_writer_qos().times.heartbeatPeriod;
     CHECK(t.seconds + t.nanosec * 1e-9 == Approx(h).margin(1e-9));
   }
@@ -1273,17 +1274,43 @@ TEST_CASE("with DDS Security an identity may write and read only its own topics"
   net.security = dir;
   const int d = domain_for(35);
   uavcov::dds::Bus agent2(d, net, "agent-2");
-  using uavcov::dds::agent_topic;
-  auto decision = [] { return uavcov::dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()); };
-  CHECK(agent2.writer(agent_topic(uavcov::dds::kTopicDecision, 2), decision()) != nullptr);
-  CHECK_THROWS_WITH(agent2.writer(agent_topic(uavcov::dds::kTopicDecision, 1), decision()),
-                    Catch::Matchers::Contains("uavcov_gamma_decision_1: the permissions of agent-2 do not grant it"));
-  CHECK_THROWS_WITH(agent2.reader(agent_topic(uavcov::dds::kTopicDecision, 1), decision()),
-                    Catch::Matchers::Contains("do not grant it"));
-  CHECK_THROWS_WITH(agent2.writer(uavcov::dds::kTopicControl, uavcov::dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType())),
-                    Catch::Matchers::Contains("do not grant it"));
-  CHECK_THROWS_WITH(agent2.writer(uavcov::dds::join_topic(1), uavcov::dds::fdds::TypeSupport(new msg::JoinPubSubType())),
-                    Catch::Matchers::Contains("do not grant it"));
+  using uavcov::dds::topic;
+  using uavcov::dds::TopicId;
+  CHECK(agent2.writer(topic(TopicId::Decision), 2) != nullptr);
+  // The table itself refuses what it does not give agent 2; its permissions refuse the rest.
+  CHECK_THROWS_WITH(agent2.writer(topic(TopicId::Decision), 1),
+                    Catch::Matchers::Contains("the topic table does not let agent-2 write uavcov_gamma_decision_1"));
+  // A participant of agent 2's files made without the table (Fast DDS's API, the QoS a Bus
+  // would use): DDS Security's permissions refuse whatever they do not grant.
+  {
+    namespace fdds = uavcov::dds::fdds;
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipant* p = factory->create_participant(d, uavcov::dds::participant_qos(d, net, "agent-2"));
+    REQUIRE(p != nullptr);
+    fdds::Publisher* pub = p->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    fdds::Subscriber* sub = p->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    auto may_write = [&](TopicId id, int index) {
+      fdds::TypeSupport type = topic(id).make_type();
+      type.register_type(p);
+      fdds::Topic* t = p->create_topic(topic(id).name(index), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      return t != nullptr && pub->create_datawriter(t, fdds::DATAWRITER_QOS_DEFAULT) != nullptr;
+    };
+    auto may_read = [&](TopicId id, int index) {
+      fdds::TypeSupport type = topic(id).make_type();
+      type.register_type(p);
+      fdds::TopicDescription* t = p->lookup_topicdescription(topic(id).name(index));
+      if (!t) t = p->create_topic(topic(id).name(index), type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      return t != nullptr && sub->create_datareader(t, fdds::DATAREADER_QOS_DEFAULT) != nullptr;
+    };
+    CHECK(may_write(TopicId::Decision, 2));
+    CHECK_FALSE(may_write(TopicId::Decision, 1));
+    CHECK_FALSE(may_read(TopicId::Decision, 1));
+    CHECK_FALSE(may_write(TopicId::Control, -1));
+    CHECK_FALSE(may_write(TopicId::Join, 1));
+    CHECK(may_read(TopicId::Control, -1));
+    p->delete_contained_entities();
+    factory->delete_participant(p);
+  }
   // Files made for 3 agents do not cover a fourth.
   CHECK_THROWS_WITH(uavcov::dds::Bus(d, net, "agent-3"), Catch::Matchers::Contains("agent-3.pem"));
   std::filesystem::remove_all(dir);

@@ -30,9 +30,10 @@ msg::EpisodeControl command(std::uint64_t run, msg::ControlCommand k, std::uint6
   c.learned(learned);
   return c;
 }
-template <typename W, typename R>
-void wait_matched(W* w, R* r) {
-  for (int k = 0; k < 300 && (matched(w) < 1 || matched(r) < 1); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+// Until `w` has matched the follower's control reader and that reader `w` (3 s at most).
+void wait_matched(fdds::DataWriter* w, const RunFollower&, MatchList& needs) {
+  for (int k = 0; k < 300 && (matched(w) < 1 || needs.missing().find("uavcov_episode_control") != std::string::npos); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
 }
 }  // namespace
 
@@ -43,14 +44,15 @@ TEST_CASE("the run follower binds the coordinator of the first start naming it, 
   Bus agent(domain, NetworkConfig{}, "uavcov follower test agent");
   Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
   Bus intruder(domain, NetworkConfig{}, "uavcov follower test intruder");
-  auto* rc = agent.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* wj = agent.writer(join_topic(0), fdds::TypeSupport(new msg::JoinPubSubType()));
-  auto* wc = coordinator.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* wi = intruder.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  wait_matched(wc, rc);
-  wait_matched(wi, rc);
-  Rejections rejected;
-  RunFollower f(rc, wj, 0, 2, agent.prefix(), contract_of(Scenario{}, "agent 0", "miq"), rejected);
+  Admission admission(2);
+  const Rejections& rejected = admission.rejected();
+  RunFollower f(agent, admission, 0, contract_of(Scenario{}, "agent 0", "miq"));
+  MatchList follower_needs;
+  f.need(follower_needs);
+  auto* wc = coordinator.writer(topic(TopicId::Control));
+  auto* wi = intruder.writer(topic(TopicId::Control));
+  wait_matched(wc, f, follower_needs);
+  wait_matched(wi, f, follower_needs);
   Members m(2), other(2);
   m.bind(Members::coordinator(), coordinator.prefix());
   m.bind(Members::agent(0), agent.prefix());
@@ -133,14 +135,14 @@ TEST_CASE("a restarted agent bound by a start it does not fly in goes on announc
   const int domain = reserve_domain();
   Bus agent(domain, NetworkConfig{}, "uavcov follower test agent");
   Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
-  auto* rc = agent.reader(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* wj = agent.writer(join_topic(0), fdds::TypeSupport(new msg::JoinPubSubType()));
-  auto* wc = coordinator.writer(kTopicControl, fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  auto* rj = coordinator.reader(join_topic(0), fdds::TypeSupport(new msg::JoinPubSubType()));
-  wait_matched(wc, rc);
-  wait_matched(wj, rj);
-  Rejections rejected;
-  RunFollower f(rc, wj, 0, 2, agent.prefix(), contract_of(Scenario{}, "agent 0", "miq"), rejected);
+  Admission admission(2);
+  RunFollower f(agent, admission, 0, contract_of(Scenario{}, "agent 0", "miq"));
+  MatchList follower_needs;
+  f.need(follower_needs);
+  auto* wc = coordinator.writer(topic(TopicId::Control));
+  auto* rj = coordinator.reader(topic(TopicId::Join), 0);
+  wait_matched(wc, f, follower_needs);
+  for (int k = 0; k < 300 && matched(rj) < 1; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   Members m(2);
   m.bind(Members::coordinator(), coordinator.prefix());
   m.bind(Members::agent(0), agent.prefix());

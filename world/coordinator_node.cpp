@@ -11,6 +11,7 @@
 
 #include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/follower.h"
+#include "uavcov/dds/inbox.h"
 #include "uavcov/dds/trust.h"
 #include "uavcov/eval.h"
 #include "uavcov/faults.h"
@@ -26,19 +27,15 @@ std::string name_of(int sender) { return sender < 0 ? std::string("world") : "ag
 class DdsRunner : public EpisodeRunner {
  public:
   DdsRunner(dds::Bus& bus, const Scenario& s, std::uint64_t run, dds::Contract contract, int domain)
-      : bus_(bus), members_(s.agents.count), hb_(bus, dds::kSenderCoordinator, s.network.deadline, &members_), s_(s),
+      : bus_(bus), admission_(s.agents.count), hb_(bus, admission_, dds::kSenderCoordinator, s.network.deadline), s_(s),
         grid_(s.area.width, s.area.height, s.sensing_radius), schedule_(s), run_(run), domain_(domain),
         contract_(std::move(contract)), alive_(static_cast<std::size_t>(s.agents.count), 1),
-        ready_(static_cast<std::size_t>(s.agents.count), 0), t0_(Clock::now()) {
-    members_.bind(dds::Members::coordinator(), bus.prefix());
-    control_ = bus.writer(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-    reward_ = bus.writer(dds::kTopicReward, dds::fdds::TypeSupport(new msg::EpisodicRewardPubSubType()));
-    report_ = bus.reader(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-    join_.push_back(bus.reader(dds::join_topic(dds::kSenderWorld), dds::fdds::TypeSupport(new msg::JoinPubSubType())));
-    for (int i = 0; i < s.agents.count; ++i)
-      join_.push_back(bus.reader(dds::join_topic(i), dds::fdds::TypeSupport(new msg::JoinPubSubType())));
-    for (int i = 0; i < s.agents.count; ++i)
-      status_.push_back(bus.reader(dds::agent_topic(dds::kTopicStatus, i), dds::fdds::TypeSupport(new msg::AgentStatusPubSubType())));
+        ready_(static_cast<std::size_t>(s.agents.count), 0), t0_(Clock::now()), control_(bus), reward_(bus),
+        report_(bus, -1, admission_) {
+    // Joins: the coordinator binds their participants itself (take_joins).
+    join_.emplace_back(bus, dds::kSenderWorld, admission_, dds::Bind::Role);
+    for (int i = 0; i < s.agents.count; ++i) join_.emplace_back(bus, i, admission_, dds::Bind::Role);
+    for (int i = 0; i < s.agents.count; ++i) status_.emplace_back(bus, i, admission_);
   }
 
   // Waits until the world and all N agents have joined with a contract equal to ours and
@@ -62,12 +59,12 @@ class DdsRunner : public EpisodeRunner {
       auto count = [&](const char* topic, int got, int want) {
         if (got < want) add(std::string(topic) + " matched " + std::to_string(got) + " of " + std::to_string(want));
       };
-      count(dds::kTopicControl, dds::matched(control_), n + 1);
-      count(dds::kTopicReward, dds::matched(reward_), n);
-      count(dds::kTopicReport, dds::matched(report_), 1);
+      count(dds::topic(dds::TopicId::Control).base, control_.matched(), n + 1);
+      count(dds::topic(dds::TopicId::Reward).base, reward_.matched(), n);
+      count(dds::topic(dds::TopicId::Report).base, report_.matched(), 1);
       std::string st;
       for (int i = 0; i < n; ++i)
-        if (dds::matched(status_[static_cast<std::size_t>(i)]) < 1) st += (st.empty() ? "" : ", ") + std::to_string(i);
+        if (status_[static_cast<std::size_t>(i)].matched() < 1) st += (st.empty() ? "" : ", ") + std::to_string(i);
       if (!st.empty()) add("the status topics of agents " + st + " not matched");
       return m.empty() ? std::string("everyone, for half a second") : m;
     };
@@ -81,11 +78,11 @@ class DdsRunner : public EpisodeRunner {
         throw dds::ContractError("domain " + std::to_string(domain_) + " already has a run: another coordinator (participant " +
                                  dds::show(other) + ") beats on it");
       bool statuses = true;
-      for (auto* r : status_) statuses = statuses && dds::matched(r) >= 1;
+      for (const auto& r : status_) statuses = statuses && r.matched() >= 1;
       bool ready = true;
       for (int slot = 0; slot < n + 2; ++slot) ready = ready && (slot == dds::Members::coordinator() || joined_ready_[static_cast<std::size_t>(slot)]);
-      const bool all = missing().empty() && ready && dds::matched(control_) >= n + 1 && dds::matched(reward_) >= n &&
-                       dds::matched(report_) >= 1 && statuses;
+      const bool all = missing().empty() && ready && control_.matched() >= n + 1 && reward_.matched() >= n &&
+                       report_.matched() >= 1 && statuses;
       // Everyone ready for half a second: time to hear another coordinator's heartbeat or a
       // second process claiming a role, before anything starts.
       if (!all) settled = Clock::now();
@@ -139,9 +136,13 @@ class DdsRunner : public EpisodeRunner {
     c.starts(v);
     c.alive(alive);
     c.process_faults(process_faults_);
-    c.members(members_.bytes());
+    // The run and this coordinator's place in it, only now: until the run starts, every
+    // coordinator's heartbeat is heard (another one on the domain: a run is on it).
+    admission_.set_run(run_);
+    admission_.bind(dds::Members::coordinator(), bus_.prefix());
+    c.members(admission_.members().bytes());
     c.learned(learned_);
-    dds::send(control_, c);
+    control_.send(c);
 
     // The world's report.
     EpisodeResult r;
@@ -151,23 +152,13 @@ class DdsRunner : public EpisodeRunner {
     std::optional<dds::WaitWatch> moved_on;
     while (!have) {
       hb_.beat(run_, episode_);
-      dds::drain_info<msg::EpisodeReport>(report_, [&](const msg::EpisodeReport& m, const dds::fdds::SampleInfo& info) {
-        const dds::Prefix from = dds::prefix_of(info);
-        const std::string who = "sender " + std::to_string(m.header().sender()) + " (participant " + dds::show(from) + ")";
-        if (!members_.is(dds::Members::world(), from)) {
-          rejected_.add("episode report", who, "not the world of this run");
-          return;
-        }
-        if (have || m.header().run() != run_ || m.header().episode() != episode_) return;
-        try {
-          r = dds::result_of(m, s_, grid_, starts, nb);
-        } catch (const dds::DdsError& e) {
-          rejected_.add("episode report", who, e.what());
-          return;
-        }
+      report_.take([&](const msg::EpisodeReport& m, const dds::From& from) {
+        if (!from.bound) throw dds::BadSample("not the world of this run");
+        if (have || m.header().episode() != episode_) return;
+        r = dds::result_of(m, s_, grid_, starts, nb);
         world_rejected_ = m.rejected();
         if (!add_profile(m.profile(), m.ticks(), m.rounds()))
-          rejected_.add("episode report", who, "its wall profile: a time that is negative, not finite or above 10^7 s, or a count out of range");
+          report_.refuse(from, "its wall profile: a time that is negative, not finite or above 10^7 s, or a count out of range");
         have = true;
       });
       if (have) break;
@@ -209,7 +200,7 @@ class DdsRunner : public EpisodeRunner {
     w.ticks(r.ticks);
     w.final_neighbours(dds::neighbours_msg(nb));
     w.learners(learners);
-    dds::send(reward_, w);
+    reward_.send(w);
     q_checksums_.assign(static_cast<std::size_t>(n), 0);
     await_agents(msg::STATUS_LEARNED, "confirm the episodic reward of episode " + std::to_string(episode_),
                  [&](const msg::AgentStatus& st) {
@@ -234,7 +225,7 @@ class DdsRunner : public EpisodeRunner {
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
     c.command(msg::CONTROL_CHECKPOINT);
     c.learned(history.size());
-    dds::send(control_, c);
+    control_.send(c);
     await_agents(msg::STATUS_SAVED, "save the checkpoint of " + std::to_string(history.size()) + " episodes",
                  [&](const msg::AgentStatus& st) {
                    if (st.learned() != history.size())
@@ -255,9 +246,9 @@ class DdsRunner : public EpisodeRunner {
     msg::EpisodeControl c;
     c.header(dds::stamp(run_, episode_, -1, dds::kSenderCoordinator));
     c.command(msg::CONTROL_RUN_OVER);
-    dds::send(control_, c);
+    control_.send(c);
     // Give the reliable writer a moment to deliver before the participant goes away.
-    control_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+    control_.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   }
 
   const Grid& grid() const { return grid_; }
@@ -275,7 +266,7 @@ class DdsRunner : public EpisodeRunner {
   nlohmann::json wall_profile_warm() const { return warm_.episodes > 0 ? warm_.json() : nlohmann::json(); }
   // Every sample refused by this coordinator, the world and the agents (their last word).
   nlohmann::json rejected() const {
-    std::map<std::string, long> all = rejected_.counts();
+    std::map<std::string, long> all = admission_.rejected().counts();
     dds::merge_rejections(world_rejected_, all);
     for (const auto& a : agent_rejected_) dds::merge_rejections(a, all);
     nlohmann::json j = nlohmann::json::object();
@@ -314,85 +305,71 @@ class DdsRunner : public EpisodeRunner {
     // Before the run, a process that left is forgotten: a new one may take its role (one
     // whose DDS Security handshake hung starts again, Bus::check_start).
     for (const dds::Prefix& p : bus_.take_removed())
-      for (int slot = 0; starting && slot < members_.slots(); ++slot)
-        if (slot != dds::Members::coordinator() && members_.is(slot, p)) {
+      for (int slot = 0; starting && slot < n + 2; ++slot)
+        if (slot != dds::Members::coordinator() && admission_.is(slot, p)) {
           spdlog::info("{} (participant {}) left before the run", slot == dds::Members::world() ? std::string("world")
                                                                                                    : name_of(slot - 2),
                        dds::show(p));
-          members_.bind(slot, dds::Prefix{});
+          admission_.bind(slot, dds::Prefix{});
           joined_ready_[static_cast<std::size_t>(slot)] = 0;
         }
-    for (int k = 0; k <= n; ++k)
-    dds::drain_info<msg::Join>(join_[static_cast<std::size_t>(k)], [&](const msg::Join& j, const dds::fdds::SampleInfo& info) {
-      const dds::Prefix from = dds::prefix_of(info);
-      const int who = j.header().sender();
-      const int topic_role = k == 0 ? dds::kSenderWorld : k - 1;  // the role whose join topic this is
-      const std::string name = (who == dds::kSenderWorld ? std::string("world") : who >= 0 ? "agent " + std::to_string(who)
-                                                                                       : "sender " + std::to_string(who)) +
-                               " (pid " + std::to_string(j.pid()) + " on " + j.host().to_string() + ", participant " + dds::show(from) + ")";
-      if (who != topic_role) {  // a claim on another role's topic: never a process of ours
-        rejected_.add("join", name, "claims its role on " + dds::join_topic(topic_role));
-        return;
-      }
-      const int slot = who == dds::kSenderWorld ? dds::Members::world() : dds::Members::agent(who);
-      if (members_.is(slot, from)) {  // its repeats: readiness
+    for (auto& inbox : join_)
+      inbox.take([&](const msg::Join& j, const dds::From& from) {
+        // The admission checked the claim: the sender is the role of this join topic.
+        const int who = j.header().sender();
+        const std::string name = (who == dds::kSenderWorld ? std::string("world") : "agent " + std::to_string(who)) +
+                                 " (pid " + std::to_string(j.pid()) + " on " + j.host().to_string() + ", participant " +
+                                 dds::show(from.participant) + ")";
+        const int slot = dds::Admission::slot_of(who);
+        if (admission_.is(slot, from.participant)) {  // its repeats: readiness
+          joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
+          if (!starting && who >= 0 && j.ready() && !alive_[static_cast<std::size_t>(who)]) ready_[static_cast<std::size_t>(who)] = 1;
+          return;
+        }
+        const std::string bad = dds::contract_mismatch(contract_, dds::contract_of(j), name);
+        // Before the run, the same process (pid and host) with a new participant: it started
+        // again (Bus::check_start) and its old participant is gone or going.
+        if (starting && admission_.bound(slot) && pid_[static_cast<std::size_t>(slot)] == j.pid() &&
+            host_[static_cast<std::size_t>(slot)] == j.host().to_string()) {
+          spdlog::info("{} has a new participant", name);
+          admission_.bind(slot, dds::Prefix{});
+          joined_ready_[static_cast<std::size_t>(slot)] = 0;
+        }
+        if (admission_.bound(slot) && (starting || who < 0 || alive_[static_cast<std::size_t>(who)])) {
+          const std::string why = "two processes claim " + (who < 0 ? std::string("the world") : "agent " + std::to_string(who)) +
+                                  ": participant " + dds::show(admission_.at(slot)) + " first, then " + name;
+          if (starting) throw dds::ContractError(why);
+          inbox.refuse(name, "its role is taken");
+          return;
+        }
+        if (!bad.empty()) {
+          if (starting) throw dds::ContractError(bad);
+          inbox.refuse(name, bad);
+          return;
+        }
+        admission_.bind(slot, from.participant);
+        pid_[static_cast<std::size_t>(slot)] = j.pid();
+        host_[static_cast<std::size_t>(slot)] = j.host().to_string();
         joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
-        if (!starting && who >= 0 && j.ready() && !alive_[static_cast<std::size_t>(who)]) ready_[static_cast<std::size_t>(who)] = 1;
-        return;
-      }
-      const std::string bad = dds::contract_mismatch(contract_, dds::contract_of(j), name);
-      // Before the run, the same process (pid and host) with a new participant: it started
-      // again (Bus::check_start) and its old participant is gone or going.
-      if (starting && members_.bound(slot) && pid_[static_cast<std::size_t>(slot)] == j.pid() &&
-          host_[static_cast<std::size_t>(slot)] == j.host().to_string()) {
-        spdlog::info("{} has a new participant", name);
-        members_.bind(slot, dds::Prefix{});
-        joined_ready_[static_cast<std::size_t>(slot)] = 0;
-      }
-      if (members_.bound(slot) && (starting || who < 0 || alive_[static_cast<std::size_t>(who)])) {
-        const std::string why = "two processes claim " + (who < 0 ? std::string("the world") : "agent " + std::to_string(who)) +
-                                ": participant " + dds::show(members_.at(slot)) + " first, then " + name;
-        if (starting) throw dds::ContractError(why);
-        rejected_.add("join", name, "its role is taken");
-        return;
-      }
-      if (!bad.empty()) {
-        if (starting) throw dds::ContractError(bad);
-        rejected_.add("join", name, bad);
-        return;
-      }
-      members_.bind(slot, from);
-      pid_[static_cast<std::size_t>(slot)] = j.pid();
-      host_[static_cast<std::size_t>(slot)] = j.host().to_string();
-      joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
-      if (starting) {
-        spdlog::info("{} joined", name);
-      } else {
-        if (restart_ahead(who, static_cast<int>(episode_)))
-          spdlog::info("agent {} is back (a new process, {}): it rejoins at its scripted restart once ready", who, name);
-        else
-          spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
-        if (j.ready()) ready_[static_cast<std::size_t>(who)] = 1;
-      }
-    });
+        if (starting) {
+          spdlog::info("{} joined", name);
+        } else {
+          if (restart_ahead(who, static_cast<int>(episode_)))
+            spdlog::info("agent {} is back (a new process, {}): it rejoins at its scripted restart once ready", who, name);
+          else
+            spdlog::info("agent {} is back (a new process, {}): it rejoins at the next episode once ready", who, name);
+          if (j.ready()) ready_[static_cast<std::size_t>(who)] = 1;
+        }
+      });
   }
 
-  // Status samples of agent i: only its participant's count; others are refused.
+  // Status samples of agent i: only its participant's count (the admission refuses others).
   void take_statuses(const std::function<void(const msg::AgentStatus&)>& current = {}) {
     take_joins(false);
     for (int i = 0; i < s_.agents.count; ++i)
-      dds::drain_info<msg::AgentStatus>(status_[static_cast<std::size_t>(i)], [&](const msg::AgentStatus& st,
-                                                                                  const dds::fdds::SampleInfo& info) {
-        const dds::Prefix from = dds::prefix_of(info);
-        if (!members_.is(dds::Members::agent(i), from) || st.header().sender() != i) {
-          rejected_.add("agent status", "sender " + std::to_string(st.header().sender()) + " (participant " + dds::show(from) + ")",
-                        "not agent " + std::to_string(i) + " of this run");
-          return;
-        }
-        if (static_cast<std::uint32_t>(st.kind()) > static_cast<std::uint32_t>(msg::STATUS_SAVED)) {
-          rejected_.add("agent status", "agent " + std::to_string(i), "kind " + std::to_string(static_cast<std::uint32_t>(st.kind())));
-          return;
-        }
+      status_[static_cast<std::size_t>(i)].take([&](const msg::AgentStatus& st, const dds::From& from) {
+        if (!from.bound) throw dds::BadSample("not agent " + std::to_string(i) + " of this run");
+        dds::check_status(st);
         if (current) current(st);
       });
   }
@@ -459,7 +436,7 @@ class DdsRunner : public EpisodeRunner {
       // An agent that died between episodes: its participant's lease lapsed
       // (network.liveliness), as the world sees a death during an episode.
       for (int i : pending())
-        if (bus_.gone(members_.at(dds::Members::agent(i)))) {
+        if (bus_.gone(admission_.at(dds::Members::agent(i)))) {
           spdlog::warn("agent {} is gone (its participant's lease lapsed) while the coordinator waited for it to {}", i,
                        what);
           lost(LostAgent{i, static_cast<int>(episode_), -1, LossCause::Died});
@@ -480,7 +457,7 @@ class DdsRunner : public EpisodeRunner {
   }
 
   dds::Bus& bus_;
-  dds::Members members_;
+  dds::Admission admission_;
   dds::Heartbeats hb_;
   const Scenario& s_;
   Grid grid_;
@@ -490,7 +467,6 @@ class DdsRunner : public EpisodeRunner {
   bool process_faults_ = true;
   int domain_;
   dds::Contract contract_;
-  dds::Rejections rejected_;
   std::string world_rejected_;
   std::vector<std::string> agent_rejected_ = std::vector<std::string>(static_cast<std::size_t>(s_.agents.count));
   long total_ticks_ = 0;
@@ -541,13 +517,13 @@ class DdsRunner : public EpisodeRunner {
   };
   Profile all_, warm_;
   Clock::time_point t0_;
-  dds::fdds::DataWriter* control_;
-  dds::fdds::DataWriter* reward_;
-  dds::fdds::DataReader* report_;
-  std::vector<dds::fdds::DataReader*> join_;  // world, then agent i at 1 + i
+  dds::Writer<dds::TopicId::Control> control_;
+  dds::Writer<dds::TopicId::Reward> reward_;
+  dds::Inbox<dds::TopicId::Report> report_;
+  std::vector<dds::Inbox<dds::TopicId::Join>> join_;  // world, then agent i at 1 + i
   std::vector<std::uint32_t> pid_ = std::vector<std::uint32_t>(static_cast<std::size_t>(s_.agents.count) + 2, 0);  // by slot
   std::vector<std::string> host_ = std::vector<std::string>(static_cast<std::size_t>(s_.agents.count) + 2);
-  std::vector<dds::fdds::DataReader*> status_;  // one per agent
+  std::vector<dds::Inbox<dds::TopicId::Status>> status_;  // one per agent
 };
 
 std::string hexs(const std::vector<std::uint64_t>& v) {
@@ -558,10 +534,27 @@ std::string hexs(const std::vector<std::uint64_t>& v) {
 
 }  // namespace
 
-nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job) {
-  dds::Bus bus(domain, s.network, "coordinator", dds::participant_id_of(dds::kSenderCoordinator));
-  const std::uint64_t run_id = dds::fresh_run_id();
-  DdsRunner runner(bus, s, run_id, dds::contract_of(s, "coordinator", algorithm_name(job.algo)), domain);
+struct CoordinatorProcess::Impl {
+  Impl(const Scenario& sc, int d, CoordinatorJob j, const dds::Seams& seams)
+      : s(sc), domain(d), job(std::move(j)),
+        bus(domain, s.network, "coordinator", dds::participant_id_of(dds::kSenderCoordinator), seams), run_id(dds::fresh_run_id()),
+        runner(bus, s, run_id, dds::contract_of(s, "coordinator", algorithm_name(job.algo)), domain) {}
+  nlohmann::json run();
+  const Scenario& s;
+  int domain;
+  CoordinatorJob job;
+  dds::Bus bus;
+  std::uint64_t run_id;
+  DdsRunner runner;
+};
+
+CoordinatorProcess::CoordinatorProcess(const Scenario& s, int domain, CoordinatorJob job, const dds::Seams& seams)
+    : impl_(std::make_unique<Impl>(s, domain, std::move(job), seams)) {}
+CoordinatorProcess::~CoordinatorProcess() = default;
+nlohmann::json CoordinatorProcess::run() { return impl_->run(); }
+void CoordinatorProcess::stop() { impl_->bus.stop(); }
+
+nlohmann::json CoordinatorProcess::Impl::run() {
   spdlog::info("on domain {}: waiting for the world and {} agents", domain, s.agents.count);
   const auto t0 = Clock::now();
   runner.wait_for_everyone();

@@ -4,11 +4,11 @@
 // or stays silent past the deadline is lost (faults.h): the episode goes on without it.
 #include <signal.h>
 
-#include <cstdlib>
 #include <thread>
 #include <spdlog/spdlog.h>
 
 #include "uavcov/dds/follower.h"
+#include "uavcov/dds/inbox.h"
 #include "uavcov/dds/security.h"
 #include "uavcov/engine.h"
 #include "uavcov/faults.h"
@@ -28,12 +28,23 @@ std::string agent_list(const std::vector<int>& ids) {
 
 class DdsFleet : public Fleet {
  public:
-  DdsFleet(dds::Bus& bus, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world,
-           std::vector<dds::fdds::DataWriter*> req, std::vector<dds::fdds::DataReader*> dec, dds::fdds::DataWriter* report,
-           const dds::Members& members, dds::Rejections& rejected)
-      : bus_(bus), hb_(hb), s_(s), g_(g), world_(world), schedule_(s), req_(std::move(req)), dec_(std::move(dec)),
-        report_(report), members_(members), rejected_(rejected),
-        maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {}
+  DdsFleet(dds::Bus& bus, dds::Admission& admission, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world)
+      : bus_(bus), admission_(admission), hb_(hb), s_(s), g_(g), world_(world), schedule_(s),
+        report_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
+    for (int i = 0; i < s.agents.count; ++i) {
+      req_.emplace_back(bus, i);
+      dec_.emplace_back(bus, i, admission);
+    }
+  }
+  // Ready only once every writer has matched every reader it will write to: samples of a
+  // VOLATILE topic written before that would be lost for a late reader.
+  void need(dds::MatchList& m) const {
+    m.need(report_.get(), 1, "coordinator");
+    for (std::size_t i = 0; i < dec_.size(); ++i) {
+      m.need(dec_[i].get(), 1, dds::security::agent_identity(static_cast<int>(i)));
+      m.need(req_[i].get(), 1, dds::security::agent_identity(static_cast<int>(i)));
+    }
+  }
 
   void begin(std::uint64_t run, const dds::EpisodeStart& e) {
     run_ = run;
@@ -55,14 +66,12 @@ class DdsFleet : public Fleet {
     if (tick != profile_.last_tick) ++profile_.decision_ticks;
     profile_.last_tick = tick;
     profile_.requests += static_cast<long>(tasks.size());
-    std::vector<int> slot(static_cast<std::size_t>(s_.agents.count), -1);
     for (std::size_t k = 0; k < tasks.size(); ++k) {
       msg::DecisionRequest m;
       m.header(dds::stamp(run_, episode_, tick, dds::kSenderWorld));
       dds::request_msg(tasks[k], m);
       profile_.neighbours += static_cast<long>(m.neighbours().size());
-      dds::send(req_[static_cast<std::size_t>(tasks[k].agent)], m);
-      slot[static_cast<std::size_t>(tasks[k].agent)] = static_cast<int>(k);
+      req_[static_cast<std::size_t>(tasks[k].agent)].send(m);
     }
     decisions.assign(tasks.size(), Decision{});
     maps.assign(tasks.size(), nullptr);
@@ -91,31 +100,21 @@ class DdsFleet : public Fleet {
       for (std::size_t k = 0; k < tasks.size(); ++k) {
         if (done[k]) continue;
         const int a = tasks[k].agent;
-        dds::drain_info<msg::GammaDecision>(dec_[static_cast<std::size_t>(a)], [&](const msg::GammaDecision& d,
-                                                                                  const dds::fdds::SampleInfo& info) {
+        // Only agent a's own participant answers on its topic (the admission refuses the rest).
+        dec_[static_cast<std::size_t>(a)].take([&](const msg::GammaDecision& d, const dds::From& from) {
           const auto& h = d.header();
-          const dds::Prefix from = dds::prefix_of(info);
-          const std::string who = "sender " + std::to_string(h.sender()) + " (participant " + dds::show(from) + ")";
-          // Only agent a's own participant answers on its topic; anything else is refused.
-          if (!members_.is(dds::Members::agent(a), from) || h.sender() != a) {
-            rejected_.add("γ decision", who, "not agent " + std::to_string(a) + " of this run");
-            return;
-          }
-          if (done[k] || h.run() != run_ || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
-          try {
-            CellSet& buf = maps_[static_cast<std::size_t>(a)];
-            Decision dec = dds::decision_of(d, g_, buf);
-            if (dec.target != apply_action(world_.current(a), dec.action))
-              throw dds::DdsError("γ decision: target is not action " + std::to_string(dec.action) + " from the agent's current point");
-            decisions[k] = dec;
-            maps[k] = &buf;
-            done[k] = 1;
-            if (got++ == 0) t_first = Clock::now();
-          } catch (const dds::DdsError& e) {
-            rejected_.add("γ decision", who, e.what());
-          }
+          if (!from.bound) throw dds::BadSample("not agent " + std::to_string(a) + " of this run");
+          if (done[k] || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
+          CellSet& buf = maps_[static_cast<std::size_t>(a)];
+          Decision dec = dds::decision_of(d, g_, buf);
+          if (dec.target != apply_action(world_.current(a), dec.action))
+            throw dds::BadSample("γ decision: target is not action " + std::to_string(dec.action) + " from the agent's current point");
+          decisions[k] = dec;
+          maps[k] = &buf;
+          done[k] = 1;
+          if (got++ == 0) t_first = Clock::now();
         });
-        if (!done[k] && bus_.gone(members_.at(dds::Members::agent(a))))
+        if (!done[k] && bus_.gone(admission_.at(dds::Members::agent(a))))
           lose(k, LossCause::Died, "its participant's lease lapsed (network.liveliness): the process is gone");
       }
       if (got == tasks.size()) break;
@@ -153,7 +152,7 @@ class DdsFleet : public Fleet {
     if (now - checked_ < std::chrono::milliseconds(100)) return;
     checked_ = now;
     for (int i = 0; i < s_.agents.count; ++i)
-      if (world_.alive(i) && bus_.gone(members_.at(dds::Members::agent(i)))) {
+      if (world_.alive(i) && bus_.gone(admission_.at(dds::Members::agent(i)))) {
         spdlog::warn("agent {} lost at episode {} tick {}: its participant's lease lapsed (network.liveliness); the "
                      "episode goes on without it",
                      i, episode_, world_.tick());
@@ -167,13 +166,13 @@ class DdsFleet : public Fleet {
     m.header(dds::stamp(run_, episode_, w.tick(), dds::kSenderWorld));
     m.agent(static_cast<std::int16_t>(agent));
     m.reason(msg::REASON_KILLED);
-    dds::send(req_[static_cast<std::size_t>(agent)], m);
+    req_[static_cast<std::size_t>(agent)].send(m);
   }
   void finish(const EpisodeResult& r, const World& w) override {
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
-    m.rejected(rejected_.json());
+    m.rejected(admission_.rejected().json());
     msg::WallProfile p;
     p.episode(seconds(Clock::now() - profile_.t0));
     p.fanout(seconds(profile_.fanout));
@@ -185,27 +184,20 @@ class DdsFleet : public Fleet {
     const double cpu1 = proc::host_busy_seconds();
     p.host_cpu(profile_.cpu0 >= 0 && cpu1 >= profile_.cpu0 ? cpu1 - profile_.cpu0 : -1);
     m.profile(p);
-    // A test hook: UAVCOV_TEST_DROP_REPORT=<episode> leaves that episode's report unsent, as
-    // a transport that loses it would (tests/test_dds.cpp).
-    if (const char* h = std::getenv("UAVCOV_TEST_DROP_REPORT"); h && std::to_string(episode_) == h) {
-      spdlog::warn("test hook UAVCOV_TEST_DROP_REPORT: the report of episode {} is not sent", episode_);
-      return;
-    }
-    dds::send(report_, m);
+    report_.send(m);
   }
 
  private:
   dds::Bus& bus_;
+  dds::Admission& admission_;
   dds::Heartbeats& hb_;
   const Scenario& s_;
   const Grid& g_;
   World& world_;
   ProcessSchedule schedule_;
-  std::vector<dds::fdds::DataWriter*> req_;  // one per agent: each hears only its own requests
-  std::vector<dds::fdds::DataReader*> dec_;  // one per agent
-  dds::fdds::DataWriter* report_;
-  const dds::Members& members_;
-  dds::Rejections& rejected_;
+  std::vector<dds::Writer<dds::TopicId::Request>> req_;  // one per agent: each hears only its own requests
+  std::vector<dds::Inbox<dds::TopicId::Decision>> dec_;  // one per agent
+  dds::Writer<dds::TopicId::Report> report_;
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;
   std::uint32_t episode_ = 0;
@@ -225,40 +217,36 @@ class DdsFleet : public Fleet {
 
 }  // namespace
 
-int run_world(const Scenario& s, int domain) {
-  dds::Bus bus(domain, s.network, "world", dds::participant_id_of(dds::kSenderWorld));
-  auto* control = bus.reader(dds::kTopicControl, dds::fdds::TypeSupport(new msg::EpisodeControlPubSubType()));
-  std::vector<dds::fdds::DataReader*> decisions;
-  std::vector<dds::fdds::DataWriter*> requests;
-  for (int i = 0; i < s.agents.count; ++i) {
-    decisions.push_back(bus.reader(dds::agent_topic(dds::kTopicDecision, i),
-                                   dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType())));
-    requests.push_back(bus.writer(dds::request_topic(i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
+struct WorldProcess::Impl {
+  Impl(const Scenario& sc, int d, const dds::Seams& seams)
+      : s(sc), domain(d), bus(domain, s.network, "world", dds::participant_id_of(dds::kSenderWorld), seams),
+        admission(s.agents.count), grid(s.area.width, s.area.height, s.sensing_radius), world(s, grid),
+        follower(bus, admission, dds::kSenderWorld, dds::contract_of(s, "world", "")),
+        hb(bus, admission, dds::kSenderWorld, s.network.deadline), fleet(bus, admission, hb, s, grid, world) {
+    follower.need(needed);
+    fleet.need(needed);
   }
-  auto* reports = bus.writer(dds::kTopicReport, dds::fdds::TypeSupport(new msg::EpisodeReportPubSubType()));
-  auto* join = bus.writer(dds::join_topic(dds::kSenderWorld), dds::fdds::TypeSupport(new msg::JoinPubSubType()));
-  spdlog::info("on domain {}: waiting for {} agents and the coordinator", domain, s.agents.count);
+  int run();
 
-  const Grid grid(s.area.width, s.area.height, s.sensing_radius);
-  World world(s, grid);
-  dds::Rejections rejected;
-  dds::RunFollower follower(control, join, dds::kSenderWorld, s.agents.count, bus.prefix(),
-                            dds::contract_of(s, "world", ""), rejected);
-  dds::Heartbeats hb(bus, dds::kSenderWorld, s.network.deadline, &follower.members());
-  DdsFleet fleet(bus, hb, s, grid, world, requests, decisions, reports, follower.members(), rejected);
+  const Scenario& s;
+  int domain;
+  dds::Bus bus;
+  dds::Admission admission;
+  Grid grid;
+  World world;
+  dds::RunFollower follower;
+  dds::Heartbeats hb;
+  DdsFleet fleet;
+  dds::MatchList needed;
+};
+
+int WorldProcess::Impl::run() {
+  spdlog::info("on domain {}: waiting for {} agents and the coordinator", domain, s.agents.count);
   dds::WaitWatch discovery(s.network.discovery_timeout);
   bool matched_before = false, started = false;
-  // Ready only once every writer has matched every reader it will write to: samples of a
-  // VOLATILE topic written before that would be lost for a late reader.
-  dds::MatchList needed;
-  needed.need(reports, 1, "coordinator");
-  needed.need(join, 1, "coordinator");
-  needed.need(control, 1, "coordinator");
-  for (std::size_t i = 0; i < decisions.size(); ++i) needed.need(decisions[i], 1, dds::security::agent_identity(static_cast<int>(i)));
-  for (std::size_t i = 0; i < requests.size(); ++i) needed.need(requests[i], 1, dds::security::agent_identity(static_cast<int>(i)));
   for (;;) {
     if (!started) bus.check_start(needed, dds::hang_seconds(s.agents.count));
-    const bool matched_all = matched_before || needed.check();
+    const bool matched_all = matched_before || bus.ready(needed);
     if (matched_all && !matched_before) spdlog::info("every agent and the coordinator matched: ready");
     matched_before = matched_before || matched_all;
     follower.announce(matched_all);
@@ -274,14 +262,10 @@ int run_world(const Scenario& s, int domain) {
                     r.covered ? "covered" : "time-out", r.ticks, r.rounds, r.lost_agents.size());
     });
     if (!on) {
+      const dds::Rejections& rejected = admission.rejected();
       spdlog::info("run over after {} episodes{}", follower.next_episode(),
                    rejected.total() > 0 ? "; refused " + std::to_string(rejected.total()) + " samples: " + rejected.json() : "");
-      // A test hook: UAVCOV_TEST_HANG_AT_EXIT=1 keeps the world from ending, as a teardown that
-      // hangs in Fast DDS would (tests/test_dds.cpp).
-      if (std::getenv("UAVCOV_TEST_HANG_AT_EXIT")) {
-        spdlog::warn("test hook UAVCOV_TEST_HANG_AT_EXIT: the world does not end");
-        for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
-      }
+      if (bus.seams().events) bus.seams().events->run_over("world");
       return 0;
     }
     bus.check_stop();
@@ -296,5 +280,11 @@ int run_world(const Scenario& s, int domain) {
     bus.wait(0.1);
   }
 }
+
+WorldProcess::WorldProcess(const Scenario& s, int domain, const dds::Seams& seams)
+    : impl_(std::make_unique<Impl>(s, domain, seams)) {}
+WorldProcess::~WorldProcess() = default;
+int WorldProcess::run() { return impl_->run(); }
+void WorldProcess::stop() { impl_->bus.stop(); }
 
 }  // namespace uavcov::runtime

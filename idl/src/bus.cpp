@@ -44,7 +44,8 @@ Duration_t duration_of(double seconds) {
 // run is forgotten by the coordinator). Fast DDS says nothing of a refused participant.
 class Bus::Listener : public fdds::DomainParticipantListener {
  public:
-  Listener(bool secured, std::string identity) : secured_(secured), rank_(rank("uavcov " + identity)) {}
+  Listener(bool secured, std::string identity, const DiscoveryView* view)
+      : secured_(secured), rank_(rank("uavcov " + identity)), view_(view) {}
   // Of two processes whose handshake hangs, the later in this order starts again:
   // coordinator, world, agent-0, agent-1, ... (-1: not a fleet process).
   static int rank(const std::string& participant) {
@@ -80,11 +81,8 @@ class Bus::Listener : public fdds::DomainParticipantListener {
     auto it = seen_.find(p);
     const std::string name = it == seen_.end() ? show(p) : it->second.name + " (" + show(p) + ")";
     if (info.status == eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHORIZED_PARTICIPANT) {
-      // A test hook: UAVCOV_TEST_HANG_HANDSHAKE=<peer> makes this process's first participant
-      // act as if its handshake with "uavcov <peer>" never completed (tests/test_dds.cpp).
-      const char* hang = std::getenv("UAVCOV_TEST_HANG_HANDSHAKE");
-      const bool pretend = hang && it != seen_.end() && it->second.name == std::string("uavcov ") + hang &&
-                           !std::getenv("UAVCOV_HANDSHAKE_RETRIES");
+      // A discovery view may hide the peer: its handshake looks as if it never completed.
+      const bool pretend = view_ && it != seen_.end() && view_->hides(it->second.name);
       if (it != seen_.end() && !pretend) it->second.authenticated = true;
       last_auth_ = std::chrono::steady_clock::now();
       if (pretend) it->second.hung = true;
@@ -136,10 +134,11 @@ class Bus::Listener : public fdds::DomainParticipantListener {
     std::string name;
     std::chrono::steady_clock::time_point since;
     bool authenticated = false;
-    bool hung = false;  // the test hook's
+    bool hung = false;  // a discovery view hides its handshake
   };
   bool secured_;
   int rank_;
+  const DiscoveryView* view_;
   std::chrono::steady_clock::time_point last_auth_ = std::chrono::steady_clock::now();
   mutable std::mutex mu_;
   std::map<Prefix, Seen> seen_;
@@ -153,17 +152,14 @@ int participant_id_of(int sender) {
   return sender < kSenderCoordinator || id > kMaxParticipantId ? -1 : id;
 }
 
-Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id)
-    : identity_(identity),
-      secured_(net.security_enabled),
-      // 0: a NetworkConfig that no scenario resolved (load_scenario does): the smallest default.
-      heartbeat_period_(net.heartbeat_period > 0 ? net.heartbeat_period : auto_heartbeat_period(1)) {
+fdds::DomainParticipantQos participant_qos(int domain, const NetworkConfig& net, const std::string& identity,
+                                           int participant_id) {
   fdds::DomainParticipantQos pq = fdds::PARTICIPANT_QOS_DEFAULT;
   pq.name("uavcov " + identity);
   // A port Fast DDS finds taken (a process of another run left on this host) it replaces by
   // another (builtin mutation_tries), as it does for an id it picks.
   if (participant_id >= 0) pq.wire_protocol().participant_id = participant_id;
-  if (secured_) {
+  if (net.security_enabled) {
     // DDS Security (docs/security.md): checked first, since Fast DDS refuses a wrong file
     // without saying which or why.
     const security::Files f = security::check(net.security, identity, domain);
@@ -222,7 +218,33 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity, int 
     // Fast DDS 2.9 reads the server list from this variable when the participant is made.
     ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
   }
-  listener_ = std::make_unique<Listener>(secured_, identity);
+  return pq;
+}
+
+Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id, const Seams& seams)
+    : identity_(identity),
+      seams_(seams),
+      secured_(net.security_enabled),
+      // 0: a NetworkConfig that no scenario resolved (load_scenario does): the smallest default.
+      heartbeat_period_(net.heartbeat_period > 0 ? net.heartbeat_period : auto_heartbeat_period(1)) {
+  if (identity == "world") {
+    party_ = Party::World;
+  } else if (identity == "coordinator") {
+    party_ = Party::Coordinator;
+  } else if (identity == "bench-ping") {
+    party_ = Party::BenchPing;
+  } else if (identity == "bench-pong") {
+    party_ = Party::BenchPong;
+  } else if (identity == "observer") {
+    party_ = Party::Observer;
+  } else if (identity.rfind("agent-", 0) == 0 && identity.size() > 6 && identity.size() < 12 &&
+             identity.find_first_not_of("0123456789", 6) == std::string::npos) {
+    party_ = Party::Agents;
+    agent_ = std::stoi(identity.substr(6));
+  }
+  checked_ = party_ != Party::Observer || identity == "observer";
+  const fdds::DomainParticipantQos pq = participant_qos(domain, net, identity, participant_id);
+  listener_ = std::make_unique<Listener>(secured_, identity, seams_.discovery);
   // Discovery callbacks come whatever the mask; none keeps data callbacks with the readers.
   participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, pq, listener_.get(),
                                                                                   fdds::StatusMask::none());
@@ -262,12 +284,21 @@ fdds::Topic* Bus::topic(const std::string& name, fdds::TypeSupport& type) {
   return t;
 }
 
-fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
+void Bus::check_party(const TopicSpec& t, int index, bool write) const {
+  if (!checked_) return;
+  if (write ? t.writes(party_, agent_, index) : t.reads(party_, agent_, index)) return;
+  throw std::logic_error("the topic table does not let " + identity_ + (write ? " write " : " read ") + t.name(index));
+}
+
+fdds::DataWriter* Bus::writer(const TopicSpec& t, int index) {
+  check_party(t, index, true);
+  const std::string name = t.name(index);
+  fdds::TypeSupport type = t.make_type();
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;  // copy the defaults, then set every policy
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.reliability().kind = t.qos.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 1024;
+  q.history().kind = t.qos.keep_last ? fdds::KEEP_LAST_HISTORY_QOS : fdds::KEEP_ALL_HISTORY_QOS;
+  q.history().depth = t.qos.depth;
   // Bounded sequences make large maximal samples (a report may carry 5 million visits):
   // memory is taken per sample as it comes, never the maximum times the depth up front.
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
@@ -281,24 +312,24 @@ fdds::DataWriter* Bus::writer(const std::string& name, fdds::TypeSupport type) {
   return w;
 }
 
-fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type) {
-  fdds::DataReader* r = reader(name, type, nullptr);
-  r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
-  waitset_.attach_condition(r->get_statuscondition());
-  return r;
-}
-
-fdds::DataReader* Bus::reader(const std::string& name, fdds::TypeSupport type, fdds::DataReaderListener* listener) {
+fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderListener* listener) {
+  check_party(t, index, false);
+  const std::string name = t.name(index);
+  fdds::TypeSupport type = t.make_type();
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.reliability().kind = t.qos.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 1024;
+  q.history().kind = t.qos.keep_last ? fdds::KEEP_LAST_HISTORY_QOS : fdds::KEEP_ALL_HISTORY_QOS;
+  q.history().depth = t.qos.depth;
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   q.data_sharing().off();
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
                                                       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (!r) throw DdsError("cannot create a reader on " + name + denied_hint());
+  if (!listener) {
+    r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
+    waitset_.attach_condition(r->get_statuscondition());
+  }
   return r;
 }
 
@@ -328,7 +359,11 @@ void Bus::check_start(const MatchList& needed, double seconds) const {
   // Matching still progressing (a large fleet on a busy host) is not a hang: only a list
   // that has not changed for `seconds`.
   if (needed.quiet_for() <= seconds) return;
-  for (const std::string& peer : needed.missing_peers())
+  std::vector<std::string> peers = needed.missing_peers();
+  if (seams_.discovery)
+    for (const std::string& peer : needed.peers())
+      if (seams_.discovery->hides("uavcov " + peer)) peers.push_back(peer);
+  for (const std::string& peer : peers)
     if (listener_->stuck_peer("uavcov " + peer, seconds))
       throw HandshakeStuck("uavcov " + peer + " was discovered " + std::to_string(static_cast<int>(seconds)) +
                            " s ago and its endpoints have still not matched ours (a Fast DDS 2.9.1 discovery race)");
@@ -381,22 +416,30 @@ std::string MatchList::missing() const {
   return m;
 }
 
-namespace {
-// A test hook: UAVCOV_TEST_HANG_MATCH=<peer> makes this process's first participant act as if
-// its endpoints with that peer never matched (tests/test_dds.cpp).
-bool hung_with(const std::string& peer) {
-  const char* h = std::getenv("UAVCOV_TEST_HANG_MATCH");
-  return h && peer == h && !std::getenv("UAVCOV_HANDSHAKE_RETRIES");
-}
-}  // namespace
-
 std::vector<std::string> MatchList::missing_peers() const {
   std::vector<std::string> p;
   for (const auto& w : writers_)
-    if (!w.peer.empty() && (matched(w.e) < w.count || hung_with(w.peer))) p.push_back(w.peer);
+    if (!w.peer.empty() && matched(w.e) < w.count) p.push_back(w.peer);
   for (const auto& r : readers_)
-    if (!r.peer.empty() && (matched(r.e) < r.count || hung_with(r.peer))) p.push_back(r.peer);
+    if (!r.peer.empty() && matched(r.e) < r.count) p.push_back(r.peer);
   return p;
+}
+
+std::vector<std::string> MatchList::peers() const {
+  std::vector<std::string> p;
+  for (const auto& w : writers_)
+    if (!w.peer.empty()) p.push_back(w.peer);
+  for (const auto& r : readers_)
+    if (!r.peer.empty()) p.push_back(r.peer);
+  return p;
+}
+
+bool Bus::ready(MatchList& needed) const {
+  const bool all = needed.check();
+  if (!all || !seams_.discovery) return all;
+  for (const std::string& peer : needed.peers())
+    if (seams_.discovery->hides("uavcov " + peer)) return false;
+  return true;
 }
 
 int MatchList::total() const {
@@ -416,9 +459,7 @@ bool MatchList::check(double after_s) {
     last_total_ = t;
     changed_ = std::chrono::steady_clock::now();
   }
-  std::string m = missing();
-  for (const auto& w : writers_)
-    if (hung_with(w.peer)) m += (m.empty() ? "" : ", ") + std::string("(test hook) ") + w.e->get_topic()->get_name();
+  const std::string m = missing();
   if (m.empty()) return true;
   if (!warned_ && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count() > after_s) {
     warned_ = true;

@@ -32,7 +32,7 @@ msg::GammaCell cell_msg(Cell c) {
 Cell cell_of(const msg::GammaCell& m, const Grid& g, const char* what) {
   const Cell c{m.row(), m.col()};
   if (!g.contains(c))
-    throw DdsError(std::string(what) + ": cell (" + std::to_string(c.row) + ", " + std::to_string(c.col) +
+    throw BadSample(std::string(what) + ": cell (" + std::to_string(c.row) + ", " + std::to_string(c.col) +
                    ") outside the " + std::to_string(g.rows()) + " x " + std::to_string(g.cols()) + " map");
   return c;
 }
@@ -43,12 +43,12 @@ std::vector<std::uint64_t> words_of(const CellSet& s) {
 
 void set_words(CellSet& s, const std::vector<std::uint64_t>& w, const char* what) {
   if (w.size() != s.words().size())
-    throw DdsError(std::string(what) + ": γ-map of " + std::to_string(w.size()) + " words, expected " +
+    throw BadSample(std::string(what) + ": γ-map of " + std::to_string(w.size()) + " words, expected " +
                    std::to_string(s.words().size()));
   for (std::size_t i = 0; i < w.size(); ++i) s.words()[i] = w[i];
   const int extra = static_cast<int>(w.size() * 64) - s.size();
   if (extra > 0 && (s.words().back() >> (64 - extra)) != 0)
-    throw DdsError(std::string(what) + ": γ-map has bits beyond its " + std::to_string(s.size()) + " cells");
+    throw BadSample(std::string(what) + ": γ-map has bits beyond its " + std::to_string(s.size()) + " cells");
 }
 
 void request_msg(const DecisionTask& t, msg::DecisionRequest& out) {
@@ -85,37 +85,37 @@ DecisionRequest request_of(const msg::DecisionRequest& m, const Grid& g, int age
                            std::vector<NeighbourView>& views, std::vector<CellSet>& maps, std::vector<char>& alive) {
   const char* what = "decision request";
   if (m.reason() != msg::REASON_REACHED && m.reason() != msg::REASON_CONFLICT)  // REASON_KILLED is handled by the agent
-    throw DdsError("decision request: reason " + std::to_string(static_cast<std::uint32_t>(m.reason())));
-  if (m.agent() != self) throw DdsError("decision request: addressed to agent " + std::to_string(m.agent()));
+    throw BadSample("decision request: reason " + std::to_string(static_cast<std::uint32_t>(m.reason())));
+  if (m.agent() != self) throw BadSample("decision request: addressed to agent " + std::to_string(m.agent()));
   check_range(m.header().tick(), 0, kMaxEpisodeTicks, "decision request: tick");
   check_range(m.round(), 0, agents + 1, "decision request: round");
   check_finite(m.x(), "decision request: x");
   check_finite(m.y(), "decision request: y");
   if (m.x() < -g.width() || m.x() > 2 * g.width() || m.y() < -g.height() || m.y() > 2 * g.height())
-    throw DdsError("decision request: position far outside the area");
+    throw BadSample("decision request: position far outside the area");
   for (std::size_t a = 1; a < 10; ++a) check_range(m.coverings()[a], -1, 1LL << 30, "decision request: coverings");
   check_range(m.arrival_coverings(), -1, 1LL << 30, "decision request: arrival_coverings");
   const auto& bits = m.alive();
   if (!bits.empty()) {
     const std::size_t words = (static_cast<std::size_t>(agents) + 63) / 64;
     if (bits.size() != words)
-      throw DdsError("decision request: alive set of " + std::to_string(bits.size()) + " words, expected " +
+      throw BadSample("decision request: alive set of " + std::to_string(bits.size()) + " words, expected " +
                      std::to_string(words));
     const int extra = static_cast<int>(words * 64) - agents;
     if (extra > 0 && (bits.back() >> (64 - extra)) != 0)
-      throw DdsError("decision request: alive set names agents beyond the " + std::to_string(agents));
+      throw BadSample("decision request: alive set names agents beyond the " + std::to_string(agents));
     alive.assign(static_cast<std::size_t>(agents), 0);
     for (int j = 0; j < agents; ++j) alive[static_cast<std::size_t>(j)] = static_cast<char>((bits[static_cast<std::size_t>(j) >> 6] >> (j & 63)) & 1U);
-    if (!alive[static_cast<std::size_t>(self)]) throw DdsError("decision request: the alive set does not hold its addressee");
+    if (!alive[static_cast<std::size_t>(self)]) throw BadSample("decision request: the alive set does not hold its addressee");
   }
   const auto& nb = m.neighbours();
-  if (static_cast<int>(nb.size()) >= agents) throw DdsError("decision request: " + std::to_string(nb.size()) + " neighbours");
+  if (static_cast<int>(nb.size()) >= agents) throw BadSample("decision request: " + std::to_string(nb.size()) + " neighbours");
   maps.resize(nb.size(), CellSet(g.cells()));
   views.resize(nb.size());
   std::vector<char> seen(static_cast<std::size_t>(agents), 0);
   for (std::size_t j = 0; j < nb.size(); ++j) {
     if (nb[j].id() < 0 || nb[j].id() >= agents || nb[j].id() == self || seen[static_cast<std::size_t>(nb[j].id())])
-      throw DdsError("decision request: neighbour id " + std::to_string(nb[j].id()));
+      throw BadSample("decision request: neighbour id " + std::to_string(nb[j].id()));
     seen[static_cast<std::size_t>(nb[j].id())] = 1;
     set_words(maps[j], nb[j].gamma_map(), what);
     views[j] = NeighbourView{nb[j].id(), cell_of(nb[j].current(), g, what), cell_of(nb[j].next(), g, what), &maps[j]};
@@ -148,10 +148,10 @@ void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDe
 Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map) {
   const std::string what = "γ decision of agent " + std::to_string(m.header().sender());
   Decision d;
-  if (m.action() < 1 || m.action() > 9) throw DdsError(what + ": action " + std::to_string(m.action()));
+  if (m.action() < 1 || m.action() > 9) throw BadSample(what + ": action " + std::to_string(m.action()));
   const auto kase = static_cast<std::uint32_t>(m.decision_case());
-  if (kase > static_cast<std::uint32_t>(msg::CASE_PLANNED)) throw DdsError(what + ": case " + std::to_string(kase));
-  if ((m.restricted() & ~0x3FEu) != 0) throw DdsError(what + ": restricted set beyond actions 1..9");
+  if (kase > static_cast<std::uint32_t>(msg::CASE_PLANNED)) throw BadSample(what + ": case " + std::to_string(kase));
+  if ((m.restricted() & ~0x3FEu) != 0) throw BadSample(what + ": restricted set beyond actions 1..9");
   d.action = m.action();
   d.target = cell_of(m.target(), g, what.c_str());
   d.kase = m.decision_case() == msg::CASE_RESTRICTED ? DecisionCase::Restricted
@@ -176,17 +176,17 @@ std::vector<std::vector<int>> neighbours_of(const std::vector<std::int16_t>& fla
   std::vector<std::vector<int>> out(static_cast<std::size_t>(agents));
   std::size_t k = 0;
   for (int i = 0; i < agents; ++i) {
-    if (k >= flat.size()) throw DdsError(std::string(what) + ": final neighbours list too short");
+    if (k >= flat.size()) throw BadSample(std::string(what) + ": final neighbours list too short");
     const int n = flat[k++];
     if (n < 0 || n >= agents || k + static_cast<std::size_t>(n) > flat.size())
-      throw DdsError(std::string(what) + ": bad final neighbours list");
+      throw BadSample(std::string(what) + ": bad final neighbours list");
     for (int m = 0; m < n; ++m) {
       const int j = flat[k++];
-      if (j < 0 || j >= agents) throw DdsError(std::string(what) + ": neighbour id " + std::to_string(j));
+      if (j < 0 || j >= agents) throw BadSample(std::string(what) + ": neighbour id " + std::to_string(j));
       out[static_cast<std::size_t>(i)].push_back(j);
     }
   }
-  if (k != flat.size()) throw DdsError(std::string(what) + ": final neighbours list too long");
+  if (k != flat.size()) throw BadSample(std::string(what) + ": final neighbours list too long");
   return out;
 }
 
@@ -227,8 +227,8 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
   check_finite(m.T(), "episode report: T");
   check_range(m.ticks(), 1, kMaxEpisodeTicks + 1, "episode report: ticks");
   if (m.T() < 0 || std::fabs(m.T() - ((m.ticks() - 1) * s.motion.dt + s.episode.init_time)) > 1e-6 * (1 + m.T()))
-    throw DdsError("episode report: T = " + std::to_string(m.T()) + " is not its tick count's time");
-  if (std::isnan(m.min_separation())) throw DdsError("episode report: min_separation is not a number");
+    throw BadSample("episode report: T = " + std::to_string(m.T()) + " is not its tick count's time");
+  if (std::isnan(m.min_separation())) throw BadSample("episode report: min_separation is not a number");
   EpisodeResult r;
   r.T = m.T();
   r.covered = m.covered();
@@ -247,9 +247,9 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
   r.agents.resize(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) r.agents[static_cast<std::size_t>(i)].start = starts[static_cast<std::size_t>(i)];
   const auto& v = m.visits();
-  if (v.size() % 5 != 0) throw DdsError("episode report: visits list of " + std::to_string(v.size()) + " values");
+  if (v.size() % 5 != 0) throw BadSample("episode report: visits list of " + std::to_string(v.size()) + " values");
   for (std::size_t k = 0; k < v.size(); k += 5) {
-    if (v[k] < 0 || v[k] >= n) throw DdsError("episode report: visit of agent " + std::to_string(v[k]));
+    if (v[k] < 0 || v[k] >= n) throw BadSample("episode report: visit of agent " + std::to_string(v[k]));
     msg::GammaCell c;
     c.row(static_cast<std::int16_t>(v[k + 1]));
     c.col(static_cast<std::int16_t>(v[k + 2]));
@@ -258,10 +258,10 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
   }
   final_neighbours = neighbours_of(m.final_neighbours(), n, "episode report");
   const auto& lost = m.lost_agents();
-  if (lost.size() % 3 != 0) throw DdsError("episode report: lost agents list of " + std::to_string(lost.size()) + " values");
+  if (lost.size() % 3 != 0) throw BadSample("episode report: lost agents list of " + std::to_string(lost.size()) + " values");
   for (std::size_t k = 0; k < lost.size(); k += 3) {
     if (lost[k] < 0 || lost[k] >= n || lost[k + 2] < 1 || lost[k + 2] > 3 || lost[k + 1] < 0 || lost[k + 1] >= r.ticks)
-      throw DdsError("episode report: lost agent entry (" + std::to_string(lost[k]) + ", " + std::to_string(lost[k + 1]) +
+      throw BadSample("episode report: lost agent entry (" + std::to_string(lost[k]) + ", " + std::to_string(lost[k + 1]) +
                      ", " + std::to_string(lost[k + 2]) + ")");
     r.lost_agents.push_back(LostAgent{lost[k], static_cast<int>(m.header().episode()), lost[k + 1], static_cast<LossCause>(lost[k + 2])});
   }
@@ -271,6 +271,70 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
   r.lost_positions = m.lost_positions();
   r.delayed_positions = m.delayed_positions();
   return r;
+}
+
+EpisodeStart start_of(const msg::EpisodeControl& c, int agents) {
+  EpisodeStart e;
+  if (static_cast<std::uint32_t>(c.mode()) > static_cast<std::uint32_t>(msg::MODE_GREEDY))
+    throw BadSample("mode " + std::to_string(static_cast<std::uint32_t>(c.mode())));
+  const auto& v = c.starts();
+  if (static_cast<int>(v.size()) != 2 * agents)
+    throw BadSample(std::to_string(v.size()) + " start values for " + std::to_string(agents) + " agents");
+  e.episode = c.header().episode();
+  e.process_faults = c.process_faults();
+  if (c.learned() > kMaxLearnedEpisodes)
+    throw BadSample("learned " + std::to_string(c.learned()) + " learning episodes, above " + std::to_string(kMaxLearnedEpisodes));
+  e.learned = c.learned();
+  e.alive.assign(static_cast<std::size_t>(agents), 0);
+  for (std::int16_t a : c.alive()) {
+    if (a < 0 || a >= agents) throw BadSample("alive agent " + std::to_string(a) + " does not exist");
+    e.alive[static_cast<std::size_t>(a)] = 1;
+  }
+  for (int i = 0; i < agents; ++i) {
+    const double x = v[2 * static_cast<std::size_t>(i)], y = v[2 * static_cast<std::size_t>(i) + 1];
+    if (!std::isfinite(x) || !std::isfinite(y)) throw BadSample("start of agent " + std::to_string(i) + " is not finite");
+    e.starts.emplace_back(x, y);
+  }
+  e.mode = c.mode() == msg::MODE_UNTRAINED ? EpisodeMode::Untrained
+           : c.mode() == msg::MODE_LEARNING ? EpisodeMode::Learning
+                                            : EpisodeMode::Greedy;
+  return e;
+}
+
+RewardIn reward_of(const msg::EpisodicReward& m, const Scenario& s) {
+  const int n = s.agents.count;
+  RewardIn r;
+  check_finite(m.R(), "episodic reward: R");
+  check_finite(m.T(), "episodic reward: T");
+  if (m.R() < 0 || m.R() > s.reward.r_ref) throw BadSample("episodic reward: R outside 0..r_ref");
+  check_range(m.ticks(), 1, kMaxEpisodeTicks + 1, "episodic reward: ticks");
+  r.learners.assign(static_cast<std::size_t>(n), 0);
+  for (std::int16_t a : m.learners()) {
+    check_range(a, 0, n - 1, "episodic reward: learner");
+    r.learners[static_cast<std::size_t>(a)] = 1;
+  }
+  r.final_neighbours = neighbours_of(m.final_neighbours(), n, "episodic reward");
+  r.R = m.R();
+  r.T = m.T();
+  r.ticks = m.ticks();
+  return r;
+}
+
+void check_status(const msg::AgentStatus& st) {
+  if (static_cast<std::uint32_t>(st.kind()) > static_cast<std::uint32_t>(msg::STATUS_SAVED))
+    throw BadSample("kind " + std::to_string(static_cast<std::uint32_t>(st.kind())));
+}
+
+void check_xi_query(const msg::XiQuery& q, int self, int words) {
+  if (q.to() != self) throw BadSample("a ξ query addressed to agent " + std::to_string(q.to()));
+  if (static_cast<int>(q.key().size()) != words || q.action() < 1 || q.action() > 9 || !std::isfinite(q.reward()))
+    throw BadSample("key of " + std::to_string(q.key().size()) + " words, action " + std::to_string(q.action()) +
+                   ", or a reward that is not a number");
+}
+
+void check_xi_answer(const msg::XiAnswer& a, int self) {
+  if (a.to() != self) throw BadSample("a ξ answer addressed to agent " + std::to_string(a.to()));
+  if (!std::isfinite(a.xi())) throw BadSample("ξ is not a finite number");
 }
 
 }  // namespace uavcov::dds

@@ -9,19 +9,13 @@
 #include <cstdio>
 
 namespace uavcov::dds {
-namespace {
-int matched_count(fdds::DataWriter* w) { return matched(w); }
-}  // namespace
-
-Heartbeats::Heartbeats(Bus& bus, std::int16_t self, double deadline, const Members* members)
-    : self_(self),
+Heartbeats::Heartbeats(Bus& bus, Admission& admission, std::int16_t self, double deadline)
+    : inbox_(bus, -1, admission),
+      self_(self),
       deadline_(deadline),
-      members_(members),
       since_(static_cast<std::uint64_t>(
           std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count())) {
-  if (self == kSenderWorld || self == kSenderCoordinator)
-    writer_ = bus.writer(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()));
-  reader_ = bus.reader(kTopicHeartbeat, fdds::TypeSupport(new msg::HeartbeatPubSubType()), nullptr);
+  if (self == kSenderWorld || self == kSenderCoordinator) writer_ = Writer<TopicId::Heartbeat>(bus);
 }
 
 void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tick) {
@@ -37,22 +31,22 @@ void Heartbeats::beat(std::uint64_t run, std::uint32_t episode, std::int32_t tic
     msg::Heartbeat h;
     h.header(stamp(run, episode, tick, self_));
     h.since(since_);
-    send(writer_, h);
+    writer_.send(h);
     sent_ = now;
   }
-  drain_info<msg::Heartbeat>(reader_, [&](const msg::Heartbeat& h, const fdds::SampleInfo& info) {
-    const Prefix from = prefix_of(info);
+  // The admission takes only the bound world's and coordinator's, once they are bound; until
+  // then every coordinator heard is noted (a second one on the domain: a run is on it; the
+  // coordinator binds itself only when its run starts).
+  inbox_.take([&](const msg::Heartbeat& h, const From& from) {
     if (h.header().sender() == kSenderWorld) {
-      if (members_ && members_->bound(Members::world()) && !members_->is(Members::world(), from)) return;
       world_ = now;
       heard_world_ = true;
       world_run_ = h.header().run();
       world_episode_ = h.header().episode();
-    } else if (h.header().sender() == kSenderCoordinator) {
+    } else {
       bool known = false;
-      for (const auto& c : coordinators_) known = known || c.first == from;
-      if (!known && coordinators_.size() < 16) coordinators_.emplace_back(from, h.since());
-      if (members_ && members_->bound(Members::coordinator()) && !members_->is(Members::coordinator(), from)) return;
+      for (const auto& c : coordinators_) known = known || c.first == from.participant;
+      if (!known && coordinators_.size() < 16) coordinators_.emplace_back(from.participant, h.since());
       coordinator_ = now;
       heard_coordinator_ = true;
     }
@@ -93,110 +87,90 @@ std::string host_name() {
 }
 }  // namespace
 
-RunFollower::RunFollower(fdds::DataReader* control, fdds::DataWriter* join, std::int16_t self, int agents,
-                         const Prefix& me, Contract contract, Rejections& rejected)
-    : control_(control), join_(join), self_(self), agents_(agents), me_(me), contract_(std::move(contract)),
-      rejected_(rejected), members_(agents) {}
+RunFollower::RunFollower(Bus& bus, Admission& admission, std::int16_t self, Contract contract)
+    : admission_(admission), control_(bus, -1, admission), join_(bus, self), self_(self), agents_(admission.agents()),
+      me_(bus.prefix()), contract_(std::move(contract)), members_(admission.agents()) {}
+
+void RunFollower::need(MatchList& m) const {
+  m.need(join_.get(), 1, "coordinator");
+  m.need(control_.get(), 1, "coordinator");
+}
 
 void RunFollower::announce(bool matched) {
   const auto now = std::chrono::steady_clock::now();
-  if (flown_ || over_ || matched_count(join_) < 1 || now - announced_ < std::chrono::milliseconds(200)) return;
+  if (flown_ || over_ || join_.matched() < 1 || now - announced_ < std::chrono::milliseconds(200)) return;
   msg::Join j;
   join_msg(contract_, self_, j);
   j.ready(matched);
   j.pid(static_cast<std::uint32_t>(::getpid()));
   j.host(host_name());
-  send(join_, j);
+  join_.send(j);
   announced_ = now;
 }
 
 bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
                        const std::function<void(std::uint64_t)>& on_checkpoint) {
   const int my_slot = self_ < 0 ? Members::world() : Members::agent(self_);
-  drain_info<msg::EpisodeControl>(control_, [&](const msg::EpisodeControl& c, const fdds::SampleInfo& info) {
+  struct Event {
+    bool start;
+    EpisodeStart e;
+    std::uint64_t learned;
+  };
+  std::vector<Event> events;  // in the order they came
+  control_.take([&](const msg::EpisodeControl& c, const From& from) {
     const auto& h = c.header();
-    const Prefix from = prefix_of(info);
-    const std::string who = "sender " + std::to_string(h.sender()) + " (participant " + show(from) + ")";
-    if (run_ == 0) {
+    if (admission_.run() == 0) {
       // Not bound yet: the first start that binds this participant to its role.
       if (c.command() != msg::CONTROL_START || h.run() == 0) return;
       Members m(agents_);
-      try {
-        m.read(c.members());
-      } catch (const DdsError& e) {
-        rejected_.add("episode control", who, e.what());
-        return;
-      }
-      if (!m.is(my_slot, me_) || !m.is(Members::coordinator(), from)) {
+      m.read(c.members());  // a table of the wrong size: refused
+      if (!m.is(my_slot, me_) || !m.is(Members::coordinator(), from.participant)) {
         // A run in which another participant flies as us: two processes claim this role.
         bool flies = self_ < 0;
         for (std::int16_t a : c.alive()) flies = flies || a == self_;
-        if (m.bound(my_slot) && flies && m.is(Members::coordinator(), from))
+        if (m.bound(my_slot) && flies && m.is(Members::coordinator(), from.participant))
           throw ContractError(std::string("two processes claim ") + (self_ < 0 ? "the world" : "agent " + std::to_string(self_)) +
                               ": run " + std::to_string(h.run()) + " flies participant " + show(m.at(my_slot)) +
                               ", not this one (" + show(me_) + ")");
         return;  // not our run (yet)
       }
-      run_ = h.run();
       next_ = h.episode();
-      coordinator_ = from;
+      members_ = m;
+      admission_.set_members(m);
+      admission_.set_run(h.run());
     }
-    if (from != coordinator_) {
-      rejected_.add("episode control", who, "not the coordinator of this run");
-      return;
-    }
-    if (h.run() != run_ || over_) return;  // another run of our coordinator, or after ours
+    if (over_) return;  // nothing after the run's end
     if (c.command() == msg::CONTROL_RUN_OVER) {
       over_ = true;
       return;
     }
     if (c.command() == msg::CONTROL_CHECKPOINT) {
-      if (on_checkpoint) on_checkpoint(c.learned());
+      events.push_back({false, {}, c.learned()});
       return;
     }
-    EpisodeStart e;
-    try {
-      if (c.command() != msg::CONTROL_START) throw DdsError("command " + std::to_string(static_cast<std::uint32_t>(c.command())));
-      if (h.episode() < next_) return;  // a repeat
-      if (static_cast<std::uint32_t>(c.mode()) > static_cast<std::uint32_t>(msg::MODE_GREEDY))
-        throw DdsError("mode " + std::to_string(static_cast<std::uint32_t>(c.mode())));
-      const auto& v = c.starts();
-      if (static_cast<int>(v.size()) != 2 * agents_)
-        throw DdsError(std::to_string(v.size()) + " start values for " + std::to_string(agents_) + " agents");
-      e.episode = h.episode();
-      e.process_faults = c.process_faults();
-      if (c.learned() > kMaxLearnedEpisodes)
-        throw DdsError("learned " + std::to_string(c.learned()) + " learning episodes, above " +
-                       std::to_string(kMaxLearnedEpisodes));
-      e.learned = c.learned();
-      e.alive.assign(static_cast<std::size_t>(agents_), 0);
-      for (std::int16_t a : c.alive()) {
-        if (a < 0 || a >= agents_) throw DdsError("alive agent " + std::to_string(a) + " does not exist");
-        e.alive[static_cast<std::size_t>(a)] = 1;
-      }
-      for (int i = 0; i < agents_; ++i) {
-        const double x = v[2 * static_cast<std::size_t>(i)], y = v[2 * static_cast<std::size_t>(i) + 1];
-        if (!std::isfinite(x) || !std::isfinite(y)) throw DdsError("start of agent " + std::to_string(i) + " is not finite");
-        e.starts.emplace_back(x, y);
-      }
-      Members m(agents_);
-      m.read(c.members());
-      if (!m.is(my_slot, me_) || !m.is(Members::coordinator(), coordinator_))
-        throw DdsError("members table that does not bind this process or its coordinator");
-      members_ = m;
-      e.mode = c.mode() == msg::MODE_UNTRAINED ? EpisodeMode::Untrained
-               : c.mode() == msg::MODE_LEARNING ? EpisodeMode::Learning
-                                                : EpisodeMode::Greedy;
-      next_ = h.episode() + 1;
-    } catch (const DdsError& err) {
-      rejected_.add("episode control", who, err.what());
-      return;
+    if (c.command() != msg::CONTROL_START) throw BadSample("command " + std::to_string(static_cast<std::uint32_t>(c.command())));
+    if (h.episode() < next_) return;  // a repeat
+    EpisodeStart e = start_of(c, agents_);
+    Members m(agents_);
+    m.read(c.members());
+    if (!m.is(my_slot, me_) || !m.is(Members::coordinator(), from.participant))
+      throw BadSample("members table that does not bind this process or its coordinator");
+    members_ = m;
+    admission_.set_members(m);
+    next_ = h.episode() + 1;
+    events.push_back({true, std::move(e), 0});
+  });
+  // Outside the admission: what an episode throws is not the control's fault.
+  for (const Event& ev : events) {
+    if (!ev.start) {
+      if (on_checkpoint) on_checkpoint(ev.learned);
+      continue;
     }
-    on_start(e);  // outside the try: what the episode throws is not the control's fault
+    on_start(ev.e);
     // A restarted agent's new process is bound by the first start after its first join, ready
     // or not, and flies once the coordinator has heard it ready: it announces until then.
-    if (self_ < 0 || e.takes_part(self_)) flown_ = true;
-  });
+    if (self_ < 0 || ev.e.takes_part(self_)) flown_ = true;
+  }
   return !over_;
 }
 

@@ -285,39 +285,32 @@ void write_private(const std::string& path, const std::string& data) {
 std::string agent_identity(int agent) { return "agent-" + std::to_string(agent); }
 
 Grant grant_for(const std::string& identity, int agents) {
-  Grant g;
-  auto each = [&](std::vector<std::string>& v, const char* base) {
-    for (int i = 0; i < agents; ++i) v.push_back(agent_topic(base, i));
-  };
+  // The table's party of the identity (topics.h): its grants are what the table lets it
+  // write and read, topic by topic, in a fleet of `agents`.
+  Party party = Party::Observer;
+  int id = -1;
   if (identity == "world") {
-    g.publish = {kTopicReport, join_topic(kSenderWorld), kTopicHeartbeat};
-    g.subscribe = {kTopicControl, kTopicHeartbeat};
-    each(g.subscribe, kTopicDecision);
-    for (int i = 0; i < agents; ++i) g.publish.push_back(request_topic(i));
+    party = Party::World;
   } else if (identity == "coordinator") {
-    g.publish = {kTopicControl, kTopicReward, kTopicHeartbeat};
-    g.subscribe = {kTopicReport, kTopicHeartbeat, join_topic(kSenderWorld)};
-    each(g.subscribe, kTopicJoin);
-    each(g.subscribe, kTopicStatus);
+    party = Party::Coordinator;
   } else if (identity == "bench-ping") {
-    g.publish = {"uavcov_bench_ping"};
-    g.subscribe = {"uavcov_bench_pong"};
+    party = Party::BenchPing;
   } else if (identity == "bench-pong") {
-    g.publish = {"uavcov_bench_pong"};
-    g.subscribe = {"uavcov_bench_ping"};
-  } else {
-    int id = -1;
+    party = Party::BenchPong;
+  } else if (identity != "observer") {
     for (int i = 0; i < agents; ++i)
       if (identity == agent_identity(i)) id = i;
     if (id < 0) throw SecurityError("no identity '" + identity + "' in a fleet of " + std::to_string(agents) + " agents");
-    g.publish = {agent_topic(kTopicDecision, id), agent_topic(kTopicStatus, id), join_topic(id)};
-    for (int j = 0; j < agents; ++j)
-      if (j != id) {
-        g.publish.push_back(agent_topic(kTopicXiQuery, j));
-        g.publish.push_back(agent_topic(kTopicXiAnswer, j));
-      }
-    g.subscribe = {kTopicControl, request_topic(id), kTopicReward, kTopicHeartbeat, agent_topic(kTopicXiQuery, id),
-                   agent_topic(kTopicXiAnswer, id)};
+    party = Party::Agents;
+  }
+  Grant g;
+  for (const TopicSpec& t : topic_table()) {
+    // The bench's own topics exist only for the bench's identities.
+    if (!t.fleet && party != Party::BenchPing && party != Party::BenchPong) continue;
+    for (int index : t.indices(agents)) {
+      if (t.writes(party, id, index)) g.publish.push_back(t.name(index));
+      if (t.reads(party, id, index)) g.subscribe.push_back(t.name(index));
+    }
   }
   return g;
 }

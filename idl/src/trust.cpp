@@ -37,7 +37,7 @@ std::vector<std::uint8_t> Members::bytes() const {
 
 void Members::read(const std::vector<std::uint8_t>& b) {
   if (b.size() != p_.size() * 12)
-    throw DdsError("members table of " + std::to_string(b.size()) + " bytes, expected " + std::to_string(p_.size() * 12));
+    throw BadSample("members table of " + std::to_string(b.size()) + " bytes, expected " + std::to_string(p_.size() * 12));
   for (std::size_t s = 0; s < p_.size(); ++s)
     for (std::size_t k = 0; k < 12; ++k) p_[s][k] = b[s * 12 + k];
 }
@@ -142,12 +142,12 @@ std::string contract_mismatch(const Contract& mine, const Contract& theirs, cons
 }
 
 void check_finite(double v, const char* what) {
-  if (!std::isfinite(v)) throw DdsError(std::string(what) + " is not a finite number");
+  if (!std::isfinite(v)) throw BadSample(std::string(what) + " is not a finite number");
 }
 
 void check_range(long long v, long long lo, long long hi, const char* what) {
   if (v < lo || v > hi)
-    throw DdsError(std::string(what) + " = " + std::to_string(v) + " outside " + std::to_string(lo) + ".." + std::to_string(hi));
+    throw BadSample(std::string(what) + " = " + std::to_string(v) + " outside " + std::to_string(lo) + ".." + std::to_string(hi));
 }
 
 }  // namespace uavcov::dds

@@ -31,9 +31,8 @@
 namespace uavcov::cli {
 namespace {
 using Clock = std::chrono::steady_clock;
-constexpr const char* kPing = "uavcov_bench_ping";
-constexpr const char* kPong = "uavcov_bench_pong";
-std::string bare_topic(const char* base, int id) { return std::string(base) + "_" + std::to_string(id); }
+using dds::TopicId;
+using dds::topic;
 
 
 struct RoundTrip {
@@ -48,8 +47,8 @@ RoundTrip ping_pong(const Scenario& s, int domain, int count, Child& pong) {
   RoundTrip rt;
   {
     dds::Bus bus(domain, s.network, "bench-ping");
-    auto* w = bus.writer(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
-    auto* r = bus.reader(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+    auto* w = bus.writer(topic(TopicId::BenchPing));
+    auto* r = bus.reader(topic(TopicId::BenchPong));
     const auto until = Clock::now() + std::chrono::seconds(20);
     while ((dds::matched(w) < 1 || dds::matched(r) < 1) && Clock::now() < until)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -163,7 +162,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
 int bare_pong(const Scenario& s, int domain, int id, int words) {
   dds::Bus bus(domain, s.network, "bench-pong-" + std::to_string(id), dds::participant_id_of(id));
   dds::fdds::DataWriter* w =
-      bus.writer(bare_topic(kPong, id), dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType()));
+      bus.writer(topic(TopicId::BareAnswer), id);
   struct Echo : dds::fdds::DataReaderListener {
     dds::fdds::DataWriter* w = nullptr;
     dds::Bus* bus = nullptr;
@@ -187,7 +186,7 @@ int bare_pong(const Scenario& s, int domain, int id, int words) {
   echo.out.action(1);
   echo.out.gamma_map().assign(static_cast<std::size_t>(words), 0x5555555555555555ULL);
   dds::fdds::DataReader* r =
-      bus.reader(bare_topic(kPing, id), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType()), &echo);
+      bus.reader(topic(TopicId::BareRequest), id, &echo);
   const auto until = Clock::now() + std::chrono::seconds(120);
   while (!echo.done && !bus.stopped() && Clock::now() < until) bus.wait(0.5);
   r->set_listener(nullptr);  // before the echo goes
@@ -224,8 +223,8 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
   std::vector<dds::fdds::DataWriter*> w;
   std::vector<dds::fdds::DataReader*> r;
   for (int i = 0; i < n; ++i) {
-    w.push_back(bus.writer(bare_topic(kPing, i), dds::fdds::TypeSupport(new msg::DecisionRequestPubSubType())));
-    r.push_back(bus.reader(bare_topic(kPong, i), dds::fdds::TypeSupport(new msg::GammaDecisionPubSubType())));
+    w.push_back(bus.writer(topic(TopicId::BareRequest), i));
+    r.push_back(bus.reader(topic(TopicId::BareAnswer), i));
   }
   std::vector<Child> pongs;
   const std::string exe = self_exe(), d = std::to_string(domain);
@@ -361,8 +360,8 @@ int run_pong(const Common& c, int domain, int id, int words) {
   const Scenario s = c.load();
   if (id >= 0) return bare_pong(s, domain, id, words);
   dds::Bus bus(domain, s.network, "bench-pong");
-  auto* r = bus.reader(kPing, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
-  auto* w = bus.writer(kPong, dds::fdds::TypeSupport(new msg::AgentStatusPubSubType()));
+  auto* r = bus.reader(topic(TopicId::BenchPing));
+  auto* w = bus.writer(topic(TopicId::BenchPong));
   const auto until = Clock::now() + std::chrono::seconds(60);
   for (bool done = false; !done && Clock::now() < until;) {
     bus.wait(1.0);

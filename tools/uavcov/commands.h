@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "uavcov/dds/process.h"
+#include "uavcov/dds/seams.h"
 #include "uavcov/engine.h"
 #include "uavcov/scenario.h"
 
@@ -51,9 +52,10 @@ struct LaunchArgs {
   int checkpoint_every = 0;  // --checkpoint-every K: training.checkpoint_every
   bool progress_json = false;  // coordinator: progress as JSON lines on stdout (for launch)
 };
-int run_world_role(const Common& c, int domain);
-int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a);
-int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a);
+// The process roles; `seams`: what a test puts between a role and its transport (seams.h).
+int run_world_role(const Common& c, int domain, const dds::Seams& seams);
+int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams);
+int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const dds::Seams& seams);
 int run_launch(const Common& c, const LaunchArgs& a);
 // A Fast DDS discovery server of this process's own on a free port of 127.0.0.1, stopped
 // (and its shared-memory files removed) when the last copy of the handle goes; `where`

@@ -233,9 +233,13 @@ Algorithm algorithm_of(const LaunchArgs& a, const std::string& command) {
 }
 }  // namespace
 
-int run_world_role(const Common& c, int domain) { return runtime::run_world(c.load(), domain); }
+int run_world_role(const Common& c, int domain, const dds::Seams& seams) {
+  const Scenario s = c.load();
+  runtime::WorldProcess world(s, domain, seams);
+  return world.run();
+}
 
-int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
+int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams) {
   runtime::AgentJob job;
   job.id = id;
   job.algo = algorithm_of(a, "agent");
@@ -243,10 +247,11 @@ int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a) {
   job.load = a.load;
   const Scenario s = c.load();
   if (!job.save.empty()) check_writable_folder(job.save, "--save");
-  return runtime::run_agent(s, domain, job);
+  runtime::AgentProcess agent(s, domain, job, seams);
+  return agent.run();
 }
 
-int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
+int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const dds::Seams& seams) {
   const Scenario s = c.load();
   runtime::CoordinatorJob job;
   job.algo = algorithm_of(a, "coordinator");
@@ -268,7 +273,8 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a) {
   } else if (line.on()) {
     job.progress = [&line](const TrainProgress& p, int total) { line.update(p, total); };
   }
-  const nlohmann::json j = runtime::run_coordinator(s, domain, job);
+  runtime::CoordinatorProcess coordinator(s, domain, std::move(job), seams);
+  const nlohmann::json j = coordinator.run();
   if (c.json || a.progress_json) {
     std::cout << j.dump() << std::endl;
   } else {

@@ -32,6 +32,10 @@ class AgentCore {
  public:
   // `untrained`: the policy of untrained episodes (make_untrained_policy).
   AgentCore(const Grid& g, int id, std::unique_ptr<Policy> untrained);
+  AgentCore(const Grid& g, int id, std::unique_ptr<Policy> untrained, std::unique_ptr<Learner> learner)
+      : AgentCore(g, id, std::move(untrained)) {
+    set_learner(std::move(learner));
+  }
   AgentCore(const AgentCore&) = delete;
   AgentCore& operator=(const AgentCore&) = delete;
 

@@ -1,9 +1,11 @@
-// `uavcov agent --id I`: one UAV's Brain and learner from common/, fed over DDS
-// (docs/architecture.md). It hears only what the world's link filter puts in its decision
-// requests (neighbours within r_c), and R(T) from the coordinator.
+// `uavcov agent --id I`: one UAV's AgentCore from common/ (its Brain, untrained policy and
+// learner), fed over DDS (docs/architecture.md). It hears only what the world's link filter
+// puts in its decision requests (neighbours within r_c), and R(T) from the coordinator.
 #pragma once
+#include <memory>
 #include <string>
 
+#include "uavcov/dds/seams.h"
 #include "uavcov/decision.h"
 #include "uavcov/scenario.h"
 
@@ -16,8 +18,21 @@ struct AgentJob {
   std::string load;  // a checkpoint folder to start from (its training.json names the tables)
 };
 
-// Runs until the coordinator ends the run (returns 0). Throws dds::PeerSilent,
-// proc::Stopped, QTableFileError (a bad --load).
-int run_agent(const Scenario& s, int domain, const AgentJob& job);
+class AgentProcess {
+ public:
+  // Checks the job (an agent id of the scenario, a --load checkpoint it can use: ScenarioError,
+  // QTableFileError) and makes the participant and every endpoint of the agent's role.
+  AgentProcess(const Scenario& s, int domain, const AgentJob& job, const dds::Seams& seams = {});
+  ~AgentProcess();
+  // Runs until the coordinator ends the run (returns 0). Throws dds::PeerSilent,
+  // dds::HandshakeStuck, dds::DdsError, proc::Stopped (after stop() or a stop signal).
+  int run();
+  // From any thread: run() ends at its next step.
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace uavcov::runtime

@@ -9,6 +9,7 @@
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -26,6 +27,8 @@
 #include <vector>
 
 #include "uavcov/dds/process.h"
+#include "uavcov/dds/seams.h"
+#include "uavcov/dds/topics.h"
 #include "uavcov/scenario.h"
 
 namespace uavcov::dds {
@@ -35,6 +38,14 @@ namespace fdds = eprosima::fastdds::dds;
 class DdsError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// A sample that fails its checks (a field out of range, a sender that is not who it must be):
+// the inbox that took it refuses and counts it (inbox.h). Thrown by the conversions of
+// convert.h and by the roles' own checks of what they take.
+class BadSample : public DdsError {
+ public:
+  using DdsError::DdsError;
 };
 
 // How long a start-up may stand still before a process starts again: 4 s for the paper's
@@ -82,23 +93,6 @@ class WaitWatch {
   bool said_ = false;
 };
 
-// Topic names.
-constexpr const char* kTopicControl = "uavcov_episode_control";
-constexpr const char* kTopicRequest = "uavcov_decision_request";  // one topic per agent: + "_<id>"
-inline std::string request_topic(int agent) { return std::string(kTopicRequest) + "_" + std::to_string(agent); }
-constexpr const char* kTopicDecision = "uavcov_gamma_decision";  // one topic per agent: + "_<id>"
-constexpr const char* kTopicReport = "uavcov_episode_report";
-constexpr const char* kTopicReward = "uavcov_episodic_reward";
-constexpr const char* kTopicStatus = "uavcov_agent_status";  // one topic per agent: + "_<id>"
-constexpr const char* kTopicJoin = "uavcov_join";  // one topic per role: + "_world", "_<id>"
-constexpr const char* kTopicHeartbeat = "uavcov_heartbeat";
-constexpr const char* kTopicXiQuery = "uavcov_xi_query";    // + "_<asked agent>"
-constexpr const char* kTopicXiAnswer = "uavcov_xi_answer";  // + "_<asking agent>"
-inline std::string agent_topic(const char* base, int agent) { return std::string(base) + "_" + std::to_string(agent); }
-// The join topic of a role (sender kSenderWorld = -1 or an agent id): only that role may
-// write it, which DDS Security's permissions enforce (docs/security.md).
-inline std::string join_topic(int sender) { return sender < 0 ? std::string(kTopicJoin) + "_world" : agent_topic(kTopicJoin, sender); }
-
 class MatchList;
 
 // The RTPS participant id of a role (sender: kSenderWorld, kSenderCoordinator or an agent
@@ -111,20 +105,36 @@ class MatchList;
 constexpr int kMaxParticipantId = 119;
 int participant_id_of(int sender);
 
+// The QoS of a participant of `identity` (transports, discovery, lease, DDS Security's
+// properties: the security files checked first, since Fast DDS refuses a wrong one without
+// saying which or why). Bus makes its participant with it.
+fdds::DomainParticipantQos participant_qos(int domain, const NetworkConfig& net, const std::string& identity,
+                                           int participant_id = -1);
+
 class Bus {
  public:
   // `identity`: who this process is ("world", "coordinator", "agent-<i>"; security.h). The
   // participant is named "uavcov <identity>"; with security.enabled it authenticates as it.
   // `participant_id`: its RTPS participant id (participant_id_of), -1: the first free one.
-  Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id = -1);
+  // `seams`: what a test or tool puts between this process and its transport (seams.h).
+  Bus(int domain, const NetworkConfig& net, const std::string& identity, int participant_id = -1, const Seams& seams = {});
   ~Bus();
   Bus(const Bus&) = delete;
   Bus& operator=(const Bus&) = delete;
 
-  fdds::DataWriter* writer(const std::string& topic, fdds::TypeSupport type);
-  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type);
-  // A reader served by `listener` on Fast DDS's own thread, outside wait().
-  fdds::DataReader* reader(const std::string& topic, fdds::TypeSupport type, fdds::DataReaderListener* listener);
+  // A writer and a reader of the topic of `index` (an agent id, kSenderWorld for the world's
+  // join topic; ignored for single topics), with the table's type and QoS (topics.h). A
+  // fleet role (the world, the coordinator, an agent, an observer, the bench's) may make only
+  // the endpoints the table gives its role: anything else is a bug (std::logic_error).
+  // The reader is served by `listener` on Fast DDS's own thread, or without one wakes wait().
+  fdds::DataWriter* writer(const TopicSpec& topic, int index = -1);
+  fdds::DataReader* reader(const TopicSpec& topic, int index = -1, fdds::DataReaderListener* listener = nullptr);
+  // This participant's identity ("world", "agent-3", ...).
+  const std::string& identity() const { return identity_; }
+  const Seams& seams() const { return seams_; }
+  // All endpoints of `needed` have matched (MatchList::check: after a few seconds of not,
+  // one warning), and none is with a peer the seams' discovery view hides.
+  bool ready(MatchList& needed) const;
   // Blocks until some reader has data, stop() is called or a stop signal arrives
   // (process.h), or `seconds` pass. False on timeout.
   bool wait(double seconds);
@@ -155,7 +165,14 @@ class Bus {
  private:
   fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
   std::string denied_hint() const;
+  // The table's party of this identity, and the agent id of an agent; checked_ false for an
+  // identity of no role (tests, tools), whose endpoints the table does not restrict.
+  void check_party(const TopicSpec& t, int index, bool write) const;
   std::string identity_;
+  Seams seams_;
+  Party party_ = Party::Observer;
+  int agent_ = -1;
+  bool checked_ = false;
   bool secured_ = false;
   double heartbeat_period_ = 0.05;  // network.heartbeat_period
   class Listener;
@@ -220,6 +237,8 @@ class MatchList {
   void need(fdds::DataReader* r, int count = 1, const std::string& peer = "") { readers_.push_back({r, count, peer}); }
   // The peers of the endpoints not matched yet.
   std::vector<std::string> missing_peers() const;
+  // The peers of every endpoint.
+  std::vector<std::string> peers() const;
   // Seconds since the number of matches last changed (as of the last check()).
   double quiet_for() const;
   // "uavcov_x (writer, 0 of 1 matched), ..."; empty when all are.

@@ -13,8 +13,38 @@
 
 namespace uavcov::dds {
 
-constexpr std::int16_t kSenderWorld = -1;
-constexpr std::int16_t kSenderCoordinator = -2;
+// The most learning episodes a run can have (--train-episodes' bound, a resumed run's included).
+constexpr std::uint64_t kMaxLearnedEpisodes = 1000000000;
+
+// An episode start (CONTROL_START), checked.
+struct EpisodeStart {
+  std::uint32_t episode = 0;
+  EpisodeMode mode = EpisodeMode::Untrained;
+  std::vector<Vec2> starts;
+  std::vector<char> alive;       // per agent: takes part in this episode
+  bool process_faults = true;    // the world's and coordinator's kills and the stalls apply
+  std::uint64_t learned = 0;     // learning episodes of the run before this one
+  bool takes_part(int agent) const { return alive[static_cast<std::size_t>(agent)] != 0; }
+};
+// Throws DdsError naming the field: a mode, start count, position or agent id it cannot be.
+EpisodeStart start_of(const msg::EpisodeControl& c, int agents);
+
+// R(T) as an agent learns from it, checked against the scenario.
+struct RewardIn {
+  double R = 0, T = 0;
+  int ticks = 0;
+  std::vector<std::vector<int>> final_neighbours;  // per agent
+  std::vector<char> learners;                      // per agent: alive at the end, learns
+};
+RewardIn reward_of(const msg::EpisodicReward& m, const Scenario& s);
+
+// An agent's status: its kind is one of the names.
+void check_status(const msg::AgentStatus& st);
+
+// MC-Q's ξ exchange (5.2): a neighbour's question to `self`, checked (its key has the
+// learner's `words`, its action is 1..9, its reward a number), and an answer to `self`.
+void check_xi_query(const msg::XiQuery& q, int self, int words);
+void check_xi_answer(const msg::XiAnswer& a, int self);
 
 msg::RunMode mode_msg(EpisodeMode m);
 

@@ -8,23 +8,11 @@
 #include <vector>
 
 #include "uavcov/dds/convert.h"
+#include "uavcov/dds/inbox.h"
 #include "uavcov/dds/trust.h"
 #include "uavcov/training.h"
 
 namespace uavcov::dds {
-
-// The most learning episodes a run can have (--train-episodes' bound, a resumed run's included).
-constexpr std::uint64_t kMaxLearnedEpisodes = 1000000000;
-
-struct EpisodeStart {
-  std::uint32_t episode = 0;
-  EpisodeMode mode = EpisodeMode::Untrained;
-  std::vector<Vec2> starts;
-  std::vector<char> alive;       // per agent: takes part in this episode
-  bool process_faults = true;    // the world's and coordinator's kills and the stalls apply
-  std::uint64_t learned = 0;     // learning episodes of the run before this one
-  bool takes_part(int agent) const { return alive[static_cast<std::size_t>(agent)] != 0; }
-};
 
 // The heartbeats of the world and the coordinator (docs/architecture.md, "Faults and
 // deadlines"): each beats every 0.25 s from its main loop; every process hears them and
@@ -39,7 +27,7 @@ class Heartbeats {
  public:
   // `self`: the sender of this process's heartbeats (kSenderWorld, kSenderCoordinator), or
   // 0 for a process that only listens.
-  Heartbeats(Bus& bus, std::int16_t self, double deadline, const Members* members = nullptr);
+  Heartbeats(Bus& bus, Admission& admission, std::int16_t self, double deadline);
   // Sends a heartbeat if 0.25 s passed since the last (a no-op for listeners), then takes
   // the heartbeats heard. Call it from every loop of the main thread.
   void beat(std::uint64_t run = 0, std::uint32_t episode = 0, std::int32_t tick = -1);
@@ -60,11 +48,10 @@ class Heartbeats {
   static double direct_deadline(double deadline) { return deadline; }
 
  private:
-  fdds::DataWriter* writer_ = nullptr;
-  fdds::DataReader* reader_;
+  Writer<TopicId::Heartbeat> writer_;
+  Inbox<TopicId::Heartbeat> inbox_;
   std::int16_t self_;
   double deadline_;
-  const Members* members_;
   std::chrono::steady_clock::time_point sent_{}, world_{}, coordinator_{}, called_{};
   bool heard_world_ = false, heard_coordinator_ = false;
   std::uint64_t world_run_ = 0;
@@ -75,9 +62,10 @@ class Heartbeats {
 
 class RunFollower {
  public:
-  // `self`: kSenderWorld or the agent id. `join` is written with `contract` until a run starts.
-  RunFollower(fdds::DataReader* control, fdds::DataWriter* join, std::int16_t self, int agents, const Prefix& me,
-              Contract contract, Rejections& rejected);
+  // `self`: kSenderWorld or the agent id. The follower reads the episode controls and writes
+  // this role's join with `contract` (topics from the table); `admission` learns the run and
+  // its members from the first start that binds this participant.
+  RunFollower(Bus& bus, Admission& admission, std::int16_t self, Contract contract);
 
   // Announces the contract every 200 ms (once the join writer has matched the coordinator)
   // until this process flies in an episode, saying whether `matched` holds (every writer of
@@ -90,32 +78,32 @@ class RunFollower {
   // start heard whose members table binds this very participant to its role (the world, or
   // this agent: at episode 0, or later for an agent that rejoins after a restart), and the
   // coordinator is the participant that wrote it; from then on only that participant's
-  // controls of that run count, others are refused and counted; episode numbers only grow,
-  // a start of an earlier or the same episode is a repeat (dropped); nothing after "run
-  // over" counts; a malformed control of the coordinator is refused and counted. Returns
-  // false once the coordinator has ended the run.
+  // controls of that run count (the admission refuses and counts the others); episode
+  // numbers only grow, a start of an earlier or the same episode is a repeat (dropped);
+  // nothing after "run over" counts; a malformed control of the coordinator is refused and
+  // counted. Returns false once the coordinator has ended the run.
   bool poll(const std::function<void(const EpisodeStart&)>& on_start,
             const std::function<void(std::uint64_t learned)>& on_checkpoint = {});
 
-  std::uint64_t run() const { return run_; }
+  std::uint64_t run() const { return admission_.run(); }
   // This process has flown in an episode of the run (the world: from the first start); set
   // once `on_start` of that episode has returned, so `on_start` sees its first flight.
   bool flown() const { return flown_; }
   std::uint32_t next_episode() const { return next_; }
   // Who is who in this run (the last start's table).
   const Members& members() const { return members_; }
+  // The endpoints a process needs matched before it is ready (MatchList).
+  void need(MatchList& m) const;
 
  private:
-  fdds::DataReader* control_;
-  fdds::DataWriter* join_;
+  Admission& admission_;
+  Inbox<TopicId::Control> control_;
+  Writer<TopicId::Join> join_;
   std::int16_t self_;
   int agents_;
   Prefix me_;
   Contract contract_;
-  Rejections& rejected_;
   Members members_;
-  Prefix coordinator_{};
-  std::uint64_t run_ = 0;
   std::uint32_t next_ = 0;
   bool over_ = false;
   bool flown_ = false;

@@ -5,9 +5,11 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "uavcov/dds/seams.h"
 #include "uavcov/decision.h"
 #include "uavcov/scenario.h"
 #include "uavcov/training.h"
@@ -27,8 +29,21 @@ struct CoordinatorJob {
   std::function<void(const TrainProgress&, int max_episodes)> progress;
 };
 
-// Runs the job; returns its result (the fields of episode, eval or train, plus the fleet's).
-// Throws dds::PeerSilent, dds::DdsError, proc::Stopped.
-nlohmann::json run_coordinator(const Scenario& s, int domain, const CoordinatorJob& job);
+class CoordinatorProcess {
+ public:
+  // Makes the participant and every endpoint of the coordinator's role (topics.h).
+  CoordinatorProcess(const Scenario& s, int domain, CoordinatorJob job, const dds::Seams& seams = {});
+  ~CoordinatorProcess();
+  // Runs the job; returns its result (the fields of episode, eval or train, plus the fleet's).
+  // Throws dds::PeerSilent, dds::DdsError, dds::ContractError, proc::Stopped (after stop() or
+  // a stop signal).
+  nlohmann::json run();
+  // From any thread: run() ends at its next step.
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace uavcov::runtime

@@ -1,0 +1,200 @@
+// The one admission path of the fleet (docs/architecture.md, "Known senders"), and typed
+// writers, both made from the topic table (topics.h).
+//
+// A sample reaches a role only through an Inbox, which admits it in this order:
+//   1. the sender it claims (Stamp.sender) is one the table lets write this topic: agent i on
+//      agent i's decision topic, the world on the report topic, ...;
+//   2. its writer's participant is the one the run bound to that sender (the members table
+//      of each episode start; the coordinator binds them from the joins);
+//   3. it belongs to this run (Stamp.run);
+//   4. the role takes it: the role's own expectations (the episode, tick or round it waits
+//      for) make it stale, or the conversion of its fields into the core's value (convert.h)
+//      refuses it with a DdsError.
+// A sample that fails 1, 2 or the conversion (BadSample) is refused and counted by kind and sender
+// (Rejections; logged once per pair); one of another run or a stale one is dropped without a
+// word (a restarted or late process's leftovers are normal). Before a process knows its run
+// (the world and the agents until the first start that binds them), samples pass 2 and 3
+// marked unbound: the role's start-up rules decide (RunFollower, the agent's early requests).
+#pragma once
+#include <atomic>
+#include <mutex>
+#include <string>
+
+#include "uavcov/dds/bus.h"
+#include "uavcov/dds/topics.h"
+#include "uavcov/dds/trust.h"
+
+namespace uavcov::dds {
+
+// Who is who in this process's run, and its run id, shared by every inbox of the process
+// (thread-safe: an agent's inboxes are served on Fast DDS's listener threads too), and the
+// samples it refused.
+class Admission {
+ public:
+  explicit Admission(int agents) : agents_(agents), members_(agents) {}
+  int agents() const { return agents_; }
+  // The run and its members: the world and the agents learn them from an episode start, the
+  // coordinator makes them. Until set_run, no sender is bound.
+  void set_run(std::uint64_t run) { run_.store(run); }
+  std::uint64_t run() const { return run_.load(); }
+  void set_members(const Members& m) {
+    std::lock_guard<std::mutex> l(mu_);
+    members_ = m;
+  }
+  void bind(int slot, const Prefix& p) {
+    std::lock_guard<std::mutex> l(mu_);
+    members_.bind(slot, p);
+  }
+  Members members() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return members_;
+  }
+  bool bound(int slot) const {
+    std::lock_guard<std::mutex> l(mu_);
+    return members_.bound(slot);
+  }
+  bool is(int slot, const Prefix& p) const {
+    std::lock_guard<std::mutex> l(mu_);
+    return members_.is(slot, p);
+  }
+  Prefix at(int slot) const {
+    std::lock_guard<std::mutex> l(mu_);
+    return members_.at(slot);
+  }
+  Rejections& rejected() { return rejected_; }
+  const Rejections& rejected() const { return rejected_; }
+
+  // The members slot of a sender (kSenderWorld, kSenderCoordinator, an agent id).
+  static int slot_of(int sender) {
+    return sender == kSenderWorld ? Members::world() : sender == kSenderCoordinator ? Members::coordinator() : Members::agent(sender);
+  }
+
+ private:
+  int agents_;
+  std::atomic<std::uint64_t> run_{0};
+  mutable std::mutex mu_;
+  Members members_;
+  Rejections rejected_;
+};
+
+// Who sent an admitted sample.
+struct From {
+  Prefix participant{};
+  std::int16_t sender = 0;  // Stamp.sender, a sender the topic admits
+  bool bound = false;       // the participant is the one bound to `sender` (false: before the run)
+  // "sender 2 (participant 0f...)": how refusals name it.
+  std::string name() const { return "sender " + std::to_string(sender) + " (participant " + show(participant) + ")"; }
+};
+
+// How an inbox checks the participant of a sample (step 2).
+enum class Bind : std::uint8_t {
+  Known,  // only the participant bound to the claimed sender (unbound ones pass, marked, before the run)
+  Role,   // no participant and no run check: the role binds participants itself (the coordinator's joins)
+};
+
+// A typed writer of a topic of the table.
+template <TopicId Id>
+class Writer {
+ public:
+  using Msg = typename TopicType<Id>::Msg;
+  Writer() = default;
+  Writer(Bus& bus, int index = -1) : w_(bus.writer(topic(Id), index)), index_(index), filter_(bus.seams().send) {}
+  // Writes one sample; throws DdsError naming the topic when Fast DDS refuses it. A send
+  // filter of the seams (seams.h) may lose it on the way instead.
+  void send(Msg& m) const {
+    if (filter_ && !filter_->pass(topic(Id), index_, m.header())) return;
+    dds::send(w_, m);
+  }
+  // The same without throwing (Fast DDS's listener threads): false when refused.
+  bool try_send(Msg& m) const noexcept {
+    if (filter_ && !filter_->pass(topic(Id), index_, m.header())) return true;
+    return w_->write(&m);
+  }
+  int matched() const { return dds::matched(w_); }
+  fdds::DataWriter* get() const { return w_; }
+  explicit operator bool() const { return w_ != nullptr; }
+
+ private:
+  fdds::DataWriter* w_ = nullptr;
+  int index_ = -1;
+  SendFilter* filter_ = nullptr;
+};
+
+// A typed reader of a topic of the table, and the admission of its samples (above).
+template <TopicId Id>
+class Inbox {
+ public:
+  using Msg = typename TopicType<Id>::Msg;
+  Inbox() = default;
+  // `listener`: served on Fast DDS's thread (null: the Bus's wait() wakes for it).
+  Inbox(Bus& bus, int index, Admission& admission, Bind bind = Bind::Known, fdds::DataReaderListener* listener = nullptr)
+      : spec_(&topic(Id)), index_(index), admission_(&admission), bind_(bind),
+        r_(bus.reader(*spec_, index, listener)) {}
+
+  // Takes every sample now available: `take(m, from)` gets each admitted one. A BadSample it
+  // throws refuses the sample (counted, with its message as the reason); it returns
+  // normally for a sample it uses or finds stale; anything else it throws goes on to the
+  // caller. Returns how many samples were admitted.
+  template <class F>
+  int take(F&& take) {
+    Msg m;
+    fdds::SampleInfo info;
+    int n = 0;
+    while (r_->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      From from;
+      if (!admit(m.header(), info, from)) continue;
+      try {
+        take(static_cast<const Msg&>(m), static_cast<const From&>(from));
+        ++n;
+      } catch (const BadSample& e) {
+        admission_->rejected().add(spec_->kind, from.name(), e.what());
+      }
+    }
+    return n;
+  }
+  // Refuses a sample the role took and then found wrong (a request kept before the run from
+  // a participant that turned out not to be the world).
+  void refuse(const From& from, const std::string& why) { refuse(from.name(), why); }
+  void refuse(const std::string& sender, const std::string& why) { admission_->rejected().add(spec_->kind, sender, why); }
+  fdds::DataReader* get() const { return r_; }
+  int matched() const { return dds::matched(r_); }
+  const TopicSpec& spec() const { return *spec_; }
+
+ private:
+  // Steps 1-3.
+  bool admit(const msg::Stamp& h, const fdds::SampleInfo& info, From& from) {
+    from.participant = prefix_of(info);
+    from.sender = h.sender();
+    if (!spec_->may_claim(h.sender(), index_)) {
+      admission_->rejected().add(spec_->kind, from.name(), "claims a sender that may not write " + spec_->name(index_));
+      return false;
+    }
+    if (bind_ == Bind::Role) return true;
+    if (h.sender() >= admission_->agents()) {
+      admission_->rejected().add(spec_->kind, from.name(), "agent " + std::to_string(h.sender()) + " does not exist");
+      return false;
+    }
+    const int slot = Admission::slot_of(h.sender());
+    if (admission_->bound(slot)) {
+      if (!admission_->is(slot, from.participant)) {
+        admission_->rejected().add(spec_->kind, from.name(), "not the participant of " + role_name(h.sender()) + " in this run");
+        return false;
+      }
+      from.bound = true;
+    }
+    const std::uint64_t run = admission_->run();
+    return run == 0 || h.run() == run;  // another run's: dropped
+  }
+  static std::string role_name(int sender) {
+    return sender == kSenderWorld ? "the world" : sender == kSenderCoordinator ? "the coordinator" : "agent " + std::to_string(sender);
+  }
+
+  const TopicSpec* spec_ = nullptr;
+  int index_ = -1;
+  Admission* admission_ = nullptr;
+  Bind bind_ = Bind::Known;
+  fdds::DataReader* r_ = nullptr;
+};
+
+}  // namespace uavcov::dds
