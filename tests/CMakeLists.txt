@@ -32,10 +32,15 @@ add_executable(uavcov_tests
   test_sweep.cpp
 )
 target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds Catch2::Catch2 nlohmann_json::nlohmann_json)
+# The roles with the tests' own faults, through the seams production code leaves open
+# (roles_under_test.cpp; run by `launch --wrap`).
+add_executable(uavcov_roles_under_test roles_under_test.cpp)
+target_link_libraries(uavcov_roles_under_test PRIVATE uavcov_cli)
 target_compile_definitions(uavcov_tests PRIVATE
   UAVCOV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  UAVCOV_BIN="$<TARGET_FILE:uavcov>")
-add_dependencies(uavcov_tests uavcov)
+  UAVCOV_BIN="$<TARGET_FILE:uavcov>"
+  UAVCOV_ROLES_BIN="$<TARGET_FILE:uavcov_roles_under_test>")
+add_dependencies(uavcov_tests uavcov uavcov_roles_under_test)
 # A test case whose name matches nothing must fail, not pass quietly (--warn NoTests).
 # Test cases tagged [serial] watch host-wide state (/dev/shm, processes): they run alone.
 catch_discover_tests(uavcov_tests TEST_SPEC "~[serial]~[scale]~[scale100]" EXTRA_ARGS --warn NoTests)

@@ -26,12 +26,16 @@
 #include "uavcov/dds/security.h"
 #include "uavcov/dds/trust.h"
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <map>
+#include <mutex>
 #include "uavcov/engine.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
 #include "uavcov/training.h"
 
 using namespace uavcov;
+using Catch::Matchers::Contains;
 
 namespace {
 using Out = test::Shell;
@@ -253,17 +257,31 @@ TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within ab
   std::system(("rm -rf " + dir).c_str());
 }
 
-// `launch` of the fixed start with a test hook in the environment (VAR=VALUE) and `args`;
-// `stderr_to` is where its stderr goes ("2>&1", "2>/dev/null").
-Out hooked_launch(const std::string& hook, const std::string& args, int domain, const std::string& stderr_to) {
-  return sh(hook + " timeout 120 " + std::string(UAVCOV_BIN) + " launch " + test::source_dir() +
-            "/scenarios/paper/fixed-start.yaml " + args + " --json --domain " + std::to_string(domain) + " " + stderr_to);
+// `launch` of the fixed start with `role` run by the tests' roles binary with `flags`
+// (roles_under_test.cpp, through launch --wrap) and `args`; `stderr_to` is where its stderr
+// goes ("2>&1", "2>/dev/null").
+Out faulted_launch(const std::string& role, const std::string& flags, const std::string& args, int domain,
+                   const std::string& stderr_to) {
+  return sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + test::source_dir() + "/scenarios/paper/fixed-start.yaml " +
+            args + " --wrap '" + role + "=" + UAVCOV_ROLES_BIN + " " + flags + "' --json --domain " +
+            std::to_string(domain) + " " + stderr_to);
+}
+
+TEST_CASE("launch --wrap runs a role under a command, and refuses a role that is none", "[dds][bad-input]") {
+  const Out bad = sh(std::string(UAVCOV_BIN) + " launch " + test::paper_file(50) + " --wrap 'agent-3=valgrind' 2>&1");
+  CHECK(bad.status == 2);
+  CHECK_THAT(bad.out, Contains("--wrap agent-3=valgrind: give ROLE=COMMAND, ROLE one of world, coordinator, agent, agent-0..agent-2"));
+  // A wrapper that runs the role it is given (env, from coreutils): the run is the same.
+  const int d = domain_for(44);
+  const auto j = launch(test::paper_file(50) + " --wrap 'agent=env UAVCOV_WRAPPED=1' --wrap 'world=env'", d);
+  const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + test::paper_file(50));
+  CHECK(j["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
 }
 
 TEST_CASE("a UAV process that dies between episodes is lost through its liveliness, not after the deadline", "[dds][faults]") {
   const int domain = domain_for(6);
   // Agent 1 dies when the reward of episode 5 reaches it: only the coordinator waits on it then.
-  const Out o = hooked_launch("UAVCOV_TEST_DIE_AT_REWARD=1:5", "--train --train-episodes 30", domain, "2>/dev/null");
+  const Out o = faulted_launch("agent-1", "--die-at-reward 5", "--train --train-episodes 30", domain, "2>/dev/null");
   INFO(o.out);
   REQUIRE(o.status == 0);
   const auto j = nlohmann::json::parse(o.out);
@@ -279,7 +297,7 @@ TEST_CASE("a world that cannot end after the coordinator ended the run is stoppe
   // As a participant teardown that hangs in Fast DDS: the world logs "run over" and never exits.
   const int domain = domain_for(6);
   const std::string err = "/tmp/uavcov-hang-" + std::to_string(::getpid()) + ".err";
-  const Out o = hooked_launch("UAVCOV_TEST_HANG_AT_EXIT=1", "--episodes 2", domain, "2>" + err);
+  const Out o = faulted_launch("world", "--hang-at-exit", "--episodes 2", domain, "2>" + err);
   const Out log = sh("cat " + err + "; rm -f " + err);
   INFO(log.out);
   REQUIRE(o.status == 0);
@@ -291,7 +309,7 @@ TEST_CASE("a world that cannot end after the coordinator ended the run is stoppe
 
 TEST_CASE("a world report lost in transport ends the run with that reason instead of a wait that never ends", "[dds][faults]") {
   const int domain = domain_for(6);
-  const Out o = hooked_launch("UAVCOV_TEST_DROP_REPORT=2", "--train --train-episodes 5 --set network.deadline=2", domain, "2>&1");
+  const Out o = faulted_launch("world", "--drop-report 2", "--train --train-episodes 5 --set network.deadline=2", domain, "2>&1");
   INFO(o.out);
   CHECK(o.status == 1);
   CHECK(o.out.find("the world finished episode 2 (its heartbeat says it waits for the next) but its report did not "
@@ -1104,6 +1122,92 @@ class Intruder {
 };
 }  // namespace
 
+namespace {
+// A participant that only listens to discovery: every topic (and its type) some participant
+// of the domain writes or reads.
+class TopicSpy : public uavcov::dds::fdds::DomainParticipantListener {
+ public:
+  explicit TopicSpy(int domain) {
+    namespace fdds = uavcov::dds::fdds;
+    p_ = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, fdds::PARTICIPANT_QOS_DEFAULT, this);
+  }
+  ~TopicSpy() override {
+    if (p_) uavcov::dds::fdds::DomainParticipantFactory::get_instance()->delete_participant(p_);
+  }
+  void on_publisher_discovery(uavcov::dds::fdds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& i) override {
+    std::lock_guard<std::mutex> l(mu_);
+    written_[i.info.topicName().to_string()] = i.info.typeName().to_string();
+  }
+  void on_subscriber_discovery(uavcov::dds::fdds::DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& i) override {
+    std::lock_guard<std::mutex> l(mu_);
+    read_[i.info.topicName().to_string()] = i.info.typeName().to_string();
+  }
+  std::map<std::string, std::string> written() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return written_;
+  }
+  std::map<std::string, std::string> read() const {
+    std::lock_guard<std::mutex> l(mu_);
+    return read_;
+  }
+
+ private:
+  uavcov::dds::fdds::DomainParticipant* p_ = nullptr;
+  mutable std::mutex mu_;
+  std::map<std::string, std::string> written_, read_;
+};
+}  // namespace
+
+TEST_CASE("every topic a fleet writes or reads is in the topic table, with the table's type", "[dds][topics]") {
+  // An MC-Q training fleet makes every kind of endpoint (the ξ exchange too).
+  const int d = domain_for(42);
+  TopicSpy spy(d);
+  const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --algo mcq --train --train-episodes 3", d);
+  CHECK(j["episodes"] == 3);
+  const auto written = spy.written(), read = spy.read();
+  REQUIRE(!written.empty());
+  for (const auto* seen : {&written, &read})
+    for (const auto& [name, type] : *seen) {
+      INFO(name << " of type " << type);
+      int index = -2;
+      const uavcov::dds::TopicSpec* t = uavcov::dds::find_topic(name, 3, &index);
+      REQUIRE(t != nullptr);
+      CHECK(t->fleet);
+      CHECK(type == t->type);
+    }
+  // And the table has no topic a fleet does not use: each fleet topic of every index of 3
+  // agents is written by someone.
+  for (const auto& t : uavcov::dds::topic_table()) {
+    if (!t.fleet) continue;
+    for (int index : t.indices(3)) {
+      INFO(t.name(index));
+      CHECK(written.count(t.name(index)) == 1);
+    }
+  }
+}
+
+TEST_CASE("a role may make only the endpoints the topic table gives it", "[dds][topics]") {
+  using namespace uavcov::dds;
+  const int d = domain_for(43);
+  Bus agent(d, NetworkConfig{}, "agent-1");
+  CHECK(agent.writer(topic(TopicId::Decision), 1) != nullptr);
+  CHECK(agent.reader(topic(TopicId::Request), 1) != nullptr);
+  CHECK(agent.writer(topic(TopicId::XiQuery), 0) != nullptr);  // asking another agent
+  CHECK_THROWS_WITH(agent.writer(topic(TopicId::XiQuery), 1), Contains("does not let agent-1 write uavcov_xi_query_1"));
+  CHECK_THROWS_WITH(agent.reader(topic(TopicId::Request), 0), Contains("does not let agent-1 read uavcov_decision_request_0"));
+  CHECK_THROWS_WITH(agent.writer(topic(TopicId::Control)), Contains("does not let agent-1 write uavcov_episode_control"));
+  Bus world(d, NetworkConfig{}, "world");
+  CHECK(world.writer(topic(TopicId::Join), kSenderWorld) != nullptr);
+  CHECK_THROWS_WITH(world.writer(topic(TopicId::Join), 0), Contains("does not let world write uavcov_join_0"));
+  // The grants of DDS Security are the table's (security.cpp).
+  const auto g = security::grant_for("agent-1", 3);
+  CHECK(g.publish == std::vector<std::string>{"uavcov_gamma_decision_1", "uavcov_agent_status_1", "uavcov_join_1",
+                                              "uavcov_xi_query_0", "uavcov_xi_query_2", "uavcov_xi_answer_0",
+                                              "uavcov_xi_answer_2"});
+  CHECK(g.subscribe == std::vector<std::string>{"uavcov_episode_control", "uavcov_decision_request_1", "uavcov_episodic_reward",
+                                                "uavcov_heartbeat", "uavcov_xi_query_1", "uavcov_xi_answer_1"});
+}
+
 TEST_CASE("network.heartbeat_period sets every reliable writer's heartbeat period", "[dds]") {
   for (double h : {0.05, 0.2, 1.5}) {
     NetworkConfig net;
@@ -1223,9 +1327,11 @@ TEST_CASE("a process whose DDS Security handshake hangs before the run starts ag
   const std::string file = test::source_dir() + "/scenarios/paper/rc50.yaml";
   const std::string dir = fleet_security("/tmp/uavcov-test-security-hang-");
   const int d = domain_for(36);
-  // The test hook: each agent's first participant acts as if its handshake with the world hung.
-  const Out o = sh("UAVCOV_TEST_HANG_HANDSHAKE=world timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
-                   " --json --domain " + std::to_string(d) + " --set security.enabled=true --set security.dir=" + dir + " --out " + dir + "/run");
+  // Each agent's first participant sees its handshake with the world as if it hung (the
+  // roles binary's discovery view).
+  const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file + " --json --domain " + std::to_string(d) +
+                   " --wrap 'agent=" + UAVCOV_ROLES_BIN + " --hide world' --set security.enabled=true --set security.dir=" +
+                   dir + " --out " + dir + "/run");
   INFO(o.out);
   REQUIRE(o.status == 0);
   const auto j = nlohmann::json::parse(o.out);
@@ -1245,18 +1351,16 @@ TEST_CASE("a process whose endpoints never match a participant discovered long a
   const std::string dir = "/tmp/uavcov-test-hang-match-" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);
   const int d = domain_for(37);
-  // The test hook: each agent's first participant acts as if its endpoints with the
-  // coordinator never matched (the Fast DDS 2.9.1 discovery race seen in CI).
-  const Out o = sh("UAVCOV_TEST_HANG_MATCH=coordinator timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
-                   " --json --domain " + std::to_string(d) + " --out " + dir);
+  // Each agent's first participant sees its endpoints with the coordinator as if they never
+  // matched (the Fast DDS 2.9.1 discovery race seen in CI), through the roles binary's view.
+  const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file + " --json --domain " + std::to_string(d) +
+                   " --wrap 'agent=" + UAVCOV_ROLES_BIN + " --hide coordinator' --out " + dir);
   INFO(o.out);
   REQUIRE(o.status == 0);
   const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + file);
   CHECK(nlohmann::json::parse(o.out)["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
-  // Each agent starts again once. It names the coordinator, or the world when the world's
-  // endpoints have not matched either by then: the world starts again too (the hook hangs
-  // its coordinator endpoints as well), and on a loaded host its new participant may not have
-  // matched the agent's when the agent looks (seen once in CI, 2026-12-17).
+  // Each agent starts again once, naming the coordinator (or the world, when on a loaded host
+  // the world's endpoints have not matched either by then: seen once in CI, 2026-12-17).
   for (int i = 0; i < 3; ++i) {
     const std::string log = sh("cat " + dir + "/logs/agent-" + std::to_string(i) + ".log").out;
     INFO(log);

@@ -102,6 +102,9 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   launch->add_option("--checkpoint-every", launch_args.checkpoint_every,
                      "with --save/--resume: a checkpoint every K training episodes (training.checkpoint_every)")
       ->check(CLI::Range(1, 1000000000));
+  launch->add_option("--wrap", launch_args.wrap,
+                     "ROLE=COMMAND: run the processes of ROLE (world, coordinator, agent, agent-<i>) under COMMAND, "
+                     "e.g. 'agent-0=valgrind --tool=callgrind'; repeatable");
 
   // A role that starts again with a new participant (a start-up that hung: Bus::check_start)
   // runs its own command line once more with the attempt's number (internal).

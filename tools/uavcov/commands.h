@@ -51,6 +51,7 @@ struct LaunchArgs {
   std::string resume;      // continue the checkpoint in this folder (and save there)
   int checkpoint_every = 0;  // --checkpoint-every K: training.checkpoint_every
   bool progress_json = false;  // coordinator: progress as JSON lines on stdout (for launch)
+  std::vector<std::string> wrap;  // launch --wrap ROLE=COMMAND: run that role's processes under COMMAND
 };
 // The process roles; `seams`: what a test puts between a role and its transport (seams.h).
 int run_world_role(const Common& c, int domain, const dds::Seams& seams);

@@ -17,6 +17,7 @@
 #include <iostream>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <cmath>
@@ -76,7 +77,7 @@ Child spawn(const std::string& role, const std::vector<std::string>& args, bool 
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
+    ::execvp(argv[0], argv.data());
     std::fprintf(stderr, "uavcov: cannot start %s (%s): %s\n", role.c_str(), argv[0], std::strerror(errno));
     ::_exit(127);
   }
@@ -353,6 +354,30 @@ std::shared_ptr<void> start_local_discovery_server(const std::string& what, std:
   return server;
 }
 
+namespace {
+// --wrap ROLE=COMMAND, each: the role (world, coordinator, agent: every agent, agent-<i>) and
+// COMMAND's words (split at spaces).
+std::vector<std::pair<std::string, std::vector<std::string>>> parse_wraps(const std::vector<std::string>& wraps, int agents) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> out;
+  for (const std::string& w : wraps) {
+    const auto eq = w.find('=');
+    const std::string role = eq == std::string::npos ? std::string() : w.substr(0, eq);
+    bool known = role == "world" || role == "coordinator" || role == "agent";
+    if (role.rfind("agent-", 0) == 0 && role.size() > 6 && role.size() < 12 &&
+        role.find_first_not_of("0123456789", 6) == std::string::npos)
+      known = std::stoi(role.substr(6)) < agents;
+    std::vector<std::string> words;
+    std::istringstream in(eq == std::string::npos ? std::string() : w.substr(eq + 1));
+    for (std::string word; in >> word;) words.push_back(word);
+    if (!known || words.empty())
+      throw std::invalid_argument("--wrap " + w + ": give ROLE=COMMAND, ROLE one of world, coordinator, agent, agent-0.." +
+                                  "agent-" + std::to_string(agents - 1));
+    out.emplace_back(role, std::move(words));
+  }
+  return out;
+}
+}  // namespace
+
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
   const Algorithm algo = algorithm_of(a, "launch");
@@ -376,6 +401,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   const std::string save = a.save.empty() ? a.resume : a.save;
   if (a.checkpoint_every > 0 && save.empty()) throw std::invalid_argument("--checkpoint-every: needs --save or --resume");
   const ProcessSchedule schedule(s);
+  const auto wraps = parse_wraps(a.wrap, s.agents.count);
   if (a.domain >= 0 && !dds::lock_domain(a.domain))
     throw dds::ContractError("--domain " + std::to_string(a.domain) + ": another uavcov run on this host holds it (/tmp/uavcov-domain-" +
                              std::to_string(a.domain) + ".lock)");
@@ -444,8 +470,21 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Child> children;
   std::vector<Child> gone;  // agent processes that died and were started again
+  // --wrap ROLE=COMMAND: that role's processes run under COMMAND (a profiler, a debugger; the
+  // fleet's tests give their roles binary): COMMAND's words, then the role's command line.
+  // `file`: "world", "coordinator", "agent-<i>"; agent-<i> before agent.
+  auto wrapper = [&](const std::string& file) {
+    std::vector<std::string> words;
+    for (const auto& [role, cmd] : wraps)
+      if (role == file) return cmd;
+    for (const auto& [role, cmd] : wraps)
+      if (role == "agent" && file.rfind("agent-", 0) == 0) words = cmd;
+    return words;
+  };
   auto command = [&](const std::string& file, std::vector<std::string> head) {
     head.insert(head.begin(), exe);
+    const std::vector<std::string> w = wrapper(file.substr(0, file.find("-restart")));
+    head.insert(head.begin(), w.begin(), w.end());
     head.insert(head.end(), shared.begin(), shared.end());
     head.insert(head.end(), {"--log-file", logs + "/" + file + ".log"});
     return head;
