@@ -337,6 +337,8 @@ void AgentProcess::Impl::take_requests() {
 void AgentProcess::Impl::scripted_kill(const msg::Stamp& h) {
   spdlog::warn("scripted kill (faults.processes): agent {} ends itself at episode {} tick {}", id, h.episode(), h.tick());
   spdlog::default_logger()->flush();
+  proc::note_place(h.episode(), h.tick());
+  proc::write_exit_record(128 + SIGKILL, "scripted-kill", "faults.processes kills agent " + std::to_string(id));
   ::raise(SIGKILL);
   for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
 }
@@ -387,6 +389,7 @@ bool AgentProcess::Impl::answer(bool on_listener) {
       drop();
       continue;
     }
+    proc::note_place(h.episode(), h.tick());
     const Decision d = core.decide(req);
     msg::GammaDecision out;
     out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));

@@ -309,11 +309,14 @@ TEST_CASE("a world that cannot end after the coordinator ended the run is stoppe
 
 TEST_CASE("a world report lost in transport ends the run with that reason instead of a wait that never ends", "[dds][faults]") {
   const int domain = domain_for(6);
-  const Out o = faulted_launch("world", "--drop-report 2", "--train --train-episodes 5 --set network.deadline=2", domain, "2>&1");
+  // Every process logs nothing: the launcher's line comes from the coordinator's exit record.
+  const Out o = faulted_launch("world", "--drop-report 2", "--train --train-episodes 5 --set network.deadline=2 --log-level off",
+                               domain, "2>&1");
   INFO(o.out);
   CHECK(o.status == 1);
-  CHECK(o.out.find("the world finished episode 2 (its heartbeat says it waits for the next) but its report did not "
-                   "arrive within network.deadline: lost in transport") != std::string::npos);
+  CHECK(o.out.find("uavcov launch: error: coordinator (pid") != std::string::npos);
+  CHECK(o.out.find(") exited with status 1: the world finished episode 2 (its heartbeat says it waits for the next) but "
+                   "its report did not arrive within network.deadline: lost in transport") != std::string::npos);
   CHECK(o.out.find("\"T_final\"") == std::string::npos);  // no result printed as if it were one
   CHECK(fleet_processes(domain) == 0);
 }
@@ -611,6 +614,7 @@ TEST_CASE("a stopped agent is lost and the fleet goes on, a stopped world is nam
     const std::string log = "/tmp/uavcov-stallw-" + std::to_string(::getpid()) + ".log";
     const std::string dir = log + ".d";
     std::system(("rm -rf " + dir).c_str());
+    // The launcher learns who went silent from the coordinator's exit record.
     const Out o = sh("timeout 60 " + bin + " launch " + file + " --train --set network.deadline=1 --out " + dir + " --domain " +
                      std::to_string(d) + " > /dev/null 2> " + log + " & L=$!; " + wait_run(dir) + "sleep 1; pkill -STOP -f '^" + bin +
                      " world .*--domain " + std::to_string(d) + " '; wait $L; echo $?");
@@ -619,6 +623,11 @@ TEST_CASE("a stopped agent is lost and the fleet goes on, a stopped world is nam
     CHECK_THAT(err.out, Catch::Matchers::Contains("uavcov launch: error: world (pid") &&
                             Catch::Matchers::Contains(", stopped) went silent: ") &&
                             Catch::Matchers::Contains("no heartbeat from the world"));
+    const auto record = nlohmann::json::parse(sh("cat " + dir + "/logs/coordinator.exit.json").out);
+    CHECK(record["cause"] == "silent");
+    CHECK(record["silent"] == "world");
+    CHECK(record["status"] == 3);
+    CHECK(record["role"] == "coordinator");
     CHECK(fleet_processes(d) == 0);
     std::remove(log.c_str());
     std::system(("rm -rf " + dir).c_str());

@@ -120,8 +120,11 @@ class DdsRunner : public EpisodeRunner {
     if (process_faults_ && schedule_.role_kill_episode(FaultRole::Coordinator) == ep) {
       spdlog::warn("scripted kill (faults.processes): the coordinator ends itself before episode {}", ep);
       spdlog::default_logger()->flush();
+      proc::note_place(ep, -1);
+      proc::write_exit_record(128 + SIGKILL, "scripted-kill", "faults.processes kills the coordinator");
       ::raise(SIGKILL);
     }
+    proc::note_place(ep, -1);
     take_part(ep);
     std::vector<std::int16_t> alive;
     for (int i = 0; i < n; ++i)

@@ -140,11 +140,13 @@ class DdsFleet : public Fleet {
     profile_.barrier += t_end - t_first;
   }
   void end_tick() override {
+    proc::note_place(episode_, world_.tick());
     hb_.beat(run_, episode_);
     if (kill_tick_ >= 0 && world_.tick() >= kill_tick_) {
       spdlog::warn("scripted kill (faults.processes): the world ends itself at episode {} tick {}", episode_,
                    world_.tick());
       spdlog::default_logger()->flush();
+      proc::write_exit_record(128 + SIGKILL, "scripted-kill", "faults.processes kills the world");
       ::raise(SIGKILL);
     }
     // Agents that died between their decisions: looked at ten times a second.

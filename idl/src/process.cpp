@@ -14,6 +14,10 @@
 #include <mutex>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
+#include "uavcov/fileio.h"
+
 namespace uavcov::proc {
 namespace {
 std::atomic<int> g_signal{0};
@@ -45,6 +49,51 @@ sigset_t stop_set() {
 std::thread g_thread;
 std::shared_ptr<spdlog::sinks::basic_file_sink_mt> g_file;
 }  // namespace
+
+namespace {
+struct Record {
+  std::mutex mu;
+  std::string path, role;
+  int id = -1;
+  std::atomic<long> episode{-1}, tick{-1};
+  bool written = false;
+};
+Record& record() {
+  static Record r;
+  return r;
+}
+}  // namespace
+
+void set_exit_record(const std::string& path, const std::string& role, int id) {
+  Record& r = record();
+  std::lock_guard<std::mutex> l(r.mu);
+  r.path = path;
+  r.role = role;
+  r.id = id;
+}
+
+void note_place(long episode, long tick) {
+  record().episode.store(episode, std::memory_order_relaxed);
+  record().tick.store(tick, std::memory_order_relaxed);
+}
+
+void write_exit_record(int status, const std::string& cause, const std::string& message, const std::string& silent,
+                       int signal) {
+  Record& r = record();
+  std::lock_guard<std::mutex> l(r.mu);
+  if (r.path.empty() || r.written) return;
+  r.written = true;
+  nlohmann::json j = {{"role", r.role},   {"pid", ::getpid()},   {"status", status}, {"cause", cause},
+                      {"message", message}, {"episode", r.episode.load()}, {"tick", r.tick.load()}};
+  if (r.id >= 0) j["id"] = r.id;
+  if (!silent.empty()) j["silent"] = silent;
+  if (signal > 0) j["signal"] = signal;
+  try {
+    write_file_atomic(r.path, j.dump() + "\n");
+  } catch (const std::exception& e) {
+    spdlog::error("cannot write the exit record {}: {}", r.path, e.what());
+  }
+}
 
 void log_error_to_file(const std::string& msg) {
   if (!g_file) return;

@@ -26,9 +26,13 @@ using namespace uavcov;
 
 // Errors keep one plain line on stderr ("uavcov: error: ..."), whatever the log level; a log
 // file gets it too.
-int fail(int status, const std::string& msg) {
+// A role's exit record (proc::write_exit_record) says the same, as data: `silent` names who
+// went silent.
+int fail(int status, const std::string& msg, const std::string& silent = "") {
   std::fprintf(stderr, "uavcov: error: %s\n", msg.c_str());
   proc::log_error_to_file(msg);
+  proc::write_exit_record(status, status == proc::kExitBadInput ? "bad-input" : status == proc::kExitSilent ? "silent" : "failed",
+                          msg, silent);
   return status;
 }
 
@@ -109,10 +113,12 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   // A role that starts again with a new participant (a start-up that hung: Bus::check_start)
   // runs its own command line once more with the attempt's number (internal).
   int attempt = 0;
+  std::string exit_record;
   auto add_attempt = [&](CLI::App* role) {
     role->add_option("--start-attempt", attempt, "the how-manieth start of this role's process (internal)")
         ->check(CLI::Range(0, 3))
         ->group("");
+    role->add_option("--exit-record", exit_record, "write how this process ended, as JSON, to FILE (launch reads it)");
   };
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
   add_common(world, common);
@@ -259,9 +265,14 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       }
       return run_launch(common, launch_args);
     }
-    if (*world) return run_world_role(common, domain, seams);
-    if (*agent) return run_agent_role(common, domain, agent_id, launch_args, seams);
-    if (*coordinator) return run_coordinator_role(common, domain, launch_args, seams);
+    if (*world || *agent || *coordinator) {
+      proc::set_exit_record(exit_record, *world ? "world" : *agent ? "agent" : "coordinator", *agent ? agent_id : -1);
+      const int status = *world   ? run_world_role(common, domain, seams)
+                         : *agent ? run_agent_role(common, domain, agent_id, launch_args, seams)
+                                  : run_coordinator_role(common, domain, launch_args, seams);
+      proc::write_exit_record(status, "ok", "run over");
+      return status;
+    }
     if (*keys) return run_keys(keys_json, keys_markdown);
     if (*batch_merge) return run_batch_merge(batch_args);
     if (*plot) {
@@ -303,9 +314,10 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     if (*bench) return bench_dds ? run_bench_dds(common, bench_episodes, bench_agents, bench_turns) : run_bench(common, seconds);
     if (*pong) return bare.agents > 0 ? run_bare_fleet(common, domain, bare) : run_pong(common, domain, pong_id, bare.words);
   } catch (const proc::Stopped&) {
-    const int sig = proc::stop_signal();
-    spdlog::info("stopped by signal {} ({})", sig, sig > 0 ? strsignal(sig) : "?");
-    return 128 + (sig > 0 ? sig : SIGTERM);
+    const int sig = proc::stop_signal() > 0 ? proc::stop_signal() : SIGTERM;
+    spdlog::info("stopped by signal {} ({})", sig, strsignal(sig));
+    proc::write_exit_record(128 + sig, "stopped", std::string("stopped by ") + strsignal(sig), "", sig);
+    return 128 + sig;
   } catch (const uavcov::dds::ContractError& e) {
     return fail(proc::kExitBadInput, e.what());
   } catch (const uavcov::dds::HandshakeStuck& e) {
@@ -331,7 +343,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     ::execv("/proc/self/exe", args.data());
     return fail(proc::kExitFailed, std::string(e.what()) + "; cannot start again: " + std::strerror(errno));
   } catch (const uavcov::dds::PeerSilent& e) {
-    return fail(proc::kExitSilent, std::string(e.what()) + " (silent: " + e.who() + ")");
+    return fail(proc::kExitSilent, std::string(e.what()) + " (silent: " + e.who() + ")", e.who());
   } catch (const uavcov::dds::DdsError& e) {
     return fail(proc::kExitFailed, e.what());
   } catch (const uavcov::dds::security::SecurityError& e) {

@@ -15,7 +15,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -123,15 +122,17 @@ std::string describe(int status) {
   return "stopped";
 }
 
-// The last error line a child logged, without its time/level/name prefix.
-std::string last_error(const std::string& log) {
-  std::ifstream in(log);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (line.find("] [error] [") != std::string::npos) last = line;
-  const auto p = last.find(" pid ");
-  const auto q = p == std::string::npos ? p : last.find("] ", p);
-  return q == std::string::npos ? last : last.substr(q + 2);
+// A child's exit record (proc::write_exit_record), written next to its log; null when it
+// wrote none (it was killed, or crashed, before it could).
+nlohmann::json exit_record_of(const Child& c) {
+  const std::string path = c.log.substr(0, c.log.size() - 4) + ".exit.json";
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  return j.is_object() ? j : nlohmann::json(nullptr);
+}
+std::string record_text(const nlohmann::json& r, const char* field) {
+  return r.is_object() && r.contains(field) && r[field].is_string() ? r[field].get<std::string>() : std::string();
 }
 
 // 'T' when a process is stopped (SIGSTOP), its state letter otherwise.
@@ -143,28 +144,21 @@ char state_of(pid_t pid) {
   return p == std::string::npos || p + 2 >= stat.size() ? '?' : stat[p + 2];
 }
 
-// The one line that says why a fleet failed: who went silent or died, and who said so.
+// The one line that says why a fleet failed: who went silent or died, and who said so, from
+// the failed process's exit record.
 std::string blame(const std::vector<Child>& children, const Child& failed) {
-  const std::string err = last_error(failed.log);
+  const nlohmann::json r = exit_record_of(failed);
+  const std::string cause = record_text(r, "cause"), message = record_text(r, "message");
   const std::string head = failed.role + " (pid " + std::to_string(failed.pid) + ") " + describe(failed.status);
-  if (WIFEXITED(failed.status) && WEXITSTATUS(failed.status) == proc::kExitSilent) {
-    std::smatch m;
-    static const std::regex silent(R"(\(silent: ([^)]*)\))");
-    if (std::regex_search(err, m, silent)) {
-      std::string who = m[1];
-      for (const Child& c : children)
-        if (c.role == who && !c.exited && state_of(c.pid) == 'T') who += " (pid " + std::to_string(c.pid) + ", stopped)";
-      return who + " went silent: " + failed.role + " reported: " + err;
-    }
+  if (cause == "silent") {
+    std::string who = record_text(r, "silent");
+    for (const Child& c : children)
+      if (c.role == who && !c.exited && state_of(c.pid) == 'T') who += " (pid " + std::to_string(c.pid) + ", stopped)";
+    return who + " went silent: " + failed.role + " reported: " + message;
   }
-  if (err.empty()) {
-    std::ifstream in(failed.log);
-    std::string l, text;
-    while (std::getline(in, l)) text += l;
-    if (text.find("scripted kill (faults.processes)") != std::string::npos)
-      return head + " (scripted: faults.processes); a checkpoint is continued with launch --train --resume DIR";
-  }
-  return head + (err.empty() ? std::string() : ": " + err);
+  if (cause == "scripted-kill")
+    return head + " (scripted: faults.processes); a checkpoint is continued with launch --train --resume DIR";
+  return head + (message.empty() ? std::string() : ": " + message);
 }
 
 // The shared-memory files of Fast DDS that the launcher's children use. A child that dies
@@ -486,7 +480,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     const std::vector<std::string> w = wrapper(file.substr(0, file.find("-restart")));
     head.insert(head.begin(), w.begin(), w.end());
     head.insert(head.end(), shared.begin(), shared.end());
-    head.insert(head.end(), {"--log-file", logs + "/" + file + ".log"});
+    head.insert(head.end(), {"--log-file", logs + "/" + file + ".log", "--exit-record", logs + "/" + file + ".exit.json"});
     return head;
   };
   auto start = [&](const std::string& role, const std::string& file, std::vector<std::string> head, bool capture) {
@@ -578,12 +572,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
           // episode goes on (docs/faults.md). A scripted restart starts a new process, which
           // rejoins at its episode.
           const int id = static_cast<int>(k) - 2;
-          const bool scripted = last_error(c.log).empty() && [&] {
-            std::ifstream in(c.log);
-            std::string l, text;
-            while (std::getline(in, l)) text += l;
-            return text.find("scripted kill (faults.processes)") != std::string::npos;
-          }();
+          const bool scripted = record_text(exit_record_of(c), "cause") == "scripted-kill";
           if (scripted)
             spdlog::info("{} (pid {}) ended itself as the fault script says", c.role, c.pid);
           else
@@ -667,11 +656,15 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     nlohmann::json p = {{"role", k < 2 ? children[k].role : "agent"}, {"pid", children[k].pid}, {"host", host},
                         {"log", children[k].log}, {"ended", describe(children[k].status)}};
     if (k >= 2) p["id"] = static_cast<int>(k) - 2;
+    if (const auto r = exit_record_of(children[k]); !r.is_null()) p["exit"] = r;
     procs.push_back(p);
   }
-  for (const Child& c : gone)
-    procs.push_back({{"role", "agent"}, {"id", std::stoi(c.role.substr(6))}, {"pid", c.pid}, {"host", host},
-                     {"log", c.log}, {"ended", describe(c.status)}});
+  for (const Child& c : gone) {
+    nlohmann::json p = {{"role", "agent"}, {"id", std::stoi(c.role.substr(6))}, {"pid", c.pid}, {"host", host},
+                        {"log", c.log}, {"ended", describe(c.status)}};
+    if (const auto r = exit_record_of(c); !r.is_null()) p["exit"] = r;
+    procs.push_back(p);
+  }
   j["processes"] = procs;
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

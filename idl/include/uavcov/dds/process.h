@@ -30,6 +30,20 @@ bool valid_log_level(const std::string& level);
 // Writes an error line into the log file only (the caller printed it on stderr already).
 void log_error_to_file(const std::string& msg);
 
+// A process's exit record: one small JSON file that says how it ended, which its launcher
+// reads instead of its log (docs/architecture.md, "Faults, deadlines and stopping"):
+//   {"role": "agent", "id": 2, "pid": 4242, "status": 3, "cause": "silent", "silent": "world",
+//    "message": "...", "episode": 63, "tick": 211}
+// cause: ok, bad-input, failed, silent (then "silent" names who), stopped (a signal, then
+// "signal"), scripted-kill (faults.processes: the process ended itself). Without a path set
+// nothing is written.
+void set_exit_record(const std::string& path, const std::string& role, int id);
+// Where the process is in its run, for the record: the episode and tick it works on (-1: none).
+void note_place(long episode, long tick);
+// Writes the record, atomically, once (later calls do nothing).
+void write_exit_record(int status, const std::string& cause, const std::string& message, const std::string& silent = "",
+                       int signal = 0);
+
 // Thrown by a role's loop once a stop was requested; main turns it into 128 + signal.
 class Stopped : public std::exception {
  public:
