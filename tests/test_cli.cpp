@@ -245,3 +245,25 @@ TEST_CASE("launch refuses up front an MC-Q fleet larger than one host's discover
   CHECK(miq.out.find("agents.count = 51") == std::string::npos);
   CHECK(miq.out.find("--out") != std::string::npos);
 }
+
+TEST_CASE("every result records how it was made: build, transport, security, overrides, the scenario file's hash",
+          "[cli]") {
+  const Run sum = uavcov::test::shell("sha256sum " + paper50());
+  REQUIRE(sum.status == 0);
+  for (const std::string cmd : {"episode", "eval --inits 2", "train --episodes 3"}) {
+    INFO(cmd);
+    const Run r = run(cmd + " --scenario " + paper50() + " --set comm.radius=40 --seed 9 --json");
+    REQUIRE(r.status == 0);
+    const auto m = nlohmann::json::parse(r.out)["made"];
+    CHECK(m["transport"] == "in-process");
+    CHECK(m["security"] == false);
+    CHECK(m["overrides"] == nlohmann::json::array({"comm.radius=40", "seed=9"}));
+    CHECK(m["scenario_file"] == paper50());
+    CHECK(m["scenario_file_hash"] == "sha256:" + sum.out.substr(0, 64));
+    CHECK_THAT(m["build"].get<std::string>(), Catch::Matchers::StartsWith("uavcov "));
+  }
+  const auto d = nlohmann::json::parse(run("episode --json").out)["made"];  // the built-in defaults: no file
+  CHECK(d["scenario_file"].is_null());
+  CHECK(d["scenario_file_hash"].is_null());
+}
+

@@ -115,8 +115,12 @@ TEST_CASE("one untrained episode over DDS is bit-identical to the in-process eng
     CHECK(j["decisions"] == r.decisions);
     CHECK(j["conflicts"] == r.conflicts);
     CHECK(j["agents"] == episode_json(r, e.grid())["agents"]);
+    CHECK(j["made"]["transport"] == "dds/udp");
+    CHECK(j["made"]["security"] == false);
+    CHECK(j["made"]["overrides"] == nlohmann::json::array());
     REQUIRE(j["processes"].size() == 5);
     CHECK(j["processes"][0]["role"] == "world");
+    for (const auto& p : j["processes"]) CHECK(p["exit"]["cause"] == "ok");
     CHECK(j["processes"][1]["role"] == "coordinator");
     CHECK(j["processes"][4]["id"] == 2);
     CHECK(j["wall_profile"]["episodes"] == 1);
@@ -1324,6 +1328,7 @@ TEST_CASE("a secured fleet learns bit-identically to in-process, and a participa
   CHECK(intruder.forged() > 10);
   CHECK(intruder.seen() == 0);        // not one sample of the fleet reached it
   CHECK(j["rejected"].dump() == "{}");  // and none of its forgeries reached the fleet
+  CHECK(j["made"]["security"] == true);
   CHECK(j["history"].get<std::vector<double>>() == r.history);
   CHECK(j["q_checksums"] == checksums(team));
   CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));

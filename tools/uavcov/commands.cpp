@@ -1,4 +1,6 @@
+#include <openssl/evp.h>
 #include "commands.h"
+#include "uavcov/dds/trust.h"
 
 #include <cstdio>
 #include <iostream>
@@ -32,6 +34,33 @@ Scenario Common::load() const {
   return load_scenario(scenario, all);
 }
 
+nlohmann::json made(const Common& c, const Scenario& s, bool over_dds) {
+  nlohmann::json overrides = nlohmann::json::array();
+  for (const auto& set : c.sets) overrides.push_back(set);
+  if (!c.seed.empty()) overrides.push_back("seed=" + c.seed);
+  nlohmann::json file_hash = nullptr;
+  if (!c.scenario.empty()) {
+    const std::string bytes = read_file(c.scenario, "scenario file", kMaxScenarioBytes);
+    unsigned char md[EVP_MAX_MD_SIZE];
+    unsigned int n = 0;
+    if (EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr) == 1) {
+      std::string hex;
+      char b[3];
+      for (unsigned int k = 0; k < n; ++k) {
+        std::snprintf(b, sizeof b, "%02x", md[k]);
+        hex += b;
+      }
+      file_hash = "sha256:" + hex;
+    }
+  }
+  return {{"build", dds::build_id()},
+          {"transport", !over_dds ? "in-process" : s.network.transport == Transport::Udp ? "dds/udp" : "dds/shm_udp"},
+          {"security", over_dds && s.network.security_enabled},
+          {"overrides", overrides},
+          {"scenario_file", c.scenario.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.scenario)},
+          {"scenario_file_hash", file_hash}};
+}
+
 void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j) {
   const std::string traj = dir + "/trajectory.csv", cov = dir + "/coverage.csv", res = dir + "/episode.json";
   j["files"] = {{"trajectory", traj}, {"coverage", cov}, {"result", res}};
@@ -52,6 +81,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   j["algo"] = algorithm_name(algo);
   j["init"] = init;
   j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
   if (!out_dir.empty()) write_episode_files(out_dir, r, s, j);
   if (c.json) {
@@ -74,6 +104,7 @@ int run_eval(const Common& c, const std::string& algo_name, int inits) {
   j["algo"] = algorithm_name(algo);
   j["T_min"] = e.runs.empty() ? 0.0 : e.runs.front().T_min;
   j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
   if (c.json) {
     std::cout << j.dump() << std::endl;

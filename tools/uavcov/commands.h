@@ -24,6 +24,10 @@ struct Common {
   Scenario load() const;
 };
 void add_common(CLI::App* app, Common& c);
+// How a result was made (its "made" field): the build, the transport ("in-process", or
+// "dds/udp", "dds/shm_udp"), DDS Security on or off, the overrides as given (--set, --seed, in
+// order), the scenario file and the SHA-256 of its bytes as read (null for the defaults).
+nlohmann::json made(const Common& c, const Scenario& s, bool over_dds);
 // A decimal count: no sign, no leading zero, no base prefix (seed and initial-condition
 // numbers typed by a user).
 extern const CLI::Validator kDecimal;

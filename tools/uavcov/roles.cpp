@@ -269,7 +269,8 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const
     job.progress = [&line](const TrainProgress& p, int total) { line.update(p, total); };
   }
   runtime::CoordinatorProcess coordinator(s, domain, std::move(job), seams);
-  const nlohmann::json j = coordinator.run();
+  nlohmann::json j = coordinator.run();
+  j["made"] = made(c, s, true);
   if (c.json || a.progress_json) {
     std::cout << j.dump() << std::endl;
   } else {
@@ -666,6 +667,17 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     procs.push_back(p);
   }
   j["processes"] = procs;
+  // How the result was made: the coordinator's record, with the user's overrides apart from
+  // those launch added for the fleet's sake (its discovery server, UDP for restarts, ...).
+  if (j.contains("made") && j["made"].is_object()) {
+    // The children's --set values: the user's first, in order, then launch's own.
+    std::vector<std::string> added;
+    for (std::size_t k = 0; k + 1 < shared.size(); ++k)
+      if (shared[k] == "--set") added.push_back(shared[k + 1]);
+    added.erase(added.begin(), added.begin() + static_cast<std::ptrdiff_t>(common.sets.size()));
+    j["made"]["overrides"] = made(common, s, true)["overrides"];
+    j["made"]["added_by_launch"] = added;
+  }
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int status = proc::kExitOk;

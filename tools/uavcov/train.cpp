@@ -79,6 +79,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   j["wall_s"] = wall;
   j["init"] = a.init;
   j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
   if (!save_dir.empty()) j["saved"] = save_dir;
   if (c.json) {
@@ -137,6 +138,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   j["T"] = Tt;
   j["runs"] = runs;
   j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
   if (c.json) {
     std::cout << j.dump() << std::endl;
