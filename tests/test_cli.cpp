@@ -267,3 +267,13 @@ TEST_CASE("every result records how it was made: build, transport, security, ove
   CHECK(d["scenario_file_hash"].is_null());
 }
 
+TEST_CASE("the project stands on its own: no tracked file points outside the repository", "[cli][docs]") {
+  // The thesis' readings and the Fast DDS facts are the project's own docs/readings.md and
+  // docs/dds-notes.md; a clone of the project alone has nothing beside it.
+  const uavcov::test::Shell o = uavcov::test::shell(
+      "cd " + uavcov::test::source_dir() + " && git rev-parse --is-inside-work-tree >/dev/null 2>&1 && "
+      "git grep -n -e '\\.\\./shared' -e 'READING\\.md' -e 'DDS-NOTES' -- . ':!.ci' ':!tests/test_cli.cpp' || true");
+  INFO(o.out);
+  CHECK(o.out.empty());
+}
+

@@ -1256,7 +1256,7 @@ TEST_CASE("each role's participant has the RTPS participant id of its role, and 
   CHECK(participant_id_of(118) == -1);  // the next domain's ports: Fast DDS picks
   CHECK(participant_id_of(-3) == -1);
   // The participant of agent 5 holds the metatraffic unicast port of id 7 (RTPS port
-  // formula, DDS-NOTES.md 6): nobody else on this host can take it.
+  // formula, docs/dds-notes.md 6): nobody else on this host can take it.
   const int domain = domain_for(41);
   NetworkConfig net;
   uavcov::dds::Bus bus(domain, net, "agent-5", participant_id_of(5));

@@ -23,7 +23,7 @@ TEST_CASE("A'_i (5.3) drops covered points and the neighbours' next points", "[d
   map.set(g.index(apply_action(c, 2)));    // right, covered
   CellSet other(g.cells());
   // A neighbour whose *current* point is up-left (5) but whose *next* point is down (8):
-  // only its next point is excluded (READING.md 13).
+  // only its next point is excluded (docs/readings.md 13).
   const NeighbourView nb{1, apply_action(c, 5), apply_action(c, 8), &other};
   CHECK(restricted_actions(g, c, map, &nb, 1) == set_of({3, 4, 5, 6, 7, 9}));
   // At a corner the boundary reduction applies first.

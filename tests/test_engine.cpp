@@ -7,7 +7,7 @@
 
 using namespace uavcov;
 
-// The safety distance the motion model as written keeps (READING.md 8, docs/model.md): over
+// The safety distance the motion model as written keeps (docs/readings.md 8, docs/model.md): over
 // the 1,200 episodes below (6 r_c x 100 initial conditions x 2 algorithms) the smallest
 // separation is 0.08 m (MC-Q, r_c = 10 m), so the model does not keep a physical safety margin; this bound
 // asserts that two agents never pass through each other. Near misses are reported.

@@ -260,7 +260,7 @@ TEST_CASE("a conflict re-plan redoes the update and Algorithm 3's chain from the
 }
 
 TEST_CASE("MC-Q training: every tuple's s' and A^p are those of the decision carried out next", "[learners][mcq]") {
-  // From the fixed start about two decisions per episode lose a conflict (READING.md 12).
+  // From the fixed start about two decisions per episode lose a conflict (docs/readings.md 12).
   for (int rc : {50, 20, 10}) {
     const Scenario s = test::with(load_scenario(test::source_dir() + "/scenarios/paper/fixed-start.yaml", {}),
                                   {"comm.radius=" + std::to_string(rc)});

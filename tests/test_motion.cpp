@@ -42,7 +42,7 @@ TEST_CASE("φ (3.5) and the pair force (3.4) push apart and vanish beyond the cu
   CHECK(f.y() == 0);
   const double z = std::sqrt(10.0) - 1;  // ||(3,0)||_σ
   CHECK(f.x() == Approx(m.phi(z) * 3 / std::sqrt(10.0)));
-  // Sigma reading: zero from d = 7 m on (READING.md 6).
+  // Sigma reading: zero from d = 7 m on (docs/readings.md 6).
   CHECK(m.cutoff() == Approx(7.0));
   CHECK(m.pair_force(Vec2(6.99, 0)).x() < 0);
   CHECK(m.pair_force(Vec2(7.01, 0)) == Vec2::Zero());

@@ -21,7 +21,7 @@ TEST_CASE("episodic reward R(T) (4.7) at its branch points", "[reward]") {
   const double tmin = 131.25;
   const double lo = 1.07 * tmin, hi = 1.30 * tmin;  // 140.4375, 170.625
   CHECK(episodic_reward(c, 100.0, tmin) == 64.0);
-  CHECK(episodic_reward(c, lo, tmin) == 64.0);            // T <= c2_T T_min (READING.md 17)
+  CHECK(episodic_reward(c, lo, tmin) == 64.0);            // T <= c2_T T_min (docs/readings.md 17)
   CHECK(episodic_reward(c, (lo + hi) / 2, tmin) == Approx(32.0));
   // A quarter of the way: 32 (1 + cos(π/4)).
   CHECK(episodic_reward(c, lo + (hi - lo) / 4, tmin) == Approx(32 * (1 + std::sqrt(0.5))));

@@ -133,7 +133,7 @@ TEST_CASE("sweep covers every area it is given, deterministically", "[sweep]") {
   };
   // One agent needs the time-out factor: the thesis' time-out, N T_min, is then T_min itself.
   // (In an area much smaller than the repulsion's reach, 7 m, agents hover in each other's
-  // way and any algorithm times out: READING.md 9.)
+  // way and any algorithm times out: docs/readings.md 9.)
   for (const Case& k : {Case{50, 50, 3, 50}, Case{50, 50, 3, 10}, Case{50, 50, 1, 10}, Case{120, 40, 5, 20},
                         Case{30, 90, 4, 10}, Case{100, 100, 10, 30}, Case{30, 30, 8, 10}, Case{200, 30, 6, 10}}) {
     INFO(k.w << " x " << k.h << " m, " << k.n << " agents, r_c = " << k.rc);

@@ -163,7 +163,7 @@ std::string blame(const std::vector<Child>& children, const Child& failed) {
 
 // The shared-memory files of Fast DDS that the launcher's children use. A child that dies
 // without deleting its entities (SIGKILL, a crash) leaves its segments and port files in
-// /dev/shm, and `fastdds shm clean` does not find them (DDS-NOTES.md 13): the launcher notes
+// /dev/shm, and `fastdds shm clean` does not find them (docs/dds-notes.md 13): the launcher notes
 // every /dev/shm file its children map or hold open while they run, and once they are all
 // gone it removes those that no process on the host maps or holds any more.
 class ShmTracker {
@@ -414,7 +414,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   shared.insert(shared.end(), {"--log-level", common.log.level.empty() ? "info" : common.log.level});
   if (a.checkpoint_every > 0) shared.insert(shared.end(), {"--set", "training.checkpoint_every=" + std::to_string(a.checkpoint_every)});
   // Fast DDS 2.9.1: a restarted process's shared-memory reader may match and yet receive
-  // nothing (DDS-NOTES.md 3; seen here in about a third of MC-Q restarts). A fleet with
+  // nothing (docs/dds-notes.md 3; seen here in about a third of MC-Q restarts). A fleet with
   // scripted restarts runs over UDP only.
   bool restarts = false;
   for (const ProcessFault& f : s.faults.processes) restarts = restarts || f.kind == ProcessFaultKind::Restart;
@@ -426,7 +426,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // Above kMaxAgentsSimpleDiscovery agents the fleet gets a discovery server of its own, new
   // for this run (one reused across runs lost some: docs/architecture.md): Fast DDS 2.9.1's
   // simple discovery aborts above 30 participants on one host in PDP.cpp:1140
-  // (eProsima/Fast-DDS#4188; DDS-NOTES.md 12), and above 10 its announcements cost more than
+  // (eProsima/Fast-DDS#4188; docs/dds-notes.md 12), and above 10 its announcements cost more than
   // the fleet's traffic.
   // Each role has a participant id of its own, and the ports of one domain hold 120 of them
   // (docs/architecture.md): 118 agents with the world and the coordinator. A server of the

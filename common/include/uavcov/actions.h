@@ -1,4 +1,4 @@
-// The nine actions of Figure 4.1 (READING.md 1):
+// The nine actions of Figure 4.1 (docs/readings.md 1):
 //
 //     5 4 3        1 stay, 2 right, 3 up-right, 4 up, 5 up-left,
 //     6 1 2        6 left, 7 down-left, 8 down, 9 down-right.

@@ -37,7 +37,7 @@ struct DecisionRequest {
   Vec2 position = Vec2::Zero();  // own continuous position p_i at the tick
   const NeighbourView* neighbours = nullptr;
   int neighbour_count = 0;
-  // The environment's reward signal for (4.6) (READING.md 20): how often, by any agent, the
+  // The environment's reward signal for (4.6) (docs/readings.md 20): how often, by any agent, the
   // γ point that action a leads to from the agent's current point has been covered, indexed
   // by a = 1..9; -1 outside the grid. Learners use it; the untrained policies ignore it.
   std::array<int, 10> coverings{};
@@ -80,7 +80,7 @@ struct DecisionContext {
   int arrival_coverings = -1;                      // DecisionRequest::arrival_coverings
 };
 
-// Chooses among equally good actions (READING.md 16).
+// Chooses among equally good actions (docs/readings.md 16).
 int pick_tied(ActionSet candidates, TieBreak rule);
 
 // What an agent is told when an episode ends: the coordinator's R(T) (4.7) and who its
@@ -179,7 +179,7 @@ class Brain {
   Brain(const Grid& g, int id, std::unique_ptr<Policy> policy);
 
   // Start of the run's episode `episode`: an empty map, the initial γ point closest to the
-  // start position, initial action 1 (READING.md 15).
+  // start position, initial action 1 (docs/readings.md 15).
   // `starts` and `alive` (empty: everyone) go to the policy's reset_team.
   void reset(Cell initial, int episode = 0, const std::vector<Vec2>& starts = {}, const std::vector<char>& alive = {});
   Decision decide(const DecisionRequest& req);

@@ -1,6 +1,6 @@
 // The γ-information map (§3.3): the m x n area decomposed into k x l cells whose centres are
 // the γ points. Rows are counted from the top (y = n is row 0), columns from the left
-// (READING.md 2), so (4.2)-(4.3) map a centre to (row, col).
+// (docs/readings.md 2), so (4.2)-(4.3) map a centre to (row, col).
 #pragma once
 #include <algorithm>
 #include <cstdint>

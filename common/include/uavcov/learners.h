@@ -156,7 +156,7 @@ class McqLearner : public Learner {
   std::vector<double> xi_values_;
 };
 
-// (5.11) with READING.md 18's sign: P_e = P_stop + (P_start - P_stop) e^{-λ_d t}, t the
+// (5.11) with docs/readings.md 18's sign: P_e = P_stop + (P_start - P_stop) e^{-λ_d t}, t the
 // simulated ticks of the whole training so far. The one place it is computed.
 double miq_exploration(const MiqConfig& c, double training_ticks);
 

@@ -23,7 +23,7 @@ class Motion {
 
   // (3.8) d_σ = sqrt(1 + d^2) - 1.
   double d_sigma() const { return d_sigma_; }
-  // (3.5) φ(z) = ρ_h(z / d_bump) (σ(z - d_σ) - 1), with d_bump = d_σ (READING.md 6) or d.
+  // (3.5) φ(z) = ρ_h(z / d_bump) (σ(z - d_σ) - 1), with d_bump = d_σ (docs/readings.md 6) or d.
   double phi(double z) const;
   // The distance beyond which φ is zero: d (sigma reading) or ≈ 7.94 m (literal, d = 7).
   double cutoff() const { return cutoff_; }
@@ -33,7 +33,7 @@ class Motion {
   Vec2 pair_force(const Vec2& z) const;
   // (3.11) u^γ = -c1^γ (p_i - p_r) - c2^γ v_i.
   Vec2 tracking(const Vec2& p, const Vec2& v, const Vec2& target) const;
-  // (3.2) v' = v + u dt, then |v'| <= v_max (READING.md 5), p' = p + (v + v') dt / 2.
+  // (3.2) v' = v + u dt, then |v'| <= v_max (docs/readings.md 5), p' = p + (v + v') dt / 2.
   void integrate(Vec2& p, Vec2& v, const Vec2& u) const;
   // The two halves of integrate(): v' (clamped), then p and v advanced with it (the safety
   // layer changes v' in between).

@@ -5,12 +5,12 @@
 namespace uavcov {
 
 // (4.6), first three cases. `earlier_coverings` is how often the target γ point γ' had been
-// covered, by any agent, before this action (READING.md 20): 0 gives 0 for a horizontal or
+// covered, by any agent, before this action (docs/readings.md 20): 0 gives 0 for a horizontal or
 // vertical move and reward.diagonal (-0.3) for a diagonal one; k_r >= 1 gives the repeat
 // penalty reward.repeat * e^{c_r (k_r - 1)} (-0.2 e^{c_r (k_r - 1)}).
 double step_reward(const RewardConfig& c, int action, int earlier_coverings);
 
-// (4.7) with the last case read as T <= c2_T T_min (READING.md 17):
+// (4.7) with the last case read as T <= c2_T T_min (docs/readings.md 17):
 //   0                                                  if T > c1_T T_min
 //   r_ref/2 [1 + cos(π (T - c2_T T_min) / ((c1_T - c2_T) T_min))]   if c2_T T_min < T <= c1_T T_min
 //   r_ref                                              if T <= c2_T T_min

@@ -24,17 +24,17 @@ class ScenarioError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// READING.md 5: how |v_max| enters the motion model.
+// docs/readings.md 5: how |v_max| enters the motion model.
 enum class SpeedLimit { Clamp, None };
-// READING.md 6: the argument of the bump function in (3.5).
+// docs/readings.md 6: the argument of the bump function in (3.5).
 enum class BumpArgument { Sigma, Literal };
-// READING.md 12: which of two neighbours that chose the same next γ point keeps it.
+// docs/readings.md 12: which of two neighbours that chose the same next γ point keeps it.
 enum class ConflictRule { Closer, LowerId };
 // When the step reward (4.6) of an action is looked up on the global map: when the agent
 // reaches its target (§3.1: the reward "is received ... when the next target γ-point is
 // reached") or when it chooses the action (Algorithm 1's "Calculate r(s', a')").
 enum class RewardTiming { Arrival, Choice };
-// READING.md 16: how ties between equal Q-values are broken.
+// docs/readings.md 16: how ties between equal Q-values are broken.
 enum class TieBreak { LowestAction, HighestAction };
 
 struct AreaConfig {
@@ -79,7 +79,7 @@ struct RewardConfig {
 };
 
 struct EpisodeConfig {
-  double init_time = 0.0;       // s added to T (READING.md 10; the thesis mentions 0.3 s)
+  double init_time = 0.0;       // s added to T (docs/readings.md 10; the thesis mentions 0.3 s)
   double timeout_factor = 1.0;  // an episode stops once T > timeout_factor * N * T_min
 };
 
@@ -94,7 +94,7 @@ struct McqConfig {
   double gamma = 0.8;              // discount γ
   double w = 0.5;                  // cooperative weight w of (5.2)
   int episodes = 8000;             // N_T
-  double backprop_below_rc = 40.0; // m: Algorithm 3 back-propagation when r_c < this (READING.md 22)
+  double backprop_below_rc = 40.0; // m: Algorithm 3 back-propagation when r_c < this (docs/readings.md 22)
 };
 
 // MI-Q, Table 6.3 (§5.2).
@@ -110,7 +110,7 @@ struct TrainingConfig {
   int checkpoint_every = 0;  // episodes between checkpoints (with --save); 0: only at the end
 };
 
-// The distributed runtime's network (DDS-NOTES.md). Ignored in-process.
+// The distributed runtime's network (docs/dds-notes.md). Ignored in-process.
 enum class Transport { ShmUdp, Udp };
 // network.heartbeat_period's default for a fleet of `agents`: 0.05 s per 10 agents, within
 // 0.05-0.5 s. Every reliable writer with a sample not yet acknowledged heartbeats once a

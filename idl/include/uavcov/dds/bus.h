@@ -1,5 +1,5 @@
 // One DDS participant per process for its whole life, its topics, and a wait for data.
-// QoS (explicit on both sides of every topic, DDS-NOTES.md pitfalls 1, 2, 8, 9):
+// QoS (explicit on both sides of every topic, docs/dds-notes.md 1, 2, 8, 9):
 //   RELIABLE, VOLATILE, KEEP_LAST 1024, heartbeat network.heartbeat_period (0.05-0.5 s by fleet size), synchronous publishing;
 //   participant lease network.liveliness (1 s) announced four times per lease (pitfall 7).
 // Transports: shared memory + UDPv4, or UDPv4 only (network.transport); initial peers
