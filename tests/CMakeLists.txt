@@ -41,32 +41,45 @@ target_compile_definitions(uavcov_tests PRIVATE
   UAVCOV_BIN="$<TARGET_FILE:uavcov>"
   UAVCOV_ROLES_BIN="$<TARGET_FILE:uavcov_roles_under_test>")
 add_dependencies(uavcov_tests uavcov uavcov_roles_under_test)
+# Three labels (README, "Tests"): `unit`, the in-process suite (under a minute: ctest -L unit);
+# `fleet`, processes over DDS on this host (every Catch2 case tagged [dds]); `host`, network
+# namespaces and Slurm (root only, skipped otherwise). Every test has a time-out of its own.
 # A test case whose name matches nothing must fail, not pass quietly (--warn NoTests).
 # Test cases tagged [serial] watch host-wide state (/dev/shm, processes): they run alone.
-catch_discover_tests(uavcov_tests TEST_SPEC "~[serial]~[scale]~[scale100]" EXTRA_ARGS --warn NoTests)
+catch_discover_tests(uavcov_tests TEST_SPEC "~[dds]~[serial]~[scale]~[scale100]" EXTRA_ARGS --warn NoTests
+                     TEST_LIST uavcov_unit_tests PROPERTIES LABELS unit TIMEOUT 60)
+# A fleet test's own commands are bounded (timeout 120 around a launch, network.deadline);
+# 300 s is the bound of the whole case.
+catch_discover_tests(uavcov_tests TEST_SPEC "[dds]~[serial]~[scale]~[scale100]" EXTRA_ARGS --warn NoTests
+                     TEST_LIST uavcov_fleet_tests PROPERTIES LABELS fleet TIMEOUT 300)
 # CTest splits a name at ';' and treats '[' ']' as list brackets: test names use neither.
 add_test(NAME test_names_are_plain
          COMMAND bash -c "! $<TARGET_FILE:uavcov_tests> --list-test-names-only | grep -n '[][;]'")
+set_tests_properties(test_names_are_plain PROPERTIES LABELS unit TIMEOUT 60)
+# Every test has one of the three labels and a time-out of its own.
+add_test(NAME every_test_has_a_label_and_a_timeout
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/labels.py ${CMAKE_BINARY_DIR})
+set_tests_properties(every_test_has_a_label_and_a_timeout PROPERTIES LABELS unit TIMEOUT 60)
 add_test(NAME serial_host_state COMMAND uavcov_tests "[serial]" --warn NoTests)
-set_tests_properties(serial_host_state PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+set_tests_properties(serial_host_state PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 LABELS fleet)
 # [scale]: 40 agent processes at once, ten times: alone, so that nothing else loads the host.
 add_test(NAME fleet_40_agents COMMAND uavcov_tests "[scale]" --warn NoTests)
-set_tests_properties(fleet_40_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 900)
+set_tests_properties(fleet_40_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 900 LABELS fleet)
 # [scale100]: 100 agent processes on this one host, alone too.
 add_test(NAME fleet_100_agents COMMAND uavcov_tests "[scale100]" --warn NoTests)
-set_tests_properties(fleet_100_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 600)
+set_tests_properties(fleet_100_agents PROPERTIES RUN_SERIAL TRUE TIMEOUT 600 LABELS fleet)
 
 # Three network namespaces as three hosts (root only; skipped otherwise).
 add_test(NAME netns_multihost
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_multihost.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
-set_tests_properties(netns_multihost PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(netns_multihost PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS host)
 # 100 agent processes on two namespaced hosts, world and coordinator on a third, a discovery
 # server (root only; skipped otherwise): alone, so that nothing else loads the host.
 add_test(NAME netns_fleet100
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_fleet100.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
-set_tests_properties(netns_fleet100 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(netns_fleet100 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE LABELS host)
 
 # A one-node Slurm cluster runs a batch as an array job (root and slurm-wlm only; skipped otherwise).
 add_test(NAME slurm_batch
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_batch.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
-set_tests_properties(slurm_batch PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400)
+set_tests_properties(slurm_batch PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS host)
