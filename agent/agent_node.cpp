@@ -218,10 +218,13 @@ struct AgentProcess::Impl : dds::fdds::DataReaderListener {
   int run();
   void on_data_available(dds::fdds::DataReader*) override;  // the world's requests
 
-  // The requests now in the reader: kept until their episode has started here.
-  void take_requests();
-  // Answers the pending requests whose episode has started here; true when some are left
-  // for the main thread.
+  // What becomes of a request: answered or dropped (Done), or kept for later (Keep: its
+  // episode has not started here, or it is the main thread's to answer).
+  enum class Fate { Done, Keep };
+  Fate handle(const msg::DecisionRequest& m, const dds::From& from, bool on_listener);
+  // The requests now in the reader: each answered at once when it can be, else kept.
+  void take_requests(bool on_listener);
+  // Answers the kept requests that can be now; true when some are left for the main thread.
   bool answer(bool on_listener);
   void start(const dds::EpisodeStart& e);
   void checkpoint(std::uint64_t want);
@@ -261,6 +264,7 @@ struct AgentProcess::Impl : dds::fdds::DataReaderListener {
     dds::From from;
   };
   std::vector<Pending> pending;
+  msg::GammaDecision out;  // the answer, its map's storage reused
   std::vector<std::uint64_t> saved;  // checkpoint generations this agent wrote, newest last
 };
 
@@ -316,7 +320,7 @@ void AgentProcess::Impl::on_data_available(dds::fdds::DataReader*) {
   }
   if (closing || listener_failed) return;
   try {  // nothing may be thrown into Fast DDS: the main thread rethrows it
-    take_requests();
+    take_requests(true);
     if (answer(true)) bus.wake();
   } catch (...) {
     listener_failed = std::current_exception();
@@ -324,11 +328,14 @@ void AgentProcess::Impl::on_data_available(dds::fdds::DataReader*) {
   }
 }
 
-void AgentProcess::Impl::take_requests() {
+void AgentProcess::Impl::take_requests(bool on_listener) {
   // Only the world's participant may ask this agent (the admission refuses and counts a flood
-  // from elsewhere, never queues it). Before the run's start reached us the world is not
-  // known yet: a bounded few are kept (the world may hear the coordinator before we do).
+  // from elsewhere, never queues it). A request is answered from the reader's sample when it
+  // can be (nothing waits before it); else it waits, copied: before the run's start reached
+  // us the world is not known yet, and a bounded few are kept (the world may hear the
+  // coordinator before we do).
   requests.take([&](const msg::DecisionRequest& m, const dds::From& from) {
+    if (pending.empty() && handle(m, from, on_listener) == Fate::Done) return;
     if (pending.size() >= 64) throw dds::BadSample("more than 64 waiting for their episode");
     pending.push_back(Pending{m, from});
   });
@@ -343,59 +350,52 @@ void AgentProcess::Impl::scripted_kill(const msg::Stamp& h) {
   for (;;) std::this_thread::sleep_for(std::chrono::seconds(1));
 }
 
+AgentProcess::Impl::Fate AgentProcess::Impl::handle(const msg::DecisionRequest& m, const dds::From& from, bool on_listener) {
+  const auto& h = m.header();
+  const std::uint64_t run = admission.run();
+  if (run == 0 || h.episode() >= follower.next_episode()) return Fate::Keep;  // its episode has not started here yet
+  // Now the world is known: a request kept before the start from someone else goes.
+  if (!from.bound && !admission.is(dds::Members::world(), from.participant)) {
+    requests.refuse(from, "not the participant of the world in this run");
+    return Fate::Done;
+  }
+  if (h.run() != run || h.episode() != episode || !in_episode) return Fate::Done;  // stale
+  if (m.reason() == msg::REASON_KILLED && m.agent() == id) scripted_kill(h);
+  // The main thread stalls (the participant's threads go on, as in a process whose main
+  // loop hangs), and answers what may wait on the network: MC-Q's learning asks its
+  // neighbours, whose answers this listener thread itself delivers.
+  const bool stalls = stall.tick >= 0 && h.tick() >= stall.tick;
+  if (on_listener && (stalls || core.asks_peers())) return Fate::Keep;
+  if (stalls) {
+    spdlog::warn("scripted stall (faults.processes): {} s of wall time at episode {} tick {}", stall.seconds, h.episode(),
+                 h.tick());
+    std::this_thread::sleep_for(std::chrono::duration<double>(stall.seconds));
+    stall = ProcessSchedule::Stall{};
+  }
+  DecisionRequest req;
+  try {
+    req = dds::request_of(m, grid, s.agents.count, id, views, maps, alive);
+  } catch (const dds::BadSample& e) {  // the world's own request, malformed: refused, and the world hears nothing
+    requests.refuse(from, e.what());
+    return Fate::Done;
+  }
+  proc::note_place(h.episode(), h.tick());
+  const Decision d = core.decide(req);
+  out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
+  dds::decision_msg(d, core.map(), m.round(), out);
+  decisions.send(out);
+  return Fate::Done;
+}
+
 bool AgentProcess::Impl::answer(bool on_listener) {
   bool left = false;
-  const std::uint64_t run = admission.run();
   for (std::size_t k = 0; k < pending.size();) {
-    const msg::DecisionRequest& m = pending[k].m;
-    const auto& h = m.header();
-    auto drop = [&] { pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k)); };
-    if (run == 0 || h.episode() >= follower.next_episode()) {  // its episode has not started here yet
+    if (handle(pending[k].m, pending[k].from, on_listener) == Fate::Done) {
+      pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+    } else {
       ++k;
       left = true;
-      continue;
     }
-    // Now the world is known: a request kept before the start from someone else goes.
-    if (!pending[k].from.bound && !admission.is(dds::Members::world(), pending[k].from.participant)) {
-      requests.refuse(pending[k].from, "not the participant of the world in this run");
-      drop();
-      continue;
-    }
-    if (h.run() != run || h.episode() != episode || !in_episode) {  // stale
-      drop();
-      continue;
-    }
-    if (m.reason() == msg::REASON_KILLED && m.agent() == id) scripted_kill(h);
-    // The main thread stalls (the participant's threads go on, as in a process whose main
-    // loop hangs), and answers what may wait on the network: MC-Q's learning asks its
-    // neighbours, whose answers this listener thread itself delivers.
-    const bool stalls = stall.tick >= 0 && h.tick() >= stall.tick;
-    if (on_listener && (stalls || core.asks_peers())) {
-      ++k;
-      left = true;
-      continue;
-    }
-    if (stalls) {
-      spdlog::warn("scripted stall (faults.processes): {} s of wall time at episode {} tick {}", stall.seconds, h.episode(),
-                   h.tick());
-      std::this_thread::sleep_for(std::chrono::duration<double>(stall.seconds));
-      stall = ProcessSchedule::Stall{};
-    }
-    DecisionRequest req;
-    try {
-      req = dds::request_of(m, grid, s.agents.count, id, views, maps, alive);
-    } catch (const dds::BadSample& e) {  // the world's own request, malformed: refused, and the world hears nothing
-      requests.refuse(pending[k].from, e.what());
-      drop();
-      continue;
-    }
-    proc::note_place(h.episode(), h.tick());
-    const Decision d = core.decide(req);
-    msg::GammaDecision out;
-    out.header(dds::stamp(run, episode, h.tick(), static_cast<std::int16_t>(id)));
-    dds::decision_msg(d, core.map(), m.round(), out);
-    decisions.send(out);
-    drop();
   }
   return left;
 }
@@ -491,7 +491,7 @@ int AgentProcess::Impl::run() {
       if (bus.seams().events) bus.seams().events->run_over("agent " + std::to_string(id));
       return 0;
     }
-    take_requests();
+    take_requests(false);
     answer(false);
     take_rewards();
     bus.check_stop();
@@ -506,7 +506,9 @@ int AgentProcess::Impl::run() {
                             "coordinator");
     }
     lock.unlock();
-    bus.wait(0.1);
+    // Until it flies it announces its join every 200 ms; then nothing of its own is due sooner
+    // than a deadline's check, and whatever it waits for wakes it.
+    bus.wait(follower.flown() ? 0.5 : 0.1);
   }
 }
 

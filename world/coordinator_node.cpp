@@ -165,7 +165,10 @@ class DdsRunner : public EpisodeRunner {
         have = true;
       });
       if (have) break;
-      take_statuses();
+      // Nothing is awaited from the agents during an episode: their joins (a restarted
+      // agent's new process) and stray statuses are taken a few times a second, not at every
+      // wake-up.
+      if (Clock::now() - taken_ > std::chrono::milliseconds(100)) take_statuses();
       bus_.check_stop();
       // A long episode keeps the world busy: it is silent only when its heartbeat stops (it
       // loses an agent itself when the agent stops answering).
@@ -368,7 +371,13 @@ class DdsRunner : public EpisodeRunner {
 
   // Status samples of agent i: only its participant's count (the admission refuses others).
   void take_statuses(const std::function<void(const msg::AgentStatus&)>& current = {}) {
-    take_joins(false);
+    taken_ = Clock::now();
+    // A restarted agent's new process announces its join every 200 ms: taken at most every
+    // 100 ms, not at each status.
+    if (taken_ - joins_taken_ > std::chrono::milliseconds(100)) {
+      joins_taken_ = taken_;
+      take_joins(false);
+    }
     for (int i = 0; i < s_.agents.count; ++i)
       status_[static_cast<std::size_t>(i)].take([&](const msg::AgentStatus& st, const dds::From& from) {
         if (!from.bound) throw dds::BadSample("not agent " + std::to_string(i) + " of this run");
@@ -520,6 +529,7 @@ class DdsRunner : public EpisodeRunner {
   };
   Profile all_, warm_;
   Clock::time_point t0_;
+  Clock::time_point taken_{}, joins_taken_{};  // the last take_statuses() and take_joins() during the run
   dds::Writer<dds::TopicId::Control> control_;
   dds::Writer<dds::TopicId::Reward> reward_;
   dds::Inbox<dds::TopicId::Report> report_;

@@ -312,7 +312,7 @@ fdds::DataWriter* Bus::writer(const TopicSpec& t, int index) {
   return w;
 }
 
-fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderListener* listener) {
+fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderListener* listener, bool wakes) {
   check_party(t, index, false);
   const std::string name = t.name(index);
   fdds::TypeSupport type = t.make_type();
@@ -326,7 +326,7 @@ fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderLis
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
                                                       listener ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
   if (!r) throw DdsError("cannot create a reader on " + name + denied_hint());
-  if (!listener) {
+  if (!listener && wakes) {
     r->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
     waitset_.attach_condition(r->get_statuscondition());
   }

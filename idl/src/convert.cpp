@@ -142,7 +142,7 @@ void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDe
                     : d.kase == DecisionCase::Planned  ? msg::CASE_PLANNED
                                                        : msg::CASE_HOVER);
   out.restricted(d.restricted.bits());
-  out.gamma_map(words_of(map));
+  out.gamma_map().assign(map.words().begin(), map.words().end());  // into the sample's own storage
 }
 
 Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map) {

@@ -10,7 +10,9 @@
 
 namespace uavcov::dds {
 Heartbeats::Heartbeats(Bus& bus, Admission& admission, std::int16_t self, double deadline)
-    : inbox_(bus, -1, admission),
+    // Polled from the main loops, never a wake-up of their own: a heartbeat is only looked at
+    // for its age.
+    : inbox_(bus, -1, admission, Bind::Known, nullptr, false),
       self_(self),
       deadline_(deadline),
       since_(static_cast<std::uint64_t>(

@@ -37,8 +37,10 @@ const std::vector<TopicSpec>& topic_table() {
        {P::Indexed}, {P::Coordinator, P::Observer}, true, {}, &make<TopicId::Join>,
        "every 200 ms until the process first flies: its contract, pid, host, and whether its writers have matched"},
       {TopicId::Heartbeat, "uavcov_heartbeat", Naming::Single, "uavcov::msg::Heartbeat", "heartbeat",
-       {P::World, P::Coordinator}, {P::World, P::Coordinator, P::Agents, P::Observer}, true, {}, &make<TopicId::Heartbeat>,
-       "every 0.25 s from the main loops of the world and the coordinator"},
+       // Best effort: a heartbeat is news of the moment; a lost one is replaced 0.25 s later,
+       // and resending it, with its acknowledgements, would be traffic for nothing.
+       {P::World, P::Coordinator}, {P::World, P::Coordinator, P::Agents, P::Observer}, true, {false, true, 64},
+       &make<TopicId::Heartbeat>, "every 0.25 s from the main loops of the world and the coordinator"},
       {TopicId::XiQuery, "uavcov_xi_query", Naming::PerAgent, "uavcov::msg::XiQuery", "ξ query",
        {P::OtherAgents}, {P::Indexed, P::Observer}, true, {}, &make<TopicId::XiQuery>,
        "MC-Q's (5.2): an agent asks its neighbour <index> for its ξ(s, a)"},

@@ -27,6 +27,9 @@
 #include "uavcov/dds/convert.h"
 #include "uavcov/dds/process.h"
 #include "uavcov/dds/security.h"
+#include "uavcov/agent_core.h"
+#include "uavcov/eval.h"
+#include "uavcov/world.h"
 
 namespace uavcov::cli {
 namespace {
@@ -423,13 +426,93 @@ nlohmann::json to_json(const Spread& x) { return {{"median", x.median}, {"min", 
 
 // One run of a fleet with what it is measured against: the round trip
 // just before it, and its bare fleet just after.
+// The runtime's own work: a fleet's episodes in one process, without DDS, each decision
+// round's requests and answers through the very conversions the fleet's processes make (the
+// world's request message, the agent's checked request, its decision, its answer message, the
+// world's checked answer), the world's simulation between rounds included; on one core, per
+// round. A fleet must add at least this to its bare fleet, whose messages carry no model.
+class CodecFleet : public Fleet {
+ public:
+  CodecFleet(const Scenario& s, const Grid& g) : s_(s), g_(g), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
+    for (int i = 0; i < s.agents.count; ++i)
+      agents_.push_back(std::make_unique<AgentCore>(g, i, make_untrained_policy(Algorithm::Miq, s.decision.tie_break, g, i)));
+  }
+  void start(const World& w) override {
+    for (auto& a : agents_) a->start(w.episode(), EpisodeMode::Untrained, w.positions(), w.alive_mask());
+  }
+  void decide(const std::vector<DecisionTask>& tasks, std::vector<Decision>& decisions, std::vector<const CellSet*>& maps) override {
+    decisions.clear();
+    maps.clear();
+    for (const DecisionTask& t : tasks) {
+      request_.header(dds::stamp(1, 0, t.request.tick, dds::kSenderWorld));
+      dds::request_msg(t, request_);
+      AgentCore& a = *agents_[static_cast<std::size_t>(t.agent)];
+      const DecisionRequest req = dds::request_of(request_, g_, s_.agents.count, t.agent, views_, nb_maps_, alive_);
+      const Decision d = a.decide(req);
+      answer_.header(dds::stamp(1, 0, t.request.tick, static_cast<std::int16_t>(t.agent)));
+      dds::decision_msg(d, a.map(), t.request.round, answer_);
+      CellSet& buf = maps_[static_cast<std::size_t>(t.agent)];
+      decisions.push_back(dds::decision_of(answer_, g_, buf));
+      maps.push_back(&buf);
+    }
+  }
+  void end_tick() override {}
+  void finish(const EpisodeResult&, const World&) override {}
+
+ private:
+  const Scenario& s_;
+  const Grid& g_;
+  std::vector<std::unique_ptr<AgentCore>> agents_;
+  std::vector<CellSet> maps_, nb_maps_;
+  std::vector<NeighbourView> views_;
+  std::vector<char> alive_;
+  msg::DecisionRequest request_;
+  msg::GammaDecision answer_;
+};
+
+struct OwnWork {
+  double us_per_round = 0;
+  long rounds = 0;
+};
+
+// The fleet's scenario (`agents` on `side` x `side`), the untrained episodes of its first
+// `episodes` initial conditions, as the bench's fleets run them; the best of three passes.
+OwnWork own_work(const Common& c, int agents, double side, int episodes) {
+  std::vector<std::string> sets = c.sets;
+  sets.insert(sets.end(), {"agents.count=" + std::to_string(agents), "area.width=" + std::to_string(side),
+                           "area.height=" + std::to_string(side)});
+  const Scenario s = load_scenario(c.scenario, sets);
+  const Grid g(s.area.width, s.area.height, s.sensing_radius);
+  World world(s, g);
+  CodecFleet fleet(s, g);
+  OwnWork best;
+  for (int pass = 0; pass < 3; ++pass) {
+    long rounds = 0;
+    const auto t0 = Clock::now();
+    for (int k = 0; k < episodes; ++k) {
+      EpisodeOptions opt;
+      opt.episode = k;
+      rounds += run_episode(s, g, world, fleet, initial_positions(s, s.seed, static_cast<std::uint64_t>(k)), opt).rounds;
+    }
+    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / static_cast<double>(rounds);
+    if (pass == 0 || us < best.us_per_round) best = OwnWork{us, rounds};
+  }
+  return best;
+}
+
 struct Turn {
   RoundTrip rt;
   FleetFigure fleet;
   bool has_bare = false;
   BareFleet bare;
+  OwnWork own;
 };
 
+// The goals (issue 21), at N = 10 and N = 30, on the medians of the turns: the fleet within
+// 1.15 x its bare fleet (the same messages with nothing else) and within 1.5 x the latency
+// floor (a round with no overhead at all).
+constexpr double kGoalFleetToBare = 1.15;
+constexpr double kGoalFleetToFloor = 1.5;
 // Fleets of up to this many agents run --turns times (the goals' sizes); larger ones once.
 constexpr int kTurnsUpTo = 30;
 
@@ -489,6 +572,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
           if (proc::stop_requested()) throw;
           missing.emplace_back(n, t + 1, std::string("its bare fleet: ") + e.what());
         }
+        x.own = own_work(c, n, side, eps);
         if (n <= kTurnsUpTo) runs[n].push_back(x);
       }
       if (t == 0) first.push_back(x);
@@ -547,6 +631,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                            {"neighbours_per_request", x.bare.neighbours}, {"map_words", x.bare.words},
                            {"tick_to_round_trip", x.bare.us_per_round * rpt / r.p50_us},
                            {"host_cpu_us_per_round", x.bare.host_cpu_us_per_round}};
+      if (x.own.rounds > 0) o["own_work_us_per_round"] = x.own.us_per_round;
     }
     return o;
   };
@@ -557,23 +642,32 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   // The medians of the turns: the goals are judged on these.
   nlohmann::json it = nlohmann::json::array();
   for (const auto& [n, xs] : runs) {
-    std::vector<double> rtt, fleet_r, bare_r, over;
+    std::vector<double> rtt, fleet_r, bare_r, over, to_floor, bare_floor, own;
     nlohmann::json each = nlohmann::json::array();
     for (const auto& x : xs) {
       const nlohmann::json o = ratios(x);
       each.push_back(o);
       rtt.push_back(x.rt.p50_us);
       fleet_r.push_back(o["tick_to_round_trip"].get<double>());
+      if (o.contains("tick_floor_to_round_trip"))
+        to_floor.push_back(fleet_r.back() / o["tick_floor_to_round_trip"].get<double>());
       if (!o.contains("bare_fleet")) continue;
       bare_r.push_back(o["bare_fleet"]["tick_to_round_trip"].get<double>());
       over.push_back(fleet_r.back() / bare_r.back());
+      if (o.contains("own_work_us_per_round"))
+        own.push_back(o["own_work_us_per_round"].get<double>() / o["bare_fleet"]["us_per_round"].get<double>());
+      if (o.contains("tick_floor_to_round_trip"))
+        bare_floor.push_back(bare_r.back() / o["tick_floor_to_round_trip"].get<double>());
     }
     nlohmann::json e = {{"agents", n}, {"turns", xs.size()}, {"round_trip_us", to_json(spread(rtt))},
                         {"tick_to_round_trip", to_json(spread(fleet_r))}, {"runs", each}};
+    if (!to_floor.empty()) e["fleet_to_floor"] = to_json(spread(to_floor));
     if (!bare_r.empty()) {
       e["bare_tick_to_round_trip"] = to_json(spread(bare_r));
       e["fleet_to_bare"] = to_json(spread(over));
     }
+    if (!bare_floor.empty()) e["bare_to_floor"] = to_json(spread(bare_floor));
+    if (!own.empty()) e["own_work_to_bare"] = to_json(spread(own));
     it.push_back(e);
   }
   j["in_turn"] = it;
@@ -616,7 +710,8 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                 f["wall_us_per_round"].get<double>(), f["round_trip_us"].get<double>(), f["tick_to_round_trip"].get<double>(),
                 f["round_to_round_trip"].get<double>(), f["discovery_s"].get<double>());
   }
-  std::printf("goals: tick/RTT <= 0.5 at N = 10, <= 2 at N = 30\n");
+  std::printf("goals (medians of the turns below): at N = 10 and N = 30, fleet/bare <= %.2f and fleet tick <= %.1f x "
+              "the latency floor\n", kGoalFleetToBare, kGoalFleetToFloor);
   std::printf("\nWhere the world's wall time goes, per round (us; first: requests written to the first decision taken,\n"
               "barrier: the first decision to the last) and per simulated tick:\n");
   std::printf("(floor: rounds/tick x (RTT + (req/round - 1) x one write), a round with no overhead at all, / RTT)\n");
@@ -643,22 +738,25 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
               "many per round as the fleet's world asked, at random, with DecisionRequests of as many neighbours'\n"
               "maps as the fleet's on average, and answer with a GammaDecision of its map size (uavcov's QoS,\n"
               "transport and heartbeat period); per tick: x the fleet's rounds per tick:\n");
-  std::printf("%-8s %10s %10s %6s %12s %12s %12s %14s\n", "agents", "req/round", "neighbours", "words", "us/round", "tick/RTT",
-              "fleet/bare", "host CPU us");
+  std::printf("(own work: the runtime's own work per round, the same episodes in one process without DDS, each\n"
+              "request and answer through the fleet's conversions and the world's simulation between rounds)\n");
+  std::printf("%-8s %10s %10s %6s %12s %12s %12s %14s %14s %12s\n", "agents", "req/round", "neighbours", "words", "us/round",
+              "tick/RTT", "fleet/bare", "host CPU us", "own work us", "own/bare");
   for (const auto& f : fl) {
     if (!f.contains("bare_fleet")) continue;
     const auto& b = f["bare_fleet"];
-    std::printf("%-8d %10.2f %10.2f %6d %12.1f %12.3f %12.2f %14.0f\n", f["agents"].get<int>(),
+    const double own = f.value("own_work_us_per_round", -1.0);
+    std::printf("%-8d %10.2f %10.2f %6d %12.1f %12.3f %12.2f %14.0f %14.1f %12.3f\n", f["agents"].get<int>(),
                 f["wall_profile"]["requests_per_round"].get<double>(), b["neighbours_per_request"].get<double>(),
                 b["map_words"].get<int>(), b["us_per_round"].get<double>(),
                 b["tick_to_round_trip"].get<double>(),
                 f["tick_to_round_trip"].get<double>() / b["tick_to_round_trip"].get<double>(),
-                b["host_cpu_us_per_round"].get<double>());
+                b["host_cpu_us_per_round"].get<double>(), own, own / b["us_per_round"].get<double>());
   }
   std::printf("\nIn turn, %d turns (each: a round trip, the fleet, its bare fleet; a turn's ratios against its own\n"
               "round trip); median [min, max]:\n", turns);
-  std::printf("%-8s %6s %22s %26s %26s %22s  %s\n", "agents", "turns", "RTT us", "fleet tick/RTT", "bare tick/RTT",
-              "fleet/bare", "goal");
+  std::printf("%-8s %6s %22s %24s %24s %20s %20s %20s %20s  %s\n", "agents", "turns", "RTT us", "fleet tick/RTT",
+              "bare tick/RTT", "fleet/bare", "own work/bare", "fleet/floor", "bare/floor", "goal");
   const auto cell = [](const nlohmann::json& x, const char* fmt) {
     char b[96];
     std::snprintf(b, sizeof b, fmt, x["median"].get<double>(), x["min"].get<double>(), x["max"].get<double>());
@@ -666,22 +764,21 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   };
   for (const auto& e : it) {
     const int n = e["agents"].get<int>();
-    const double goal = n == 10 ? 0.5 : n == 30 ? 2.0 : 0;
     std::string verdict = "-";
-    if (goal > 0) {
-      char b[160];
-      std::snprintf(b, sizeof b, "<= %.1f: fleet %s", goal,
-                    e["tick_to_round_trip"]["median"].get<double>() <= goal ? "meets it" : "does not");
-      verdict = b;
-      if (e.contains("bare_tick_to_round_trip"))
-        verdict += e["bare_tick_to_round_trip"]["median"].get<double>() <= goal ? ", bare fleet within it"
-                                                                                 : ", bare fleet above it too";
+    if ((n == 10 || n == 30) && e.contains("fleet_to_bare") && e.contains("fleet_to_floor")) {
+      const bool bare_ok = e["fleet_to_bare"]["median"].get<double>() <= kGoalFleetToBare;
+      const bool floor_ok = e["fleet_to_floor"]["median"].get<double>() <= kGoalFleetToFloor;
+      verdict = bare_ok && floor_ok ? "met" : std::string("not met:") + (bare_ok ? "" : " fleet/bare") +
+                                                  (floor_ok ? "" : " fleet/floor");
+      if (!floor_ok && e.contains("bare_to_floor") && e["bare_to_floor"]["median"].get<double>() > kGoalFleetToFloor)
+        verdict += " (the bare fleet alone above the floor goal)";
     }
-    std::printf("%-8d %6d %22s %26s %26s %22s  %s\n", n, e["turns"].get<int>(),
-                cell(e["round_trip_us"], "%.1f [%.1f, %.1f]").c_str(),
-                cell(e["tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str(),
+    const auto opt = [&](const char* k) { return e.contains(k) ? cell(e[k], "%.2f [%.2f, %.2f]") : std::string("-"); };
+    std::printf("%-8d %6d %22s %24s %24s %20s %20s %20s %20s  %s\n", n, e["turns"].get<int>(),
+                cell(e["round_trip_us"], "%.1f [%.1f, %.1f]").c_str(), cell(e["tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str(),
                 e.contains("bare_tick_to_round_trip") ? cell(e["bare_tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str() : "-",
-                e.contains("fleet_to_bare") ? cell(e["fleet_to_bare"], "%.2f [%.2f, %.2f]").c_str() : "-", verdict.c_str());
+                opt("fleet_to_bare").c_str(), opt("own_work_to_bare").c_str(), opt("fleet_to_floor").c_str(),
+                opt("bare_to_floor").c_str(), verdict.c_str());
   }
   for (const auto& [n, t, why] : missing) std::printf("N = %d, turn %d did not run: %s\n", n, t, why.c_str());
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");

@@ -622,7 +622,10 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         break;
       }
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    // Often while the processes start and stop, then ten times a second: each look is a wake-up
+    // and a waitpid per child, and the fleet shares the host's cores.
+    std::this_thread::sleep_for(std::chrono::milliseconds(
+        std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3) || done_at != std::chrono::steady_clock::time_point{} ? 20 : 100));
   }
   take_output();
   if (!out.empty()) result_line = out;

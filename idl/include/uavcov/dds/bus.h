@@ -126,9 +126,11 @@ class Bus {
   // join topic; ignored for single topics), with the table's type and QoS (topics.h). A
   // fleet role (the world, the coordinator, an agent, an observer, the bench's) may make only
   // the endpoints the table gives its role: anything else is a bug (std::logic_error).
-  // The reader is served by `listener` on Fast DDS's own thread, or without one wakes wait().
+  // The reader is served by `listener` on Fast DDS's own thread, or without one wakes wait()
+  // when data comes (`wakes`; false: it is only polled, as the heartbeats are).
   fdds::DataWriter* writer(const TopicSpec& topic, int index = -1);
-  fdds::DataReader* reader(const TopicSpec& topic, int index = -1, fdds::DataReaderListener* listener = nullptr);
+  fdds::DataReader* reader(const TopicSpec& topic, int index = -1, fdds::DataReaderListener* listener = nullptr,
+                           bool wakes = true);
   // This participant's identity ("world", "agent-3", ...).
   const std::string& identity() const { return identity_; }
   const Seams& seams() const { return seams_; }

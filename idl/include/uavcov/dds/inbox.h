@@ -126,10 +126,12 @@ class Inbox {
  public:
   using Msg = typename TopicType<Id>::Msg;
   Inbox() = default;
-  // `listener`: served on Fast DDS's thread (null: the Bus's wait() wakes for it).
-  Inbox(Bus& bus, int index, Admission& admission, Bind bind = Bind::Known, fdds::DataReaderListener* listener = nullptr)
+  // `listener`: served on Fast DDS's thread; null: the Bus's wait() wakes for it, or (not
+  // `wakes`) it is only polled.
+  Inbox(Bus& bus, int index, Admission& admission, Bind bind = Bind::Known, fdds::DataReaderListener* listener = nullptr,
+        bool wakes = true)
       : spec_(&topic(Id)), index_(index), admission_(&admission), bind_(bind),
-        r_(bus.reader(*spec_, index, listener)) {}
+        r_(bus.reader(*spec_, index, listener, wakes)) {}
 
   // Takes every sample now available: `take(m, from)` gets each admitted one. A BadSample it
   // throws refuses the sample (counted, with its message as the reason); it returns
