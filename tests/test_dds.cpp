@@ -456,6 +456,14 @@ TEST_CASE("bench --dds's bare fleet carries the fleet's messages: as many neighb
   const Scenario s = test::paper(50);
   const Grid g(s.area.width, s.area.height, s.sensing_radius);
   CHECK(f["bare_fleet"]["map_words"].get<std::size_t>() == CellSet(g.cells()).words().size());
+  // The runtime's own work was measured on the fleet's very episodes, and is some of a round.
+  CHECK(f["own_work_matches_fleet"] == true);
+  CHECK(f["own_work_us_per_round"].get<double>() > 0.0);
+  CHECK(f["own_work_us_per_round"].get<double>() < f["wall_us_per_round"].get<double>());
+  // The goals' ratios of issue 21, in turn.
+  REQUIRE(j["in_turn"].size() == 1);
+  for (const char* k : {"fleet_to_bare", "fleet_to_floor", "bare_to_floor", "own_work_to_bare", "fleet_in_episodes_to_bare"})
+    CHECK(j["in_turn"][0].contains(k));
 }
 
 TEST_CASE("bench --dds stopped by SIGTERM exits 143 and leaves no pong behind", "[dds][serial]") {

@@ -29,6 +29,7 @@
 #include "uavcov/dds/security.h"
 #include "uavcov/agent_core.h"
 #include "uavcov/eval.h"
+#include "uavcov/report.h"
 #include "uavcov/world.h"
 
 namespace uavcov::cli {
@@ -114,6 +115,7 @@ struct FleetFigure {
   long ticks = 0;
   long rounds = 0;
   double discovery_s = 0;  // the coordinator's start until every process joined
+  std::vector<std::string> hashes;  // each episode's trajectory hash
   nlohmann::json profile;       // the world's wall profile (coordinator JSON "wall_profile")
   nlohmann::json profile_warm;  // the same without the run's first episode ("wall_profile_warm")
 };
@@ -151,10 +153,12 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
     for (const auto& r : j["runs"]) {
       fig.ticks += r["ticks"].get<long>();
       fig.rounds += r["rounds"].get<long>();
+      fig.hashes.push_back(r["trajectory_hash"].get<std::string>());
     }
   } else {
     fig.ticks = j["ticks"].get<long>();
     fig.rounds = j["rounds"].get<long>();
+    fig.hashes.push_back(j["trajectory_hash"].get<std::string>());
   }
   return fig;
 }
@@ -473,6 +477,7 @@ class CodecFleet : public Fleet {
 struct OwnWork {
   double us_per_round = 0;
   long rounds = 0;
+  std::vector<std::string> hashes;  // each episode's trajectory hash: the fleet's, bit for bit
 };
 
 // The fleet's scenario (`agents` on `side` x `side`), the untrained episodes of its first
@@ -488,14 +493,17 @@ OwnWork own_work(const Common& c, int agents, double side, int episodes) {
   OwnWork best;
   for (int pass = 0; pass < 3; ++pass) {
     long rounds = 0;
+    std::vector<std::string> hashes;
     const auto t0 = Clock::now();
     for (int k = 0; k < episodes; ++k) {
       EpisodeOptions opt;
       opt.episode = k;
-      rounds += run_episode(s, g, world, fleet, initial_positions(s, s.seed, static_cast<std::uint64_t>(k)), opt).rounds;
+      const EpisodeResult r = run_episode(s, g, world, fleet, initial_positions(s, s.seed, static_cast<std::uint64_t>(k)), opt);
+      rounds += r.rounds;
+      hashes.push_back(hex64(r.hash));
     }
     const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / static_cast<double>(rounds);
-    if (pass == 0 || us < best.us_per_round) best = OwnWork{us, rounds};
+    if (pass == 0 || us < best.us_per_round) best = OwnWork{us, rounds, std::move(hashes)};
   }
   return best;
 }
@@ -631,7 +639,11 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                            {"neighbours_per_request", x.bare.neighbours}, {"map_words", x.bare.words},
                            {"tick_to_round_trip", x.bare.us_per_round * rpt / r.p50_us},
                            {"host_cpu_us_per_round", x.bare.host_cpu_us_per_round}};
-      if (x.own.rounds > 0) o["own_work_us_per_round"] = x.own.us_per_round;
+      if (x.own.rounds > 0) {
+        o["own_work_us_per_round"] = x.own.us_per_round;
+        // The same episodes as the fleet's, or the figure means nothing.
+        o["own_work_matches_fleet"] = x.own.hashes == f.hashes;
+      }
     }
     return o;
   };
@@ -642,7 +654,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   // The medians of the turns: the goals are judged on these.
   nlohmann::json it = nlohmann::json::array();
   for (const auto& [n, xs] : runs) {
-    std::vector<double> rtt, fleet_r, bare_r, over, to_floor, bare_floor, own;
+    std::vector<double> rtt, fleet_r, bare_r, over, to_floor, bare_floor, own, in_episode;
     nlohmann::json each = nlohmann::json::array();
     for (const auto& x : xs) {
       const nlohmann::json o = ratios(x);
@@ -654,8 +666,12 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
       if (!o.contains("bare_fleet")) continue;
       bare_r.push_back(o["bare_fleet"]["tick_to_round_trip"].get<double>());
       over.push_back(fleet_r.back() / bare_r.back());
-      if (o.contains("own_work_us_per_round"))
+      if (o.contains("own_work_us_per_round") && o["own_work_matches_fleet"].get<bool>())
         own.push_back(o["own_work_us_per_round"].get<double>() / o["bare_fleet"]["us_per_round"].get<double>());
+      // In episodes only (the world's own clock, first tick to report): without the protocol
+      // between episodes (report, reward, statuses, the next start).
+      if (o["wall_profile"].is_object())
+        in_episode.push_back(o["wall_profile"]["us_per_tick"].get<double>() / x.rt.p50_us / bare_r.back());
       if (o.contains("tick_floor_to_round_trip"))
         bare_floor.push_back(bare_r.back() / o["tick_floor_to_round_trip"].get<double>());
     }
@@ -668,6 +684,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
     }
     if (!bare_floor.empty()) e["bare_to_floor"] = to_json(spread(bare_floor));
     if (!own.empty()) e["own_work_to_bare"] = to_json(spread(own));
+    if (!in_episode.empty()) e["fleet_in_episodes_to_bare"] = to_json(spread(in_episode));
     it.push_back(e);
   }
   j["in_turn"] = it;
@@ -745,7 +762,7 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   for (const auto& f : fl) {
     if (!f.contains("bare_fleet")) continue;
     const auto& b = f["bare_fleet"];
-    const double own = f.value("own_work_us_per_round", -1.0);
+    const double own = f.value("own_work_matches_fleet", false) ? f.value("own_work_us_per_round", -1.0) : -1.0;
     std::printf("%-8d %10.2f %10.2f %6d %12.1f %12.3f %12.2f %14.0f %14.1f %12.3f\n", f["agents"].get<int>(),
                 f["wall_profile"]["requests_per_round"].get<double>(), b["neighbours_per_request"].get<double>(),
                 b["map_words"].get<int>(), b["us_per_round"].get<double>(),
@@ -755,8 +772,10 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   }
   std::printf("\nIn turn, %d turns (each: a round trip, the fleet, its bare fleet; a turn's ratios against its own\n"
               "round trip); median [min, max]:\n", turns);
-  std::printf("%-8s %6s %22s %24s %24s %20s %20s %20s %20s  %s\n", "agents", "turns", "RTT us", "fleet tick/RTT",
-              "bare tick/RTT", "fleet/bare", "own work/bare", "fleet/floor", "bare/floor", "goal");
+  std::printf("(in episodes: the fleet per tick by the world's clock from each episode's first tick to its report,\n"
+              "without the protocol between episodes; own work: the runtime's own work per round, above)\n");
+  std::printf("%-8s %6s %22s %24s %24s %20s %20s %20s %20s %20s  %s\n", "agents", "turns", "RTT us", "fleet tick/RTT",
+              "bare tick/RTT", "fleet/bare", "in episodes/bare", "own work/bare", "fleet/floor", "bare/floor", "goal");
   const auto cell = [](const nlohmann::json& x, const char* fmt) {
     char b[96];
     std::snprintf(b, sizeof b, fmt, x["median"].get<double>(), x["min"].get<double>(), x["max"].get<double>());
@@ -774,11 +793,11 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
         verdict += " (the bare fleet alone above the floor goal)";
     }
     const auto opt = [&](const char* k) { return e.contains(k) ? cell(e[k], "%.2f [%.2f, %.2f]") : std::string("-"); };
-    std::printf("%-8d %6d %22s %24s %24s %20s %20s %20s %20s  %s\n", n, e["turns"].get<int>(),
+    std::printf("%-8d %6d %22s %24s %24s %20s %20s %20s %20s %20s  %s\n", n, e["turns"].get<int>(),
                 cell(e["round_trip_us"], "%.1f [%.1f, %.1f]").c_str(), cell(e["tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str(),
                 e.contains("bare_tick_to_round_trip") ? cell(e["bare_tick_to_round_trip"], "%.3f [%.3f, %.3f]").c_str() : "-",
-                opt("fleet_to_bare").c_str(), opt("own_work_to_bare").c_str(), opt("fleet_to_floor").c_str(),
-                opt("bare_to_floor").c_str(), verdict.c_str());
+                opt("fleet_to_bare").c_str(), opt("fleet_in_episodes_to_bare").c_str(), opt("own_work_to_bare").c_str(),
+                opt("fleet_to_floor").c_str(), opt("bare_to_floor").c_str(), verdict.c_str());
   }
   for (const auto& [n, t, why] : missing) std::printf("N = %d, turn %d did not run: %s\n", n, t, why.c_str());
   std::printf("\nN = 3 over UDP with Fast DDS's test transport dropping RTPS data messages:\n");
