@@ -277,3 +277,15 @@ TEST_CASE("the project stands on its own: no tracked file points outside the rep
   CHECK(o.out.empty());
 }
 
+TEST_CASE("uavcov topics lists the topic table, and docs/topics.md is its output", "[cli][docs]") {
+  const Run md = run("topics --markdown");
+  REQUIRE(md.status == 0);
+  std::ifstream in(uavcov::test::source_dir() + "/docs/topics.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(doc == md.out);  // regenerate with: build/uavcov topics --markdown > docs/topics.md
+  const auto j = nlohmann::json::parse(run("topics --json").out);
+  CHECK(j["topics"].size() == 14);
+  CHECK(j["topics"][1]["name"] == "uavcov_decision_request_<agent>");
+  CHECK(j["topics"][1]["writers"] == "world");
+}
+

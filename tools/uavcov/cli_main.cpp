@@ -152,6 +152,11 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   keys->add_flag("--json", keys_json, "as JSON");
   keys->add_flag("--markdown", keys_markdown, "as the Markdown reference of docs/keys.md");
 
+  auto* topics = app.add_subcommand("topics", "list the fleet's topics: name, type, QoS, who writes and who reads");
+  bool topics_json = false, topics_markdown = false;
+  topics->add_flag("--json", topics_json, "as JSON");
+  topics->add_flag("--markdown", topics_markdown, "as the Markdown reference of docs/topics.md");
+
   auto* batch = app.add_subcommand("batch", "run a scenario batch on a pool of workers; resumable (docs/batches.md)");
   BatchArgs batch_args;
   std::string shard;
@@ -274,6 +279,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       return status;
     }
     if (*keys) return run_keys(keys_json, keys_markdown);
+    if (*topics) return run_topics(topics_json, topics_markdown);
     if (*batch_merge) return run_batch_merge(batch_args);
     if (*plot) {
       const std::string script = std::string(UAVCOV_SOURCE_DIR) + "/tools/plot_batch.py";

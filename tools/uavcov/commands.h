@@ -117,6 +117,8 @@ int run_eval_trained(const Common& c, const std::string& algo, int inits, int ep
 int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir);
 int run_eval(const Common& c, const std::string& algo, int inits);
 int run_keys(bool json, bool markdown);
+// The topic table (idl/include/uavcov/dds/topics.h), as text, JSON or docs/topics.md.
+int run_topics(bool json, bool markdown);
 int run_bench(const Common& c, double seconds);
 
 }  // namespace uavcov::cli
