@@ -1,4 +1,6 @@
-// Results as JSON and CSV: the one place that defines the names of result fields.
+// Results as JSON and CSV: the core's results (episode, evaluation, training) and their field
+// names. The commands and the coordinator add the fields of their own (made, processes, the
+// wall profile, eval --trained's summary: tools/uavcov/train.cpp).
 #pragma once
 #include <nlohmann/json.hpp>
 #include <string>
