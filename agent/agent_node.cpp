@@ -452,14 +452,7 @@ void AgentProcess::Impl::take_rewards() {
       return;
     }
     if (bus.seams().events) bus.seams().events->reward(id, episode);
-    const std::vector<int>& nb = r.final_neighbours[static_cast<std::size_t>(id)];
-    EpisodeEnd end;
-    end.R = r.R;
-    end.T = r.T;
-    end.ticks = r.ticks;
-    end.neighbours = nb.data();
-    end.neighbour_count = static_cast<int>(nb.size());
-    core.learn(end);
+    core.learn(r.R, r.T, r.ticks, r.final_neighbours[static_cast<std::size_t>(id)]);
     in_episode = false;
     spdlog::debug("episode {}: R = {}, T = {} s; {} Q entries", episode, r.R, r.T, core.entries());
     msg::AgentStatus done;

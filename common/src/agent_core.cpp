@@ -32,7 +32,13 @@ Decision AgentCore::decide(const DecisionRequest& r) {
   return flying_->decide(r);
 }
 
-void AgentCore::learn(const EpisodeEnd& e) {
+void AgentCore::learn(double R, double T, int ticks, const std::vector<int>& neighbours) {
+  EpisodeEnd e;
+  e.R = R;
+  e.T = T;
+  e.ticks = ticks;
+  e.neighbours = neighbours.data();
+  e.neighbour_count = static_cast<int>(neighbours.size());
   Policy& p = flying_->policy();
   p.commit();
   p.end_episode(e);

@@ -187,14 +187,7 @@ void LocalFleet::decide(const std::vector<DecisionTask>& tasks, std::vector<Deci
 void LocalFleet::finish(const EpisodeResult& r, const World& w) {
   for (std::size_t i = 0; i < agents_->size(); ++i) {
     if (!w.alive(static_cast<int>(i))) continue;  // a lost UAV does not learn from this episode
-    const auto& nb = w.neighbours(static_cast<int>(i));
-    EpisodeEnd end;
-    end.R = r.R;
-    end.T = r.T;
-    end.ticks = r.ticks;
-    end.neighbours = nb.data();
-    end.neighbour_count = static_cast<int>(nb.size());
-    (*agents_)[i]->learn(end);
+    (*agents_)[i]->learn(r.R, r.T, r.ticks, w.neighbours(static_cast<int>(i)));
   }
   // Every agent has learned: what they deferred for their neighbours' questions is applied.
   for (auto& a : *agents_) a->settle();

@@ -227,22 +227,7 @@ Bus::Bus(int domain, const NetworkConfig& net, const std::string& identity, int 
       secured_(net.security_enabled),
       // 0: a NetworkConfig that no scenario resolved (load_scenario does): the smallest default.
       heartbeat_period_(net.heartbeat_period > 0 ? net.heartbeat_period : auto_heartbeat_period(1)) {
-  if (identity == "world") {
-    party_ = Party::World;
-  } else if (identity == "coordinator") {
-    party_ = Party::Coordinator;
-  } else if (identity == "bench-ping") {
-    party_ = Party::BenchPing;
-  } else if (identity == "bench-pong") {
-    party_ = Party::BenchPong;
-  } else if (identity == "observer") {
-    party_ = Party::Observer;
-  } else if (identity.rfind("agent-", 0) == 0 && identity.size() > 6 && identity.size() < 12 &&
-             identity.find_first_not_of("0123456789", 6) == std::string::npos) {
-    party_ = Party::Agents;
-    agent_ = std::stoi(identity.substr(6));
-  }
-  checked_ = party_ != Party::Observer || identity == "observer";
+  checked_ = party_of(identity, party_, agent_);
   const fdds::DomainParticipantQos pq = participant_qos(domain, net, identity, participant_id);
   listener_ = std::make_unique<Listener>(secured_, identity, seams_.discovery);
   // Discovery callbacks come whatever the mask; none keeps data callbacks with the readers.

@@ -289,20 +289,8 @@ Grant grant_for(const std::string& identity, int agents) {
   // write and read, topic by topic, in a fleet of `agents`.
   Party party = Party::Observer;
   int id = -1;
-  if (identity == "world") {
-    party = Party::World;
-  } else if (identity == "coordinator") {
-    party = Party::Coordinator;
-  } else if (identity == "bench-ping") {
-    party = Party::BenchPing;
-  } else if (identity == "bench-pong") {
-    party = Party::BenchPong;
-  } else if (identity != "observer") {
-    for (int i = 0; i < agents; ++i)
-      if (identity == agent_identity(i)) id = i;
-    if (id < 0) throw SecurityError("no identity '" + identity + "' in a fleet of " + std::to_string(agents) + " agents");
-    party = Party::Agents;
-  }
+  if (!party_of(identity, party, id) || (party == Party::Agents && id >= agents))
+    throw SecurityError("no identity '" + identity + "' in a fleet of " + std::to_string(agents) + " agents");
   Grant g;
   for (const TopicSpec& t : topic_table()) {
     // The bench's own topics exist only for the bench's identities.

@@ -61,6 +61,28 @@ const std::vector<TopicSpec>& topic_table() {
   return table;
 }
 
+bool party_of(const std::string& identity, Party& party, int& agent) {
+  agent = -1;
+  if (identity == "world") {
+    party = Party::World;
+  } else if (identity == "coordinator") {
+    party = Party::Coordinator;
+  } else if (identity == "bench-ping") {
+    party = Party::BenchPing;
+  } else if (identity == "bench-pong") {
+    party = Party::BenchPong;
+  } else if (identity == "observer") {
+    party = Party::Observer;
+  } else if (identity.rfind("agent-", 0) == 0 && identity.size() > 6 && identity.size() < 12 &&
+             identity.find_first_not_of("0123456789", 6) == std::string::npos) {
+    party = Party::Agents;
+    agent = std::stoi(identity.substr(6));
+  } else {
+    return false;
+  }
+  return true;
+}
+
 const TopicSpec& topic(TopicId id) { return topic_table()[static_cast<std::size_t>(id)]; }
 
 std::string TopicSpec::name(int index) const {

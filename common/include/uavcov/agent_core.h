@@ -62,8 +62,9 @@ class AgentCore {
   Policy& policy() { return flying_->policy(); }
   Brain& brain() { return *flying_; }
 
-  // The end of an episode it flew: learns from R(T) (a learning episode) and counts it.
-  void learn(const EpisodeEnd& e);
+  // The end of an episode it flew: learns from R(T) (a learning episode), given T, the ticks
+  // simulated and its neighbours at the last tick, and counts it.
+  void learn(double R, double T, int ticks, const std::vector<int>& neighbours);
   // Applies every deferred update (see above).
   void settle();
   // The learning episodes of the run behind the learner's table: set where a run's count is

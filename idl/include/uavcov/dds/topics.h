@@ -88,6 +88,11 @@ struct TopicSpec {
   std::vector<int> indices(int agents) const;
 };
 
+// The party of a participant's identity ("world", "coordinator", "agent-<i>", "observer",
+// "bench-ping", "bench-pong"; security.h names them), and an agent's id; false for an
+// identity of no role (a test's participant, a tool's), which the table does not restrict.
+bool party_of(const std::string& identity, Party& party, int& agent);
+
 // The whole table, in a fixed order.
 const std::vector<TopicSpec>& topic_table();
 const TopicSpec& topic(TopicId id);

@@ -69,27 +69,6 @@ class Rejections {
   long total_ = 0;
 };
 
-// Members shared between threads (the agent's listener thread reads who its neighbours are).
-class SharedMembers {
- public:
-  explicit SharedMembers(int agents) : m_(agents) {}
-  void set(const Members& m) {
-    std::lock_guard<std::mutex> l(mu_);
-    m_ = m;
-  }
-  bool is(int slot, const Prefix& p) const {
-    std::lock_guard<std::mutex> l(mu_);
-    return m_.is(slot, p);
-  }
-  Prefix at(int slot) const {
-    std::lock_guard<std::mutex> l(mu_);
-    return m_.at(slot);
-  }
-
- private:
-  mutable std::mutex mu_;
-  Members m_;
-};
 // Adds up the rejection summaries of several processes (each a json() string).
 void merge_rejections(const std::string& json, std::map<std::string, long>& into);
 
