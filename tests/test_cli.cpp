@@ -152,7 +152,7 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
   struct Case {
     std::string args, message;
   } cases[] = {
-      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, keys, batch, plot, security, bench; see uavcov --help)\n"},
+      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, keys, topics, batch, plot, security, bench; see uavcov --help)\n"},
       {"world --domain 5 --set security.enabled=true",
        "uavcov: error: --set security.enabled=true: key 'security.enabled': true needs security.dir, the folder made by: "
        "uavcov security init DIR --agents 3\n"},
