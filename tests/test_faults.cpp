@@ -70,6 +70,14 @@ TEST_CASE("faults are declared in a scenario and refused when they make no sense
   CHECK(error_of("faults: {processes: [{agent: 1, kill: {episode: 0}, stall: {episode: 0, seconds: 1}}]}\n") ==
         "f.yaml:1:22: key 'faults.processes[0]': needs exactly one of kill, restart, stall");
   CHECK(error_of("faults: {links: {loss: 0.1}}\n") == "f.yaml:1:17: key 'faults.links': expected a list, got {loss: 0.1}");
+  // issue 22: a kill at 1e300 s overflowed to tick 0 and killed the agent at the start.
+  CHECK(error_of("faults: {processes: [{agent: 1, kill: {episode: 0, time: 1e300}}]}\n") ==
+        "f.yaml:1:21: key 'faults.processes[0].kill.time': 1e+300 s is after the episode's time-out (393.75 s): it would "
+        "never happen");
+  CHECK(error_of("faults: {processes: [{agent: 2, stall: {episode: 0, time: 500, seconds: 1}}]}\n") ==
+        "f.yaml:1:21: key 'faults.processes[0].stall.time': 500 s is after the episode's time-out (393.75 s): it would "
+        "never happen");
+  CHECK_NOTHROW(faults("faults: {processes: [{agent: 1, kill: {episode: 0, time: 393.75}}]}\n").validate());
   // --set works for a whole list.
   Scenario t;
   apply_override(t, "faults.links=[{loss: 0.2, episode: 3}]");

@@ -843,11 +843,17 @@ void Scenario::validate() const {
           if (!seen.insert(a).second) fail(where("faults.partitions"), item, "agent " + std::to_string(a) + " is in two groups");
         }
     }
+    // A kill or stall after the time-out never happens (and its tick would not fit an int).
+    const Grid g(area.width, area.height, sensing_radius);
+    const double timeout = episode.timeout_factor * agents.count * t_min(g, agents.count, motion.v_max);
     for (std::size_t i = 0; i < faults.processes.size(); ++i) {
       const ProcessFault& f = faults.processes[i];
       const std::string item = "faults.processes[" + std::to_string(i) + "]";
       if (f.role == FaultRole::Agent && !agent_ok(f.agent))
         fail(where("faults.processes"), item + ".agent", "agent " + std::to_string(f.agent) + " does not exist (agents.count = " + std::to_string(n) + ")");
+      if (f.kind != ProcessFaultKind::Restart && !(f.time <= timeout))
+        fail(where("faults.processes"), item + (f.kind == ProcessFaultKind::Kill ? ".kill.time" : ".stall.time"),
+             fmt(f.time) + " s is after the episode's time-out (" + fmt(timeout) + " s): it would never happen");
       if (f.kind == ProcessFaultKind::Restart) {
         bool killed_before = false;
         for (const ProcessFault& k : faults.processes)
@@ -924,7 +930,8 @@ std::vector<std::string> scenario_rules() {
       "random starts: agents.count discs of diameter agents.min_start_separation cover at most a quarter of the area",
       "network.peers: dotted IPv4 addresses, comma-separated; network.discovery_server: IPv4:PORT",
       "faults.*: agent ids below agents.count, no link from an agent to itself, an agent in one partition group at "
-      "most, windows that end after they start, a restart only after a kill of that agent in an earlier episode",
+      "most, windows that end after they start, a restart only after a kill of that agent in an earlier episode, a "
+      "kill or stall no later than the episode's time-out",
   };
 }
 
