@@ -1,6 +1,7 @@
 // The security files: what `uavcov security init` makes, and every file Fast DDS would
 // refuse without saying why is refused by check() with the file and the reason.
 #include <catch2/catch.hpp>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -87,6 +88,16 @@ TEST_CASE("security files Fast DDS would refuse without a reason are refused nam
     fs::copy_file(other / "agent-0.key", d / "agent-0.key", fs::copy_options::overwrite_existing);
     CHECK_THROWS_WITH(check(d.path, "agent-0", 0), Contains("agent-0.pem: not accepted by") &&
                                                        Contains("certificate signature failure"));  // both CAs are CN=uavcov-ca
+  }
+  SECTION("a private key others may read") {
+    // issue 22: a key readable by everyone (0644) was accepted without a word.
+    ::chmod((d / "agent-0.key").c_str(), 0644);
+    CHECK_THROWS_WITH(check(d.path, "agent-0", 0), Contains("agent-0.key: readable by others (mode 0644)") &&
+                                                       Contains("chmod 600"));
+    ::chmod((d / "agent-0.key").c_str(), 0640);
+    CHECK_THROWS_WITH(check(d.path, "agent-0", 0), Contains("agent-0.key: readable by others (mode 0640)"));
+    ::chmod((d / "agent-0.key").c_str(), 0600);
+    CHECK_NOTHROW(check(d.path, "agent-0", 0));
   }
   SECTION("a key that is not the certificate's") {
     fs::copy_file(d / "agent-1.key", d / "agent-0.key", fs::copy_options::overwrite_existing);

@@ -73,6 +73,14 @@ Cert load_cert(const std::string& path) {
 }
 
 Key load_key(const std::string& path) {
+  // A private key anyone on the host may read is anyone's identity: refused, as ssh does.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    fail(path, std::string("readable by others (mode ") + mode + "): a private key must be its owner's alone (chmod 600 " +
+                   path + ")");
+  }
   const std::string text = read(path);
   Bio b = mem(text);
   Key k(PEM_read_bio_PrivateKey(b.get(), nullptr, nullptr, nullptr));
