@@ -289,3 +289,27 @@ TEST_CASE("uavcov topics lists the topic table, and docs/topics.md is its output
   CHECK(j["topics"][1]["writers"] == "world");
 }
 
+TEST_CASE("train --save stopped by SIGTERM leaves no temporary file, and its checkpoint whole", "[cli]") {
+  // issue 22: SIGTERM during train --save left .tmp.PID table files in 3 of 6 tries.
+  const std::string dir = "/tmp/uavcov-term-save-" + std::to_string(::getpid());
+  for (int k = 0; k < 6; ++k) {
+    INFO("try " << k);
+    std::system(("rm -rf " + dir).c_str());
+    const Run r = uavcov::test::shell(
+        "(" + std::string(UAVCOV_BIN) + " train --scenario " + uavcov::test::source_dir() +
+        "/scenarios/paper/fixed-start.yaml --episodes 100000 --set training.stop_unchanged=0 --set "
+        "training.checkpoint_every=1 --save " + dir + " >/dev/null 2>&1 & P=$!; sleep 0." + std::to_string(3 + k) +
+        "; kill -TERM $P; wait $P; echo $?)");
+    CHECK(r.out == "143\n");
+    const Run tmp = uavcov::test::shell("ls " + dir + " | grep -c '\\.tmp\\.' || true");
+    CHECK(tmp.out == "0\n");
+    // What is there is a checkpoint that train --resume takes, or nothing yet.
+    const Run resume = uavcov::test::shell("test ! -e " + dir + "/training.json || " + std::string(UAVCOV_BIN) +
+                                           " train --scenario " + uavcov::test::source_dir() +
+                                           "/scenarios/paper/fixed-start.yaml --episodes 1 --resume " + dir +
+                                           " >/dev/null 2>&1; echo $?");
+    CHECK(resume.out == "0\n");
+  }
+  std::system(("rm -rf " + dir).c_str());
+}
+

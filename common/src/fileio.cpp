@@ -1,5 +1,8 @@
 #include "uavcov/fileio.h"
 
+#include <atomic>
+#include <cstring>
+
 #include <fcntl.h>
 #include <stdio.h>
 #include <sys/stat.h>
@@ -82,15 +85,37 @@ void sync_folder(const std::string& dir) {
   if (d.get() < 0 || ::fsync(d.get()) != 0) throw std::runtime_error(dir + ": cannot sync folder: " + err());
 }
 
-void write_file_atomic(const std::string& path, const std::string& data) {
+namespace {
+// The temporary file under way, for remove_temporary_file(): written before `g_tmp_set` is
+// set, cleared after it is reset, so that a signal handler never reads half a path.
+char g_tmp[4096];
+std::atomic<bool> g_tmp_set{false};
+struct TemporaryFile {
+  explicit TemporaryFile(const std::string& p) {
+    if (p.size() >= sizeof g_tmp) return;
+    std::memcpy(g_tmp, p.c_str(), p.size() + 1);
+    g_tmp_set.store(true);
+  }
+  ~TemporaryFile() { g_tmp_set.store(false); }
+};
+}  // namespace
+
+void remove_temporary_file() noexcept {
+  if (g_tmp_set.load()) ::unlink(g_tmp);
+}
+
+void write_file_atomic(const std::string& path, const std::string& data, unsigned mode) {
   const fs::path target(path);
   const std::string dir = target.has_parent_path() ? target.parent_path().string() : std::string(".");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(path + ": cannot create folder: " + ec.message());
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const TemporaryFile under_way(tmp);
   {
-    Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+    // The final mode from the start (a key is never readable by others, not even for a moment;
+    // the umask may only restrict it further).
+    Fd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, static_cast<mode_t>(mode)));
     if (fd.get() < 0) throw std::runtime_error(tmp + ": cannot create: " + err());
     std::size_t done = 0;
     while (done < data.size()) {

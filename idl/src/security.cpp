@@ -283,10 +283,7 @@ std::string permissions_xml(const std::string& identity, const std::string& subj
   return s;
 }
 
-void write_private(const std::string& path, const std::string& data) {
-  write_file_atomic(path, data);
-  ::chmod(path.c_str(), 0600);
-}
+void write_private(const std::string& path, const std::string& data) { write_file_atomic(path, data, 0600); }
 
 }  // namespace
 

@@ -258,7 +258,23 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     // In-process commands say nothing below a warning unless asked; processes say what they do.
     if (log.level.empty()) log.level = process ? "info" : "warn";
     proc::init_logging(name, log);
-    if (process) signals = std::make_unique<proc::SignalStop>();
+    if (process) {
+      signals = std::make_unique<proc::SignalStop>();
+    } else {
+      // An in-process command keeps the default action of a stop signal, less the temporary
+      // file of a save under way (a checkpoint, an --out file): the old file or the new one
+      // stays, never a .tmp.<pid> beside them.
+      for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction sa {};
+        sa.sa_handler = [](int sig) {
+          remove_temporary_file();
+          ::signal(sig, SIG_DFL);
+          ::raise(sig);
+        };
+        sigemptyset(&sa.sa_mask);
+        ::sigaction(sig, &sa, nullptr);
+      }
+    }
 
     if (*episode) return run_episode(common, algo, init, out_dir);
     if (*eval) return trained ? run_eval_trained(common, algo, inits, train_args.episodes) : run_eval(common, algo, inits);

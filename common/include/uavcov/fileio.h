@@ -19,10 +19,14 @@ class FileReadError : public std::runtime_error {
 // reads without end (/dev/zero, /proc files).
 std::string read_file(const std::string& path, const std::string& what, std::size_t max_bytes);
 
-// Writes `data` to `path` through `<path>.tmp.<pid>` in the same folder: written, fsync'd,
-// renamed over `path`, and the folder fsync'd. A crash leaves the old file or the new one.
-// Creates missing parent folders. Throws std::runtime_error naming the path.
-void write_file_atomic(const std::string& path, const std::string& data);
+// Writes `data` to `path` through `<path>.tmp.<pid>` in the same folder, created with `mode`:
+// written, fsync'd, renamed over `path`, and the folder fsync'd. A crash leaves the old file
+// or the new one. Creates missing parent folders. Throws std::runtime_error naming the path.
+void write_file_atomic(const std::string& path, const std::string& data, unsigned mode = 0644);
+// Removes the temporary file a write_file_atomic of this process has under way, if any.
+// Async-signal-safe: a signal handler calls it before the process ends (the command line's
+// in-process commands), so that a stop leaves no `.tmp.<pid>` behind.
+void remove_temporary_file() noexcept;
 
 // fsync of a folder (after files in it were renamed into place).
 void sync_folder(const std::string& dir);
