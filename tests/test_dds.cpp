@@ -261,6 +261,8 @@ TEST_CASE("a UAV process that dies does not stop the fleet: it is lost within ab
   std::system(("rm -rf " + dir).c_str());
 }
 
+std::string fleet_security(const std::string& prefix);
+
 // `launch` of the fixed start with `role` run by the tests' roles binary with `flags`
 // (roles_under_test.cpp, through launch --wrap) and `args`; `stderr_to` is where its stderr
 // goes ("2>&1", "2>/dev/null").
@@ -269,6 +271,24 @@ Out faulted_launch(const std::string& role, const std::string& flags, const std:
   return sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + test::source_dir() + "/scenarios/paper/fixed-start.yaml " +
             args + " --wrap '" + role + "=" + UAVCOV_ROLES_BIN + " " + flags + "' --json --domain " +
             std::to_string(domain) + " " + stderr_to);
+}
+
+TEST_CASE("launch checks the security files before it starts anything: exit 2, one line", "[dds][bad-input]") {
+  // issue 22: launch started every process, then failed with exit 1 and logged "agent 2 exited
+  // ... the world carries on without it" for a set-up error.
+  const std::string bin = UAVCOV_BIN;
+  const Out none = sh(bin + " launch " + test::paper_file(50) +
+                      " --set security.enabled=true --set security.dir=/nonexistent-sec 2>&1; echo \"status $?\"");
+  CHECK_THAT(none.out, Contains("security.dir: '/nonexistent-sec' is not a folder") && Contains("status 2"));
+  CHECK(none.out.find("carries on without it") == std::string::npos);
+  CHECK(none.out.find("processes started") == std::string::npos);
+  // Files made for 3 agents, a fleet of 4: agent-3's identity is missing.
+  const std::string dir = fleet_security("/tmp/uavcov-test-security-few-");
+  const Out few = sh(bin + " launch " + test::paper_file(50) + " --set agents.count=4 --set security.enabled=true --set security.dir=" +
+                     dir + " 2>&1; echo \"status $?\"");
+  CHECK_THAT(few.out, Contains("agent-3.pem") && Contains("status 2"));
+  CHECK(few.out.find("processes started") == std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("launch --wrap runs a role under a command, and refuses a role that is none", "[dds][bad-input]") {

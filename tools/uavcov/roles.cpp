@@ -27,6 +27,7 @@
 #include "uavcov/agent/agent_process.h"
 #include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/dds/security.h"
 #include "uavcov/faults.h"
 #include "uavcov/fileio.h"
 #include "uavcov/report.h"
@@ -401,6 +402,13 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     throw dds::ContractError("--domain " + std::to_string(a.domain) + ": another uavcov run on this host holds it (/tmp/uavcov-domain-" +
                              std::to_string(a.domain) + ".lock)");
   const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
+  // Every process's security files, before any process starts: a set-up error is bad input
+  // (exit 2, one line), not a fleet that fails after a wait.
+  if (s.network.security_enabled) {
+    dds::security::check(s.network.security, "world", domain);
+    dds::security::check(s.network.security, "coordinator", domain);
+    for (int i = 0; i < s.agents.count; ++i) dds::security::check(s.network.security, dds::security::agent_identity(i), domain);
+  }
   const std::string exe = self_exe();
   // Each process logs to a file of its own: DIR/logs with --out, else a folder removed
   // after a run that succeeded (kept, and named, after one that failed).
@@ -568,7 +576,9 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       if (::waitpid(c.pid, &c.status, WNOHANG) == c.pid) {
         c.exited = true;
         const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
-        if (k >= 2 && !ok && done_at == std::chrono::steady_clock::time_point{}) {
+        // Bad input (exit 2: a contract, a file) is the fleet's, not a UAV lost in flight.
+        const bool bad_input = WIFEXITED(c.status) && WEXITSTATUS(c.status) == proc::kExitBadInput;
+        if (k >= 2 && !ok && !bad_input && done_at == std::chrono::steady_clock::time_point{}) {
           // A UAV process that dies does not end the run: the world loses the UAV and the
           // episode goes on (docs/faults.md). A scripted restart starts a new process, which
           // rejoins at its episode.
@@ -642,7 +652,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       return 128 + sig;
     }
     std::fprintf(stderr, "uavcov launch: error: %s; stopped the other processes (logs in %s)\n", why.c_str(), logs.c_str());
-    return proc::kExitFailed;
+    const Child& f = children[static_cast<std::size_t>(failed)];
+    return WIFEXITED(f.status) && WEXITSTATUS(f.status) == proc::kExitBadInput ? proc::kExitBadInput : proc::kExitFailed;
   }
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   release_shm();
