@@ -1505,6 +1505,44 @@ TEST_CASE("processes that cannot form one fleet are refused within seconds, nami
   CHECK(std::stod(o.substr(pos + 6)) < 10.0);
 }
 
+TEST_CASE("every process of a refused fleet ends within 2 s with exit 2, not only the coordinator", "[dds][trust]") {
+  // issue 22: on a refused mismatch or duplicate only the coordinator exited 2 at once; the
+  // others exited 3 after network.discovery_timeout.
+  const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
+  const std::string dir = "/tmp/uavcov-refused-" + std::to_string(::getpid());
+  for (const std::string bad : {" --id 2 --set comm.radius=20", " --id 1"}) {  // a mismatch; a second agent 1
+    INFO(bad);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    const int d = domain_for(45);
+    const std::string dd = " --domain " + std::to_string(d) + " --log-level off";
+    auto role = [&](const std::string& name, const std::string& args) {
+      return "(timeout 40 " + bin + " " + args + " --scenario " + file + dd + " >/dev/null 2>&1; echo \"$? $(date +%s.%N)\" > " +
+             dir + "/" + name + ") & ";
+    };
+    const std::string cmd = role("world", "world") + role("a0", "agent --id 0") + role("a1", "agent --id 1") +
+                            (bad == " --id 1" ? role("a2", "agent --id 2") : std::string()) + role("bad", "agent" + bad) +
+                            "sleep 0.5; " + role("coordinator", "coordinator") + "wait";
+    sh(cmd);
+    auto ended = [&](const std::string& name) {
+      std::ifstream in(dir + "/" + name);
+      int status = -1;
+      double at = 0;
+      in >> status >> at;
+      return std::make_pair(status, at);
+    };
+    const auto c = ended("coordinator");
+    CHECK(c.first == 2);
+    for (const std::string name : {"world", "a0", "a1", "bad"}) {
+      INFO(name);
+      const auto e = ended(name);
+      CHECK(e.first == 2);
+      CHECK(e.second - c.second < 2.0);
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("a busy domain is refused: a second launch on it, a second coordinator on it", "[dds][trust]") {
   const std::string bin = UAVCOV_BIN, file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   const int d = domain_for(32);

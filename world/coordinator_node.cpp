@@ -43,6 +43,31 @@ class DdsRunner : public EpisodeRunner {
   // network.discovery_timeout. A process with another contract, a second process claiming a
   // taken role, or another run on the domain ends this with ContractError (exit 2).
   void wait_for_everyone() {
+    try {
+      wait_for_joins();
+    } catch (const dds::ContractError& e) {
+      refuse(e.what());
+      throw;
+    }
+  }
+
+  // A fleet that cannot be one (another contract, a second claimant of a role): every
+  // process that joined, and the one refused, are told why, so that all of them end at once
+  // (exit 2) instead of waiting out network.discovery_timeout.
+  void refuse(const std::string& why) {
+    if (refusing_.empty()) return;  // not a refusal of joins (another run on the domain)
+    msg::EpisodeControl c;
+    c.header(dds::stamp(0, 0, -1, dds::kSenderCoordinator));
+    c.command(msg::CONTROL_REFUSED);
+    c.reason(why.substr(0, 1024));
+    std::vector<std::uint8_t> who;
+    for (const dds::Prefix& p : refusing_) who.insert(who.end(), p.begin(), p.end());
+    c.participants(who);
+    control_.send(c);
+    control_.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
+  }
+
+  void wait_for_joins() {
     const int n = s_.agents.count;
     dds::WaitWatch watch(s_.network.discovery_timeout);
     auto missing = [&] {
@@ -344,12 +369,12 @@ class DdsRunner : public EpisodeRunner {
         if (admission_.bound(slot) && (starting || who < 0 || alive_[static_cast<std::size_t>(who)])) {
           const std::string why = "two processes claim " + (who < 0 ? std::string("the world") : "agent " + std::to_string(who)) +
                                   ": participant " + dds::show(admission_.at(slot)) + " first, then " + name;
-          if (starting) throw dds::ContractError(why);
+          if (starting) refuse_joined(from.participant, why);
           inbox.refuse(name, "its role is taken");
           return;
         }
         if (!bad.empty()) {
-          if (starting) throw dds::ContractError(bad);
+          if (starting) refuse_joined(from.participant, bad);
           inbox.refuse(name, bad);
           return;
         }
@@ -367,6 +392,16 @@ class DdsRunner : public EpisodeRunner {
           if (j.ready()) ready_[static_cast<std::size_t>(who)] = 1;
         }
       });
+  }
+
+  // Before the run: the fleet is refused because of the join of `culprit`: every bound member
+  // and the culprit are told (refuse()), then ContractError ends this coordinator.
+  [[noreturn]] void refuse_joined(const dds::Prefix& culprit, const std::string& why) {
+    refusing_.clear();
+    for (int slot = 0; slot < s_.agents.count + 2; ++slot)
+      if (slot != dds::Members::coordinator() && admission_.bound(slot)) refusing_.push_back(admission_.at(slot));
+    refusing_.push_back(culprit);
+    throw dds::ContractError(why);
   }
 
   // Status samples of agent i: only its participant's count (the admission refuses others).
@@ -529,7 +564,8 @@ class DdsRunner : public EpisodeRunner {
   };
   Profile all_, warm_;
   Clock::time_point t0_;
-  Clock::time_point taken_{}, joins_taken_{};  // the last take_statuses() and take_joins() during the run
+  Clock::time_point taken_{}, joins_taken_{};
+  std::vector<dds::Prefix> refusing_;  // the participants a refusal of the fleet is addressed to  // the last take_statuses() and take_joins() during the run
   dds::Writer<dds::TopicId::Control> control_;
   dds::Writer<dds::TopicId::Reward> reward_;
   dds::Inbox<dds::TopicId::Report> report_;

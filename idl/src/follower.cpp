@@ -122,7 +122,17 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
   control_.take([&](const msg::EpisodeControl& c, const From& from) {
     const auto& h = c.header();
     if (admission_.run() == 0) {
-      // Not bound yet: the first start that binds this participant to its role.
+      // Not bound yet. A coordinator that refuses the fleet this process joined names it: it
+      // ends, as for bad input (the coordinator said why).
+      if (c.command() == msg::CONTROL_REFUSED) {
+        const auto& p = c.participants();
+        for (std::size_t k = 0; k + 12 <= p.size(); k += 12)
+          if (std::equal(me_.begin(), me_.end(), p.begin() + static_cast<std::ptrdiff_t>(k)))
+            throw ContractError("the coordinator (participant " + show(from.participant) + ") refused the fleet: " +
+                                c.reason().to_string());
+        return;
+      }
+      // The first start that binds this participant to its role.
       if (c.command() != msg::CONTROL_START || h.run() == 0) return;
       Members m(agents_);
       m.read(c.members());  // a table of the wrong size: refused
