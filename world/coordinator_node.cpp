@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 #include <set>
+#include <thread>
 
 #include "uavcov/coordinator/coordinator_process.h"
 #include "uavcov/dds/follower.h"
@@ -52,18 +53,42 @@ class DdsRunner : public EpisodeRunner {
   }
 
   // A fleet that cannot be one (another contract, a second claimant of a role): every
-  // process that joined, and the one refused, are told why, so that all of them end at once
-  // (exit 2) instead of waiting out network.discovery_timeout.
+  // process that joined, and the one refused, are told why, and so is every process that
+  // joins in the next 1.5 s, so that all of them end at once (exit 2) instead of waiting out
+  // network.discovery_timeout.
   void refuse(const std::string& why) {
     if (refusing_.empty()) return;  // not a refusal of joins (another run on the domain)
-    msg::EpisodeControl c;
-    c.header(dds::stamp(0, 0, -1, dds::kSenderCoordinator));
-    c.command(msg::CONTROL_REFUSED);
-    c.reason(why.substr(0, 1024));
-    std::vector<std::uint8_t> who;
-    for (const dds::Prefix& p : refusing_) who.insert(who.end(), p.begin(), p.end());
-    c.participants(who);
-    control_.send(c);
+    std::set<dds::Prefix> told;
+    auto tell = [&](const std::vector<dds::Prefix>& whom) {
+      msg::EpisodeControl c;
+      c.header(dds::stamp(0, 0, -1, dds::kSenderCoordinator));
+      c.command(msg::CONTROL_REFUSED);
+      c.reason(why.substr(0, 1024));
+      std::vector<std::uint8_t> bytes;
+      for (const dds::Prefix& p : whom) bytes.insert(bytes.end(), p.begin(), p.end());
+      c.participants(bytes);
+      control_.send(c);
+      told.insert(whom.begin(), whom.end());
+    };
+    const auto until = Clock::now() + std::chrono::milliseconds(1500);
+    // A process that joined has its control reader, but our writer may not have matched it
+    // yet (the join's writer and reader match on their own): a moment for that.
+    while (control_.matched() < static_cast<int>(refusing_.size()) && Clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    tell(refusing_);
+    while (Clock::now() < until) {
+      std::vector<dds::Prefix> late;
+      for (auto& inbox : join_)
+        inbox.take([&](const msg::Join&, const dds::From& from) {
+          if (!told.count(from.participant)) late.push_back(from.participant);
+        });
+      if (!late.empty()) {
+        std::sort(late.begin(), late.end());
+        late.erase(std::unique(late.begin(), late.end()), late.end());
+        tell(late);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     control_.get()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(1, 0));
   }
 
