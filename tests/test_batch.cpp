@@ -16,6 +16,7 @@
 
 namespace {
 using nlohmann::json;
+using Catch::Matchers::Contains;
 using Out = uavcov::test::Shell;
 Out sh(const std::string& c) { return uavcov::test::shell(c); }
 const std::string bin = UAVCOV_BIN;
@@ -40,6 +41,7 @@ std::map<std::string, json> by_run(const std::vector<json>& rs) {
   std::map<std::string, json> m;
   for (json r : rs) {
     r.erase("wall_s");
+    r.erase("check");  // of the whole row, wall_s included
     const std::string k = r["job"].get<std::string>() + "/" + std::to_string(r["init"].get<int>());
     REQUIRE(m.count(k) == 0);  // every run exactly once
     m[k] = r;
@@ -90,7 +92,7 @@ TEST_CASE("a bad batch file is refused before anything runs, naming the file, li
     CHECK_FALSE(std::filesystem::exists(dir + "/out/runs.jsonl"));
     return o.out;
   };
-  using Catch::Matchers::Contains;
+
   CHECK_THAT(refuse("base: " + base() + "\nsweep: {comm.radius: [1]}\n"),
              Contains("b.yaml:2:1: key 'sweep': unknown key") && Contains("status 2"));
   CHECK_THAT(refuse("base: " + base() + "\ngrid:\n  comm.radius: [10, -5]\n"),
@@ -192,6 +194,57 @@ TEST_CASE("shards of a batch merge into the rows of one run, and a missing or do
                               Catch::Matchers::Contains("is missing") && Catch::Matchers::Contains("status 2"));
   const Out twice = sh(bin + " batch merge " + dir + "/s1 " + dir + "/s2 " + dir + "/all --out " + dir + "/m3 2>&1; echo status $?");
   CHECK_THAT(twice.out, Catch::Matchers::Contains("is in both") && Catch::Matchers::Contains("status 2"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("batch merge refuses what a shard folder may hold but a batch never writes: links, a foreign batch file, "
+          "edited rows",
+          "[batch][bad-input]") {
+  // issue 22: merge followed a link in a shard's files/ (to /etc), echoed the first line of a
+  // file a shard's batch.json names (/etc/shadow's), and took an edited row (T = -1e308).
+  const std::string dir = tmp("hostile");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string fixed = uavcov::test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::string f = write(dir + "/b.yaml", "base: " + fixed + "\nmode: trajectory\nalgos: [sweep]\n");
+  REQUIRE(sh(bin + " batch " + f + " --out " + dir + "/s 2>/dev/null").status == 0);
+  auto fresh = [&](const std::string& name) {
+    sh("rm -rf " + dir + "/" + name + " && cp -a " + dir + "/s " + dir + "/" + name);
+    return dir + "/" + name;
+  };
+  SECTION("a link among a job's files") {
+    const std::string s = fresh("link");
+    const Out files = sh("ls -d " + s + "/files/*/* | head -1");
+    REQUIRE_FALSE(files.out.empty());
+    const std::string job_dir = files.out.substr(0, files.out.find('\n'));
+    REQUIRE(sh("ln -s /etc " + job_dir + "/etc").status == 0);
+    const Out o = sh(bin + " batch merge " + s + " --out " + dir + "/m1 2>&1; echo status $?");
+    CHECK_THAT(o.out, Contains("a symbolic link") && Contains("/etc") && Contains("status 2"));
+    CHECK_FALSE(std::filesystem::exists(dir + "/m1/files"));  // nothing half-copied
+    CHECK_FALSE(std::filesystem::exists(dir + "/m1/runs.jsonl"));
+  }
+  SECTION("a batch.json naming another file as its batch") {
+    const std::string s = fresh("foreign");
+    write(dir + "/secret.txt", "root:SECRET-FIRST-LINE:19000:0:99999:7:::\n");
+    json m = json::parse(sh("cat " + s + "/batch.json").out);
+    m["batch"] = dir + "/secret.txt";
+    write(s + "/batch.json", m.dump());
+    const Out o = sh(bin + " batch merge " + s + " --out " + dir + "/m2 2>&1; echo status $?");
+    CHECK_THAT(o.out, Contains("status 2") && Contains("secret.txt"));
+    CHECK(o.out.find("SECRET-FIRST-LINE") == std::string::npos);
+  }
+  SECTION("an edited row") {
+    const std::string s = fresh("edited");
+    std::string rows_text = sh("cat " + s + "/runs.jsonl").out;
+    const auto at = rows_text.find("\"T\":");
+    REQUIRE(at != std::string::npos);
+    const auto end = rows_text.find_first_of(",}", at);
+    rows_text.replace(at, end - at, "\"T\":-1e308");
+    write(s + "/runs.jsonl", rows_text);
+    const Out o = sh(bin + " batch merge " + s + " --out " + dir + "/m3 2>&1; echo status $?");
+    CHECK_THAT(o.out, Contains("runs.jsonl") && Contains("does not match its check") && Contains("status 2"));
+    CHECK_FALSE(std::filesystem::exists(dir + "/m3/summary.csv"));
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -387,6 +387,13 @@ std::vector<std::string> job_command(const Batch& b, const BatchJob& j, const st
   return a;
 }
 
+// A row's check: the SHA-256 of the batch's hash and the row's text without its check. A row
+// edited after the batch wrote it (by hand, by a script) no longer matches it.
+std::string row_check(const std::string& batch_hash, json row) {
+  row.erase("check");
+  return sha256_text(batch_hash + "\n" + row.dump());
+}
+
 double num(const json& j, const char* k, double def = std::nan("")) {
   return j.contains(k) && j[k].is_number() ? j[k].get<double>() : def;
 }
@@ -457,24 +464,35 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
   for (auto& row : rows) {
     row["of"] = rows.size();
     row["wall_s"] = wall_s / static_cast<double>(rows.size());
+    row["check"] = row_check(b.hash, row);
   }
   return rows;
 }
 
 // runs.jsonl as it stands: the rows of complete jobs (a job's rows are written in one write;
 // a torn last line or a job with fewer rows than it announces is dropped and run again).
-std::map<std::string, std::vector<json>> read_rows(const std::string& path, bool& dropped) {
+std::map<std::string, std::vector<json>> read_rows(const std::string& path, const std::string& batch_hash, bool& dropped) {
   std::map<std::string, std::vector<json>> by_job;
   dropped = false;
   std::ifstream in(path);
+  int n = 0;
   for (std::string line; std::getline(in, line);) {
+    ++n;
     if (line.empty()) continue;
+    json r;
     try {
-      json r = json::parse(line);
-      by_job[r.at("job").get<std::string>()].push_back(std::move(r));
+      r = json::parse(line);
+      r.at("job").get<std::string>();
     } catch (const std::exception&) {
       dropped = true;  // a torn row
+      continue;
     }
+    // A whole row that is not the batch's own: refused, never summed.
+    if (!r.contains("check") || !r["check"].is_string() || r["check"].get<std::string>() != row_check(batch_hash, r))
+      throw std::invalid_argument(path + ":" + std::to_string(n) + ": the row of job " + r["job"].get<std::string>() +
+                                  " does not match its check (edited since the batch wrote it, or written by a build "
+                                  "before rows had checks): run that batch again in a new folder");
+    by_job[r["job"].get<std::string>()].push_back(std::move(r));
   }
   for (auto it = by_job.begin(); it != by_job.end();) {
     if (it->second.size() != it->second.front().value("of", std::size_t{0})) {
@@ -639,8 +657,8 @@ json batch_manifest(const Batch& b, int si, int sn) {
   for (const JobKind& k : b.kinds)
     kinds.push_back({{"part", k.part}, {"base", k.base}, {"mode", k.mode}, {"runner", k.runner}, {"inits", k.inits},
                      {"episodes", k.episodes}});
-  return {{"batch", b.file}, {"hash", b.hash}, {"kinds", kinds}, {"shard", std::to_string(si) + "/" + std::to_string(sn)},
-          {"jobs", jobs}};
+  return {{"batch", b.file}, {"batch_sha256", sha256_text(read_file(b.file, "batch file", kMaxScenarioBytes))}, {"hash", b.hash},
+          {"kinds", kinds}, {"shard", std::to_string(si) + "/" + std::to_string(sn)}, {"jobs", jobs}};
 }
 
 struct Running {
@@ -670,7 +688,7 @@ int run_batch(const BatchArgs& a) {
   }
   const std::string rows_path = a.out + "/runs.jsonl";
   bool dropped = false;
-  auto done = read_rows(rows_path, dropped);
+  auto done = read_rows(rows_path, b.hash, dropped);
   if (dropped) {  // rewrite without the torn or partial rows
     std::string text;
     for (const auto& j : b.jobs)
@@ -780,16 +798,32 @@ int run_batch(const BatchArgs& a) {
 int run_batch_merge(const BatchArgs& a) {
   if (a.merge_dirs.empty()) throw std::invalid_argument("batch merge: give the shard folders");
   json first;
+  std::vector<json> manifests;
+  for (const auto& d : a.merge_dirs) {
+    const std::string path = d + "/batch.json";
+    const json m = json::parse(read_file(path, "batch manifest", 64u << 20), nullptr, false);
+    if (!m.is_object() || !m.contains("batch") || !m["batch"].is_string() || !m.contains("hash") || !m["hash"].is_string() ||
+        !m.contains("batch_sha256") || !m["batch_sha256"].is_string())
+      throw std::invalid_argument(path + ": not a batch manifest of this uavcov (batch, batch_sha256, hash)");
+    if (first.is_null()) first = m;
+    if (m["hash"] != first["hash"] || m["batch"] != first["batch"])
+      throw std::invalid_argument(d + ": another batch than " + a.merge_dirs.front() + " (" + m["batch"].get<std::string>() + ")");
+    manifests.push_back(m);
+  }
+  // The batch itself, the file the shards ran: its bytes are checked before they are read as
+  // a batch, so that a manifest naming another file gets none of it echoed back.
+  const std::string file = first["batch"].get<std::string>();
+  if (sha256_text(read_file(file, "batch file", kMaxScenarioBytes)) != first["batch_sha256"].get<std::string>())
+    throw std::invalid_argument("batch merge: " + file + ", the batch file the shards' batch.json names, is not the file they "
+                                "ran (its SHA-256 differs): give the shards of one batch");
+  const Batch b = load_batch(file);
+  if (b.hash != first["hash"].get<std::string>()) throw std::invalid_argument("the batch file changed since the shards ran: " + b.file);
   std::map<std::string, std::vector<json>> rows;
   std::map<std::string, std::string> from;  // job -> folder
   std::string problems;
   for (const auto& d : a.merge_dirs) {
-    const json m = json::parse(read_file(d + "/batch.json", "batch manifest", 64u << 20));
-    if (first.is_null()) first = m;
-    if (m.value("hash", "") != first.value("hash", ""))
-      throw std::invalid_argument(d + ": another batch than " + a.merge_dirs.front() + " (" + m.value("batch", "?") + ")");
     bool dropped = false;
-    for (auto& [job, rs] : read_rows(d + "/runs.jsonl", dropped)) {
+    for (auto& [job, rs] : read_rows(d + "/runs.jsonl", b.hash, dropped)) {
       if (rows.count(job)) {
         problems += "\n  job " + job + " is in both " + from[job] + " and " + d;
         continue;
@@ -798,13 +832,37 @@ int run_batch_merge(const BatchArgs& a) {
       from[job] = d;
     }
   }
-  // The batch itself, from the first shard's file (same hash: same jobs).
-  const Batch b = load_batch(first.value("batch", ""));
-  if (b.hash != first.value("hash", "")) throw std::invalid_argument("the batch file changed since the shards ran: " + b.file);
   for (const auto& j : b.jobs)
     if (!rows.count(j.id)) problems += "\n  job " + j.id + " (" + j.key + ") is missing";
   if (!problems.empty()) throw std::invalid_argument("batch merge: the shards do not hold every run exactly once:" + problems);
+  // The files of trajectory jobs, from the shard that ran each: every one checked before
+  // anything is written, so that a refusal leaves no half-merged folder. A batch writes
+  // plain files and folders only; a link (to /etc, say) would copy what it points at.
+  std::vector<std::pair<fs::path, fs::path>> copies;
+  for (const auto& j : b.jobs) {
+    if (b.kind(j).mode != "trajectory") continue;
+    const fs::path src = fs::path(from[j.id]) / files_of(j), dst = fs::path(a.out) / files_of(j);
+    std::error_code ec;
+    const auto st = fs::symlink_status(src, ec);
+    if (ec || !fs::is_directory(st))
+      throw std::invalid_argument("batch merge: " + src.string() + " (the files of job " + j.id + ") is missing or not a folder");
+    for (fs::recursive_directory_iterator it(src, fs::directory_options::none, ec), end; !ec && it != end; it.increment(ec)) {
+      const auto est = it->symlink_status(ec);
+      if (fs::is_symlink(est))
+        throw std::invalid_argument("batch merge: " + it->path().string() + " is a symbolic link (to " +
+                                    fs::read_symlink(it->path(), ec).string() + "): a batch's files are plain files");
+      if (!fs::is_regular_file(est) && !fs::is_directory(est))
+        throw std::invalid_argument("batch merge: " + it->path().string() + " is not a plain file or folder");
+    }
+    if (ec) throw std::invalid_argument("batch merge: cannot read " + src.string() + ": " + ec.message());
+    std::error_code same;
+    if (!fs::equivalent(src, dst, same)) copies.emplace_back(src, dst);
+  }
   check_writable_folder(a.out, "--out");
+  for (const auto& [src, dst] : copies) {
+    fs::create_directories(dst);
+    fs::copy(src, dst, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  }
   std::string text;
   std::vector<json> all;
   for (const auto& j : b.jobs)
@@ -812,16 +870,6 @@ int run_batch_merge(const BatchArgs& a) {
       text += r.dump() + "\n";
       all.push_back(r);
     }
-  // The files of trajectory jobs, from the shard that ran each.
-  for (const auto& j : b.jobs) {
-    if (b.kind(j).mode != "trajectory") continue;
-    const fs::path src = fs::path(from[j.id]) / files_of(j), dst = fs::path(a.out) / files_of(j);
-    if (!fs::is_directory(src)) throw std::invalid_argument("batch merge: " + src.string() + " (the files of job " + j.id + ") is missing");
-    std::error_code same;
-    if (fs::equivalent(src, dst, same)) continue;
-    fs::create_directories(dst);
-    fs::copy(src, dst, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
-  }
   write_file_atomic(a.out + "/runs.jsonl", text);
   json m = batch_manifest(b, 1, 1);
   write_file_atomic(a.out + "/batch.json", m.dump(1) + "\n");

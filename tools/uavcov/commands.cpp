@@ -35,25 +35,26 @@ Scenario Common::load() const {
   return load_scenario(scenario, all);
 }
 
+std::string sha256_text(const std::string& bytes) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int n = 0;
+  if (EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr) != 1)
+    throw std::runtime_error("OpenSSL could not compute a SHA-256");
+  std::string hex = "sha256:";
+  char b[3];
+  for (unsigned int k = 0; k < n; ++k) {
+    std::snprintf(b, sizeof b, "%02x", md[k]);
+    hex += b;
+  }
+  return hex;
+}
+
 nlohmann::json made(const Common& c, const Scenario& s, bool over_dds) {
   nlohmann::json overrides = nlohmann::json::array();
   for (const auto& set : c.sets) overrides.push_back(set);
   if (!c.seed.empty()) overrides.push_back("seed=" + c.seed);
   nlohmann::json file_hash = nullptr;
-  if (!c.scenario.empty()) {
-    const std::string bytes = read_file(c.scenario, "scenario file", kMaxScenarioBytes);
-    unsigned char md[EVP_MAX_MD_SIZE];
-    unsigned int n = 0;
-    if (EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr) == 1) {
-      std::string hex;
-      char b[3];
-      for (unsigned int k = 0; k < n; ++k) {
-        std::snprintf(b, sizeof b, "%02x", md[k]);
-        hex += b;
-      }
-      file_hash = "sha256:" + hex;
-    }
-  }
+  if (!c.scenario.empty()) file_hash = sha256_text(read_file(c.scenario, "scenario file", kMaxScenarioBytes));
   return {{"build", dds::build_id()},
           {"transport", !over_dds ? "in-process" : s.network.transport == Transport::Udp ? "dds/udp" : "dds/shm_udp"},
           {"security", over_dds && s.network.security_enabled},

@@ -28,6 +28,8 @@ void add_common(CLI::App* app, Common& c);
 // "dds/udp", "dds/shm_udp"), DDS Security on or off, the overrides as given (--set, --seed, in
 // order), the scenario file and the SHA-256 of its bytes as read (null for the defaults).
 nlohmann::json made(const Common& c, const Scenario& s, bool over_dds);
+// The SHA-256 of `bytes`, as "sha256:<hex>".
+std::string sha256_text(const std::string& bytes);
 // A decimal count: no sign, no leading zero, no base prefix (seed and initial-condition
 // numbers typed by a user).
 extern const CLI::Validator kDecimal;
