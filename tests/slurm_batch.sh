@@ -71,11 +71,11 @@ timeout 300 sbatch --wait --array=1-3 --chdir="$work" --output="$work/task-%a.ou
   || { echo "FAIL: the array job"; cat "$work"/task-*.out; exit 1; }
 "$bin" batch merge "$work"/slurm/shard-* --out "$work/merged" 2> "$work/merge.err" \
   || { echo "FAIL: batch merge"; cat "$work/merge.err"; exit 1; }
-# Identical rows, but for the wall time of each run.
+# Identical rows, but for the wall time of each run and the row's check, which covers it.
 strip() { /usr/bin/python3 -c '
 import json, sys
 for l in open(sys.argv[1]):
-    r = json.loads(l); r.pop("wall_s"); print(json.dumps(r, sort_keys=True))' "$1" | sort; }
+    r = json.loads(l); r.pop("wall_s"); r.pop("check"); print(json.dumps(r, sort_keys=True))' "$1" | sort; }
 if ! diff <(strip "$work/local/runs.jsonl") <(strip "$work/merged/runs.jsonl") > "$work/diff"; then
   echo "FAIL: the Slurm rows differ from the local ones"; head "$work/diff"; exit 1
 fi
