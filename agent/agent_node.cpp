@@ -200,13 +200,14 @@ std::unique_ptr<Learner> make_learner(const Scenario& s, const Grid& g, const Ag
   return l;
 }
 
+}  // namespace
+
 const Scenario& checked(const Scenario& s, const AgentJob& job) {
   if (job.id < 0 || job.id >= s.agents.count)
     throw ScenarioError("--id: agent " + std::to_string(job.id) + " does not exist (agents.count = " +
                         std::to_string(s.agents.count) + ")");
   return s;
 }
-}  // namespace
 
 // The agent's state belongs to whichever thread holds `state_mu`: the main loop, or Fast
 // DDS's listener thread answering a request (docs/architecture.md, "Who answers"). What the
@@ -285,6 +286,9 @@ AgentProcess::Impl::Impl(const Scenario& sc, int domain, const AgentJob& j, cons
       rewards(bus, -1, admission),
       requests(bus, id, admission, dds::Bind::Known, this),
       schedule(s) {
+  // Without DDS Security an outsider's refused sample ends the run (inbox.h).
+  admission.set_strict(!s.network.security_enabled);
+  bus.set_guard([this] { admission.check(); });
   if (McqLearner* mcq = core.mcq()) {
     peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, mcq->keys().words(), s.network.deadline, admission);
     mcq->set_peers(peers.get());

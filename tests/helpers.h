@@ -33,6 +33,13 @@ inline Scenario with(Scenario s, const std::vector<std::string>& sets) {
   return s;
 }
 
+// A network without DDS Security, for a test's own participants (the default is secured).
+inline NetworkConfig plain_network() {
+  NetworkConfig n;
+  n.security_enabled = false;
+  return n;
+}
+
 inline ActionSet set_of(std::initializer_list<int> actions) {
   ActionSet s;
   for (int a : actions) s.add(a);

@@ -153,9 +153,10 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
     std::string args, message;
   } cases[] = {
       {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, keys, topics, batch, plot, security, bench; see uavcov --help)\n"},
-      {"world --domain 5 --set security.enabled=true",
-       "uavcov: error: --set security.enabled=true: key 'security.enabled': true needs security.dir, the folder made by: "
-       "uavcov security init DIR --agents 3\n"},
+      {"world --domain 5",
+       "uavcov: error: security is on by default (security.enabled): give --set security.dir=DIR, the files of `uavcov "
+       "security init DIR --agents 3` (one folder for the whole fleet), or --insecure to run without DDS Security, where "
+       "anyone on the domain can join or forge samples (docs/security.md)\n"},
       {"world --domain 5 --set security.enabled=true --set security.dir=/nonexistent/sec",
        "uavcov: error: security.dir: '/nonexistent/sec' is not a folder (make it with: uavcov security init "
        "/nonexistent/sec --agents N)\n"},
@@ -256,7 +257,7 @@ TEST_CASE("every result records how it was made: build, transport, security, ove
     REQUIRE(r.status == 0);
     const auto m = nlohmann::json::parse(r.out)["made"];
     CHECK(m["transport"] == "in-process");
-    CHECK(m["security"] == false);
+    CHECK(m["security"] == "in-process");
     CHECK(m["overrides"] == nlohmann::json::array({"comm.radius=40", "seed=9"}));
     CHECK(m["scenario_file"] == paper50());
     CHECK(m["scenario_file_hash"] == "sha256:" + sum.out.substr(0, 64));

@@ -116,7 +116,7 @@ TEST_CASE("one untrained episode over DDS is bit-identical to the in-process eng
     CHECK(j["conflicts"] == r.conflicts);
     CHECK(j["agents"] == episode_json(r, e.grid())["agents"]);
     CHECK(j["made"]["transport"] == "dds/udp");
-    CHECK(j["made"]["security"] == false);
+    CHECK(j["made"]["security"] == "authenticated");  // launch's default: its own identities
     CHECK(j["made"]["overrides"] == nlohmann::json::array());
     REQUIRE(j["processes"].size() == 5);
     CHECK(j["processes"][0]["role"] == "world");
@@ -205,9 +205,13 @@ TEST_CASE("a late agent process is waited for, not skipped", "[dds]") {
   Engine e(s, Algorithm::Miq);
   const EpisodeResult r = e.run(initial_positions(s, s.seed, 0));
   const int domain = domain_for(5);
-  const std::string bin = UAVCOV_BIN, file = test::paper_file(50), d = " --domain " + std::to_string(domain);
+  const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
+  std::string d = " --domain " + std::to_string(domain);
   const std::string dir = "/tmp/uavcov-late-" + std::to_string(::getpid());
-  std::system(("mkdir -p " + dir).c_str());
+  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+  // Secured, as roles started by hand are by default: one folder of `security init` for all.
+  REQUIRE(sh(bin + " security init " + dir + "/sec --agents 3").status == 0);
+  d += " --set security.dir=" + dir + "/sec";
   // World, coordinator and agents 0 and 1 now; agent 2 three seconds later.
   const std::string cmd = "cd " + dir + " && (timeout 60 " + bin + " world --scenario " + file + d + " & timeout 60 " +
                           bin + " agent --id 0 --scenario " + file + d + " & timeout 60 " + bin +
@@ -222,6 +226,7 @@ TEST_CASE("a late agent process is waited for, not skipped", "[dds]") {
   const auto j = nlohmann::json::parse(res.out);
   CHECK(j["trajectory_hash"] == hex64(r.hash));
   CHECK(j["discovery_s"].get<double>() >= 2.5);  // it waited for agent 2
+  CHECK(j["made"]["security"] == "authenticated");
   CHECK(took >= 3.0);
   std::system(("rm -rf " + dir).c_str());
 }
@@ -557,7 +562,7 @@ TEST_CASE("100 agent processes on one host run an episode bit-identical to in-pr
 
 TEST_CASE("a coordinator that cannot start its run names every role and topic it still waits for", "[dds][bad-input]") {
   // Alone on its domain: nobody joins and none of its topics match.
-  const Out o = sh("timeout 60 " + std::string(UAVCOV_BIN) + " coordinator --json --episodes 1 --domain " +
+  const Out o = sh("timeout 60 " + std::string(UAVCOV_BIN) + " coordinator --insecure --json --episodes 1 --domain " +
                    std::to_string(domain_for(42)) + " --set network.discovery_timeout=1.5 2>&1");
   INFO(o.out);
   CHECK(o.status == 3);
@@ -612,7 +617,7 @@ TEST_CASE("a fleet that fails or is killed leaves no file of its own in /dev/shm
   }
   {  // a role started by hand stops on SIGTERM, deletes its entities and exits 143
     const int d = domain_for(13);
-    const Out o = sh("timeout 60 " + bin + " agent --id 0 --scenario " + file + " --domain " + std::to_string(d) +
+    const Out o = sh("timeout 60 " + bin + " agent --insecure --id 0 --scenario " + file + " --domain " + std::to_string(d) +
                      " --log-level off & A=$!; sleep 1.5; kill -TERM $A; wait $A; echo $?");
     CHECK(o.out == "143\n");
     CHECK(new_files(before) == "");
@@ -999,7 +1004,7 @@ namespace {
 class Intruder {
  public:
   // `blind`: forges even without having read a run id (one it makes up).
-  Intruder(int domain, int agents, bool blind = false) : bus_(domain, NetworkConfig{}, "intruder"), n_(agents), blind_(blind) {
+  Intruder(int domain, int agents, bool blind = false) : bus_(domain, uavcov::test::plain_network(), "intruder"), n_(agents), blind_(blind) {
     // "intruder" is no role of the table: the table does not restrict its endpoints.
     using namespace uavcov::dds;
     control_r_ = bus_.reader(topic(TopicId::Control));
@@ -1203,8 +1208,12 @@ TEST_CASE("every topic a fleet writes or reads is in the topic table, with the t
   // An MC-Q training fleet makes every kind of endpoint (the ξ exchange too).
   const int d = domain_for(42);
   TopicSpy spy(d);
-  const auto j = launch(test::source_dir() + "/scenarios/paper/fixed-start.yaml --algo mcq --train --train-episodes 3", d);
+  // Without security, so that a plain participant sees the fleet's endpoints.
+  const auto j = launch(test::source_dir() +
+                            "/scenarios/paper/fixed-start.yaml --algo mcq --train --train-episodes 3 --set security.enabled=false",
+                        d);
   CHECK(j["episodes"] == 3);
+  CHECK(j["made"]["security"] == "off");
   const auto written = spy.written(), read = spy.read();
   REQUIRE(!written.empty());
   for (const auto* seen : {&written, &read})
@@ -1230,14 +1239,14 @@ TEST_CASE("every topic a fleet writes or reads is in the topic table, with the t
 TEST_CASE("a role may make only the endpoints the topic table gives it", "[dds][topics]") {
   using namespace uavcov::dds;
   const int d = domain_for(43);
-  Bus agent(d, NetworkConfig{}, "agent-1");
+  Bus agent(d, uavcov::test::plain_network(), "agent-1");
   CHECK(agent.writer(topic(TopicId::Decision), 1) != nullptr);
   CHECK(agent.reader(topic(TopicId::Request), 1) != nullptr);
   CHECK(agent.writer(topic(TopicId::XiQuery), 0) != nullptr);  // asking another agent
   CHECK_THROWS_WITH(agent.writer(topic(TopicId::XiQuery), 1), Contains("does not let agent-1 write uavcov_xi_query_1"));
   CHECK_THROWS_WITH(agent.reader(topic(TopicId::Request), 0), Contains("does not let agent-1 read uavcov_decision_request_0"));
   CHECK_THROWS_WITH(agent.writer(topic(TopicId::Control)), Contains("does not let agent-1 write uavcov_episode_control"));
-  Bus world(d, NetworkConfig{}, "world");
+  Bus world(d, uavcov::test::plain_network(), "world");
   CHECK(world.writer(topic(TopicId::Join), kSenderWorld) != nullptr);
   CHECK_THROWS_WITH(world.writer(topic(TopicId::Join), 0), Contains("does not let world write uavcov_join_0"));
   // The grants of DDS Security are the table's (security.cpp).
@@ -1251,7 +1260,7 @@ TEST_CASE("a role may make only the endpoints the topic table gives it", "[dds][
 
 TEST_CASE("network.heartbeat_period sets every reliable writer's heartbeat period", "[dds]") {
   for (double h : {0.05, 0.2, 1.5}) {
-    NetworkConfig net;
+    NetworkConfig net = uavcov::test::plain_network();
     net.heartbeat_period = h;
     uavcov::dds::Bus bus(domain_for(39), net, "bench-ping");
     auto* w = bus.writer(uavcov::dds::topic(uavcov::dds::TopicId::BenchPing));
@@ -1286,7 +1295,7 @@ TEST_CASE("each role's participant has the RTPS participant id of its role, and 
   // The participant of agent 5 holds the metatraffic unicast port of id 7 (RTPS port
   // formula, docs/dds-notes.md 6): nobody else on this host can take it.
   const int domain = domain_for(41);
-  NetworkConfig net;
+  NetworkConfig net = uavcov::test::plain_network();
   uavcov::dds::Bus bus(domain, net, "agent-5", participant_id_of(5));
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   REQUIRE(fd >= 0);
@@ -1356,7 +1365,7 @@ TEST_CASE("a secured fleet learns bit-identically to in-process, and a participa
   CHECK(intruder.forged() > 10);
   CHECK(intruder.seen() == 0);        // not one sample of the fleet reached it
   CHECK(j["rejected"].dump() == "{}");  // and none of its forgeries reached the fleet
-  CHECK(j["made"]["security"] == true);
+  CHECK(j["made"]["security"] == "authenticated");
   CHECK(j["history"].get<std::vector<double>>() == r.history);
   CHECK(j["q_checksums"] == checksums(team));
   CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
@@ -1395,7 +1404,8 @@ TEST_CASE("a process whose endpoints never match a participant discovered long a
   const int d = domain_for(37);
   // Each agent's first participant sees its endpoints with the coordinator as if they never
   // matched (the Fast DDS 2.9.1 discovery race seen in CI), through the roles binary's view.
-  const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file + " --json --domain " + std::to_string(d) +
+  // Without security: with it, the same view is a handshake that hangs (tested below).
+  const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file + " --set security.enabled=false --json --domain " + std::to_string(d) +
                    " --wrap 'agent=" + UAVCOV_ROLES_BIN + " --hide coordinator' --out " + dir);
   INFO(o.out);
   REQUIRE(o.status == 0);
@@ -1467,7 +1477,7 @@ TEST_CASE("processes that cannot form one fleet are refused within seconds, nami
   auto fleet = [&](const std::string& world, const std::string& a0, const std::string& a1, const std::string& a2,
                    const std::string& extra = "") {
     const int d = domain_for(31);
-    const std::string dd = " --domain " + std::to_string(d) + " --log-level off";
+    const std::string dd = " --domain " + std::to_string(d) + " --log-level off --insecure";
     const std::string cmd = "(timeout 30 " + bin + " world --scenario " + file + world + dd + " & timeout 30 " + bin +
                             " agent --id 0 --scenario " + file + a0 + dd + " & timeout 30 " + bin + " agent --scenario " +
                             file + a1 + dd + " & timeout 30 " + bin + " agent --id 2 --scenario " + file + a2 + dd +
@@ -1515,7 +1525,7 @@ TEST_CASE("every process of a refused fleet ends within 2 s with exit 2, not onl
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     const int d = domain_for(45);
-    const std::string dd = " --domain " + std::to_string(d) + " --log-level off";
+    const std::string dd = " --domain " + std::to_string(d) + " --log-level off --insecure";
     auto role = [&](const std::string& name, const std::string& args) {
       return "(timeout 40 " + bin + " " + args + " --scenario " + file + dd + " >/dev/null 2>&1; echo \"$? $(date +%s.%N)\" > " +
              dir + "/" + name + ") & ";
@@ -1553,7 +1563,7 @@ TEST_CASE("a busy domain is refused: a second launch on it, a second coordinator
                         Catch::Matchers::Contains("status 2"));
   // By hand, a second coordinator hears the first one's heartbeat.
   const int e = domain_for(33);
-  const std::string dd = " --domain " + std::to_string(e) + " --log-level off";
+  const std::string dd = " --domain " + std::to_string(e) + " --log-level off --insecure";
   const Out c = sh("(timeout 20 " + bin + " coordinator --scenario " + file + dd + " & sleep 1; timeout 20 " + bin +
                    " coordinator --scenario " + file + dd + " 2>&1; echo \"status $?\"; pkill -f '" + dd + "'; wait) 2>/dev/null");
   CHECK_THAT(c.out, Catch::Matchers::Contains("already has a run: another coordinator") && Catch::Matchers::Contains("status 2"));

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <thread>
 
+#include "helpers.h"
 #include "uavcov/dds/follower.h"
 
 using namespace uavcov;
@@ -41,9 +42,9 @@ TEST_CASE("the run follower binds the coordinator of the first start naming it, 
           "refuses other writers and stops at run over",
           "[follower][dds]") {
   const int domain = reserve_domain();
-  Bus agent(domain, NetworkConfig{}, "uavcov follower test agent");
-  Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
-  Bus intruder(domain, NetworkConfig{}, "uavcov follower test intruder");
+  Bus agent(domain, uavcov::test::plain_network(), "uavcov follower test agent");
+  Bus coordinator(domain, uavcov::test::plain_network(), "uavcov follower test coordinator");
+  Bus intruder(domain, uavcov::test::plain_network(), "uavcov follower test intruder");
   Admission admission(2);
   const Rejections& rejected = admission.rejected();
   RunFollower f(agent, admission, 0, contract_of(Scenario{}, "agent 0", "miq"));
@@ -133,8 +134,8 @@ TEST_CASE("a restarted agent bound by a start it does not fly in goes on announc
   // ready. A follower that stopped announcing when the table bound it never said ready, and
   // the coordinator waited out network.discovery_timeout for the scripted restart.
   const int domain = reserve_domain();
-  Bus agent(domain, NetworkConfig{}, "uavcov follower test agent");
-  Bus coordinator(domain, NetworkConfig{}, "uavcov follower test coordinator");
+  Bus agent(domain, uavcov::test::plain_network(), "uavcov follower test agent");
+  Bus coordinator(domain, uavcov::test::plain_network(), "uavcov follower test coordinator");
   Admission admission(2);
   RunFollower f(agent, admission, 0, contract_of(Scenario{}, "agent 0", "miq"));
   MatchList follower_needs;

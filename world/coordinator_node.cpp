@@ -33,11 +33,17 @@ class DdsRunner : public EpisodeRunner {
         contract_(std::move(contract)), alive_(static_cast<std::size_t>(s.agents.count), 1),
         ready_(static_cast<std::size_t>(s.agents.count), 0), t0_(Clock::now()), control_(bus), reward_(bus),
         report_(bus, -1, admission_) {
+    // Without DDS Security an outsider's refused sample ends the run (inbox.h).
+    admission_.set_strict(!s.network.security_enabled);
+    bus_.set_guard([this] { admission_.check(); });
     // Joins: the coordinator binds their participants itself (take_joins).
     join_.emplace_back(bus, dds::kSenderWorld, admission_, dds::Bind::Role);
     for (int i = 0; i < s.agents.count; ++i) join_.emplace_back(bus, i, admission_, dds::Bind::Role);
     for (int i = 0; i < s.agents.count; ++i) status_.emplace_back(bus, i, admission_);
   }
+  ~DdsRunner() override { bus_.set_guard({}); }
+  DdsRunner(const DdsRunner&) = delete;
+  DdsRunner& operator=(const DdsRunner&) = delete;
 
   // Waits until the world and all N agents have joined with a contract equal to ours and
   // every topic has matched them: a late agent is waited for, up to
@@ -383,24 +389,31 @@ class DdsRunner : public EpisodeRunner {
           return;
         }
         const std::string bad = dds::contract_mismatch(contract_, dds::contract_of(j), name);
-        // Before the run, the same process (pid and host) with a new participant: it started
-        // again (Bus::check_start) and its old participant is gone or going.
-        if (starting && admission_.bound(slot) && pid_[static_cast<std::size_t>(slot)] == j.pid() &&
-            host_[static_cast<std::size_t>(slot)] == j.host().to_string()) {
-          spdlog::info("{} has a new participant", name);
-          admission_.bind(slot, dds::Prefix{});
-          joined_ready_[static_cast<std::size_t>(slot)] = 0;
-        }
         if (admission_.bound(slot) && (starting || who < 0 || alive_[static_cast<std::size_t>(who)])) {
           const std::string why = "two processes claim " + (who < 0 ? std::string("the world") : "agent " + std::to_string(who)) +
                                   ": participant " + dds::show(admission_.at(slot)) + " first, then " + name;
-          if (starting) refuse_joined(from.participant, why);
-          inbox.refuse(name, "its role is taken");
+          // Before the run a role's process may start again with a new participant
+          // (Bus::check_start): its old one is gone within its lease (network.liveliness),
+          // and then forgotten above. A second claimant is held that long, never bound on
+          // what it says of itself (its pid and host can be copied); if the first is still
+          // there, the fleet is refused, naming both.
+          if (starting) {
+            auto& [held, since] = claimant_[static_cast<std::size_t>(slot)];
+            const auto now = Clock::now();
+            if (held != from.participant) {
+              held = from.participant;
+              since = now;
+            }
+            if (now - since < std::chrono::duration<double>(s_.network.liveliness + 1.5)) return;
+            refuse_joined(from.participant, why + " (both still there after " +
+                                                std::to_string(s_.network.liveliness + 1.5).substr(0, 3) + " s)");
+          }
+          inbox.refuse(from, name, "its role is taken");
           return;
         }
         if (!bad.empty()) {
           if (starting) refuse_joined(from.participant, bad);
-          inbox.refuse(name, bad);
+          inbox.refuse(from, name, bad);
           return;
         }
         admission_.bind(slot, from.participant);
@@ -597,6 +610,9 @@ class DdsRunner : public EpisodeRunner {
   std::vector<dds::Inbox<dds::TopicId::Join>> join_;  // world, then agent i at 1 + i
   std::vector<std::uint32_t> pid_ = std::vector<std::uint32_t>(static_cast<std::size_t>(s_.agents.count) + 2, 0);  // by slot
   std::vector<std::string> host_ = std::vector<std::string>(static_cast<std::size_t>(s_.agents.count) + 2);
+  // Before the run, per slot: a second participant claiming a bound role, since when.
+  std::vector<std::pair<dds::Prefix, Clock::time_point>> claimant_ =
+      std::vector<std::pair<dds::Prefix, Clock::time_point>>(static_cast<std::size_t>(s_.agents.count) + 2);
   std::vector<dds::Inbox<dds::TopicId::Status>> status_;  // one per agent
 };
 

@@ -225,6 +225,9 @@ struct WorldProcess::Impl {
         admission(s.agents.count), grid(s.area.width, s.area.height, s.sensing_radius), world(s, grid),
         follower(bus, admission, dds::kSenderWorld, dds::contract_of(s, "world", "")),
         hb(bus, admission, dds::kSenderWorld, s.network.deadline), fleet(bus, admission, hb, s, grid, world) {
+    // Without DDS Security an outsider's refused sample ends the run (inbox.h).
+    admission.set_strict(!s.network.security_enabled);
+    bus.set_guard([this] { admission.check(); });
     follower.need(needed);
     fleet.need(needed);
   }

@@ -362,8 +362,13 @@ const std::vector<Field>& fields() {
         "again; 0: 0.05 s per 10 agents, within 0.05-0.5 s",
         closed(0, 10)));
     t.push_back(choice<In<&S::network, &NetworkConfig::security_enabled>>(
-        "security.enabled", Scope::Deployment, "DDS Security: authentication, per-identity permissions, encryption (docs/security.md)",
+        "security.enabled", Scope::Deployment,
+        "DDS Security: authentication and per-identity permissions (docs/security.md); false: anyone on the domain may join",
         {"false", "true"}));
+    t.push_back(choice<In<&S::network, &NetworkConfig::protection>>(
+        "security.protection", Scope::Deployment,
+        "what launch's per-run identities protect beyond that: none; sign: every RTPS message; encrypt: AES-GCM on everything",
+        {"none", "sign", "encrypt"}));
     t.push_back(text<In<&S::network, &NetworkConfig::security>>(
         "security.dir", Scope::Deployment, "folder of the security files made by uavcov security init"));
     t.push_back(dbl<In<&S::network, &NetworkConfig::test_loss>>(
@@ -818,9 +823,6 @@ void Scenario::validate() const {
   if (safety.enabled && motion.speed_limit != SpeedLimit::Clamp)
     fail(where("safety.enabled"), "safety.enabled",
          "true needs motion.speed_limit: clamp (the layer's guarantee rests on |v| <= motion.v_max)");
-  if (network.security_enabled && network.security.empty())
-    fail(where("security.enabled"), "security.enabled",
-         "true needs security.dir, the folder made by: uavcov security init DIR --agents " + std::to_string(agents.count));
   // faults.*: agents that exist, windows and groups that make sense.
   {
     const int n = agents.count;

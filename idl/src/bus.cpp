@@ -304,8 +304,19 @@ fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderLis
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = t.qos.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = t.qos.keep_last ? fdds::KEEP_LAST_HISTORY_QOS : fdds::KEEP_ALL_HISTORY_QOS;
-  q.history().depth = t.qos.depth;
+  // A reliable reader keeps every sample until it is taken, up to the depth, and refuses the
+  // rest without acknowledging them, so that their writers send them again: a flood of
+  // another writer's samples on a topic can delay a sample of a bound sender, never evict it
+  // (a KEEP_LAST history drops its oldest sample, whoever wrote it: docs/dds-notes.md 20).
+  if (t.qos.reliable) {
+    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    q.resource_limits().max_samples = t.qos.depth;
+    q.resource_limits().max_instances = 1;
+    q.resource_limits().max_samples_per_instance = t.qos.depth;
+  } else {
+    q.history().kind = t.qos.keep_last ? fdds::KEEP_LAST_HISTORY_QOS : fdds::KEEP_ALL_HISTORY_QOS;
+    q.history().depth = t.qos.depth;
+  }
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   q.data_sharing().off();
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,
@@ -360,6 +371,7 @@ std::array<std::uint8_t, 12> Bus::prefix() const { return to_prefix(participant_
 
 void Bus::check_stop() const {
   if (stopped()) throw proc::Stopped();
+  if (check_guard_) check_guard_();
 }
 
 WaitWatch::WaitWatch(double deadline_s) : t0_(std::chrono::steady_clock::now()), deadline_(deadline_s) {}

@@ -221,7 +221,11 @@ std::string domains_xml(int domain) {
                     : "<domains><id>" + std::to_string(domain) + "</id></domains>";
 }
 
-std::string governance_xml(int domain) {
+std::string governance_xml(int domain, Protection p) {
+  // Authentication and read and write access control always; the protection kinds by level.
+  const char* rtps = p == Protection::Sign ? "SIGN" : "NONE";
+  const char* enc = p == Protection::Encrypt ? "ENCRYPT" : "NONE";
+  const char* on = p == Protection::Encrypt ? "true" : "false";
   return R"(<?xml version="1.0" encoding="utf-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_governance.xsd">
@@ -231,18 +235,18 @@ std::string governance_xml(int domain) {
          R"(
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
-      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>NONE</rtps_protection_kind>
+      <discovery_protection_kind>)" + enc + R"(</discovery_protection_kind>
+      <liveliness_protection_kind>)" + enc + R"(</liveliness_protection_kind>
+      <rtps_protection_kind>)" + rtps + R"(</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_discovery_protection>)" + on + R"(</enable_discovery_protection>
+          <enable_liveliness_protection>)" + on + R"(</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
+          <metadata_protection_kind>)" + enc + R"(</metadata_protection_kind>
+          <data_protection_kind>)" + enc + R"(</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>
@@ -288,6 +292,17 @@ void write_private(const std::string& path, const std::string& data) { write_fil
 }  // namespace
 
 std::string agent_identity(int agent) { return "agent-" + std::to_string(agent); }
+
+const char* protection_name(Protection p) {
+  return p == Protection::Sign ? "sign" : p == Protection::Encrypt ? "encrypt" : "none";
+}
+
+Protection parse_protection(const std::string& name) {
+  if (name == "none") return Protection::None;
+  if (name == "sign") return Protection::Sign;
+  if (name == "encrypt") return Protection::Encrypt;
+  throw SecurityError("protection '" + name + "' (allowed: none, sign, encrypt)");
+}
 
 Grant grant_for(const std::string& identity, int agents) {
   // The table's party of the identity (topics.h): its grants are what the table lets it
@@ -345,11 +360,11 @@ std::vector<std::string> init(const std::string& dir, const InitOptions& o) {
     write_file_atomic((d / "ca.pem").string(), pem(ca.get()));
     written.insert(written.end(), {"ca.key", "ca.pem"});
   }
-  const std::string gov = governance_xml(o.domain);
+  const std::string gov = governance_xml(o.domain, o.protection);
   write_file_atomic((d / "governance.xml").string(), gov);
   write_file_atomic((d / "governance.p7s").string(), smime_sign(gov, ca.get(), ca_key.get()));
   written.insert(written.end(), {"governance.xml", "governance.p7s"});
-  std::vector<std::string> names = {"world", "coordinator", "bench-ping", "bench-pong"};
+  std::vector<std::string> names = {"world", "coordinator", "observer", "bench-ping", "bench-pong"};
   for (int i = 0; i < o.agents; ++i) names.push_back(agent_identity(i));
   const std::time_t now = std::time(nullptr);
   // Fast DDS reads these dates as local time: written in UTC, from a day back.
@@ -387,6 +402,10 @@ Files check(const std::string& dir, const std::string& identity, int domain) {
   }
   const std::string gov = verified_content(f.governance, ca.get());
   if (!allows_domain(gov, domain)) fail(f.governance, "does not cover DDS domain " + std::to_string(domain));
+  Files out = f;
+  out.protection = tag(gov, "data_protection_kind") == "ENCRYPT" ? Protection::Encrypt
+                   : tag(gov, "rtps_protection_kind") == "SIGN"  ? Protection::Sign
+                                                                 : Protection::None;
   const std::string perm = verified_content(f.permissions, ca.get());
   const std::string subject = subject_of(c.get());
   if (tag(perm, "subject_name") != subject)
@@ -398,7 +417,7 @@ Files check(const std::string& dir, const std::string& identity, int domain) {
   if (now < from) fail(f.permissions, "not valid before " + tag(perm, "not_before"));
   if (now > to) fail(f.permissions, "expired on " + tag(perm, "not_after") + " (make new ones with uavcov security init)");
   if (!allows_domain(perm, domain)) fail(f.permissions, "does not allow DDS domain " + std::to_string(domain));
-  return f;
+  return out;
 }
 
 }  // namespace uavcov::dds::security

@@ -98,6 +98,8 @@ RoundTrip ping(const Scenario& s, int domain, int count) {
   if (s.network.transport == Transport::Udp) a.insert(a.end(), {"--set", "network.transport=udp"});
   if (s.network.security_enabled)
     a.insert(a.end(), {"--set", "security.enabled=true", "--set", "security.dir=" + s.network.security});
+  else
+    a.insert(a.end(), {"--set", "security.enabled=false"});
   std::vector<Child> pong = {spawn("bench pong", a, false, "")};
   try {
     return ping_pong(s, domain, count, pong.front());
@@ -115,6 +117,7 @@ struct FleetFigure {
   long ticks = 0;
   long rounds = 0;
   double discovery_s = 0;  // the coordinator's start until every process joined
+  double identities_s = 0;  // launch making the run's own identities (secured by default)
   std::vector<std::string> hashes;  // each episode's trajectory hash
   nlohmann::json profile;       // the world's wall profile (coordinator JSON "wall_profile")
   nlohmann::json profile_warm;  // the same without the run's first episode ("wall_profile_warm")
@@ -147,6 +150,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.episodes = episodes;
   fig.wall_s = j["run_wall_s"].get<double>();
   if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
+  if (j.contains("identities_s")) fig.identities_s = j["identities_s"].get<double>();
   if (j.contains("wall_profile")) fig.profile = j["wall_profile"];
   if (j.contains("wall_profile_warm")) fig.profile_warm = j["wall_profile_warm"];
   if (j.contains("runs")) {
@@ -363,8 +367,16 @@ BareFleet bare_fleet(const Scenario& s, int domain, int n, double per_round, int
 
 }  // namespace
 
+// The bench's own processes (its pongs, its bare fleet) measure plain Fast DDS: without
+// security unless a folder of `security init` is given.
+Scenario bench_scenario(const Common& c) {
+  Scenario s = c.load();
+  if (s.network.security.empty()) s.network.security_enabled = false;
+  return s;
+}
+
 int run_pong(const Common& c, int domain, int id, int words) {
-  const Scenario s = c.load();
+  const Scenario s = bench_scenario(c);
   if (id >= 0) return bare_pong(s, domain, id, words);
   dds::Bus bus(domain, s.network, "bench-pong");
   auto* r = bus.reader(topic(TopicId::BenchPing));
@@ -385,7 +397,7 @@ int run_pong(const Common& c, int domain, int id, int words) {
 }
 
 int run_bare_fleet(const Common& c, int domain, const BareFleetArgs& a) {
-  const Scenario s = c.load();
+  const Scenario s = bench_scenario(c);
   const BareFleet b = bare_fleet(s, domain, a.agents, a.requests, a.rounds, a.neighbours, a.words);
   nlohmann::json j = {{"rounds", b.rounds}, {"us_per_round", b.us_per_round}, {"host_cpu_us_per_round", b.host_cpu_us_per_round},
                       {"neighbours_per_request", b.neighbours}, {"map_words", b.words}};
@@ -526,7 +538,11 @@ constexpr int kTurnsUpTo = 30;
 
 }  // namespace
 
-int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int turns) {
+int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int turns) {
+  // Every figure but the security ones is of plain fleets (security.enabled: false), as
+  // the latency floor and the bare fleet are; the security section measures the default.
+  Common c = user;
+  c.sets.push_back("security.enabled=false");
   const Scenario s = c.load();
   const int domain = dds::reserve_domain();
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
@@ -592,8 +608,11 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   for (double p : {0.0, 0.1, 0.3})
     lossy.emplace_back(p, fleet(c, 3, s.area.width, std::max(1, episodes / 4),
                                 {"network.transport=udp", "network.test_loss=" + std::to_string(p)}));
-  // The cost of DDS Security (docs/security.md): the round trip and the N = 3 fleet with a
-  // fresh set of security files, against the plain ones of this run.
+  // The cost of DDS Security (docs/security.md): the round trip with a fresh folder of the
+  // default level, and fleets as launch runs them by default (its own identities,
+  // authentication and access control) at N = 3 and N = 10 against plain fleets, in turns
+  // (plain, secured, plain, secured: the machine's drift falls on both); at N = 3 also
+  // signed and encrypted fleets once.
   const std::string sec_dir = "/tmp/uavcov-bench-security-" + std::to_string(::getpid());
   std::filesystem::remove_all(sec_dir);
   dds::security::InitOptions so;
@@ -603,8 +622,32 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   secured.network.security_enabled = true;
   secured.network.security = sec_dir;
   const RoundTrip rt_sec = ping(secured, domain, 2000);
-  const FleetFigure sec_fleet = fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=" + sec_dir});
   std::filesystem::remove_all(sec_dir);
+  struct Level {
+    int agents;
+    std::string level;  // "plain", "authenticated", "signed", "encrypted"
+    std::vector<double> us_per_tick;
+    std::vector<double> startup_s;  // launch's identities, then the coordinator's start until all joined
+  };
+  std::vector<Level> levels;
+  auto add = [&](int n, const std::string& level, const FleetFigure& f) {
+    for (Level& l : levels)
+      if (l.agents == n && l.level == level) {
+        l.us_per_tick.push_back(f.wall_s * 1e6 / static_cast<double>(f.ticks));
+        l.startup_s.push_back(f.identities_s + f.discovery_s);
+        return;
+      }
+    levels.push_back({n, level, {f.wall_s * 1e6 / static_cast<double>(f.ticks)}, {f.identities_s + f.discovery_s}});
+  };
+  const std::vector<std::string> secure = {"security.enabled=true", "security.dir="};
+  for (int rep = 0; rep < 2; ++rep)
+    for (int n : {3, 10}) {
+      const double side = n == 3 ? s.area.width : 100;
+      add(n, "plain", fleet(c, n, side, episodes));
+      add(n, "authenticated", fleet(c, n, side, episodes, secure));
+    }
+  add(3, "signed", fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=", "security.protection=sign"}));
+  add(3, "encrypted", fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=", "security.protection=encrypt"}));
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
@@ -699,12 +742,22 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
                   {"tick_to_udp_tick", per_tick / base}, {"tick_to_round_trip", per_tick / rt.p50_us}});
   }
   j["transport_loss"] = tl;
-  const double sec_tick = sec_fleet.wall_s * 1e6 / static_cast<double>(sec_fleet.ticks);
+  nlohmann::json sl = nlohmann::json::array();
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : (v[v.size() / 2 - 1] + v[v.size() / 2]) / 2;
+  };
+  for (const Level& l : levels) {
+    double plain = 0;
+    for (const Level& p : levels)
+      if (p.agents == l.agents && p.level == "plain") plain = median(p.us_per_tick);
+    sl.push_back({{"agents", l.agents}, {"level", l.level}, {"wall_us_per_tick", l.us_per_tick},
+                  {"median_us_per_tick", median(l.us_per_tick)}, {"tick_ratio_to_plain", median(l.us_per_tick) / plain},
+                  {"startup_s", l.startup_s}});
+  }
   j["security"] = {{"round_trip_us", {{"p50", rt_sec.p50_us}, {"p90", rt_sec.p90_us}, {"mean", rt_sec.mean_us}}},
                    {"round_trip_ratio", rt_sec.p50_us / rt.p50_us},
-                   {"fleet_wall_us_per_tick", sec_tick},
-                   {"fleet_tick_ratio", sec_tick / fl[0]["wall_us_per_tick"].get<double>()},
-                   {"tick_to_round_trip", sec_tick / rt_sec.p50_us}};
+                   {"fleets", sl}};
   if (c.json) {
     std::cout << j.dump() << std::endl;
     return 0;
@@ -805,12 +858,19 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
   for (const auto& t : tl)
     std::printf("%-10.2f %9d %10ld %14.1f %16.2f\n", t["test_loss"].get<double>(), t["episodes"].get<int>(),
                 t["ticks"].get<long>(), t["wall_us_per_tick"].get<double>(), t["tick_to_udp_tick"].get<double>());
-  std::printf("\nDDS Security (authentication, access control, AES-GCM on every sample):\n");
+  std::printf("\nDDS Security (docs/security.md): launch's default is authenticated (authentication and access control)\n");
   std::printf("round trip p50 %.1f us, p90 %.1f us: %.2f x the plain round trip\n", rt_sec.p50_us, rt_sec.p90_us,
               rt_sec.p50_us / rt.p50_us);
-  std::printf("N = 3 fleet: %.1f us/sim-tick, %.2f x the plain N = 3 fleet; tick/RTT %.3f secured (%.3f plain)\n",
-              sec_tick, sec_tick / fl[0]["wall_us_per_tick"].get<double>(), sec_tick / rt_sec.p50_us,
-              fl[0]["tick_to_round_trip"].get<double>());
+  std::printf("%-4s %-14s %-22s %10s %12s %-20s\n", "N", "level", "us/sim-tick (turns)", "median", "x plain",
+              "start-up s (turns)");
+  for (const auto& l : sl) {
+    std::string ticks, starts;
+    for (double x : l["wall_us_per_tick"]) ticks += (ticks.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
+    for (double x : l["startup_s"]) starts += (starts.empty() ? "" : ", ") + fmt::format("{:.2f}", x);
+    std::printf("%-4d %-14s %-22s %10.1f %12.2f %-20s\n", l["agents"].get<int>(), l["level"].get<std::string>().c_str(),
+                ticks.c_str(), l["median_us_per_tick"].get<double>(), l["tick_ratio_to_plain"].get<double>(), starts.c_str());
+  }
+  std::printf("goals: authenticated <= 1.2 x plain per tick at N = 3 and N = 10; start-up within 2 s at N = 3\n");
   return 0;
 }
 

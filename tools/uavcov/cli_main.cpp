@@ -114,11 +114,15 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   // runs its own command line once more with the attempt's number (internal).
   int attempt = 0;
   std::string exit_record;
+  bool insecure = false;
   auto add_attempt = [&](CLI::App* role) {
     role->add_option("--start-attempt", attempt, "the how-manieth start of this role's process (internal)")
         ->check(CLI::Range(0, 3))
         ->group("");
     role->add_option("--exit-record", exit_record, "write how this process ended, as JSON, to FILE (launch reads it)");
+    role->add_flag("--insecure", insecure,
+                   "without DDS Security (security.enabled=false): anyone on the domain can then join or forge samples, "
+                   "and the result says it was made so");
   };
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
   add_common(world, common);
@@ -183,6 +187,12 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   sec_init->add_option("--agents", sec_opts.agents, "UAVs of the fleet (agent-0 .. agent-(N-1))")->required()->check(CLI::Range(1, 1000));
   sec_init->add_option("--days", sec_opts.days, "validity of identities and permissions")->check(CLI::Range(1, 36500));
   sec_init->add_option("--domain", sec_opts.domain, "the one DDS domain allowed (default: any)")->check(CLI::Range(0, 232));
+  std::string sec_protection = "none";
+  sec_init->add_option("--protection", sec_protection,
+                       "beyond authentication and access control: none, sign (every RTPS message), encrypt (AES-GCM on "
+                       "everything)")
+      ->check(CLI::IsMember({"none", "sign", "encrypt"}))
+      ->capture_default_str();
   auto* sec_check = security->add_subcommand("check", "check the files of one identity as a process would before starting");
   int sec_domain = 0;
   sec_check->add_option("DIR", sec_dir, "the security folder")->required();
@@ -288,6 +298,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     }
     if (*world || *agent || *coordinator) {
       proc::set_exit_record(exit_record, *world ? "world" : *agent ? "agent" : "coordinator", *agent ? agent_id : -1);
+      if (insecure) common.sets.push_back("security.enabled=false");
       const int status = *world   ? run_world_role(common, domain, seams)
                          : *agent ? run_agent_role(common, domain, agent_id, launch_args, seams)
                                   : run_coordinator_role(common, domain, launch_args, seams);
@@ -322,6 +333,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       return run_batch(batch_args);
     }
     if (*sec_init) {
+      sec_opts.protection = uavcov::dds::security::parse_protection(sec_protection);
       const auto files = uavcov::dds::security::init(sec_dir, sec_opts);
       std::cout << "wrote " << files.size() << " files to " << sec_dir << " for a fleet of " << sec_opts.agents
                 << " agents; keep ca.key off the fleet's hosts (docs/security.md)" << std::endl;

@@ -1,5 +1,6 @@
 #include <openssl/evp.h>
 #include "commands.h"
+#include "uavcov/dds/security.h"
 #include "uavcov/dds/topics.h"
 #include "uavcov/dds/trust.h"
 
@@ -55,9 +56,22 @@ nlohmann::json made(const Common& c, const Scenario& s, bool over_dds) {
   if (!c.seed.empty()) overrides.push_back("seed=" + c.seed);
   nlohmann::json file_hash = nullptr;
   if (!c.scenario.empty()) file_hash = sha256_text(read_file(c.scenario, "scenario file", kMaxScenarioBytes));
+  // What DDS Security the fleet ran with: off, or the level its folder's governance says.
+  // (A process checked its folder before it joined; launch's own folder is made to
+  // security.protection.)
+  std::string security = "off";
+  if (over_dds && s.network.security_enabled) {
+    const auto level = !s.network.security.empty() ? dds::security::check(s.network.security, "coordinator", -1).protection
+                       : s.network.protection == SecurityProtection::Encrypt ? dds::security::Protection::Encrypt
+                       : s.network.protection == SecurityProtection::Sign    ? dds::security::Protection::Sign
+                                                                             : dds::security::Protection::None;
+    security = level == dds::security::Protection::Encrypt ? "encrypted"
+               : level == dds::security::Protection::Sign  ? "signed"
+                                                           : "authenticated";
+  }
   return {{"build", dds::build_id()},
           {"transport", !over_dds ? "in-process" : s.network.transport == Transport::Udp ? "dds/udp" : "dds/shm_udp"},
-          {"security", over_dds && s.network.security_enabled},
+          {"security", !over_dds ? "in-process" : security},
           {"overrides", overrides},
           {"scenario_file", c.scenario.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.scenario)},
           {"scenario_file_hash", file_hash}};

@@ -229,8 +229,24 @@ Algorithm algorithm_of(const LaunchArgs& a, const std::string& command) {
 }
 }  // namespace
 
+namespace {
+// A role started by hand is secured by default: it needs the fleet's security files.
+const Scenario& secured_or_told(const Scenario& s) {
+  if (s.network.security_enabled && s.network.security.empty())
+    throw std::invalid_argument(
+        "security is on by default (security.enabled): give --set security.dir=DIR, the files of `uavcov security init DIR "
+        "--agents " + std::to_string(s.agents.count) + "` (one folder for the whole fleet), or --insecure to run without DDS "
+        "Security, where anyone on the domain can join or forge samples (docs/security.md)");
+  if (!s.network.security_enabled)
+    spdlog::warn("without DDS Security (--insecure or security.enabled: false): anyone on the domain can join this fleet "
+                 "or forge its samples; what the fleet detects ends the run, and the result says it was made so");
+  return s;
+}
+}  // namespace
+
 int run_world_role(const Common& c, int domain, const dds::Seams& seams) {
   const Scenario s = c.load();
+  secured_or_told(s);
   runtime::WorldProcess world(s, domain, seams);
   return world.run();
 }
@@ -242,6 +258,8 @@ int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, con
   job.save = a.save;
   job.load = a.load;
   const Scenario s = c.load();
+  runtime::checked(s, job);
+  secured_or_told(s);
   if (!job.save.empty()) check_writable_folder(job.save, "--save");
   runtime::AgentProcess agent(s, domain, job, seams);
   return agent.run();
@@ -249,6 +267,7 @@ int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, con
 
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const dds::Seams& seams) {
   const Scenario s = c.load();
+  secured_or_told(s);
   runtime::CoordinatorJob job;
   job.algo = algorithm_of(a, "coordinator");
   job.episodes = a.episodes;
@@ -374,6 +393,49 @@ std::vector<std::pair<std::string, std::vector<std::string>>> parse_wraps(const 
 }
 }  // namespace
 
+namespace {
+// The identities of one launch (docs/security.md, "Secure by default"): a CA, an identity and
+// permissions per role and the observer's, in a folder of mode 0700 under the temporary
+// folder; the CA's key is deleted once they are signed, and the folder with the object.
+class RunIdentities {
+ public:
+  RunIdentities(int agents, int domain, SecurityProtection p) {
+    char templ[] = "/tmp/uavcov-identities-XXXXXX";
+    if (::mkdtemp(templ) == nullptr)
+      throw std::runtime_error(std::string("cannot make a folder for this run's identities under /tmp: ") + std::strerror(errno));
+    dir_ = templ;
+    protection_ = p == SecurityProtection::Sign      ? dds::security::Protection::Sign
+                  : p == SecurityProtection::Encrypt ? dds::security::Protection::Encrypt
+                                                     : dds::security::Protection::None;
+    try {
+      dds::security::InitOptions o;
+      o.agents = agents;
+      o.days = 1;
+      o.domain = domain;
+      o.protection = protection_;
+      dds::security::init(dir_, o);
+      std::filesystem::remove(std::filesystem::path(dir_) / "ca.key");
+    } catch (...) {
+      remove();
+      throw;
+    }
+  }
+  ~RunIdentities() { remove(); }
+  RunIdentities(const RunIdentities&) = delete;
+  RunIdentities& operator=(const RunIdentities&) = delete;
+  const std::string& dir() const { return dir_; }
+  dds::security::Protection protection() const { return protection_; }
+
+ private:
+  void remove() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  std::string dir_;
+  dds::security::Protection protection_ = dds::security::Protection::None;
+};
+}  // namespace
+
 int run_launch(const Common& common, const LaunchArgs& a) {
   const Scenario s = common.load();  // bad input fails here, before any process starts
   const Algorithm algo = algorithm_of(a, "launch");
@@ -402,12 +464,25 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     throw dds::ContractError("--domain " + std::to_string(a.domain) + ": another uavcov run on this host holds it (/tmp/uavcov-domain-" +
                              std::to_string(a.domain) + ".lock)");
   const int domain = a.domain >= 0 ? a.domain : dds::reserve_domain();
+  // Secure by default (docs/security.md): without a folder of the user's, the run makes its
+  // own identities, a throw-away CA whose key is deleted at once, for this domain and a day,
+  // in a folder only this user can read, removed with the run whatever way it ends.
+  std::unique_ptr<RunIdentities> identities;
+  const auto t_identities = std::chrono::steady_clock::now();
+  if (s.network.security_enabled && s.network.security.empty())
+    identities = std::make_unique<RunIdentities>(s.agents.count, domain, s.network.protection);
+  const double identities_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_identities).count();
+  const std::string security_dir = identities ? identities->dir() : s.network.security;
   // Every process's security files, before any process starts: a set-up error is bad input
   // (exit 2, one line), not a fleet that fails after a wait.
   if (s.network.security_enabled) {
-    dds::security::check(s.network.security, "world", domain);
-    dds::security::check(s.network.security, "coordinator", domain);
-    for (int i = 0; i < s.agents.count; ++i) dds::security::check(s.network.security, dds::security::agent_identity(i), domain);
+    dds::security::check(security_dir, "world", domain);
+    dds::security::check(security_dir, "coordinator", domain);
+    for (int i = 0; i < s.agents.count; ++i) dds::security::check(security_dir, dds::security::agent_identity(i), domain);
+  } else {
+    spdlog::warn("security.enabled: false: anyone on domain {} can join this fleet or forge its samples; what the fleet "
+                 "detects ends the run, and the result says it was made so",
+                 domain);
   }
   const std::string exe = self_exe();
   // Each process logs to a file of its own: DIR/logs with --out, else a folder removed
@@ -417,6 +492,11 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   std::vector<std::string> shared;
   if (!common.scenario.empty()) shared.insert(shared.end(), {"--scenario", common.scenario});
   for (const auto& set : common.sets) shared.insert(shared.end(), {"--set", set});
+  if (identities) {
+    shared.insert(shared.end(), {"--set", "security.dir=" + security_dir});
+    spdlog::info("DDS Security with this run's own identities ({}) in {}; a recorder or viewer may join as 'observer'",
+                 dds::security::protection_name(identities->protection()), security_dir);
+  }
   if (!common.seed.empty()) shared.insert(shared.end(), {"--seed", common.seed});
   shared.insert(shared.end(), {"--domain", std::to_string(domain)});
   shared.insert(shared.end(), {"--log-level", common.log.level.empty() ? "info" : common.log.level});
@@ -692,6 +772,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     j["made"]["overrides"] = made(common, s, true)["overrides"];
     j["made"]["added_by_launch"] = added;
   }
+  if (identities) j["identities_s"] = identities_s;
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int status = proc::kExitOk;

@@ -112,6 +112,9 @@ struct TrainingConfig {
 
 // The distributed runtime's network (docs/dds-notes.md). Ignored in-process.
 enum class Transport { ShmUdp, Udp };
+// security.protection (docs/security.md): none (authentication and access control only), sign
+// (every RTPS message authenticated), encrypt (AES-GCM on discovery, metadata and data).
+enum class SecurityProtection { None, Sign, Encrypt };
 // network.heartbeat_period's default for a fleet of `agents`: 0.05 s per 10 agents, within
 // 0.05-0.5 s. Every reliable writer with a sample not yet acknowledged heartbeats once a
 // period, and its reader answers each, so a fixed period makes that traffic grow with the
@@ -122,8 +125,13 @@ struct NetworkConfig {
   Transport transport = Transport::Udp;  // UDPv4 only, or shared memory + UDPv4 (docs/architecture.md)
   std::string peers;             // comma-separated IPv4 unicast initial peers ("" = multicast)
   std::string discovery_server;  // "IP:PORT" of a Fast DDS discovery server ("" = none)
-  bool security_enabled = false;  // security.enabled: DDS Security (docs/security.md)
-  std::string security;           // security.dir: the folder of its files
+  // security.enabled: DDS Security, on by default (docs/security.md): launch makes a throw-away
+  // CA and identities for each run; a role started by hand needs security.dir (or --insecure).
+  bool security_enabled = true;
+  std::string security;           // security.dir: the folder of its files ("": launch's own per run)
+  // security.protection: what launch's per-run identities protect beyond authentication and
+  // access control (a folder of security init says its own).
+  SecurityProtection protection = SecurityProtection::None;
   int max_initial_peers = 32;    // participants tried per peer address
   double deadline = 20.0;        // s of wall time to wait for a process before calling it dead
   double liveliness = 1.0;       // s: an agent process unheard this long (its DDS participant lease) is lost

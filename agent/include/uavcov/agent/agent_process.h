@@ -18,6 +18,9 @@ struct AgentJob {
   std::string load;  // a checkpoint folder to start from (its training.json names the tables)
 };
 
+// The job's agent id is one of the scenario's (ScenarioError otherwise).
+const Scenario& checked(const Scenario& s, const AgentJob& job);
+
 class AgentProcess {
  public:
   // Checks the job (an agent id of the scenario, a --load checkpoint it can use: ScenarioError,

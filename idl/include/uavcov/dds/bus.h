@@ -77,6 +77,13 @@ class ContractError : public DdsError {
   using DdsError::DdsError;
 };
 
+// Without DDS Security, a participant outside the run sent it a sample it refused: the run
+// cannot vouch for its result and ends (exit 2), naming the intruder (inbox.h, Admission).
+class Intrusion : public ContractError {
+ public:
+  using ContractError::ContractError;
+};
+
 // A wait on other processes, against network.deadline: says (at info) once it has lasted a
 // second, and whether the deadline has passed.
 class WaitWatch {
@@ -147,8 +154,10 @@ class Bus {
   bool stopped() const;
   // This participant's GUID prefix (who this process is on the bus).
   std::array<std::uint8_t, 12> prefix() const;
-  // Throws proc::Stopped once stopped: the role's loops call it where they wait.
+  // Throws proc::Stopped once stopped, and whatever the guard throws (an Admission's
+  // intrusion): the role's loops call it where they wait.
   void check_stop() const;
+  void set_guard(std::function<void()> guard) { check_guard_ = std::move(guard); }
   // The participants that left or were dropped since the last call (the latest 1024).
   std::vector<std::array<std::uint8_t, 12>> take_removed();
   // Whether the participant `p` left or was dropped (its lease, network.liveliness, lapsed:
@@ -165,6 +174,7 @@ class Bus {
   void check_start(const MatchList& needed, double seconds) const;
 
  private:
+  std::function<void()> check_guard_;
   fdds::Topic* topic(const std::string& name, fdds::TypeSupport& type);
   std::string denied_hint() const;
   // The table's party of this identity, and the agent id of an agent; checked_ false for an

@@ -15,9 +15,16 @@
 // word (a restarted or late process's leftovers are normal). Before a process knows its run
 // (the world and the agents until the first start that binds them), samples pass 2 and 3
 // marked unbound: the role's start-up rules decide (RunFollower, the agent's early requests).
+//
+// Without DDS Security (Admission::set_strict) a refusal of a sample from a participant that
+// was never a member of this process's run is an intrusion: the process ends at its next
+// check (Bus::check_stop) with Intrusion, naming the participant, the topic and the claim,
+// since a run that someone outside it could write to cannot vouch for its result. With
+// security nobody outside the fleet is matched at all (docs/security.md).
 #pragma once
 #include <atomic>
 #include <mutex>
+#include <set>
 #include <string>
 
 #include "uavcov/dds/bus.h"
@@ -25,6 +32,15 @@
 #include "uavcov/dds/trust.h"
 
 namespace uavcov::dds {
+
+// Who sent an admitted sample.
+struct From {
+  Prefix participant{};
+  std::int16_t sender = 0;  // Stamp.sender, a sender the topic admits
+  bool bound = false;       // the participant is the one bound to `sender` (false: before the run)
+  // "sender 2 (participant 0f...)": how refusals name it.
+  std::string name() const { return "sender " + std::to_string(sender) + " (participant " + show(participant) + ")"; }
+};
 
 // Who is who in this process's run, and its run id, shared by every inbox of the process
 // (thread-safe: an agent's inboxes are served on Fast DDS's listener threads too), and the
@@ -40,10 +56,43 @@ class Admission {
   void set_members(const Members& m) {
     std::lock_guard<std::mutex> l(mu_);
     members_ = m;
+    for (int slot = 0; slot < agents_ + 2; ++slot)
+      if (m.bound(slot)) known_.insert(m.at(slot));
   }
   void bind(int slot, const Prefix& p) {
     std::lock_guard<std::mutex> l(mu_);
     members_.bind(slot, p);
+    if (p != Prefix{}) known_.insert(p);
+  }
+  // Whether `p` is or was a member of this run (a restarted agent's old participant was).
+  bool known(const Prefix& p) const {
+    std::lock_guard<std::mutex> l(mu_);
+    return known_.count(p) > 0;
+  }
+  // Without DDS Security: a refusal of a sample from a participant outside the run is an
+  // intrusion (above).
+  void set_strict(bool strict) { strict_ = strict; }
+  bool strict() const { return strict_; }
+  // Refuses a sample: counted by kind and sender; an intrusion when strict and its
+  // participant was never a member (`topic`: the topic's name, for the message).
+  void refuse(const std::string& kind, const std::string& topic, const From& from, const std::string& sender,
+              const std::string& why) {
+    rejected_.add(kind, sender, why);
+    if (!strict_) return;
+    std::lock_guard<std::mutex> l(mu_);
+    if (!intrusion_.empty() || known_.count(from.participant) > 0) return;
+    intrusion_ = "participant " + show(from.participant) + ", not a member of this run, wrote a " + kind + " claiming " +
+                 (from.sender == kSenderWorld         ? std::string("the world")
+                  : from.sender == kSenderCoordinator ? std::string("the coordinator")
+                                                      : "agent " + std::to_string(from.sender)) +
+                 " on " + topic + " (refused: " + why +
+                 "); without DDS Security (security.enabled: false) anyone on the domain can write to the fleet, and a "
+                 "run written to cannot vouch for its result";
+  }
+  // Throws Intrusion once one was seen (the role's loops, through Bus::check_stop).
+  void check() const {
+    std::lock_guard<std::mutex> l(mu_);
+    if (!intrusion_.empty()) throw Intrusion(intrusion_);
   }
   Members members() const {
     std::lock_guard<std::mutex> l(mu_);
@@ -74,16 +123,10 @@ class Admission {
   std::atomic<std::uint64_t> run_{0};
   mutable std::mutex mu_;
   Members members_;
+  std::set<Prefix> known_;
+  std::atomic<bool> strict_{false};
+  std::string intrusion_;  // the first
   Rejections rejected_;
-};
-
-// Who sent an admitted sample.
-struct From {
-  Prefix participant{};
-  std::int16_t sender = 0;  // Stamp.sender, a sender the topic admits
-  bool bound = false;       // the participant is the one bound to `sender` (false: before the run)
-  // "sender 2 (participant 0f...)": how refusals name it.
-  std::string name() const { return "sender " + std::to_string(sender) + " (participant " + show(participant) + ")"; }
 };
 
 // How an inbox checks the participant of a sample (step 2).
@@ -150,15 +193,22 @@ class Inbox {
         take(static_cast<const Msg&>(m), static_cast<const From&>(from));
         ++n;
       } catch (const BadSample& e) {
-        admission_->rejected().add(spec_->kind, from.name(), e.what());
+        refuse(from, e.what());
       }
     }
     return n;
   }
   // Refuses a sample the role took and then found wrong (a request kept before the run from
   // a participant that turned out not to be the world).
-  void refuse(const From& from, const std::string& why) { refuse(from.name(), why); }
-  void refuse(const std::string& sender, const std::string& why) { admission_->rejected().add(spec_->kind, sender, why); }
+  void refuse(const From& from, const std::string& why) { refuse(from, from.name(), why); }
+  // The same, the sender named as `sender` ("agent 1 (pid 42 on h, participant ...)").
+  void refuse(const From& from, const std::string& sender, const std::string& why) {
+    if (spec_->id == TopicId::Heartbeat) {  // another run's coordinator on the domain says so here: counted only
+      admission_->rejected().add(spec_->kind, sender, why);
+      return;
+    }
+    admission_->refuse(spec_->kind, spec_->name(index_), from, sender, why);
+  }
   fdds::DataReader* get() const { return r_; }
   int matched() const { return dds::matched(r_); }
   const TopicSpec& spec() const { return *spec_; }
@@ -169,18 +219,18 @@ class Inbox {
     from.participant = prefix_of(info);
     from.sender = h.sender();
     if (!spec_->may_claim(h.sender(), index_)) {
-      admission_->rejected().add(spec_->kind, from.name(), "claims a sender that may not write " + spec_->name(index_));
+      refuse(from, "claims a sender that may not write " + spec_->name(index_));
       return false;
     }
     if (bind_ == Bind::Role) return true;
     if (h.sender() >= admission_->agents()) {
-      admission_->rejected().add(spec_->kind, from.name(), "agent " + std::to_string(h.sender()) + " does not exist");
+      refuse(from, "agent " + std::to_string(h.sender()) + " does not exist");
       return false;
     }
     const int slot = Admission::slot_of(h.sender());
     if (admission_->bound(slot)) {
       if (!admission_->is(slot, from.participant)) {
-        admission_->rejected().add(spec_->kind, from.name(), "not the participant of " + role_name(h.sender()) + " in this run");
+        refuse(from, "not the participant of " + role_name(h.sender()) + " in this run");
         return false;
       }
       from.bound = true;

@@ -16,7 +16,8 @@ class SecurityError : public std::runtime_error {
 };
 
 // The identity (certificate subject CN) of each role: "world", "coordinator", "agent-<i>";
-// the DDS benchmark uses "bench-ping" and "bench-pong".
+// "observer" (a recorder, a viewer: it may read every fleet topic and write none); the DDS
+// benchmark uses "bench-ping" and "bench-pong".
 std::string agent_identity(int agent);
 
 // The topics an identity may publish and subscribe to in a fleet of `agents` UAVs: exactly
@@ -26,10 +27,20 @@ struct Grant {
 };
 Grant grant_for(const std::string& identity, int agents);
 
+// What the governance protects beyond authentication and access control (docs/security.md):
+//   None:    nothing more: a participant without the fleet's certificates reads and writes
+//            nothing, but the payloads cross the wire in clear and raw packets can be forged;
+//   Sign:    every RTPS message is authenticated (no forged packets);
+//   Encrypt: AES-GCM on discovery, liveliness, metadata and data (no sniffing either).
+enum class Protection { None, Sign, Encrypt };
+const char* protection_name(Protection p);  // "none", "sign", "encrypt"
+Protection parse_protection(const std::string& name);  // throws SecurityError
+
 struct InitOptions {
   int agents = 3;
   int days = 365;    // validity of the identities and permissions
   int domain = -1;   // the one DDS domain allowed; -1: any (0..232)
+  Protection protection = Protection::None;
 };
 // Writes into `dir` a CA (reused when `dir` already holds ca.pem and ca.key), a key and
 // certificate per identity, the governance and each identity's permissions, signed.
@@ -39,6 +50,7 @@ std::vector<std::string> init(const std::string& dir, const InitOptions& o);
 // The files of `identity`, by absolute path.
 struct Files {
   std::string ca, certificate, key, governance, permissions;
+  Protection protection = Protection::None;  // what the governance says
 };
 Files files_of(const std::string& dir, const std::string& identity);
 
