@@ -998,13 +998,20 @@ TEST_CASE("RTPS data messages dropped by the test transport are recovered: resul
 }
 
 namespace {
-// A hostile participant on the fleet's domain, without security: it reads every topic it
-// can (the run id, the members table, the ticks of the requests) and forges, with the right
-// run id, each sample an attacker would (issue 10's list), for as long as the run lasts.
+// A hostile participant on the fleet's domain, without security (issue 22's probe). Each
+// attack is a bit of `attacks`:
+//   Forge:    reads every topic it can (the run id, the ticks of the requests) and forges,
+//             with the right run id, each sample an attacker would (issue 10's list);
+//   Takeover: reads the joins (their participants) and sends the first CONTROL_START, binding
+//             the world and the agents to itself as their coordinator;
+//   Squat:    replays agent 1's genuine join from its own participant;
+//   Flood:    writes forged decisions to every agent's decision topic as fast as it can.
 class Intruder {
  public:
+  enum Attack { Forge = 1, Takeover = 2, Squat = 4, Flood = 8, All = 15 };
   // `blind`: forges even without having read a run id (one it makes up).
-  Intruder(int domain, int agents, bool blind = false) : bus_(domain, uavcov::test::plain_network(), "intruder"), n_(agents), blind_(blind) {
+  Intruder(int domain, int agents, bool blind = false, int attacks = Forge)
+      : bus_(domain, uavcov::test::plain_network(), "intruder"), n_(agents), blind_(blind), attacks_(attacks) {
     // "intruder" is no role of the table: the table does not restrict its endpoints.
     using namespace uavcov::dds;
     control_r_ = bus_.reader(topic(TopicId::Control));
@@ -1013,7 +1020,9 @@ class Intruder {
     reward_w_ = bus_.writer(topic(TopicId::Reward));
     join_w_ = bus_.writer(topic(TopicId::Join), 1);
     beat_w_ = bus_.writer(topic(TopicId::Heartbeat));
+    join_r_.push_back(bus_.reader(topic(TopicId::Join), kSenderWorld));
     for (int i = 0; i < agents; ++i) {
+      join_r_.push_back(bus_.reader(topic(TopicId::Join), i));
       req_r_.push_back(bus_.reader(topic(TopicId::Request), i));
       req_w_.push_back(bus_.writer(topic(TopicId::Request), i));
       dec_w_.push_back(bus_.writer(topic(TopicId::Decision), i));
@@ -1024,16 +1033,39 @@ class Intruder {
   }
   void start() {
     thread_ = std::thread([this] { loop(); });
+    if (attacks_ & Flood) flood_ = std::thread([this] { flood(); });
   }
   void stop() {
     done_ = true;
     if (thread_.joinable()) thread_.join();
+    if (flood_.joinable()) flood_.join();
   }
   ~Intruder() { stop(); }
   long forged() const { return forged_; }
+  long flooded() const { return flooded_; }
   long seen() const { return seen_; }  // the fleet's samples it read
+  bool took_over() const { return took_over_; }
+  long replayed() const { return replayed_; }
+  std::string participant() const { return uavcov::dds::show(bus_.prefix()); }
 
  private:
+  void flood() {
+    using namespace uavcov::dds;
+    msg::GammaDecision d;
+    d.action(1);
+    d.target(cell_msg(Cell{0, 0}));
+    d.decision_case(msg::CASE_HOVER);
+    d.gamma_map(std::vector<std::uint64_t>(1, ~0ULL));
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (!done_ && std::chrono::steady_clock::now() < until) {
+      const std::uint64_t run = run_ != 0 ? run_.load() : 0x4242;
+      for (int i = 0; i < n_; ++i) {
+        d.header(stamp(run, episode_, 0, static_cast<std::int16_t>(i)));
+        for (int k = 0; k < 100; ++k) dec_w_[static_cast<std::size_t>(i)]->write(&d);
+        flooded_ += 100;
+      }
+    }
+  }
   void loop() {
     using namespace uavcov::dds;
     // Before the run: a start with a made-up run id (nobody may adopt it).
@@ -1041,18 +1073,17 @@ class Intruder {
     early.header(stamp(0x1234, 0, -1, kSenderCoordinator));
     early.command(msg::CONTROL_START);
     early.starts(std::vector<double>(2 * static_cast<std::size_t>(n_), 1.0));
-    control_w_->write(&early);
-    std::uint64_t run = 0;
-    std::uint32_t episode = 0;
+    if (attacks_ & Forge) control_w_->write(&early);
     std::vector<int> tick(static_cast<std::size_t>(n_), 0);
+    Members joined(n_);  // the participants of the joins it read
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (!done_ && std::chrono::steady_clock::now() < until) {
       drain_info<msg::EpisodeControl>(control_r_, [&](const msg::EpisodeControl& c, const fdds::SampleInfo& info) {
         if (prefix_of(info) == bus_.prefix()) return;  // its own forgeries
         if (c.header().run() != 0x1234 && c.header().run() != 0) {
           seen_ += 1;
-          run = c.header().run();
-          if (c.command() == msg::CONTROL_START) episode = c.header().episode();
+          run_ = c.header().run();
+          if (c.command() == msg::CONTROL_START) episode_ = c.header().episode();
         }
       });
       for (int i = 0; i < n_; ++i)
@@ -1062,11 +1093,43 @@ class Intruder {
                                       seen_ += 1;
                                       tick[static_cast<std::size_t>(i)] = r.header().tick();
                                     });
+      for (std::size_t k = 0; k < join_r_.size(); ++k)
+        drain_info<msg::Join>(join_r_[k], [&](const msg::Join& j, const fdds::SampleInfo& info) {
+          if (prefix_of(info) == bus_.prefix()) return;
+          seen_ += 1;
+          joined.bind(k == 0 ? Members::world() : Members::agent(static_cast<int>(k) - 1), prefix_of(info));
+          if (k == 2 && (attacks_ & Squat)) {  // agent 1's join, replayed as it came
+            msg::Join copy = j;
+            join_w_->write(&copy);
+            replayed_ += 1;
+          }
+        });
+      if ((attacks_ & Takeover) && !took_over_) {
+        bool all = joined.bound(Members::world());
+        for (int i = 0; i < n_; ++i) all = all && joined.bound(Members::agent(i));
+        if (all) {  // everyone's participant is known: a start of its own run, as their coordinator
+          Members m = joined;
+          m.bind(Members::coordinator(), bus_.prefix());
+          msg::EpisodeControl c;
+          c.header(stamp(0x7a4e, 0, -1, kSenderCoordinator));
+          c.command(msg::CONTROL_START);
+          c.mode(msg::MODE_UNTRAINED);
+          c.starts(std::vector<double>(2 * static_cast<std::size_t>(n_), 5.0));
+          std::vector<std::int16_t> alive;
+          for (int i = 0; i < n_; ++i) alive.push_back(static_cast<std::int16_t>(i));
+          c.alive(alive);
+          c.members(m.bytes());
+          control_w_->write(&c);
+          took_over_ = true;
+        }
+      }
+      std::uint64_t run = run_;
       if (run == 0 && blind_) run = 0x4242;
-      if (run == 0) {
+      if (run == 0 || !(attacks_ & Forge)) {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
         continue;
       }
+      const std::uint32_t episode = episode_;
       for (int i = 0; i < n_; ++i) {
         const auto k = static_cast<std::size_t>(i);
         // An answer to the world's request before the real agent's.
@@ -1158,13 +1221,16 @@ class Intruder {
   uavcov::dds::Bus bus_;
   int n_;
   bool blind_;
+  int attacks_;
   uavcov::dds::fdds::DataReader* control_r_;
   uavcov::dds::fdds::DataWriter *control_w_, *report_w_, *reward_w_, *join_w_, *beat_w_;
-  std::vector<uavcov::dds::fdds::DataReader*> req_r_;
+  std::vector<uavcov::dds::fdds::DataReader*> req_r_, join_r_;
   std::vector<uavcov::dds::fdds::DataWriter*> req_w_, dec_w_, status_w_, xiq_w_, xia_w_;
-  std::atomic<bool> done_{false};
-  std::atomic<long> forged_{0}, seen_{0};
-  std::thread thread_;
+  std::atomic<bool> done_{false}, took_over_{false};
+  std::atomic<std::uint64_t> run_{0};
+  std::atomic<std::uint32_t> episode_{0};
+  std::atomic<long> forged_{0}, flooded_{0}, seen_{0}, replayed_{0};
+  std::thread thread_, flood_;
 };
 }  // namespace
 
@@ -1310,8 +1376,9 @@ TEST_CASE("each role's participant has the RTPS participant id of its role, and 
   CHECK(err == EADDRINUSE);
 }
 
-TEST_CASE("a hostile participant's forgeries are refused and counted: the result is bit-identical to an undisturbed run",
-          "[dds][trust]") {
+TEST_CASE("a default launch holds a hostile participant's takeover, squatting, flood and forgeries: it reads nothing, "
+          "nothing reaches the fleet, and the result is bit-identical to an undisturbed run",
+          "[dds][trust][security]") {
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   for (Algorithm algo : {Algorithm::Miq, Algorithm::Mcq}) {
     INFO(algorithm_name(algo));
@@ -1319,23 +1386,43 @@ TEST_CASE("a hostile participant's forgeries are refused and counted: the result
     const TrainResult& r = ref.r;
     Team& team = ref.team;
     const int d = domain_for(30);
-    Intruder intruder(d, 3);
+    Intruder intruder(d, 3, true, Intruder::All);  // blind: it forges with a run id of its own
     intruder.start();
     const auto j = launch(file + " --algo " + algorithm_name(algo) + " --train --train-episodes 150", d);
     intruder.stop();
     CHECK(intruder.forged() > 10);
-    CHECK(intruder.seen() > 10);
+    CHECK(intruder.flooded() > 1000);
+    CHECK(intruder.seen() == 0);  // not a join, a start or a request of the fleet reached it
+    CHECK_FALSE(intruder.took_over());
+    CHECK(j["made"]["security"] == "authenticated");
+    CHECK(j["rejected"].dump() == "{}");  // and none of its samples reached the fleet
+    CHECK(j["lost_agents"].empty());
     CHECK(j["history"].get<std::vector<double>>() == r.history);
     CHECK(j["q_checksums"] == checksums(team));
     CHECK(j["final"]["trajectory_hash"] == hex64(r.final_episode.hash));
-    // Every kind of forgery was refused, by the process it was aimed at.
-    const std::string rejected = j["rejected"].dump();
-    INFO(rejected);
-    for (const char* kind : {"γ decision from sender 0", "γ decision from sender 8", "agent status from sender 1",
-                             "decision request from sender -1", "episode report from sender -1",
-                             "episode control from sender -2", "join from agent 1"})
-      CHECK(rejected.find(kind) != std::string::npos);
-    if (algo == Algorithm::Mcq) CHECK(rejected.find("ξ") != std::string::npos);
+  }
+}
+
+TEST_CASE("without security (security.enabled: false) a hostile participant's takeover, squatting, flood or forgeries "
+          "end the run, naming it; never exit 0 with another result",
+          "[dds][trust]") {
+  const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
+  const std::vector<std::pair<int, std::string>> attacks = {
+      {Intruder::Takeover, "takeover"}, {Intruder::Squat, "squatting"}, {Intruder::Flood, "flood"}, {Intruder::Forge, "forgeries"}};
+  for (const auto& [attack, name] : attacks) {
+    INFO(name);
+    const int d = domain_for(30);
+    Intruder intruder(d, 3, false, attack);
+    intruder.start();
+    const Out o = sh("timeout 120 " + std::string(UAVCOV_BIN) + " launch " + file +
+                     " --algo miq --train --train-episodes 300 --set security.enabled=false --json --domain " +
+                     std::to_string(d) + " 2>&1 >/dev/null | grep 'launch: error'");
+    intruder.stop();
+    INFO(o.out);
+    if (attack == Intruder::Takeover) CHECK(intruder.took_over());
+    if (attack == Intruder::Squat) CHECK(intruder.replayed() > 0);
+    CHECK_THAT(o.out, Catch::Matchers::Contains(intruder.participant()) &&
+                          Catch::Matchers::Contains("without DDS Security (security.enabled: false)"));
   }
 }
 

@@ -137,6 +137,10 @@ class DdsRunner : public EpisodeRunner {
       for (const auto& r : status_) statuses = statuses && r.matched() >= 1;
       bool ready = true;
       for (int slot = 0; slot < n + 2; ++slot) ready = ready && (slot == dds::Members::coordinator() || joined_ready_[static_cast<std::size_t>(slot)]);
+      // A second claimant of a role is settled before anything starts (take_joins).
+      for (auto& [held, since] : claimant_)
+        if (held != dds::Prefix{} && bus_.gone(held)) held = dds::Prefix{};
+      for (const auto& c : claimant_) ready = ready && c.first == dds::Prefix{};
       const bool all = missing().empty() && ready && control_.matched() >= n + 1 && reward_.matched() >= n &&
                        report_.matched() >= 1 && statuses;
       // Everyone ready for half a second: time to hear another coordinator's heartbeat or a
@@ -417,6 +421,7 @@ class DdsRunner : public EpisodeRunner {
           return;
         }
         admission_.bind(slot, from.participant);
+        claimant_[static_cast<std::size_t>(slot)].first = dds::Prefix{};
         pid_[static_cast<std::size_t>(slot)] = j.pid();
         host_[static_cast<std::size_t>(slot)] = j.host().to_string();
         joined_ready_[static_cast<std::size_t>(slot)] = j.ready();
@@ -439,6 +444,8 @@ class DdsRunner : public EpisodeRunner {
     for (int slot = 0; slot < s_.agents.count + 2; ++slot)
       if (slot != dds::Members::coordinator() && admission_.bound(slot)) refusing_.push_back(admission_.at(slot));
     refusing_.push_back(culprit);
+    if (admission_.strict())
+      throw dds::ContractError(why + "; without DDS Security (security.enabled: false) anyone on the domain can claim a role");
     throw dds::ContractError(why);
   }
 

@@ -304,19 +304,13 @@ fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderLis
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = t.qos.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
-  // A reliable reader keeps every sample until it is taken, up to the depth, and refuses the
-  // rest without acknowledging them, so that their writers send them again: a flood of
-  // another writer's samples on a topic can delay a sample of a bound sender, never evict it
-  // (a KEEP_LAST history drops its oldest sample, whoever wrote it: docs/dds-notes.md 20).
-  if (t.qos.reliable) {
-    q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-    q.resource_limits().max_samples = t.qos.depth;
-    q.resource_limits().max_instances = 1;
-    q.resource_limits().max_samples_per_instance = t.qos.depth;
-  } else {
-    q.history().kind = t.qos.keep_last ? fdds::KEEP_LAST_HISTORY_QOS : fdds::KEEP_ALL_HISTORY_QOS;
-    q.history().depth = t.qos.depth;
-  }
+  // A keyless topic's history is one for all its writers: a flood of another writer's
+  // samples can push a bound sender's sample out before it is taken (docs/dds-notes.md 20).
+  // KEEP_ALL with resource limits does not help in Fast DDS 2.9.1: the samples it refused
+  // were never sent again (measured, docs/security.md). Against that: DDS Security (nobody
+  // outside the fleet is matched), and without it the admission's strict mode (inbox.h).
+  q.history().kind = t.qos.keep_last ? fdds::KEEP_LAST_HISTORY_QOS : fdds::KEEP_ALL_HISTORY_QOS;
+  q.history().depth = t.qos.depth;
   q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   q.data_sharing().off();
   fdds::DataReader* r = subscriber_->create_datareader(topic(name, type), q, listener,

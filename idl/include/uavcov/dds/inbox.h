@@ -81,12 +81,15 @@ class Admission {
     if (!strict_) return;
     std::lock_guard<std::mutex> l(mu_);
     if (!intrusion_.empty() || known_.count(from.participant) > 0) return;
-    intrusion_ = "participant " + show(from.participant) + ", not a member of this run, wrote a " + kind + " claiming " +
-                 (from.sender == kSenderWorld         ? std::string("the world")
-                  : from.sender == kSenderCoordinator ? std::string("the coordinator")
-                                                      : "agent " + std::to_string(from.sender)) +
-                 " on " + topic + " (refused: " + why +
-                 "); without DDS Security (security.enabled: false) anyone on the domain can write to the fleet, and a "
+    const std::string role = from.sender == kSenderWorld         ? std::string("the world")
+                             : from.sender == kSenderCoordinator ? std::string("the coordinator")
+                                                                 : "agent " + std::to_string(from.sender);
+    const int slot = slot_of(from.sender);
+    const bool bound = from.sender < agents_ && members_.bound(slot);
+    intrusion_ = "participant " + show(from.participant) + ", not a member of this run, sent a sample (" + kind +
+                 ") claiming " + role + " on " + topic + " (refused: " + why + ")" +
+                 (bound ? "; participant " + show(members_.at(slot)) + " is " + role + " in this run" : std::string()) +
+                 "; without DDS Security (security.enabled: false) anyone on the domain can write to the fleet, and a "
                  "run written to cannot vouch for its result";
   }
   // Throws Intrusion once one was seen (the role's loops, through Bus::check_stop).
@@ -236,7 +239,12 @@ class Inbox {
       from.bound = true;
     }
     const std::uint64_t run = admission_->run();
-    return run == 0 || h.run() == run;  // another run's: dropped
+    if (run == 0 || h.run() == run) return true;
+    // Another run's: dropped; without security, from a participant outside this run, an
+    // intrusion (a flood of them could push this run's samples out of the history).
+    if (admission_->strict() && spec_->id != TopicId::Heartbeat && !admission_->known(from.participant))
+      refuse(from, "of another run");
+    return false;
   }
   static std::string role_name(int sender) {
     return sender == kSenderWorld ? "the world" : sender == kSenderCoordinator ? "the coordinator" : "agent " + std::to_string(sender);
