@@ -22,14 +22,22 @@ net="10.$(( 100 + ($$ + 37) % 100 )).$(( ($$ + 11) % 250 ))"
 
 # 100 UAVs on 300 m x 300 m (a 48 x 48 map); deadlines sized for 102 processes on 2 cores.
 common=(--set area.width=300 --set area.height=300 --set "agents.count=$n" --set network.transport=udp
-        --set "network.discovery_server=$net.1:11811" --set network.discovery_timeout=240
-        --set network.deadline=60)
+        --set network.discovery_timeout=240 --set network.deadline=60)
 on() { local host=$1; shift; ip netns exec "${tag}h$host" timeout 600 "$@"; }
+# Secured, as roles started by hand are by default: one folder of `security init`, the
+# discovery server authenticating with its own identity (discovery-server.xml).
+"$bin" security init "$work/sec" --agents "$n" > /dev/null || { echo "FAIL: security init"; exit 1; }
+rm -f "$work/sec/ca.key"
+common+=(--set "security.dir=$work/sec")
 
 "$bin" episode "${common[@]}" --log-level warn --json > "$work/local.json" || { echo "FAIL: the in-process episode"; exit 1; }
 
-on 0 "$server_bin" -i 0 -l "$net.1" -p 11811 > "$work/server.log" 2>&1 & pids+=($!)
+on 0 "$server_bin" -i 0 -l "$net.1" -p 11811 -x "$work/sec/discovery-server.xml" > "$work/server.log" 2>&1 & pids+=($!)
 sleep 1
+# A secured server's GUID prefix comes from its certificate: the clients are told it.
+prefix=$(sed -n 's/.*Server GUID prefix: //p' "$work/server.log")
+[ -n "$prefix" ] || { echo "FAIL: the discovery server did not start"; cat "$work/server.log"; exit 1; }
+common+=(--set "network.discovery_server=$net.1:11811@$prefix")
 t0=$(date +%s.%N)
 on 0 "$bin" world "${common[@]}" --log-level warn --domain "$domain" 2> "$work/world.log" & pids+=($!)
 # Agents in waves of $wave, one wave every $gap s: Fast DDS's discovery server stops matching

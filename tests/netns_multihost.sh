@@ -19,7 +19,12 @@ net="10.$(( 100 + $$ % 100 )).$(( $$ % 250 ))"
 . "$(dirname "$0")/netns_hosts.sh"
 
 scenario="$src/scenarios/paper/fixed-start.yaml"
-common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20 --log-level warn)
+# Secured, as roles started by hand are by default: one folder of `security init` for the
+# fleet (on real hosts, copied to each without ca.key: docs/security.md).
+"$bin" security init "$work/sec" --agents 3 > /dev/null || { echo "FAIL: security init"; exit 1; }
+rm -f "$work/sec/ca.key"
+sec=(--set "security.dir=$work/sec")
+common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20 --log-level warn "${sec[@]}")
 on() { local host=$1; shift; ip netns exec "${tag}h$host" timeout 120 "$@"; }
 
 run_fleet() {  # $1: domain, rest: coordinator arguments (--algo first if any)
@@ -78,16 +83,22 @@ common=("${saved[@]}")
 # 5. Without multicast discovery: unicast initial peers, then a Fast DDS discovery server.
 for how in peers server; do
   if [ "$how" = peers ]; then
-    common=(--scenario "$scenario" --set network.transport=udp --set "network.peers=$net.1,$net.2,$net.3")
+    common=(--scenario "$scenario" --set network.transport=udp --set "network.peers=$net.1,$net.2,$net.3" "${sec[@]}")
   else
-    if ! command -v fastdds > /dev/null; then echo "SKIP part: no fastdds tool"; continue; fi
-    on 0 fastdds discovery -i 0 -l "$net.1" -p 11811 > /dev/null 2>&1 & pids+=($!)
+    # The fleet's discovery server authenticates too (its identity and profile: security init).
+    [ -x /usr/bin/fast-discovery-server ] || { echo "SKIP part: no fast-discovery-server"; continue; }
+    on 0 /usr/bin/fast-discovery-server -i 0 -l "$net.1" -p 11811 -x "$work/sec/discovery-server.xml" > "$work/server.log" 2>&1 & pids+=($!)
     sleep 1
-    common=(--scenario "$scenario" --set network.transport=udp --set "network.discovery_server=$net.1:11811")
+    # A secured server's GUID prefix comes from its certificate: the clients are told it.
+    prefix=$(sed -n 's/.*Server GUID prefix: //p' "$work/server.log")
+    common=(--scenario "$scenario" --set network.transport=udp --set "network.discovery_server=$net.1:11811@$prefix" "${sec[@]}")
   fi
   run_fleet "$domain" > "$work/net-$how.json" || { echo "FAIL: the episode with $how discovery did not finish"; fail=1; continue; }
   check "episode with $how discovery" "$(field "$work/local-episode.json" "j['trajectory_hash']")" \
         "$(field "$work/net-$how.json" "j['trajectory_hash']")"
 done
-[ "$fail" = 0 ] && echo "multi-host: 3 namespaces over UDP, results identical to in-process"
+for f in "$work"/net-*.json; do
+  check "$(basename "$f") made secured" "authenticated" "$(field "$f" "j['made']['security']")"
+done
+[ "$fail" = 0 ] && echo "multi-host: 3 namespaces over UDP, secured, results identical to in-process"
 exit "$fail"

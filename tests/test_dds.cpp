@@ -1403,8 +1403,8 @@ TEST_CASE("a default launch holds a hostile participant's takeover, squatting, f
   }
 }
 
-TEST_CASE("without security (security.enabled: false) a hostile participant's takeover, squatting, flood or forgeries "
-          "end the run, naming it; never exit 0 with another result",
+TEST_CASE("without security a hostile participant's takeover, squatting, flood or forgeries end the run naming it, "
+          "never exit 0 with another result",
           "[dds][trust]") {
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   const std::vector<std::pair<int, std::string>> attacks = {

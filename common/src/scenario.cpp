@@ -1,5 +1,6 @@
 #include "uavcov/scenario.h"
 
+#include <cctype>
 #include <algorithm>
 #include <yaml-cpp/yaml.h>
 
@@ -347,7 +348,7 @@ const std::vector<Field>& fields() {
     t.push_back(text<In<&S::network, &NetworkConfig::peers>>("network.peers", Scope::Deployment,
                                                              "comma-separated IPv4 initial peers; empty: multicast"));
     t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
-        "network.discovery_server", Scope::Deployment, "IP:PORT of a Fast DDS discovery server; empty: none"));
+        "network.discovery_server", Scope::Deployment, "IP:PORT of a Fast DDS discovery server (IP:PORT@PREFIX: with its GUID prefix, a secured server's); empty: none"));
     t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
         "network.max_initial_peers", Scope::Deployment, "participants tried per peer address", closed(1, 120)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(
@@ -816,9 +817,16 @@ void Scenario::validate() const {
   {
     std::string ip;
     int port = 0;
-    if (!network.discovery_server.empty() && !parse_host_port(network.discovery_server, ip, port))
+    // IPv4:PORT, or IPv4:PORT@PREFIX: a secured server's GUID prefix (docs/security.md).
+    const std::string& ds = network.discovery_server;
+    const std::size_t at = ds.find('@');
+    const std::string prefix = at == std::string::npos ? std::string() : ds.substr(at + 1);
+    bool prefix_ok = prefix.size() == 35;
+    for (std::size_t k = 0; prefix_ok && k < prefix.size(); ++k)
+      prefix_ok = k % 3 == 2 ? prefix[k] == '.' : std::isxdigit(static_cast<unsigned char>(prefix[k])) != 0;
+    if (!ds.empty() && (!parse_host_port(ds.substr(0, at), ip, port) || (at != std::string::npos && !prefix_ok)))
       fail(where("network.discovery_server"), "network.discovery_server",
-           "'" + network.discovery_server + "' is not IPv4:PORT");
+           "'" + ds + "' is not IPv4:PORT or IPv4:PORT@PREFIX (12 dotted hex bytes)");
   }
   if (safety.enabled && motion.speed_limit != SpeedLimit::Clamp)
     fail(where("safety.enabled"), "safety.enabled",

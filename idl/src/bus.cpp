@@ -19,6 +19,7 @@
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -211,12 +212,30 @@ fdds::DomainParticipantQos participant_qos(int domain, const NetworkConfig& net,
     pq.wire_protocol().builtin.initialPeersList.push_back(loc);
   }
   if (!net.discovery_server.empty()) {
+    // "IP:PORT", or "IP:PORT@PREFIX" for a server whose GUID prefix is not the default of
+    // server id 0: a secured server's, which DDS Security derives from its certificate and
+    // Fast DDS 2.9.1 does not translate (docs/security.md, "A discovery server").
+    const std::size_t at = net.discovery_server.find('@');
+    const std::string where = net.discovery_server.substr(0, at);
     std::string ip;
     int port = 0;
-    if (!parse_host_port(net.discovery_server, ip, port))
-      throw DdsError("network.discovery_server: '" + net.discovery_server + "' is not IPv4:PORT");
-    // Fast DDS 2.9 reads the server list from this variable when the participant is made.
-    ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
+    if (!parse_host_port(where, ip, port))
+      throw DdsError("network.discovery_server: '" + net.discovery_server + "' is not IPv4:PORT or IPv4:PORT@PREFIX");
+    if (at == std::string::npos) {
+      // Fast DDS 2.9 reads the server list from this variable when the participant is made.
+      ::setenv("ROS_DISCOVERY_SERVER", net.discovery_server.c_str(), 1);
+    } else {
+      eprosima::fastrtps::rtps::RemoteServerAttributes server;
+      if (!server.ReadguidPrefix(net.discovery_server.substr(at + 1).c_str()))
+        throw DdsError("network.discovery_server: '" + net.discovery_server + "': the prefix is not 12 dotted hex bytes");
+      eprosima::fastrtps::rtps::Locator_t loc;
+      eprosima::fastrtps::rtps::IPLocator::setIPv4(loc, ip);
+      loc.port = static_cast<std::uint32_t>(port);
+      server.metatrafficUnicastLocatorList.push_back(loc);
+      auto& dc = pq.wire_protocol().builtin.discovery_config;
+      dc.discoveryProtocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT;
+      dc.m_DiscoveryServers.push_back(server);
+    }
   }
   return pq;
 }

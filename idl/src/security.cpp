@@ -305,6 +305,8 @@ Protection parse_protection(const std::string& name) {
 }
 
 Grant grant_for(const std::string& identity, int agents) {
+  // A discovery server relays discovery only: no topic of its own.
+  if (identity == kDiscoveryServerIdentity) return {};
   // The table's party of the identity (topics.h): its grants are what the table lets it
   // write and read, topic by topic, in a fleet of `agents`.
   Party party = Party::Observer;
@@ -364,7 +366,7 @@ std::vector<std::string> init(const std::string& dir, const InitOptions& o) {
   write_file_atomic((d / "governance.xml").string(), gov);
   write_file_atomic((d / "governance.p7s").string(), smime_sign(gov, ca.get(), ca_key.get()));
   written.insert(written.end(), {"governance.xml", "governance.p7s"});
-  std::vector<std::string> names = {"world", "coordinator", "observer", "bench-ping", "bench-pong"};
+  std::vector<std::string> names = {"world", "coordinator", "observer", kDiscoveryServerIdentity, "bench-ping", "bench-pong"};
   for (int i = 0; i < o.agents; ++i) names.push_back(agent_identity(i));
   const std::time_t now = std::time(nullptr);
   // Fast DDS reads these dates as local time: written in UTC, from a day back.
@@ -378,6 +380,45 @@ std::vector<std::string> init(const std::string& dir, const InitOptions& o) {
     write_file_atomic((d / ("permissions-" + n + ".xml")).string(), xml);
     write_file_atomic((d / ("permissions-" + n + ".p7s")).string(), smime_sign(xml, ca.get(), ca_key.get()));
     written.insert(written.end(), {n + ".key", n + ".pem", "permissions-" + n + ".xml", "permissions-" + n + ".p7s"});
+  }
+  // The discovery server's profile (fast-discovery-server -x FILE): its identity's files.
+  {
+    const Files f = files_of(dir, kDiscoveryServerIdentity);
+    auto prop = [](const std::string& name, const std::string& value) {
+      return "            <property><name>" + name + "</name><value>" + value + "</value></property>\n";
+    };
+    const std::string xml =
+        "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n"
+        "<!-- uavcov security init: fast-discovery-server -i 0 -l IP -p PORT -x this file (docs/security.md) -->\n"
+        "<dds xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\">\n"
+        "  <profiles>\n"
+        "    <participant profile_name=\"uavcov_discovery_server\" is_default_profile=\"true\">\n"
+        "      <rtps>\n"
+        "        <prefix>44.53.00.5f.45.50.52.4f.53.49.4d.41</prefix>\n"
+        "        <builtin>\n"
+        "          <discovery_config>\n"
+        "            <discoveryProtocol>SERVER</discoveryProtocol>\n"
+        "          </discovery_config>\n"
+        "        </builtin>\n"
+        "        <propertiesPolicy>\n"
+        "          <properties>\n" +
+        prop("dds.sec.auth.plugin", "builtin.PKI-DH") +
+        prop("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + f.ca) +
+        prop("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + f.certificate) +
+        prop("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + f.key) +
+        prop("dds.sec.access.plugin", "builtin.Access-Permissions") +
+        prop("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + f.ca) +
+        prop("dds.sec.access.builtin.Access-Permissions.governance", "file://" + f.governance) +
+        prop("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + f.permissions) +
+        prop("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC") +
+        "          </properties>\n"
+        "        </propertiesPolicy>\n"
+        "      </rtps>\n"
+        "    </participant>\n"
+        "  </profiles>\n"
+        "</dds>\n";
+    write_file_atomic((d / kDiscoveryServerProfile).string(), xml);
+    written.push_back(kDiscoveryServerProfile);
   }
   sync_folder(dir);
   return written;

@@ -68,7 +68,9 @@ int run_launch(const Common& c, const LaunchArgs& a);
 // (and its shared-memory files removed) when the last copy of the handle goes; `where`
 // gets its IP:PORT. `what` names who needs it in the error when fast-discovery-server is
 // missing.
-std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where);
+// `profile`: an XML profile for it (-x; a secured fleet's: security init's discovery-server.xml).
+std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where,
+                                                   const std::string& profile = "");
 // Above this many agents launch gives a fleet on one host a discovery server of its own.
 constexpr int kMaxAgentsSimpleDiscovery = 10;
 // Above 30 agents, with a discovery server of the launch's own, agents start kAgentWave at a

@@ -306,9 +306,9 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const
 // participant's to every other four times per network.liveliness, cost more than the fleet's
 // own traffic (N = 30: 4,000 datagrams a second; the fleet's wall time per simulated tick
 // falls by 38 % with a server).
-// With DDS Security the server would be a participant without credentials: simple
-// discovery up to 30 agents then.
-constexpr int kMaxAgentsSimpleDiscoverySecured = 30;
+// With DDS Security the server authenticates with an identity of its own (security init's
+// discovery-server.xml); a folder made before it had one: simple discovery up to 30 agents.
+constexpr int kMaxAgentsSimpleDiscoveryNoServerIdentity = 30;
 
 // The most agents one host can carry: each role has a participant id of its own
 // (dds::participant_id_of), and ids above dds::kMaxParticipantId would take the next
@@ -343,10 +343,32 @@ int free_udp_port() {
 struct DiscoveryServer {
   Child c;
   ShmTracker shm;
-  void start(const std::string& bin, int port) {
-    c = spawn("discovery server", {bin, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, false, "");
+  // Returns the server's GUID prefix as it prints it ("" when it printed none in 5 s): under
+  // DDS Security it is derived from the server's certificate, not server id 0's default, and
+  // Fast DDS 2.9.1's clients must be told it (network.discovery_server IP:PORT@PREFIX).
+  std::string start(const std::string& bin, int port, const std::string& profile) {
+    std::vector<std::string> args = {bin, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)};
+    if (!profile.empty()) args.insert(args.end(), {"-x", profile});
+    c = spawn("discovery server", args, !profile.empty(), "");
+    std::string prefix;
+    if (!profile.empty()) {
+      std::string out;
+      const std::string tag = "Server GUID prefix: ";
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+      while (std::chrono::steady_clock::now() < until) {
+        char buf[4096];
+        for (ssize_t n; (n = ::read(c.out_fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<std::size_t>(n));
+        const std::size_t at = out.find(tag);
+        if (at != std::string::npos && out.find('\n', at) != std::string::npos) {
+          prefix = out.substr(at + tag.size(), 35);
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its files exist by now
     shm.sample(c.pid);
+    return prefix;
   }
   ~DiscoveryServer() {
     if (c.pid <= 0) return;
@@ -357,15 +379,17 @@ struct DiscoveryServer {
   }
 };
 
-std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where) {
+std::shared_ptr<void> start_local_discovery_server(const std::string& what, std::string& where, const std::string& profile) {
   const std::string bin = "/usr/bin/fast-discovery-server";
   if (::access(bin.c_str(), X_OK) != 0)
     throw std::invalid_argument(what + " on one host needs a discovery server, and " + bin +
                                 " (Debian's fastdds-tools) is missing; or set network.discovery_server to one of yours");
   auto server = std::make_shared<DiscoveryServer>();
   const int port = free_udp_port();
-  server->start(bin, port);
-  where = "127.0.0.1:" + std::to_string(port);
+  const std::string prefix = server->start(bin, port, profile);
+  if (!profile.empty() && prefix.size() != 35)
+    throw std::runtime_error("the secured discovery server (" + bin + " -x " + profile + ") did not say its GUID prefix");
+  where = "127.0.0.1:" + std::to_string(port) + (profile.empty() ? std::string() : "@" + prefix);
   return server;
 }
 
@@ -528,11 +552,27 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         "tests/netns_fleet100.sh shows how)");
   std::shared_ptr<void> server;  // a discovery server of this run's own, stopped with it
   bool waves = false;  // agents started kAgentWave at a time
-  const int simple_max = s.network.security_enabled ? kMaxAgentsSimpleDiscoverySecured : kMaxAgentsSimpleDiscovery;
+  // A secured fleet's server authenticates as discovery-server (its profile in the folder).
+  std::string profile;
+  if (s.network.security_enabled) {
+    profile = (std::filesystem::path(security_dir) / dds::security::kDiscoveryServerProfile).string();
+    if (!std::filesystem::exists(profile)) profile.clear();
+  }
+  const int simple_max =
+      s.network.security_enabled && profile.empty() ? kMaxAgentsSimpleDiscoveryNoServerIdentity : kMaxAgentsSimpleDiscovery;
+  if (s.network.security_enabled && profile.empty() && s.agents.count > kMaxAgentsSimpleDiscovery)
+    spdlog::info("{} has no {}: simple discovery up to {} agents (make the folder again with uavcov security init for a "
+                 "discovery server of the run's own)",
+                 security_dir, dds::security::kDiscoveryServerProfile, simple_max);
   if (s.agents.count > simple_max && s.network.discovery_server.empty()) {
+    if (s.network.security_enabled && profile.empty())
+      throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) + " with security.dir " + security_dir +
+                                  ": a fleet this large needs a discovery server, and the folder has no " +
+                                  dds::security::kDiscoveryServerProfile + " for it (make the folder again with uavcov "
+                                  "security init)");
     std::string where;
     server = start_local_discovery_server(
-        "agents.count = " + std::to_string(s.agents.count) + " > " + std::to_string(simple_max), where);
+        "agents.count = " + std::to_string(s.agents.count) + " > " + std::to_string(simple_max), where, profile);
     spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
                  where,
                  s.agents.count > kMaxAgentsAtOnce

@@ -19,6 +19,10 @@ class SecurityError : public std::runtime_error {
 // "observer" (a recorder, a viewer: it may read every fleet topic and write none); the DDS
 // benchmark uses "bench-ping" and "bench-pong".
 std::string agent_identity(int agent);
+// A Fast DDS discovery server of a secured fleet authenticates too: its identity (no topic
+// granted) and its profile in the folder, for fast-discovery-server -x.
+inline constexpr const char* kDiscoveryServerIdentity = "discovery-server";
+inline constexpr const char* kDiscoveryServerProfile = "discovery-server.xml";
 
 // The topics an identity may publish and subscribe to in a fleet of `agents` UAVs: exactly
 // the ones its role's process creates.
