@@ -138,7 +138,13 @@ TEST_CASE("network addresses are checked at load time", "[scenario][bad-input]")
   CHECK(error_of("network: {peers: \"10.0.0.1,10.0.0.x\"}\n") ==
         "bad.yaml:1:18: key 'network.peers': '10.0.0.x' is not an IPv4 address (a.b.c.d, comma-separated)");
   CHECK(error_of("", {"network.discovery_server=10.0.0.1"}) ==
-        "--set network.discovery_server=10.0.0.1: key 'network.discovery_server': '10.0.0.1' is not IPv4:PORT");
+        "--set network.discovery_server=10.0.0.1: key 'network.discovery_server': '10.0.0.1' is not IPv4:PORT or "
+        "IPv4:PORT@PREFIX (12 dotted hex bytes)");
+  // A secured server's GUID prefix (docs/security.md): 12 dotted hex bytes.
+  CHECK(error_of("", {"network.discovery_server=10.0.0.1:11811@9b.c1.80.9f.b0.48.25.ff.38.7f.fc.76"}).empty());
+  CHECK(error_of("", {"network.discovery_server=10.0.0.1:11811@9b.c1.80"}) ==
+        "--set network.discovery_server=10.0.0.1:11811@9b.c1.80: key 'network.discovery_server': '10.0.0.1:11811@9b.c1.80' "
+        "is not IPv4:PORT or IPv4:PORT@PREFIX (12 dotted hex bytes)");
   CHECK(error_of("", {"network.transport=tcp"}) ==
         "--set network.transport=tcp: key 'network.transport': unknown value 'tcp' (allowed: shm_udp, udp)");
   CHECK(error_of("network: {peers: \"10.0.0.1,192.168.1.20\", discovery_server: \"10.0.0.1:11811\"}\n").empty());

@@ -34,7 +34,7 @@ class DdsRunner : public EpisodeRunner {
         ready_(static_cast<std::size_t>(s.agents.count), 0), t0_(Clock::now()), control_(bus), reward_(bus),
         report_(bus, -1, admission_) {
     // Without DDS Security an outsider's refused sample ends the run (inbox.h).
-    admission_.set_strict(!s.network.security_enabled);
+    admission_.set_strict(!s.network.security_enabled, false);
     bus_.set_guard([this] { admission_.check(); });
     // Joins: the coordinator binds their participants itself (take_joins).
     join_.emplace_back(bus, dds::kSenderWorld, admission_, dds::Bind::Role);

@@ -71,8 +71,15 @@ class Admission {
   }
   // Without DDS Security: a refusal of a sample from a participant outside the run is an
   // intrusion (above).
-  void set_strict(bool strict) { strict_ = strict; }
+  // `heartbeats`: a refused heartbeat is one too (the world's and the agents': a second
+  // coordinator beating on their run's domain); the coordinator's own check of a busy domain
+  // reads the others' heartbeats, and counts them only.
+  void set_strict(bool strict, bool heartbeats = true) {
+    strict_ = strict;
+    strict_heartbeats_ = heartbeats;
+  }
   bool strict() const { return strict_; }
+  bool strict_heartbeats() const { return strict_heartbeats_; }
   // Refuses a sample: counted by kind and sender; an intrusion when strict and its
   // participant was never a member (`topic`: the topic's name, for the message).
   void refuse(const std::string& kind, const std::string& topic, const From& from, const std::string& sender,
@@ -127,7 +134,7 @@ class Admission {
   mutable std::mutex mu_;
   Members members_;
   std::set<Prefix> known_;
-  std::atomic<bool> strict_{false};
+  std::atomic<bool> strict_{false}, strict_heartbeats_{true};
   std::string intrusion_;  // the first
   Rejections rejected_;
 };
@@ -206,7 +213,7 @@ class Inbox {
   void refuse(const From& from, const std::string& why) { refuse(from, from.name(), why); }
   // The same, the sender named as `sender` ("agent 1 (pid 42 on h, participant ...)").
   void refuse(const From& from, const std::string& sender, const std::string& why) {
-    if (spec_->id == TopicId::Heartbeat) {  // another run's coordinator on the domain says so here: counted only
+    if (spec_->id == TopicId::Heartbeat && !admission_->strict_heartbeats()) {  // the coordinator's: counted only
       admission_->rejected().add(spec_->kind, sender, why);
       return;
     }
@@ -242,7 +249,8 @@ class Inbox {
     if (run == 0 || h.run() == run) return true;
     // Another run's: dropped; without security, from a participant outside this run, an
     // intrusion (a flood of them could push this run's samples out of the history).
-    if (admission_->strict() && spec_->id != TopicId::Heartbeat && !admission_->known(from.participant))
+    if (admission_->strict() && (spec_->id != TopicId::Heartbeat || admission_->strict_heartbeats()) &&
+        !admission_->known(from.participant))
       refuse(from, "of another run");
     return false;
   }
