@@ -363,13 +363,17 @@ TEST_CASE("the safety layer over DDS is bit-identical to in-process, and keeps i
   CHECK(j["min_separation"].get<double>() == r.min_separation);
 }
 
-TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, and the world's wall profile adds up", "[dds][scale]") {
+TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, a secured fleet always, and the world's wall "
+          "profile adds up",
+          "[dds][scale]") {
   // Above 10 agents simple discovery's lease announcements (every participant's to every
-  // other, four per network.liveliness) cost more than the fleet's own traffic.
+  // other, four per network.liveliness) cost more than the fleet's own traffic; a secured
+  // fleet's handshakes between every pair hang too often (docs/security.md).
   const std::string bin = UAVCOV_BIN, file = test::paper_file(50);
-  for (int n : {10, 12}) {
-    INFO(n << " agents");
-    const std::vector<std::string> sets = {"agents.count=" + std::to_string(n), "area.width=100", "area.height=100"};
+  for (const auto& [n, secured] : std::vector<std::pair<int, bool>>{{10, false}, {12, false}, {3, true}, {12, true}}) {
+    INFO(n << " agents" << (secured ? ", secured" : ""));
+    std::vector<std::string> sets = {"agents.count=" + std::to_string(n), "area.width=100", "area.height=100"};
+    if (!secured) sets.push_back("security.enabled=false");
     const Scenario s = load_scenario(file, sets);
     Engine e(s, Algorithm::Miq);
     EpisodeResult r[2] = {e.run(initial_positions(s, s.seed, 0)), e.run(initial_positions(s, s.seed, 1))};
@@ -381,8 +385,9 @@ TEST_CASE("a fleet of more than 10 agents gets a discovery server of its own, an
     const Out log = sh("cat " + err + "; rm -f " + err);
     INFO(log.out);
     REQUIRE(l.status == 0);
-    CHECK((log.out.find("a discovery server of this run's own on 127.0.0.1:") != std::string::npos) == (n > 10));
+    CHECK((log.out.find("a discovery server of this run's own on 127.0.0.1:") != std::string::npos) == (n > 10 || secured));
     const auto j = nlohmann::json::parse(l.out);
+    CHECK(j["made"]["security"] == (secured ? "authenticated" : "off"));
     REQUIRE(j["runs"].size() == 2);
     long ticks = 0, rounds = 0;
     for (int k = 0; k < 2; ++k) {

@@ -117,7 +117,7 @@ struct FleetFigure {
   long ticks = 0;
   long rounds = 0;
   double discovery_s = 0;  // the coordinator's start until every process joined
-  double identities_s = 0;  // launch making the run's own identities (secured by default)
+  double startup_s = 0;  // launch's start to the run's (launch's startup_s)
   std::vector<std::string> hashes;  // each episode's trajectory hash
   nlohmann::json profile;       // the world's wall profile (coordinator JSON "wall_profile")
   nlohmann::json profile_warm;  // the same without the run's first episode ("wall_profile_warm")
@@ -150,7 +150,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.episodes = episodes;
   fig.wall_s = j["run_wall_s"].get<double>();
   if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
-  if (j.contains("identities_s")) fig.identities_s = j["identities_s"].get<double>();
+  if (j.contains("startup_s")) fig.startup_s = j["startup_s"].get<double>();
   if (j.contains("wall_profile")) fig.profile = j["wall_profile"];
   if (j.contains("wall_profile_warm")) fig.profile_warm = j["wall_profile_warm"];
   if (j.contains("runs")) {
@@ -627,17 +627,17 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
     int agents;
     std::string level;  // "plain", "authenticated", "signed", "encrypted"
     std::vector<double> us_per_tick;
-    std::vector<double> startup_s;  // launch's identities, then the coordinator's start until all joined
+    std::vector<double> startup_s;  // launch's start to the run's
   };
   std::vector<Level> levels;
   auto add = [&](int n, const std::string& level, const FleetFigure& f) {
     for (Level& l : levels)
       if (l.agents == n && l.level == level) {
         l.us_per_tick.push_back(f.wall_s * 1e6 / static_cast<double>(f.ticks));
-        l.startup_s.push_back(f.identities_s + f.discovery_s);
+        l.startup_s.push_back(f.startup_s);
         return;
       }
-    levels.push_back({n, level, {f.wall_s * 1e6 / static_cast<double>(f.ticks)}, {f.identities_s + f.discovery_s}});
+    levels.push_back({n, level, {f.wall_s * 1e6 / static_cast<double>(f.ticks)}, {f.startup_s}});
   };
   const std::vector<std::string> secure = {"security.enabled=true", "security.dir="};
   for (int rep = 0; rep < 2; ++rep)

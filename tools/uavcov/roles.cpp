@@ -366,7 +366,9 @@ struct DiscoveryServer {
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       }
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its files exist by now
+    // Its files exist by now (a secured server that has printed its prefix is up: the files
+    // are noted again when it stops).
+    if (prefix.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(300));
     shm.sample(c.pid);
     return prefix;
   }
@@ -492,7 +494,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // own identities, a throw-away CA whose key is deleted at once, for this domain and a day,
   // in a folder only this user can read, removed with the run whatever way it ends.
   std::unique_ptr<RunIdentities> identities;
-  const auto t_identities = std::chrono::steady_clock::now();
+  const auto t_launch = std::chrono::steady_clock::now();  // start-up: from here to the run's start
+  const auto t_identities = t_launch;
   if (s.network.security_enabled && s.network.security.empty())
     identities = std::make_unique<RunIdentities>(s.agents.count, domain, s.network.protection);
   const double identities_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_identities).count();
@@ -564,7 +567,12 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     spdlog::info("{} has no {}: simple discovery up to {} agents (make the folder again with uavcov security init for a "
                  "discovery server of the run's own)",
                  security_dir, dds::security::kDiscoveryServerProfile, simple_max);
-  if (s.agents.count > simple_max && s.network.discovery_server.empty()) {
+  // A secured fleet always: with simple discovery every pair of its processes handshakes,
+  // and Fast DDS 2.9.1's handshakes hung (docs/security.md, "A handshake that hangs") in 5 of 7
+  // secured launches of 10 agents here, one of them failing after 30 s; through a server of
+  // its own, 0 of 14 launches of 3 and 10 agents (2026-12-22).
+  const bool secured_server = s.network.security_enabled && !profile.empty();
+  if ((s.agents.count > simple_max || secured_server) && s.network.discovery_server.empty()) {
     if (s.network.security_enabled && profile.empty())
       throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) + " with security.dir " + security_dir +
                                   ": a fleet this large needs a discovery server, and the folder has no " +
@@ -572,12 +580,19 @@ int run_launch(const Common& common, const LaunchArgs& a) {
                                   "security init)");
     std::string where;
     server = start_local_discovery_server(
-        "agents.count = " + std::to_string(s.agents.count) + " > " + std::to_string(simple_max), where, profile);
-    spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
-                 where,
-                 s.agents.count > kMaxAgentsAtOnce
-                     ? "Fast DDS 2.9.1's simple discovery aborts with this many processes on one host"
-                     : "simple discovery's lease announcements would cost more than the fleet's own traffic");
+        secured_server ? std::string("a secured fleet")
+                       : "agents.count = " + std::to_string(s.agents.count) + " > " + std::to_string(simple_max),
+        where, profile);
+    if (s.agents.count > simple_max)
+      spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
+                   where,
+                   s.agents.count > kMaxAgentsAtOnce
+                       ? "Fast DDS 2.9.1's simple discovery aborts with this many processes on one host"
+                       : "simple discovery's lease announcements would cost more than the fleet's own traffic");
+    else
+      spdlog::info("a discovery server of this run's own on {} (a secured fleet: its processes handshake only with "
+                   "those they exchange data with)",
+                   where);
     shared.insert(shared.end(), {"--set", "network.discovery_server=" + where});
     // The discovery server stops matching when ~100 participants register at the same
     // instant (eProsima/Fast-DDS#5767; here 100 agents at once never all joined): above 30
@@ -624,6 +639,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     return agent;
   };
   const bool show_progress = a.train && stderr_is_terminal();
+  std::chrono::steady_clock::time_point coordinator_started{};
   try {
     auto pause = [&] {
       if (waves) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
@@ -636,6 +652,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     if (a.train_episodes > 0) coord.insert(coord.end(), {"--train-episodes", std::to_string(a.train_episodes)});
     if (!save.empty()) coord.insert(coord.end(), {"--save", save});
     if (!a.resume.empty()) coord.insert(coord.end(), {"--resume", a.resume});
+    coordinator_started = std::chrono::steady_clock::now();
     start("coordinator", "coordinator", coord, true);
     pause();
     for (int i = 0; i < s.agents.count; ++i) {
@@ -813,6 +830,10 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     j["made"]["added_by_launch"] = added;
   }
   if (identities) j["identities_s"] = identities_s;
+  // The launch's start to the run's: its identities, its discovery server, the processes'
+  // start and their discovery (the coordinator's discovery_s, from its own start).
+  if (j.contains("discovery_s") && j["discovery_s"].is_number())
+    j["startup_s"] = std::chrono::duration<double>(coordinator_started - t_launch).count() + j["discovery_s"].get<double>();
   j["run_wall_s"] = j.value("wall_s", 0.0);
   j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int status = proc::kExitOk;
