@@ -555,18 +555,27 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         "tests/netns_fleet100.sh shows how)");
   std::shared_ptr<void> server;  // a discovery server of this run's own, stopped with it
   bool waves = false;  // agents started kAgentWave at a time
-  // A secured fleet's server authenticates as discovery-server (its profile in the folder).
+  // A secured fleet's server authenticates as discovery-server (its profile in the folder),
+  // only at the default level: Fast DDS 2.9.1 through a discovery server aborts with signed
+  // RTPS messages (SecurityManager.cpp:2272, receiving_list.size() > 0: 8 of 8 launches) and
+  // never matches with encrypted discovery (4 of 4); those fleets keep simple discovery.
   std::string profile;
+  dds::security::Protection level = dds::security::Protection::None;
   if (s.network.security_enabled) {
+    level = identities ? identities->protection() : dds::security::check(security_dir, "coordinator", domain).protection;
     profile = (std::filesystem::path(security_dir) / dds::security::kDiscoveryServerProfile).string();
-    if (!std::filesystem::exists(profile)) profile.clear();
+    if (!std::filesystem::exists(profile) || level != dds::security::Protection::None) profile.clear();
   }
   const int simple_max =
       s.network.security_enabled && profile.empty() ? kMaxAgentsSimpleDiscoveryNoServerIdentity : kMaxAgentsSimpleDiscovery;
+  const std::string why_simple =
+      level != dds::security::Protection::None
+          ? std::string("a ") + (level == dds::security::Protection::Sign ? "signed" : "encrypted") +
+                " fleet cannot use a discovery server with Fast DDS 2.9.1 (docs/security.md)"
+          : security_dir + " has no " + dds::security::kDiscoveryServerProfile +
+                " (make the folder again with uavcov security init for a discovery server of the run's own)";
   if (s.network.security_enabled && profile.empty() && s.agents.count > kMaxAgentsSimpleDiscovery)
-    spdlog::info("{} has no {}: simple discovery up to {} agents (make the folder again with uavcov security init for a "
-                 "discovery server of the run's own)",
-                 security_dir, dds::security::kDiscoveryServerProfile, simple_max);
+    spdlog::info("{}: simple discovery up to {} agents", why_simple, simple_max);
   // A secured fleet always: with simple discovery every pair of its processes handshakes,
   // and Fast DDS 2.9.1's handshakes hung (docs/security.md, "A handshake that hangs") in 5 of 7
   // secured launches of 10 agents here, one of them failing after 30 s; through a server of
@@ -574,10 +583,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   const bool secured_server = s.network.security_enabled && !profile.empty();
   if ((s.agents.count > simple_max || secured_server) && s.network.discovery_server.empty()) {
     if (s.network.security_enabled && profile.empty())
-      throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) + " with security.dir " + security_dir +
-                                  ": a fleet this large needs a discovery server, and the folder has no " +
-                                  dds::security::kDiscoveryServerProfile + " for it (make the folder again with uavcov "
-                                  "security init)");
+      throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) +
+                                  " with DDS Security: a fleet this large needs a discovery server, and " + why_simple);
     std::string where;
     server = start_local_discovery_server(
         secured_server ? std::string("a secured fleet")
