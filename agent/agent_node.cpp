@@ -477,7 +477,10 @@ int AgentProcess::Impl::run() {
     std::unique_lock<std::mutex> lock(state_mu);
     if (listener_failed) std::rethrow_exception(listener_failed);
     if (!follower.flown()) {  // before flying only (a restart's process is bound first): nothing of this in the tick loop
-      bus.check_start(needed, dds::hang_seconds(s.agents.count));
+      // A process joining a run under way (a restart) waits three times as long: the world's
+      // and the agents' threads are busy with the episodes, and under load their handshakes
+      // with it took more than 4 s (three new participants in a row, then none left).
+      bus.check_start(needed, dds::hang_seconds(s.agents.count) * (follower.run_under_way() ? 3 : 1));
       follower.announce(bus.ready(needed));
     }
     const bool on = follower.poll([&](const dds::EpisodeStart& e) { start(e); },

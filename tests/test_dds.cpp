@@ -118,6 +118,12 @@ TEST_CASE("one untrained episode over DDS is bit-identical to the in-process eng
     CHECK(j["made"]["transport"] == "dds/udp");
     CHECK(j["made"]["security"] == "authenticated");  // launch's default: its own identities
     CHECK(j["made"]["overrides"] == nlohmann::json::array());
+    // ... made in a folder of the run's own, removed with it.
+    std::string dir;
+    for (const auto& a : j["made"]["added_by_launch"])
+      if (a.get<std::string>().rfind("security.dir=", 0) == 0) dir = a.get<std::string>().substr(13);
+    CHECK_THAT(dir, Catch::Matchers::StartsWith("/tmp/uavcov-identities-"));
+    CHECK_FALSE(std::filesystem::exists(dir));
     REQUIRE(j["processes"].size() == 5);
     CHECK(j["processes"][0]["role"] == "world");
     for (const auto& p : j["processes"]) CHECK(p["exit"]["cause"] == "ok");

@@ -7,9 +7,12 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "helpers.h"
 #include "uavcov/dds/security.h"
+#include "uavcov/dds/topics.h"
 
 using namespace uavcov::dds::security;
 namespace fs = std::filesystem;
@@ -54,6 +57,23 @@ TEST_CASE("security init makes one identity per process, granted exactly its own
   CHECK(std::find(g.publish.begin(), g.publish.end(), "uavcov_episode_control") == g.publish.end());
   CHECK(std::find(g.subscribe.begin(), g.subscribe.end(), "uavcov_episode_control") != g.subscribe.end());
   CHECK_THROWS_WITH(grant_for("agent-3", 3), "no identity 'agent-3' in a fleet of 3 agents");
+  // The observer (a recorder, a viewer) reads every fleet topic and writes none; the
+  // discovery server has no topic; both have their files, and the server its profile.
+  const Grant obs = grant_for("observer", 3);
+  CHECK(obs.publish.empty());
+  std::size_t fleet_topics = 0;
+  for (const auto& t : uavcov::dds::topic_table())
+    if (t.fleet) fleet_topics += t.indices(3).size();
+  CHECK(obs.subscribe.size() == fleet_topics);
+  CHECK(grant_for(kDiscoveryServerIdentity, 3).publish.empty());
+  CHECK(grant_for(kDiscoveryServerIdentity, 3).subscribe.empty());
+  CHECK_NOTHROW(check(d.path, "observer", 0));
+  CHECK_NOTHROW(check(d.path, kDiscoveryServerIdentity, 0));
+  const std::string profile = slurp(d / kDiscoveryServerProfile);
+  CHECK(profile.find("<discoveryProtocol>SERVER</discoveryProtocol>") != std::string::npos);
+  CHECK(profile.find("file://" + fs::absolute(d / "discovery-server.key").string()) != std::string::npos);
+  // The default level: authentication and access control, no signing, no encryption.
+  CHECK(check(d.path, "world", 0).protection == Protection::None);
   // A second init keeps the CA: identities made before stay valid.
   const std::string ca = slurp(d / "ca.pem");
   InitOptions o;
@@ -61,6 +81,28 @@ TEST_CASE("security init makes one identity per process, granted exactly its own
   init(d.path, o);
   CHECK(slurp(d / "ca.pem") == ca);
   CHECK_NOTHROW(check(d.path, "agent-4", 3));
+}
+
+TEST_CASE("security init writes the level asked for into the governance, and check reads it back", "[security]") {
+  for (const auto& [p, rtps, data] : std::vector<std::tuple<Protection, std::string, std::string>>{
+           {Protection::None, "NONE", "NONE"}, {Protection::Sign, "SIGN", "NONE"}, {Protection::Encrypt, "NONE", "ENCRYPT"}}) {
+    INFO(protection_name(p));
+    const Dir d(std::string("level-") + protection_name(p));
+    InitOptions o;
+    o.agents = 2;
+    o.protection = p;
+    init(d.path, o);
+    const std::string gov = slurp(d / "governance.xml");
+    CHECK(gov.find("<rtps_protection_kind>" + rtps + "</rtps_protection_kind>") != std::string::npos);
+    CHECK(gov.find("<data_protection_kind>" + data + "</data_protection_kind>") != std::string::npos);
+    CHECK(gov.find("<allow_unauthenticated_participants>false</allow_unauthenticated_participants>") != std::string::npos);
+    CHECK(gov.find("<enable_join_access_control>true</enable_join_access_control>") != std::string::npos);
+    CHECK(gov.find("<enable_read_access_control>true</enable_read_access_control>") != std::string::npos);
+    CHECK(gov.find("<enable_write_access_control>true</enable_write_access_control>") != std::string::npos);
+    CHECK(check(d.path, "agent-1", 0).protection == p);
+    CHECK(parse_protection(protection_name(p)) == p);
+  }
+  CHECK_THROWS_WITH(parse_protection("rot13"), "protection 'rot13' (allowed: none, sign, encrypt)");
 }
 
 TEST_CASE("security files Fast DDS would refuse without a reason are refused naming the file and why", "[security]") {

@@ -144,6 +144,7 @@ bool RunFollower::poll(const std::function<void(const EpisodeStart&)>& on_start,
           throw ContractError(std::string("two processes claim ") + (self_ < 0 ? "the world" : "agent " + std::to_string(self_)) +
                               ": run " + std::to_string(h.run()) + " flies participant " + show(m.at(my_slot)) +
                               ", not this one (" + show(me_) + ")");
+        under_way_ = true;
         return;  // not our run (yet)
       }
       next_ = h.episode();

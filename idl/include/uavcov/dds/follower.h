@@ -89,6 +89,9 @@ class RunFollower {
   // This process has flown in an episode of the run (the world: from the first start); set
   // once `on_start` of that episode has returned, so `on_start` sees its first flight.
   bool flown() const { return flown_; }
+  // A start of this run's coordinator that does not bind this process was seen: the fleet is
+  // flying without it (a restarted agent's new process joins a run under way).
+  bool run_under_way() const { return under_way_; }
   std::uint32_t next_episode() const { return next_; }
   // Who is who in this run (the last start's table).
   const Members& members() const { return members_; }
@@ -107,6 +110,7 @@ class RunFollower {
   std::uint32_t next_ = 0;
   bool over_ = false;
   bool flown_ = false;
+  bool under_way_ = false;
   std::chrono::steady_clock::time_point announced_{};
 };
 
