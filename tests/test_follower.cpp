@@ -188,3 +188,36 @@ TEST_CASE("a restarted agent bound by a start it does not fly in goes on announc
   announce_for(true);
   CHECK(joins(ready) == 0);
 }
+
+TEST_CASE("without security a refused sample of an outsider is an intrusion naming it, a member's only counted",
+          "[trust]") {
+  using namespace uavcov::dds;
+  Admission a(3);
+  Members m(3);
+  const Prefix world{1}, coordinator{2}, agent0{3}, outsider{9};
+  m.bind(Members::world(), world);
+  m.bind(Members::coordinator(), coordinator);
+  m.bind(Members::agent(0), agent0);
+  a.set_members(m);
+  a.set_run(7);
+  From member{agent0, 0, true};
+  a.refuse("γ decision", "uavcov_gamma_decision_0", member, member.name(), "malformed");
+  CHECK_NOTHROW(a.check());  // not strict: counted only
+  a.set_strict(true);
+  a.refuse("γ decision", "uavcov_gamma_decision_0", member, member.name(), "malformed");
+  CHECK_NOTHROW(a.check());  // a member's: counted only
+  CHECK(a.rejected().total() == 2);
+  // A forged sender id that is no role at all: named, no slot looked up.
+  From forged{outsider, -100, false};
+  a.refuse("γ decision", "uavcov_gamma_decision_0", forged, forged.name(), "claims a sender that may not write it");
+  CHECK_THROWS_AS(a.check(), Intrusion);
+  CHECK_THROWS_WITH(a.check(), Catch::Matchers::Contains("participant " + show(outsider) + ", not a member of this run") &&
+                                   Catch::Matchers::Contains("security.enabled: false"));
+  // One claiming a bound role: the member of that role is named too.
+  Admission b(3);
+  b.set_members(m);
+  b.set_strict(true);
+  From squatter{outsider, -2, false};
+  b.refuse("episode control", "uavcov_episode_control", squatter, squatter.name(), "not the participant of the coordinator");
+  CHECK_THROWS_WITH(b.check(), Catch::Matchers::Contains("participant " + show(coordinator) + " is the coordinator in this run"));
+}

@@ -91,11 +91,13 @@ class Admission {
     const std::string role = from.sender == kSenderWorld         ? std::string("the world")
                              : from.sender == kSenderCoordinator ? std::string("the coordinator")
                                                                  : "agent " + std::to_string(from.sender);
-    const int slot = slot_of(from.sender);
-    const bool bound = from.sender < agents_ && members_.bound(slot);
+    // A claim of no role at all (a forged sender id) has no slot.
+    const bool role_exists = from.sender >= kSenderCoordinator && from.sender < agents_;
+    const bool bound = role_exists && members_.bound(slot_of(from.sender));
     intrusion_ = "participant " + show(from.participant) + ", not a member of this run, sent a sample (" + kind +
                  ") claiming " + role + " on " + topic + " (refused: " + why + ")" +
-                 (bound ? "; participant " + show(members_.at(slot)) + " is " + role + " in this run" : std::string()) +
+                 (bound ? "; participant " + show(members_.at(slot_of(from.sender))) + " is " + role + " in this run"
+                        : std::string()) +
                  "; without DDS Security (security.enabled: false) anyone on the domain can write to the fleet, and a "
                  "run written to cannot vouch for its result";
   }
