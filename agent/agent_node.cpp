@@ -480,8 +480,14 @@ int AgentProcess::Impl::run() {
       // A process joining a run under way (a restart) waits three times as long: the world's
       // and the agents' threads are busy with the episodes, and under load their handshakes
       // with it took more than 4 s (three new participants in a row, then none left).
-      bus.check_start(needed, dds::hang_seconds(s.agents.count) * (follower.run_under_way() ? 3 : 1));
-      follower.announce(bus.ready(needed));
+      // Once every endpoint it needs has matched it has said it is ready (its joins say so):
+      // a handshake still pending with a process it exchanges nothing with is no reason to
+      // start again, and a new participant then would leave the coordinator flying the old
+      // one (seen in CI: a restart's process said ready, then started again, and the run
+      // went on without it).
+      const bool ready = bus.ready(needed);
+      if (!ready) bus.check_start(needed, dds::hang_seconds(s.agents.count) * (follower.run_under_way() ? 3 : 1));
+      follower.announce(ready);
     }
     const bool on = follower.poll([&](const dds::EpisodeStart& e) { start(e); },
                                   [&](std::uint64_t want) { checkpoint(want); });

@@ -1487,9 +1487,12 @@ TEST_CASE("a process whose DDS Security handshake hangs before the run starts ag
   const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + file);
   REQUIRE(ref.status == 0);
   CHECK(j["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
+  // Each agent starts again once, naming the world (or the coordinator, when on a loaded host
+  // its handshake with the coordinator had not completed by then either: seen 2026-12-22).
   for (int i = 0; i < 3; ++i)
     CHECK_THAT(sh("cat " + dir + "/run/logs/agent-" + std::to_string(i) + ".log").out,
-               Catch::Matchers::Contains("handshake with uavcov world has not completed") &&
+               (Catch::Matchers::Contains("handshake with uavcov world has not completed") ||
+                Catch::Matchers::Contains("handshake with uavcov coordinator has not completed")) &&
                    Catch::Matchers::Contains("starting again with a new participant (1 of 3)"));
   std::filesystem::remove_all(dir);
 }
