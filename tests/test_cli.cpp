@@ -273,7 +273,8 @@ TEST_CASE("the project stands on its own: no tracked file points outside the rep
   // docs/dds-notes.md; a clone of the project alone has nothing beside it.
   const uavcov::test::Shell o = uavcov::test::shell(
       "cd " + uavcov::test::source_dir() + " && git rev-parse --is-inside-work-tree >/dev/null 2>&1 && "
-      "git grep -n -e '\\.\\./shared' -e 'READING\\.md' -e 'DDS-NOTES' -- . ':!.ci' ':!tests/test_cli.cpp' || true");
+      // (the patterns in two pieces each, so that this file does not name them itself)
+      "git grep -n -e '\\.\\./shar''ed' -e 'READ''ING\\.md' -e 'DDS-''NOTES' -- . ':!.ci' || true");
   INFO(o.out);
   CHECK(o.out.empty());
 }
