@@ -100,9 +100,11 @@ class Admission {
                         : std::string()) +
                  "; without DDS Security (security.enabled: false) anyone on the domain can write to the fleet, and a "
                  "run written to cannot vouch for its result";
+    intruded_ = true;
   }
   // Throws Intrusion once one was seen (the role's loops, through Bus::check_stop).
   void check() const {
+    if (!intruded_) return;  // every loop of a role calls it: no lock until there is news
     std::lock_guard<std::mutex> l(mu_);
     if (!intrusion_.empty()) throw Intrusion(intrusion_);
   }
@@ -138,6 +140,7 @@ class Admission {
   std::set<Prefix> known_;
   std::atomic<bool> strict_{false}, strict_heartbeats_{true};
   std::string intrusion_;  // the first
+  std::atomic<bool> intruded_{false};
   Rejections rejected_;
 };
 
