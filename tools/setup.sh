@@ -7,7 +7,7 @@ packages=(
   cmake g++ ninja-build pkg-config
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2 libspdlog-dev
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
-  libssl-dev openssl iproute2 procps python3 python3-matplotlib bc slurm-wlm munge git
+  libzstd-dev libssl-dev openssl iproute2 procps python3 python3-matplotlib bc slurm-wlm munge git
 )
 
 missing=()

@@ -115,8 +115,9 @@ class DdsRunner : public EpisodeRunner {
       auto count = [&](const char* topic, int got, int want) {
         if (got < want) add(std::string(topic) + " matched " + std::to_string(got) + " of " + std::to_string(want));
       };
-      count(dds::topic(dds::TopicId::Control).base, control_.matched(), n + 1);
-      count(dds::topic(dds::TopicId::Reward).base, reward_.matched(), n);
+      // Readers: the world and the agents, and launch --record's observers (network.observers).
+      count(dds::topic(dds::TopicId::Control).base, control_.matched(), n + 1 + s_.network.observers);
+      count(dds::topic(dds::TopicId::Reward).base, reward_.matched(), n + s_.network.observers);
       count(dds::topic(dds::TopicId::Report).base, report_.matched(), 1);
       std::string st;
       for (int i = 0; i < n; ++i)
@@ -141,7 +142,8 @@ class DdsRunner : public EpisodeRunner {
       for (auto& [held, since] : claimant_)
         if (held != dds::Prefix{} && bus_.gone(held)) held = dds::Prefix{};
       for (const auto& c : claimant_) ready = ready && c.first == dds::Prefix{};
-      const bool all = missing().empty() && ready && control_.matched() >= n + 1 && reward_.matched() >= n &&
+      const bool all = missing().empty() && ready && control_.matched() >= n + 1 + s_.network.observers &&
+                       reward_.matched() >= n + s_.network.observers &&
                        report_.matched() >= 1 && statuses;
       // Everyone ready for half a second: time to hear another coordinator's heartbeat or a
       // second process claiming a role, before anything starts.

@@ -30,7 +30,7 @@ class DdsFleet : public Fleet {
  public:
   DdsFleet(dds::Bus& bus, dds::Admission& admission, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world)
       : bus_(bus), admission_(admission), hb_(hb), s_(s), g_(g), world_(world), schedule_(s),
-        report_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
+        report_(bus), state_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
     for (int i = 0; i < s.agents.count; ++i) {
       req_.emplace_back(bus, i);
       dec_.emplace_back(bus, i, admission);
@@ -40,9 +40,13 @@ class DdsFleet : public Fleet {
   // VOLATILE topic written before that would be lost for a late reader.
   void need(dds::MatchList& m) const {
     m.need(report_.get(), 1, "coordinator");
+    const int obs = s_.network.observers;
+    m.need_observed(report_.get(), 1, obs);
+    m.need_observed(state_.get(), 0, obs);
     for (std::size_t i = 0; i < dec_.size(); ++i) {
       m.need(dec_[i].get(), 1, dds::security::agent_identity(static_cast<int>(i)));
       m.need(req_[i].get(), 1, dds::security::agent_identity(static_cast<int>(i)));
+      m.need_observed(req_[i].get(), 1, obs);
     }
   }
 
@@ -141,6 +145,7 @@ class DdsFleet : public Fleet {
   }
   void end_tick() override {
     proc::note_place(episode_, world_.tick());
+    publish_state();
     hb_.beat(run_, episode_);
     if (kill_tick_ >= 0 && world_.tick() >= kill_tick_) {
       spdlog::warn("scripted kill (faults.processes): the world ends itself at episode {} tick {}", episode_,
@@ -171,6 +176,7 @@ class DdsFleet : public Fleet {
     req_[static_cast<std::size_t>(agent)].send(m);
   }
   void finish(const EpisodeResult& r, const World& w) override {
+    publish_state();  // the last tick's (the episode ended before its decisions)
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
@@ -190,6 +196,15 @@ class DdsFleet : public Fleet {
   }
 
  private:
+  // For observers only (EpisodeObserver::tick's moments), and only while one listens: no
+  // observer, no cost.
+  void publish_state() {
+    if (state_.matched() == 0) return;
+    msg::WorldState m;
+    m.header(dds::stamp(run_, episode_, world_.tick(), dds::kSenderWorld));
+    dds::world_state_msg(world_, g_, m);
+    state_.send(m);
+  }
   dds::Bus& bus_;
   dds::Admission& admission_;
   dds::Heartbeats& hb_;
@@ -200,6 +215,7 @@ class DdsFleet : public Fleet {
   std::vector<dds::Writer<dds::TopicId::Request>> req_;  // one per agent: each hears only its own requests
   std::vector<dds::Inbox<dds::TopicId::Decision>> dec_;  // one per agent
   dds::Writer<dds::TopicId::Report> report_;
+  dds::Writer<dds::TopicId::WorldState> state_;
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;
   std::uint32_t episode_ = 0;

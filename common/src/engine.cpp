@@ -84,6 +84,8 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   world.reset(starts, opt.episode,
               opt.alive.empty() && !sc.faults.processes.empty() ? ProcessSchedule(sc).alive_mask(n, opt.episode) : opt.alive);
   fleet.start(world);
+  EpisodeObserver* const obs = opt.observer;
+  if (obs) obs->begin(world, opt.mode.value_or(EpisodeMode::Untrained));
 
   std::unique_ptr<CoverageRecorder> curve;
   if (opt.coverage_curve) {
@@ -94,7 +96,10 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
   std::vector<const CellSet*> maps;
   for (;;) {
     world.sense();
-    for (int i : world.killed_now()) fleet.killed(i, world);
+    for (int i : world.killed_now()) {
+      fleet.killed(i, world);
+      if (obs) obs->killed(i, world);
+    }
     if (opt.trajectory)
       for (int i = 0; i < n; ++i) r.positions.push_back(world.positions()[i]);
     if (curve) {
@@ -112,6 +117,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
       if (!tasks->empty()) {
         ++r.rounds;
         fleet.decide(*tasks, decisions, maps);
+        if (obs) obs->round(*tasks, decisions, maps);
         for (std::size_t k = 0; k < tasks->size(); ++k) {
           if (decisions[k].lost) {
             world.lose((*tasks)[k].agent, static_cast<LossCause>(decisions[k].lost_cause));
@@ -128,6 +134,7 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
       for (int i = 0; i < n; ++i) r.targets.push_back(world.next(i));
     fleet.end_tick();
     if (opt.on_tick) opt.on_tick(world);
+    if (obs) obs->tick(world);
     world.integrate();
     if (!world.finite()) {
       int bad = 0;
@@ -163,7 +170,9 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
     for (const Visit& v : r.agents[i].visits) r.repeat_visits += v.earlier_coverings > 0;
   }
   r.hash = finish_hash(world.hash(), r.T, r.covered);
+  if (obs) obs->tick(world);  // the last tick: the loop ended before its decisions
   fleet.finish(r, world);
+  if (obs) obs->finished(r, world);
   return r;
 }
 
@@ -200,6 +209,12 @@ EpisodeResult Engine::run(const std::vector<Vec2>& starts, const EpisodeOptions&
   else if (const Learner* l = agents_.front()->learner())
     mode = l->training() ? EpisodeMode::Learning : EpisodeMode::Greedy;
   LocalFleet fleet(agents_, mode);
+  if (opt.observer == nullptr && observer_ != nullptr) {
+    EpisodeOptions o = opt;
+    o.observer = observer_;
+    o.mode = mode;
+    return run_episode(scenario_, grid_, world_, fleet, starts, o);
+  }
   return run_episode(scenario_, grid_, world_, fleet, starts, opt);
 }
 

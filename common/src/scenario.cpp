@@ -349,6 +349,9 @@ const std::vector<Field>& fields() {
                                                              "comma-separated IPv4 initial peers; empty: multicast"));
     t.push_back(text<In<&S::network, &NetworkConfig::discovery_server>>(
         "network.discovery_server", Scope::Deployment, "IP:PORT of a Fast DDS discovery server (IP:PORT@PREFIX: with its GUID prefix, a secured server's); empty: none"));
+    t.push_back(integer<In<&S::network, &NetworkConfig::observers>>(
+        "network.observers", Scope::Deployment,
+        "observers (launch --record's recorder) every process waits to have matched before a run", closed(0, 8)));
     t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
         "network.max_initial_peers", Scope::Deployment, "participants tried per peer address", closed(1, 120)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(
@@ -480,6 +483,10 @@ const std::vector<Field>& fields() {
         "record.fine_cell", Scope::Run, "m, small-square side of the covered-area curve", closed(1e-3, 1e4)));
     t.push_back(dbl<In<&S::record, &RecordConfig::near_miss>>(
         "record.near_miss", Scope::Run, "m, ticks with two agents closer than this are counted", closed(0, 1e4)));
+    t.push_back(integer<In<&S::record, &RecordConfig::every>>(
+        "record.every", Scope::Deployment,
+        "a recording draws its scene and network channels at every k-th tick (the raw channels hold every tick)",
+        closed(1, 1000000)));
     return t;
   }();
   return table;

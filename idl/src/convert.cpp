@@ -221,6 +221,47 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
   out.delayed_positions(static_cast<std::int32_t>(r.delayed_positions));
 }
 
+void world_state_msg(const World& w, const Grid& g, msg::WorldState& out) {
+  const int n = w.agents();
+  out.time(w.time());
+  std::vector<double> p, v;
+  std::vector<msg::GammaCell> cur, nxt;
+  std::vector<std::uint8_t> alive;
+  p.reserve(2 * static_cast<std::size_t>(n));
+  v.reserve(2 * static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    p.insert(p.end(), {w.positions()[k].x(), w.positions()[k].y()});
+    v.insert(v.end(), {w.velocities()[k].x(), w.velocities()[k].y()});
+    cur.push_back(cell_msg(w.current(i)));
+    nxt.push_back(cell_msg(w.next(i)));
+    alive.push_back(w.alive(i) ? 1 : 0);
+  }
+  out.positions(std::move(p));
+  out.velocities(std::move(v));
+  out.current(std::move(cur));
+  out.next(std::move(nxt));
+  out.alive(std::move(alive));
+  out.covered_cells(w.covered_cells());
+  CellSet covered(g.cells());
+  for (int c = 0; c < g.cells(); ++c)
+    if (w.coverings(g.cell(c)) > 0) covered.set(c);
+  out.covered(words_of(covered));
+  std::vector<std::int16_t> links;
+  for (int i = 0; i < n; ++i)
+    for (int j : w.neighbours(i)) {
+      if (j <= i) continue;
+      const LinkFilter::Verdict a = w.position_link(j, i), b = w.position_link(i, j);
+      const int state = (a.lost || b.lost) ? 2 : (a.delay_ticks > 0 || b.delay_ticks > 0) ? 1 : 0;
+      links.insert(links.end(), {static_cast<std::int16_t>(i), static_cast<std::int16_t>(j), static_cast<std::int16_t>(state)});
+    }
+  out.links(std::move(links));
+  out.lost_exchanges(static_cast<std::int32_t>(w.lost_exchanges()));
+  out.delayed_exchanges(static_cast<std::int32_t>(w.delayed_exchanges()));
+  out.lost_positions(static_cast<std::int32_t>(w.lost_positions()));
+  out.delayed_positions(static_cast<std::int32_t>(w.delayed_positions()));
+}
+
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
                         std::vector<std::vector<int>>& final_neighbours) {
   const int n = s.agents.count;

@@ -11,6 +11,8 @@
 #include <memory>
 #include <string>
 
+#include "record_commands.h"
+
 #include "batch.h"
 #include "cli.h"
 #include "commands.h"
@@ -64,6 +66,8 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   add_algo(episode, algo, "mcq | miq | sweep (the classical baseline: no learning)");
   episode->add_option("--init", init, "which initial condition of the seed (eval's run index)")->check(kDecimal);
   episode->add_option("--out", out_dir, "folder for trajectory.csv, coverage.csv and episode.json");
+  std::string record_file;
+  episode->add_option("--record", record_file, "record the episode's samples to FILE.mcap, as a fleet's recorder does");
 
   auto* eval = app.add_subcommand("eval", "K episodes from K initial conditions (untrained, or --trained): T mean and variance");
   add_common(eval, common);
@@ -85,6 +89,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   train->add_option("--load", train_args.load, "start from the Q-tables of the checkpoint in this folder");
   train->add_option("--out", train_args.out, "folder for the untrained and trained episodes' files");
   train->add_option("--resume", train_args.resume, "continue the checkpoint in this folder (and save there)");
+  train->add_option("--record", train_args.record, "record every episode's samples to FILE.mcap, as a fleet's recorder does");
 
   LaunchArgs launch_args;
   int domain = 0, agent_id = -1;
@@ -99,7 +104,8 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   launch->add_option("--train-episodes", launch_args.train_episodes, "training episodes (default N_T)")
       ->check(CLI::Range(1, 1000000000));
   launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a free one)")->check(CLI::Range(0, 232));
-  launch->add_option("--out", launch_args.out, "folder for result.json and logs/");
+  launch->add_option("--out", launch_args.out, "folder for result.json, the episodes' trajectories and logs/");
+  launch->add_option("--record", launch_args.record, "record every sample of the run to FILE.mcap (a recorder process of its own)");
   launch->add_option("--save", launch_args.save, "checkpoint folder: the agents' Q-tables and training.json");
   launch->add_option("--load", launch_args.load, "the agents start from the checkpoint in this folder");
   launch->add_option("--resume", launch_args.resume, "continue the fleet checkpoint in this folder (and save there)");
@@ -150,6 +156,35 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   coordinator->add_flag("--progress-json", launch_args.progress_json, "progress as JSON lines on stdout (internal)")
       ->group("");
   add_attempt(coordinator);
+
+  RecordArgs record_args;
+  auto* record = app.add_subcommand("record", "record a running fleet's samples to an MCAP file (docs/recording.md)");
+  add_common(record, common);
+  record->add_option("--domain", record_args.domain, "the fleet's DDS domain id")->check(CLI::Range(0, 232));
+  record->add_option("--out", record_args.out, "the recording, FILE.mcap");
+  record->add_option("--algo", record_args.algo, "the fleet's algorithm, for the metadata (else read from its joins)")
+      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  record->add_flag("--keep", record_args.keep, "go on recording after the run is over, until stopped");
+  std::string made_by;
+  record->add_option("--made-by", made_by, "the command line the metadata names (launch's own)")->group("");
+  bool record_insecure = false;
+  record->add_flag("--insecure", record_insecure, "join a fleet that runs without DDS Security");
+  auto* record_info = record->add_subcommand("info", "what a recording holds: topics, counts, duration, episodes, faults");
+  std::string info_file;
+  bool info_json = false;
+  record_info->add_option("FILE", info_file, "a recording (.mcap)")->required();
+  record_info->add_flag("--json", info_json, "as JSON");
+
+  ReplayArgs replay_args;
+  auto* replay = app.add_subcommand("replay", "check a recording against the in-process engine, or publish it on a domain");
+  add_common(replay, common);
+  replay->add_option("FILE", replay_args.file, "a recording (.mcap)")->required();
+  replay->add_flag("--check", replay_args.check, "re-run its scenario and seed in-process and compare message by message");
+  replay->add_flag("--publish", replay_args.publish, "play its samples onto --domain in recorded order");
+  replay->add_option("--domain", replay_args.domain, "with --publish: the DDS domain id")->check(CLI::Range(0, 232));
+  replay->add_option("--rate", replay_args.rate, "with --publish: times recorded speed")->check(CLI::Range(1e-3, 1e6));
+  bool replay_insecure = false;
+  replay->add_flag("--insecure", replay_insecure, "with --publish: publish without DDS Security");
 
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default and bounds");
   bool keys_json = false, keys_markdown = false;
@@ -256,7 +291,9 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
 
   // The process roles and the launcher stop cleanly on SIGINT, SIGTERM and SIGHUP; the
   // in-process commands keep the default action (they hold nothing to clean up).
-  const bool process = *launch || *world || *agent || *coordinator || *pong || (*bench && bench_dds);
+  const bool process = *launch || *world || *agent || *coordinator || *pong || (*bench && bench_dds) ||
+                       (*record && !*record_info) || (*replay && replay_args.publish);
+  for (int k = 0; k < argc; ++k) command_line() += (k ? " " : "") + std::string(argv[k]);
   std::unique_ptr<proc::SignalStop> signals;
   try {
     std::string name = "uavcov";
@@ -286,7 +323,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       }
     }
 
-    if (*episode) return run_episode(common, algo, init, out_dir);
+    if (*episode) return run_episode(common, algo, init, out_dir, record_file);
     if (*eval) return trained ? run_eval_trained(common, algo, inits, train_args.episodes) : run_eval(common, algo, inits);
     if (*train) return run_train(common, train_args);
     if (*launch) {
@@ -304,6 +341,16 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
                                   : run_coordinator_role(common, domain, launch_args, seams);
       proc::write_exit_record(status, "ok", "run over");
       return status;
+    }
+    if (*record_info) return run_record_info(info_file, info_json);
+    if (*record) {
+      if (record_insecure) common.sets.push_back("security.enabled=false");
+      record_args.command = made_by.empty() ? command_line() : made_by;
+      return run_record(common, record_args);
+    }
+    if (*replay) {
+      if (replay_insecure) common.sets.push_back("security.enabled=false");
+      return run_replay(common, replay_args);
     }
     if (*keys) return run_keys(keys_json, keys_markdown);
     if (*topics) return run_topics(topics_json, topics_markdown);
@@ -381,6 +428,8 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   } catch (const uavcov::dds::DdsError& e) {
     return fail(proc::kExitFailed, e.what());
   } catch (const uavcov::dds::security::SecurityError& e) {
+    return fail(proc::kExitBadInput, e.what());
+  } catch (const rec::RecordError& e) {
     return fail(proc::kExitBadInput, e.what());
   } catch (const QTableFileError& e) {
     return fail(proc::kExitBadInput, e.what());

@@ -1,5 +1,6 @@
 #include <openssl/evp.h>
 #include "commands.h"
+#include "record_commands.h"
 #include "uavcov/dds/security.h"
 #include "uavcov/dds/topics.h"
 #include "uavcov/dds/trust.h"
@@ -85,13 +86,28 @@ void write_episode_files(const std::string& dir, const EpisodeResult& r, const S
   write_file_atomic(res, j.dump(2) + "\n");
 }
 
-int run_episode(const Common& c, const std::string& algo_name, std::uint64_t init, const std::string& out_dir) {
+int run_episode(const Common& c, const std::string& algo_name, std::uint64_t init, const std::string& out_dir,
+                const std::string& record) {
   const Scenario s = c.load();
   const Algorithm algo = parse_algorithm(algo_name);
   Engine engine(s, algo);
   EpisodeOptions opt;
   opt.trajectory = opt.coverage_curve = !out_dir.empty();
+  std::unique_ptr<rec::InProcessRecorder> recorder;
+  std::unique_ptr<Team> team;
+  if (!record.empty()) {
+    recorder = std::make_unique<rec::InProcessRecorder>(record, s, engine.grid(), engine,
+                                                        run_info(c, s, "in-process", algorithm_name(algo), command_line()));
+    // As a fleet's agents: a learner's (empty) table behind the untrained policy, so that the
+    // recorded statuses carry the same Q-table checksums.
+    if (algo != Algorithm::Sweep) team = std::make_unique<Team>(engine, algo, s.seed);
+    opt.mode = EpisodeMode::Untrained;
+  }
   const EpisodeResult r = engine.run(initial_positions(s, s.seed, init), opt);
+  if (recorder) {
+    recorder->recording().close();
+    if (!recorder->recording().ok()) throw std::runtime_error(recorder->recording().error());
+  }
 
   nlohmann::json j = episode_json(r, engine.grid());
   j["algo"] = algorithm_name(algo);

@@ -44,6 +44,7 @@ struct TrainArgs {
   int episodes = 0;  // 0: the scenario's mcq.episodes / miq.episodes
   std::string save, load, resume;
   std::string out;  // DIR/untrained and DIR/trained episode files
+  std::string record;  // FILE.mcap: every episode's samples
 };
 
 struct LaunchArgs {
@@ -58,6 +59,7 @@ struct LaunchArgs {
   int checkpoint_every = 0;  // --checkpoint-every K: training.checkpoint_every
   bool progress_json = false;  // coordinator: progress as JSON lines on stdout (for launch)
   std::vector<std::string> wrap;  // launch --wrap ROLE=COMMAND: run that role's processes under COMMAND
+  std::string record;             // launch --record FILE.mcap
 };
 // The process roles; `seams`: what a test puts between a role and its transport (seams.h).
 int run_world_role(const Common& c, int domain, const dds::Seams& seams);
@@ -118,7 +120,8 @@ int run_bench_dds(const Common& c, int episodes, std::vector<int> agents, int tu
 
 int run_train(const Common& c, const TrainArgs& a);
 int run_eval_trained(const Common& c, const std::string& algo, int inits, int episodes);
-int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir);
+int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir,
+                const std::string& record = "");
 int run_eval(const Common& c, const std::string& algo, int inits);
 int run_keys(bool json, bool markdown);
 // The topic table (idl/include/uavcov/dds/topics.h), as text, JSON or docs/topics.md.

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "record_commands.h"
 #include "progress.h"
 #include "uavcov/agent/agent_process.h"
 #include "uavcov/coordinator/coordinator_process.h"
@@ -475,6 +476,14 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // Folders a finished run will write to are checked now, not after the run.
   if (!a.out.empty()) check_writable_folder(a.out, "--out");
   if (!a.save.empty()) check_writable_folder(a.save, "--save");
+  // The recording's path: checked now by writing its start (a folder, no permission, a full
+  // disk), before any process starts; the recorder process writes it again.
+  if (!a.record.empty()) {
+    Common probe_c = common;
+    { rec::Recording probe(a.record, s, run_info(probe_c, s, "fleet", a.algo, command_line())); }
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(a.record, ec)) std::filesystem::remove(a.record, ec);
+  }
   if (!a.load.empty()) read_checkpoint(a.load, algo, s);
   if (!a.resume.empty()) {
     if (!a.train) throw std::invalid_argument("--resume: only with --train");
@@ -612,6 +621,78 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     }
   }
 
+  // launch --record: a recorder of its own, started first, which every process waits to have
+  // matched (network.observers) so that it misses no sample of the run.
+  if (!a.record.empty()) shared.insert(shared.end(), {"--set", "network.observers=1"});
+  Child recorder;
+  std::string recorder_out;
+  nlohmann::json recording;
+  auto read_recorder = [&] {
+    if (recorder.out_fd < 0) return;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(recorder.out_fd, buf, sizeof buf)) > 0;) recorder_out.append(buf, static_cast<std::size_t>(n));
+  };
+  auto recorder_line = [&](const char* key) {
+    std::istringstream in(recorder_out);
+    nlohmann::json found;
+    for (std::string l; std::getline(in, l);) {
+      try {
+        auto j = nlohmann::json::parse(l);
+        if (j.contains(key)) found = j;
+      } catch (const std::exception&) {
+      }
+    }
+    return found;
+  };
+  auto last_log_line = [](const std::string& file) {
+    std::ifstream in(file);
+    std::string l, last;
+    while (std::getline(in, l))
+      if (!l.empty()) last = l;
+    return last;
+  };
+  auto end_recorder = [&](bool stop) {
+    if (recorder.pid < 0 || recorder.exited) return;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(stop ? 0 : 5);
+    while (!recorder.exited) {
+      read_recorder();
+      if (::waitpid(recorder.pid, &recorder.status, WNOHANG) == recorder.pid) {
+        recorder.exited = true;
+        break;
+      }
+      if (std::chrono::steady_clock::now() > until) {
+        std::vector<Child> one = {recorder};
+        stop_all(one);
+        recorder = one.front();
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    read_recorder();
+  };
+  if (!a.record.empty()) {
+    std::vector<std::string> args = {exe, "record", "--out", a.record, "--algo", a.algo, "--json", "--made-by", command_line()};
+    args.insert(args.end(), shared.begin(), shared.end());
+    args.insert(args.end(), {"--log-file", logs + "/recorder.log"});
+    recorder = spawn("recorder", args, true, logs + "/recorder.log", true);
+    // Ready once its file is written and its readers are made.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (recorder_line("ready").is_null()) {
+      read_recorder();
+      if (::waitpid(recorder.pid, &recorder.status, WNOHANG) == recorder.pid) {
+        recorder.exited = true;
+        throw std::invalid_argument("launch --record: the recorder ended before the run (" + describe(recorder.status) +
+                                    "): " + last_log_line(logs + "/recorder.log"));
+      }
+      if (std::chrono::steady_clock::now() > until) {
+        end_recorder(true);
+        throw dds::DdsError("launch --record: the recorder was not ready within 20 s (its log: " + logs + "/recorder.log)");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    spdlog::info("recording to {} (pid {})", a.record, recorder.pid);
+  }
+
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Child> children;
   std::vector<Child> gone;  // agent processes that died and were started again
@@ -668,6 +749,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     }
   } catch (...) {
     stop_all(children);
+    end_recorder(true);
     throw;
   }
   spdlog::info("domain {}: {} processes started; logs in {}", domain, children.size(), logs);
@@ -788,6 +870,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       if (!c.exited) shm.sample(c.pid);
     const std::string why = failed >= 0 ? blame(children, children[static_cast<std::size_t>(failed)]) : std::string();
     stop_all(children);
+    end_recorder(true);
+    if (!a.record.empty()) std::fprintf(stderr, "uavcov launch: the recording %s holds the run up to here\n", a.record.c_str());
     if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
     release_shm();
     if (proc::stop_requested()) {
@@ -799,8 +883,18 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     const Child& f = children[static_cast<std::size_t>(failed)];
     return WIFEXITED(f.status) && WEXITSTATUS(f.status) == proc::kExitBadInput ? proc::kExitBadInput : proc::kExitFailed;
   }
+  end_recorder(false);
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   release_shm();
+  if (!a.record.empty()) {
+    recording = recorder_line("messages");
+    if (recording.is_null())
+      recording = {{"file", a.record}, {"ok", false},
+                   {"error", "the recorder " + describe(recorder.status) + ": " + last_log_line(logs + "/recorder.log")}};
+    if (!recording.value("ok", false))
+      std::fprintf(stderr, "uavcov launch: the recording is incomplete: %s (the run's result is kept)\n",
+                   recording.value("error", std::string("see ") + logs + "/recorder.log").c_str());
+  }
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(result_line);
@@ -837,6 +931,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     j["made"]["added_by_launch"] = added;
   }
   if (identities) j["identities_s"] = identities_s;
+  if (!recording.is_null()) j["recording"] = recording;
   // The launch's start to the run's: its identities, its discovery server, the processes'
   // start and their discovery (the coordinator's discovery_s, from its own start).
   if (j.contains("discovery_s") && j["discovery_s"].is_number())

@@ -8,7 +8,10 @@
 #include <limits>
 #include <stdexcept>
 
+#include <optional>
+
 #include "commands.h"
+#include "record_commands.h"
 #include "progress.h"
 #include "uavcov/eval.h"
 #include "uavcov/report.h"
@@ -32,9 +35,23 @@ int run_train(const Common& c, const TrainArgs& a) {
   const std::vector<Vec2> starts = initial_positions(s, s.seed, a.init);
   EpisodeOptions records;
   records.trajectory = records.coverage_curve = !a.out.empty();
-  const EpisodeResult untrained = engine.run(starts, records);  // before the learners: all-zero tables
-
-  Team team(engine, algo, s.seed);
+  std::unique_ptr<rec::InProcessRecorder> recorder;
+  if (!a.record.empty()) {
+    if (!a.load.empty() || !a.resume.empty())
+      throw std::invalid_argument("--record: not with --load or --resume (a recording re-runs from empty Q-tables)");
+    recorder = std::make_unique<rec::InProcessRecorder>(a.record, s, engine.grid(), engine,
+                                                        run_info(c, s, "in-process", algorithm_name(algo), command_line()));
+  }
+  // Before the learners: all-zero tables. A recording has them installed already, as a fleet's
+  // agents do, so that its statuses carry the same (empty) tables' checksums.
+  std::optional<Team> early;
+  if (recorder) {
+    early.emplace(engine, algo, s.seed);
+    records.mode = EpisodeMode::Untrained;
+  }
+  const EpisodeResult untrained = engine.run(starts, records);
+  records.mode.reset();
+  Team& team = early ? *early : early.emplace(engine, algo, s.seed);
   std::vector<double> history;
   if (!a.resume.empty()) {
     history = load_checkpoint(a.resume, team, s);
@@ -59,6 +76,11 @@ int run_train(const Common& c, const TrainArgs& a) {
   const TrainResult r = train(engine, team, starts, opt, history);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!save_dir.empty()) save_checkpoint(save_dir, team, s, r.history);
+  if (recorder) {  // the greedy test's re-run below is not part of the run
+    recorder->recording().close();
+    if (!recorder->recording().ok()) throw std::runtime_error(recorder->recording().error());
+    recorder.reset();
+  }
   if (!a.out.empty()) {
     EpisodeOptions again = records;
     again.episode = r.final_episode.episode;

@@ -23,6 +23,28 @@ class SimulationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+struct EpisodeResult;
+
+// What an observer of an episode sees (a recording of an in-process run, replay --check):
+// the same moments at which the world process writes its samples, so that an in-process
+// recording and a fleet's can be compared message by message (docs/recording.md).
+class EpisodeObserver {
+ public:
+  virtual ~EpisodeObserver() = default;
+  // The episode starts: world.tick() is 0, positions are the starts.
+  virtual void begin(const World& w, EpisodeMode mode) = 0;
+  // A scripted kill removed `agent` at the start of this tick.
+  virtual void killed(int agent, const World& w) = 0;
+  // One decision round: the tasks and, for task k, the decision and the map shared after it.
+  virtual void round(const std::vector<DecisionTask>& tasks, const std::vector<Decision>& decisions,
+                     const std::vector<const CellSet*>& maps) = 0;
+  // The tick's state once its decisions settled (before its motion step), for every tick of
+  // the episode, the last one included.
+  virtual void tick(const World& w) = 0;
+  // The episode is over and every agent has learned from it.
+  virtual void finished(const EpisodeResult& r, const World& w) = 0;
+};
+
 struct EpisodeOptions {
   int episode = 0;             // the run's episode number (faults.h: which faults apply)
   // Which policies fly (AgentCore::start). Unset: the learners where a Team installed them,
@@ -33,6 +55,7 @@ struct EpisodeOptions {
   bool coverage_curve = false; // record the fine-grid covered area per tick (Fig. 6.2)
   // Called every tick after the decisions settled, before the motion step (tests, tools).
   std::function<void(const World&)> on_tick;
+  EpisodeObserver* observer = nullptr;  // unset: the engine's (Engine::set_observer)
 };
 
 struct AgentResult {
@@ -139,8 +162,12 @@ class Engine {
   // The policy that flies agent i when no mode is given: its learner if it has one, else its
   // untrained policy.
   Policy& policy(int i);
+  // Watches every episode run() runs without an observer of its own (null: none).
+  void set_observer(EpisodeObserver* o) { observer_ = o; }
+  EpisodeObserver* observer() const { return observer_; }
 
  private:
+  EpisodeObserver* observer_ = nullptr;
   Scenario scenario_;
   Grid grid_;
   World world_;

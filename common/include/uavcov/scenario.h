@@ -140,6 +140,9 @@ struct NetworkConfig {
   double heartbeat_period = 0;
   double test_loss = 0.0;        // fraction of RTPS data messages dropped by Fast DDS's test UDP transport
   double discovery_timeout = 30.0;  // s of wall time to wait for every process to appear
+  // Observers (a recorder: launch --record) every process's writers must have matched before
+  // the process is ready, so that an observer misses no sample of the run.
+  int observers = 0;
 };
 
 // Injected faults (docs/faults.md). Times are simulated seconds of an episode; `episode` is
@@ -193,6 +196,7 @@ struct FaultsConfig {
 struct RecordConfig {
   double fine_cell = 0.25;  // m, side of the small squares of the covered-area curve (Fig. 6.2)
   double near_miss = 1.0;   // m, ticks with a pair of agents closer than this are counted
+  int every = 1;            // a recording's scene and network channels at every k-th tick (docs/recording.md)
 };
 
 struct Scenario {

@@ -121,6 +121,11 @@ class World {
   int decisions() const { return decisions_; }
   int conflicts() const { return conflicts_; }
   int unresolved_conflicts() const { return unresolved_; }
+  // The link filter's verdict on the position exchange from -> to at this tick (faults.h):
+  // what an observer draws for the link (delivered without a link fault).
+  LinkFilter::Verdict position_link(int from, int to) const {
+    return filter_.active() ? filter_.exchange(LinkFilter::Kind::Position, tick_, 0, from, to) : LinkFilter::Verdict{};
+  }
 
  private:
   DecisionTask make_task(int agent, DecisionReason why);

@@ -247,6 +247,11 @@ class MatchList {
   // "agent-3"; "" for several), for Bus::check_start.
   void need(fdds::DataWriter* w, int count = 1, const std::string& peer = "") { writers_.push_back({w, count, peer}); }
   void need(fdds::DataReader* r, int count = 1, const std::string& peer = "") { readers_.push_back({r, count, peer}); }
+  // A writer observers read too (network.observers): `base` readers of the fleet and then
+  // `observers` more.
+  void need_observed(fdds::DataWriter* w, int base, int observers) {
+    if (observers > 0) writers_.push_back({w, base + observers, "observer"});
+  }
   // The peers of the endpoints not matched yet.
   std::vector<std::string> missing_peers() const;
   // The peers of every endpoint.

@@ -65,6 +65,8 @@ void decision_msg(const Decision& d, const CellSet& map, int round, msg::GammaDe
 Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map);
 
 void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out);
+// The world's state at its tick (msg::WorldState), header left to the caller.
+void world_state_msg(const World& w, const Grid& g, msg::WorldState& out);
 // The result and each agent's final neighbours.
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
                         std::vector<std::vector<int>>& final_neighbours);

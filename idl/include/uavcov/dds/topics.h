@@ -57,6 +57,7 @@ enum class TopicId : std::uint8_t {
   Heartbeat,
   XiQuery,
   XiAnswer,
+  WorldState,   // the world's state per tick, for observers
   BenchPing,    // the round trip's ping
   BenchPong,    // and pong
   BareRequest,  // the bench's bare fleet: the fleet's request and answer types
@@ -118,6 +119,7 @@ UAVCOV_TOPIC_TYPE(Join, Join)
 UAVCOV_TOPIC_TYPE(Heartbeat, Heartbeat)
 UAVCOV_TOPIC_TYPE(XiQuery, XiQuery)
 UAVCOV_TOPIC_TYPE(XiAnswer, XiAnswer)
+UAVCOV_TOPIC_TYPE(WorldState, WorldState)
 UAVCOV_TOPIC_TYPE(BenchPing, AgentStatus)
 UAVCOV_TOPIC_TYPE(BenchPong, AgentStatus)
 UAVCOV_TOPIC_TYPE(BareRequest, DecisionRequest)

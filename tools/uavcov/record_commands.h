@@ -1,0 +1,35 @@
+// `uavcov record`, `uavcov record info` and `uavcov replay` (docs/recording.md).
+#pragma once
+#include <string>
+
+#include "commands.h"
+#include "recording.h"
+
+namespace uavcov::cli {
+
+struct RecordArgs {
+  int domain = 0;
+  std::string out;      // FILE.mcap
+  std::string algo;     // the fleet's algorithm, for the metadata ("" when unknown: replay reads the joins)
+  std::string command;  // the command line, for the metadata
+  bool keep = false;    // go on after the run is over (until stopped)
+};
+int run_record(const Common& c, const RecordArgs& a);
+int run_record_info(const std::string& file, bool json);
+
+struct ReplayArgs {
+  std::string file;
+  bool check = false;
+  bool publish = false;
+  int domain = -1;
+  double rate = 1.0;
+};
+int run_replay(const Common& c, const ReplayArgs& a);
+
+// The metadata of a recording made by this process.
+rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& source, const std::string& algo,
+                      const std::string& command);
+// The command line of this process, for a recording's metadata.
+std::string& command_line();
+
+}  // namespace uavcov::cli

@@ -1,0 +1,170 @@
+// `uavcov record`: a passive participant of a fleet (identity "observer": read-only grants
+// under DDS Security) that writes every sample of every fleet topic of the topic table into
+// an MCAP recording (recording.h). It writes nothing on the bus, so it changes no result;
+// started by `launch --record`, the fleet waits for it to match (network.observers) so that
+// it misses no sample of the run.
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "commands.h"
+#include "record_commands.h"
+#include "recording.h"
+#include "uavcov/dds/bus.h"
+#include "uavcov/dds/security.h"
+#include "uavcov/dds/trust.h"
+
+namespace uavcov::cli {
+namespace {
+
+std::uint64_t ns_of(const eprosima::fastrtps::rtps::Time_t& t) {
+  if (t.seconds() < 0) return 0;
+  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ULL + t.nanosec();
+}
+
+std::string file_text(const std::string& path) {
+  if (path.empty()) return "";
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct Endpoint {
+  const dds::TopicSpec* spec;
+  int index;
+  dds::fdds::DataReader* reader;
+  dds::fdds::TypeSupport type;
+  void* buffer;
+};
+
+}  // namespace
+
+std::string& command_line() {
+  static std::string line;
+  return line;
+}
+
+rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& source, const std::string& algo,
+                      const std::string& command) {
+  rec::RunInfo info;
+  info.source = source;
+  info.command = command;
+  info.scenario_file = c.scenario;
+  info.scenario_text = file_text(c.scenario);
+  info.overrides = c.sets;
+  if (!c.seed.empty()) info.overrides.push_back("seed=" + c.seed);
+  info.contract = contract_values(s);
+  info.seed = s.seed;
+  info.build = dds::build_id();
+  info.protocol = dds::kProtocolVersion;
+  info.algo = algo;
+  info.agents = s.agents.count;
+  info.every = s.record.every;
+  return info;
+}
+
+int run_record(const Common& c, const RecordArgs& a) {
+  const Scenario s = c.load();
+  if (a.out.empty()) throw std::invalid_argument("record: give --out FILE.mcap");
+  if (s.network.security_enabled) {
+    if (s.network.security.empty())
+      throw std::invalid_argument(
+          "security is on by default (security.enabled): give --set security.dir=DIR (the fleet's folder: launch logs "
+          "it; the recorder joins as 'observer', with read-only grants) or --insecure for a fleet without DDS Security");
+    dds::security::check(s.network.security, "observer", a.domain);
+  }
+  rec::Recording recording(a.out, s, run_info(c, s, "fleet", a.algo, a.command));
+  dds::Bus bus(a.domain, s.network, "observer");
+  std::vector<Endpoint> eps;
+  for (const dds::TopicSpec& t : dds::topic_table()) {
+    if (!t.fleet) continue;
+    for (int i : t.indices(s.agents.count)) {
+      Endpoint e{&t, i, bus.reader(t, i), t.make_type(), nullptr};
+      e.buffer = e.type->createData();
+      eps.push_back(e);
+    }
+  }
+  spdlog::info("recording domain {} ({} topics) to {}", a.domain, eps.size(), a.out);
+  if (c.json) std::cout << nlohmann::json{{"ready", true}, {"file", a.out}}.dump() << std::endl;
+  const dds::Contract mine = dds::contract_of(s, "recorder", "");
+  bool contract_seen = false, run_over = false;
+  std::uint64_t first_ns = 0, last_ns = 0;
+  std::string ended;
+  auto over_at = std::chrono::steady_clock::time_point{};
+  int status = proc::kExitOk;
+  try {
+    for (;;) {
+      bus.check_stop();
+      bool any = false;
+      for (Endpoint& e : eps) {
+        dds::fdds::SampleInfo info;
+        while (e.reader->take_next_sample(e.buffer, &info) == ReturnCode_t::RETCODE_OK) {
+          if (!info.valid_data) continue;
+          any = true;
+          std::uint64_t log_ns = ns_of(info.reception_timestamp);
+          const std::uint64_t pub_ns = ns_of(info.source_timestamp);
+          if (log_ns == 0) log_ns = pub_ns;
+          if (first_ns == 0) first_ns = log_ns;
+          last_ns = log_ns;
+          if (e.spec->id == dds::TopicId::Join && e.index == dds::kSenderWorld && !contract_seen) {
+            // The fleet's own contract: a recorder of another scenario would draw and check
+            // another world.
+            dds::Contract theirs = dds::contract_of(*static_cast<const msg::Join*>(e.buffer));
+            dds::Contract me = mine;
+            me.build = theirs.build;
+            me.algo = theirs.algo;
+            const std::string why = dds::contract_mismatch(me, theirs, "the fleet's world");
+            if (!why.empty()) throw dds::ContractError("record: " + why + " (give the recorder the fleet's scenario and --set)");
+            contract_seen = true;
+          }
+          if (e.spec->id == dds::TopicId::Control &&
+              static_cast<const msg::EpisodeControl*>(e.buffer)->command() == msg::CONTROL_RUN_OVER) {
+            run_over = true;
+            over_at = std::chrono::steady_clock::now();
+          }
+          recording.sample(*e.spec, e.index, e.buffer, log_ns, pub_ns);
+          if (!recording.ok()) throw rec::RecordError(recording.error());
+        }
+      }
+      // The run is over: the agents' last statuses came before; a moment more for stragglers.
+      if (run_over && !a.keep && std::chrono::steady_clock::now() - over_at > std::chrono::milliseconds(500)) {
+        ended = "the run is over";
+        break;
+      }
+      if (!any) bus.wait(0.1);
+    }
+  } catch (const proc::Stopped&) {
+    ended = "stopped";
+  } catch (const rec::RecordError& e) {
+    spdlog::error("{}", e.what());
+    std::fprintf(stderr, "uavcov record: error: %s\n", e.what());
+    ended = "failed";
+    status = proc::kExitFailed;
+  }
+  for (Endpoint& e : eps) e.type->deleteData(e.buffer);
+  recording.close();
+  if (!recording.ok() && status == proc::kExitOk) {
+    std::fprintf(stderr, "uavcov record: error: %s\n", recording.error().c_str());
+    status = proc::kExitFailed;
+  }
+  nlohmann::json j = {{"file", a.out},
+                      {"messages", recording.messages()},
+                      {"bytes", recording.bytes()},
+                      {"duration_s", last_ns > first_ns ? (last_ns - first_ns) * 1e-9 : 0.0},
+                      {"ended", ended},
+                      {"ok", recording.ok() && status == proc::kExitOk}};
+  if (!recording.ok()) j["error"] = recording.error();
+  if (c.json)
+    std::cout << j.dump() << std::endl;
+  else
+    std::printf("record: %llu samples, %.1f MB in %s (%s)\n", static_cast<unsigned long long>(recording.messages()),
+                recording.bytes() / 1e6, a.out.c_str(), ended.c_str());
+  return status;
+}
+
+}  // namespace uavcov::cli

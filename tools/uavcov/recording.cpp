@@ -1,0 +1,871 @@
+// The MCAP writer is the official library (third_party/mcap, v2.1.3); the reader below is
+// the project's own, written against the MCAP specification (it checks chunk CRCs, which the
+// library's reader does not, and says where a file ends early).
+#define MCAP_IMPLEMENTATION
+#define MCAP_COMPRESSION_NO_LZ4
+#include <mcap/writer.hpp>
+
+#include "recording.h"
+
+#include <zstd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <optional>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <sys/stat.h>
+
+#include "recording_assets.h"
+#include "uavcov/dds/convert.h"
+#include "uavcov/dds/trust.h"
+#include "uavcov/network.h"
+
+namespace uavcov::rec {
+namespace {
+using nlohmann::json;
+
+std::string join_lines(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& x : v) s += (s.empty() ? "" : "\n") + x;
+  return s;
+}
+std::vector<std::string> split_lines(const std::string& s) {
+  std::vector<std::string> v;
+  std::istringstream in(s);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) v.push_back(line);
+  return v;
+}
+
+// A file whose every write is checked: the first failure is kept, and everything after it
+// is dropped (McapWriter has no error path of its own). Flushed after every chunk, so that a
+// recorder killed mid-run leaves its complete chunks on the disk.
+class CheckedFile final : public mcap::IWritable {
+ public:
+  explicit CheckedFile(const std::string& path) : f_(std::fopen(path.c_str(), "wb")) {
+    if (!f_) error_ = std::strerror(errno);
+  }
+  ~CheckedFile() override {
+    if (f_) std::fclose(f_);
+  }
+  void handleWrite(const std::byte* data, uint64_t size) override {
+    if (!error_.empty() || !f_) return;
+    if (std::fwrite(data, 1, size, f_) != size) error_ = std::strerror(errno);
+    size_ += size;
+  }
+  void end() override {
+    flush();
+    if (f_ && std::fclose(f_) != 0 && error_.empty()) error_ = std::strerror(errno);
+    f_ = nullptr;
+  }
+  void flush() override {
+    if (f_ && error_.empty() && std::fflush(f_) != 0) error_ = std::strerror(errno);
+  }
+  uint64_t size() const override { return size_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  std::FILE* f_;
+  uint64_t size_ = 0;
+  std::string error_;
+};
+
+json stamp_json(std::uint64_t ns) { return {{"sec", ns / 1000000000ULL}, {"nsec", ns % 1000000000ULL}}; }
+json vec3(double x, double y, double z) { return {{"x", x}, {"y", y}, {"z", z}}; }
+json pose(double x, double y, double z) {
+  return {{"position", vec3(x, y, z)}, {"orientation", {{"x", 0}, {"y", 0}, {"z", 0}, {"w", 1}}}};
+}
+json rgba(double r, double g, double b, double a) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
+// One colour per agent (a qualitative palette), grey for a lost one.
+json agent_colour(int i, bool alive, double a = 1.0) {
+  static const double p[10][3] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
+                                  {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
+                                  {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}};
+  if (!alive) return rgba(0.35, 0.35, 0.35, 0.6 * a);
+  const double* c = p[i % 10];
+  return rgba(c[0], c[1], c[2], a);
+}
+json entity(const std::string& id, std::uint64_t ns) {
+  return {{"timestamp", stamp_json(ns)}, {"frame_id", "area"}, {"id", id}, {"lifetime", {{"sec", 0}, {"nsec", 0}}},
+          {"frame_locked", false}, {"metadata", json::array()}, {"arrows", json::array()}, {"cubes", json::array()},
+          {"spheres", json::array()}, {"cylinders", json::array()}, {"lines", json::array()},
+          {"triangles", json::array()}, {"texts", json::array()}, {"models", json::array()}};
+}
+json line(int type, double thickness, json points, json colour, json colours = json::array()) {
+  return {{"type", type}, {"pose", pose(0, 0, 0)}, {"thickness", thickness}, {"scale_invariant", false},
+          {"points", std::move(points)}, {"color", std::move(colour)}, {"colors", std::move(colours)},
+          {"indices", json::array()}};
+}
+
+const char* mode_name(msg::RunMode m) {
+  return m == msg::MODE_LEARNING ? "learning" : m == msg::MODE_GREEDY ? "greedy" : "untrained";
+}
+
+// The schema of the per-episode channel and of the network channel (JSON schema, for
+// Foxglove's plot panel).
+const char* kEpisodeSchema = R"({"title":"uavcov.Episode","type":"object","properties":{
+"episode":{"type":"integer"},"T":{"type":"number"},"covered":{"type":"boolean"},"ticks":{"type":"integer"},
+"trajectory_hash":{"type":"string"},"lost_agents":{"type":"integer"},"lost_exchanges":{"type":"integer"},
+"delayed_exchanges":{"type":"integer"}}})";
+const char* kNetworkSchema = R"({"title":"uavcov.Network","type":"object","properties":{
+"episode":{"type":"integer"},"tick":{"type":"integer"},"time":{"type":"number"},"agents":{"type":"integer"},
+"links":{"type":"integer"},"components":{"type":"integer"},"algebraic_connectivity":{"type":"number"},
+"pairs_in_range":{"type":"number"},"lost_links":{"type":"integer"},"delayed_links":{"type":"integer"},
+"covered_fraction":{"type":"number"}}})";
+}  // namespace
+
+const std::string& idl_text() {
+  static const std::string t = assets::kIdl;
+  return t;
+}
+
+std::map<std::string, std::string> to_metadata(const RunInfo& r) {
+  return {{"source", r.source},
+          {"command", r.command},
+          {"scenario_file", r.scenario_file},
+          {"scenario", r.scenario_text},
+          {"overrides", join_lines(r.overrides)},
+          {"contract", join_lines(r.contract)},
+          {"seed", std::to_string(r.seed)},
+          {"build", r.build},
+          {"protocol", std::to_string(r.protocol)},
+          {"algo", r.algo},
+          {"agents", std::to_string(r.agents)},
+          {"every", std::to_string(r.every)}};
+}
+
+RunInfo from_metadata(const std::map<std::string, std::string>& m, const std::string& where) {
+  auto get = [&](const char* k) {
+    auto it = m.find(k);
+    if (it == m.end()) throw RecordError(where + ": the metadata record \"uavcov\" has no \"" + k + "\"");
+    return it->second;
+  };
+  auto number = [&](const char* k) {
+    const std::string v = get(k);
+    std::uint64_t out = 0;
+    if (!parse_decimal(v, out)) throw RecordError(where + ": metadata " + k + " = \"" + v + "\" is not a number");
+    return out;
+  };
+  RunInfo r;
+  r.source = get("source");
+  r.command = get("command");
+  r.scenario_file = get("scenario_file");
+  r.scenario_text = get("scenario");
+  r.overrides = split_lines(get("overrides"));
+  r.contract = split_lines(get("contract"));
+  r.seed = number("seed");
+  r.build = get("build");
+  r.protocol = static_cast<std::uint32_t>(number("protocol"));
+  r.algo = get("algo");
+  r.agents = static_cast<int>(number("agents"));
+  r.every = static_cast<int>(number("every"));
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// Writing
+
+struct Recording::Impl {
+  Impl(const std::string& path, const Scenario& sc, const RunInfo& in)
+      : file(path), s(sc), grid(sc.area.width, sc.area.height, sc.sensing_radius), info(in) {}
+  CheckedFile file;
+  mcap::McapWriter writer;
+  Scenario s;
+  Grid grid;
+  RunInfo info;
+  std::map<std::string, mcap::SchemaId> schemas;
+  std::map<std::string, mcap::ChannelId> channels;
+  std::map<mcap::ChannelId, std::uint32_t> sequence;
+  std::map<dds::TopicId, dds::fdds::TypeSupport> types;
+  std::vector<std::uint8_t> buffer;
+
+  // The derived channels' state.
+  std::uint32_t episode = 0;
+  bool in_episode = false;
+  std::vector<std::deque<std::array<double, 2>>> trails;
+  int covered_shown = -1;
+  std::vector<std::uint8_t> alive;
+  std::set<std::pair<int, int>> bad_links;  // (i << 16 | j, state) shown as lost or delayed
+  std::uint64_t last_state_ns = 0;
+  long shown_tick = -1;
+  std::optional<msg::WorldState> undrawn;  // the last state, when its tick was not drawn
+  std::map<int, std::string> joined;  // agent -> "pid@host" first seen in this run
+  bool run_started = false;
+
+  mcap::ChannelId channel(const std::string& topic, const std::string& encoding, const std::string& schema_name,
+                          const std::string& schema_encoding, const std::string& schema_data) {
+    auto it = channels.find(topic);
+    if (it != channels.end()) return it->second;
+    auto sit = schemas.find(schema_name);
+    if (sit == schemas.end()) {
+      mcap::Schema sc(schema_name, schema_encoding, schema_data);
+      writer.addSchema(sc);
+      sit = schemas.emplace(schema_name, sc.id).first;
+    }
+    mcap::Channel ch(topic, encoding, sit->second);
+    writer.addChannel(ch);
+    return channels.emplace(topic, ch.id).first->second;
+  }
+  void write(mcap::ChannelId ch, const std::uint8_t* data, std::size_t size, std::uint64_t log_ns,
+             std::uint64_t pub_ns) {
+    mcap::Message m;
+    m.channelId = ch;
+    m.sequence = sequence[ch]++;
+    m.logTime = log_ns;
+    m.publishTime = pub_ns;
+    m.data = reinterpret_cast<const std::byte*>(data);
+    m.dataSize = size;
+    (void)writer.write(m);
+  }
+  void write_json(const std::string& topic, const char* schema_name, const std::string& schema, const json& j,
+                  std::uint64_t ns) {
+    const mcap::ChannelId ch = channel(topic, "json", schema_name, "jsonschema", schema);
+    const std::string text = j.dump();
+    write(ch, reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), ns, ns);
+  }
+  void log(std::uint64_t ns, int level, const std::string& text) {
+    write_json("/log", "foxglove.Log", assets::kLogSchema,
+               {{"timestamp", stamp_json(ns)}, {"level", level}, {"message", text}, {"name", "uavcov"}, {"file", ""},
+                {"line", 0}},
+               ns);
+  }
+
+  void derived(const dds::TopicSpec& t, int index, const void* data, std::uint64_t ns);
+  void scene(const msg::WorldState& w, std::uint64_t ns, bool force);
+  void update_story(const msg::WorldState& w, std::uint64_t ns);
+  void draw(const msg::WorldState& w, std::uint64_t ns);
+};
+
+Recording::Recording(const std::string& path, const Scenario& s, const RunInfo& info) : path_(path) {
+  struct stat st {};
+  const bool existed = ::stat(path.c_str(), &st) == 0;
+  if (existed && S_ISDIR(st.st_mode))
+    throw RecordError("cannot record to " + path + ": it is a folder (give a file, e.g. " + path + "/run.mcap)");
+  impl_ = std::make_unique<Impl>(path, s, info);
+  if (!impl_->file.error().empty()) throw RecordError("cannot record to " + path + ": " + impl_->file.error());
+  mcap::McapWriterOptions opt("uavcov");
+  opt.compression = mcap::Compression::Zstd;
+  opt.compressionLevel = mcap::CompressionLevel::Fast;
+  opt.chunkSize = 1024 * 1024;
+  opt.library = "uavcov " + dds::build_id() + " (mcap C++ " MCAP_LIBRARY_VERSION ")";
+  impl_->writer.open(impl_->file, opt);
+  mcap::Metadata md;
+  md.name = "uavcov";
+  for (const auto& [k, v] : to_metadata(info)) md.metadata[k] = v;
+  (void)impl_->writer.write(md);
+  impl_->file.flush();
+  if (!impl_->file.error().empty()) {
+    const std::string e = impl_->file.error();
+    impl_->writer.terminate();
+    impl_.reset();
+    // Only a file of this recording's own (never /dev/full or a file that was there).
+    if (!existed && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) std::remove(path.c_str());
+    throw RecordError("cannot record to " + path + ": " + e);
+  }
+}
+
+Recording::~Recording() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+std::uint64_t Recording::bytes() const { return impl_ ? impl_->file.size() : 0; }
+
+void Recording::fail(const std::string& why) {
+  if (!error_.empty()) return;
+  error_ = "the recording " + path_ + " ended early: " + why + "; it is readable up to its last complete chunk";
+}
+
+void Recording::close() {
+  if (closed_ || !impl_) return;
+  closed_ = true;
+  if (!ok()) {
+    impl_->writer.terminate();
+    return;
+  }
+  impl_->writer.close();
+  if (!impl_->file.error().empty()) fail(impl_->file.error());
+}
+
+void Recording::sample(const dds::TopicSpec& t, int index, const void* data, std::uint64_t log_ns,
+                       std::uint64_t publish_ns) {
+  if (!ok() || closed_) return;
+  Impl& m = *impl_;
+  auto tit = m.types.find(t.id);
+  if (tit == m.types.end()) tit = m.types.emplace(t.id, t.make_type()).first;
+  dds::fdds::TypeSupport& type = tit->second;
+  void* d = const_cast<void*>(data);
+  const std::uint32_t size = type->getSerializedSizeProvider(d)();
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(size);
+  if (!type->serialize(d, &payload)) {
+    fail("a sample of " + t.name(index) + " could not be serialized");
+    return;
+  }
+  const mcap::ChannelId ch = m.channel(t.name(index), "cdr", t.type, "omgidl", idl_text());
+  m.write(ch, payload.data, payload.length, log_ns, publish_ns);
+  ++messages_;
+  m.derived(t, index, data, log_ns);
+  if (!m.file.error().empty()) {
+    fail(m.file.error());
+    m.writer.terminate();
+  }
+}
+
+void Recording::Impl::derived(const dds::TopicSpec& t, int index, const void* data, std::uint64_t ns) {
+  switch (t.id) {
+    case dds::TopicId::WorldState: {
+      const auto& w = *static_cast<const msg::WorldState*>(data);
+      if (!in_episode || w.header().episode() != episode) {  // joined mid-run, or no start recorded
+        in_episode = true;
+        episode = w.header().episode();
+        trails.clear();
+        covered_shown = -1;
+      }
+      scene(w, ns, false);
+      break;
+    }
+    case dds::TopicId::Control: {
+      const auto& c = *static_cast<const msg::EpisodeControl*>(data);
+      if (c.command() == msg::CONTROL_START) {
+        run_started = true;
+        episode = c.header().episode();
+        in_episode = true;
+        trails.assign(static_cast<std::size_t>(s.agents.count), {});
+        covered_shown = -1;
+        bad_links.clear();
+        alive.clear();
+        log(ns, 2,
+            "episode " + std::to_string(episode) + " starts (" + mode_name(c.mode()) + ", " +
+                std::to_string(c.alive().size()) + " of " + std::to_string(s.agents.count) + " agents)");
+      } else if (c.command() == msg::CONTROL_RUN_OVER) {
+        log(ns, 2, "the run is over");
+      } else if (c.command() == msg::CONTROL_REFUSED) {
+        log(ns, 4, "the coordinator refused the fleet: " + std::string(c.reason()));
+      }
+      break;
+    }
+    case dds::TopicId::Request: {
+      const auto& r = *static_cast<const msg::DecisionRequest*>(data);
+      if (r.reason() == msg::REASON_KILLED)
+        log(ns, 3,
+            "scripted kill (faults.processes): agent " + std::to_string(r.agent()) + " at episode " +
+                std::to_string(r.header().episode()) + " tick " + std::to_string(r.header().tick()));
+      break;
+    }
+    case dds::TopicId::Report: {
+      const auto& r = *static_cast<const msg::EpisodeReport*>(data);
+      if (undrawn) {  // the episode's last tick is always drawn
+        const msg::WorldState last = *undrawn;
+        scene(last, last_state_ns, true);
+      }
+      char hash[17];
+      std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.trajectory_hash()));
+      write_json("/episodes", "uavcov.Episode", kEpisodeSchema,
+                 {{"episode", r.header().episode()}, {"T", r.T()}, {"covered", r.covered()}, {"ticks", r.ticks()},
+                  {"trajectory_hash", hash}, {"lost_agents", r.lost_agents().size() / 3},
+                  {"lost_exchanges", r.lost_exchanges()}, {"delayed_exchanges", r.delayed_exchanges()}},
+                 ns);
+      log(ns, 2,
+          "episode " + std::to_string(r.header().episode()) + ": T = " + std::to_string(r.T()) + " s (" +
+              (r.covered() ? "covered" : "time-out") + ", " + std::to_string(r.ticks()) + " ticks, " +
+              std::to_string(r.lost_exchanges()) + " exchanges lost, " + std::to_string(r.delayed_exchanges()) +
+              " delayed)");
+      in_episode = false;
+      break;
+    }
+    case dds::TopicId::Join: {
+      const auto& j = *static_cast<const msg::Join*>(data);
+      if (index < 0) break;
+      const std::string who = std::to_string(j.pid()) + "@" + std::string(j.host());
+      auto it = joined.find(index);
+      if (it == joined.end()) {
+        joined.emplace(index, who);
+      } else if (it->second != who) {
+        log(ns, 3, "agent " + std::to_string(index) + " joins again: a new process (pid " + std::to_string(j.pid()) +
+                       " on " + std::string(j.host()) + ") after " + it->second);
+        it->second = who;
+      }
+      break;
+    }
+    default:
+      break;
+  }
+}
+
+void Recording::Impl::scene(const msg::WorldState& w, std::uint64_t ns, bool force) {
+  const int n = static_cast<int>(w.alive().size());
+  if (static_cast<int>(w.positions().size()) != 2 * n) return;  // not drawable (the raw channel keeps it)
+  if (trails.size() != static_cast<std::size_t>(n)) trails.assign(static_cast<std::size_t>(n), {});
+  const long tick = w.header().tick();
+  const int every = std::max(1, info.every);
+  const bool drawn = force || tick % every == 0;
+  undrawn.reset();
+  if (!drawn) undrawn = w;
+  last_state_ns = ns;
+  if (!force) update_story(w, ns);
+  if (!drawn) return;
+  draw(w, ns);
+}
+
+void Recording::Impl::update_story(const msg::WorldState& w, std::uint64_t ns) {
+  const int n = static_cast<int>(w.alive().size());
+  const long tick = w.header().tick();
+  for (int i = 0; i < n; ++i) {
+    auto& tr = trails[static_cast<std::size_t>(i)];
+    tr.push_back({w.positions()[2 * i], w.positions()[2 * i + 1]});
+    if (tr.size() > 4000) tr.pop_front();
+  }
+  // Losses and link faults, as log lines when they change.
+  if (alive.size() == static_cast<std::size_t>(n))
+    for (int i = 0; i < n; ++i)
+      if (alive[static_cast<std::size_t>(i)] && !w.alive()[static_cast<std::size_t>(i)])
+        log(ns, 3, "agent " + std::to_string(i) + " lost at episode " + std::to_string(episode) + " tick " +
+                       std::to_string(tick));
+  alive = w.alive();
+  std::set<std::pair<int, int>> bad;
+  for (std::size_t k = 0; k + 3 <= w.links().size(); k += 3) {
+    const int st = w.links()[k + 2];
+    if (st != 0) bad.insert({(w.links()[k] << 16) | w.links()[k + 1], st});
+  }
+  if (bad != bad_links) {
+    std::string text;
+    for (const auto& [ij, st] : bad)
+      text += (text.empty() ? "" : ", ") + std::to_string(ij >> 16) + "-" + std::to_string(ij & 0xffff) +
+              (st == 2 ? " lost" : " delayed");
+    log(ns, text.empty() ? 2 : 3,
+        "episode " + std::to_string(episode) + " tick " + std::to_string(tick) + ": links " +
+            (text.empty() ? std::string("all delivered again") : text));
+    bad_links = bad;
+  }
+}
+
+void Recording::Impl::draw(const msg::WorldState& w, std::uint64_t ns) {
+  const int n = static_cast<int>(w.alive().size());
+  const long tick = w.header().tick();
+  int lost_links = 0, delayed_links = 0;
+  for (std::size_t k = 0; k + 3 <= w.links().size(); k += 3)
+    if (w.links()[k + 2] != 0) (w.links()[k + 2] == 2 ? lost_links : delayed_links)++;
+  json update = {{"deletions", json::array()}, {"entities", json::array()}};
+  auto& ents = update["entities"];
+  const double cw = grid.cell_width(), ch = grid.cell_height();
+  if (covered_shown < 0) {
+    json area = entity("area", ns);
+    const double W = grid.width(), H = grid.height();
+    area["lines"].push_back(line(1, 0.3,
+                                 {vec3(0, 0, 0), vec3(W, 0, 0), vec3(W, H, 0), vec3(0, H, 0)},
+                                 rgba(0.2, 0.2, 0.2, 1)));
+    ents.push_back(area);
+  }
+  if (w.covered_cells() != covered_shown) {
+    json cells = entity("gamma-cells", ns);
+    CellSet cov(grid.cells());
+    if (w.covered().size() == cov.words().size())
+      for (std::size_t k = 0; k < cov.words().size(); ++k) cov.words()[k] = w.covered()[k];
+    for (int c = 0; c < grid.cells(); ++c) {
+      const Vec2& p = grid.centre(grid.cell(c));
+      const bool on = cov.test(c);
+      cells["cubes"].push_back({{"pose", pose(p.x(), p.y(), 0)},
+                                {"size", vec3(cw * 0.96, ch * 0.96, 0.05)},
+                                {"color", on ? rgba(0.30, 0.69, 0.31, 0.55) : rgba(0.75, 0.75, 0.75, 0.25)}});
+    }
+    ents.push_back(cells);
+    covered_shown = w.covered_cells();
+  }
+  {
+    json uavs = entity("uavs", ns), targets = entity("targets", ns), trail = entity("trails", ns),
+         links = entity("links", ns);
+    for (int i = 0; i < n; ++i) {
+      const bool a = w.alive()[static_cast<std::size_t>(i)] != 0;
+      const double x = w.positions()[2 * i], y = w.positions()[2 * i + 1];
+      uavs["spheres"].push_back({{"pose", pose(x, y, 1.0)}, {"size", vec3(2.0, 2.0, 2.0)}, {"color", agent_colour(i, a)}});
+      uavs["texts"].push_back({{"pose", pose(x, y, 3.0)}, {"billboard", true}, {"font_size", 14.0},
+                               {"scale_invariant", true}, {"color", agent_colour(i, a)},
+                               {"text", "UAV " + std::to_string(i) + (a ? "" : " (lost)")}});
+      if (a && i < static_cast<int>(w.next().size()) && grid.contains(Cell{w.next()[i].row(), w.next()[i].col()})) {
+        const Vec2& g = grid.centre(Cell{w.next()[i].row(), w.next()[i].col()});
+        targets["cubes"].push_back(
+            {{"pose", pose(g.x(), g.y(), 0.2)}, {"size", vec3(1.2, 1.2, 0.4)}, {"color", agent_colour(i, true, 0.8)}});
+        targets["lines"].push_back(line(0, 0.1, {vec3(x, y, 1.0), vec3(g.x(), g.y(), 0.2)}, agent_colour(i, true, 0.5)));
+      }
+      json pts = json::array();
+      const auto& tr = trails[static_cast<std::size_t>(i)];
+      const std::size_t step = std::max<std::size_t>(1, tr.size() / 800);
+      for (std::size_t k = 0; k < tr.size(); k += step) pts.push_back(vec3(tr[k][0], tr[k][1], 0.5));
+      if (!tr.empty()) pts.push_back(vec3(tr.back()[0], tr.back()[1], 0.5));
+      trail["lines"].push_back(line(0, 0.25, std::move(pts), agent_colour(i, a, 0.7)));
+    }
+    json pts = json::array(), cols = json::array();
+    for (std::size_t k = 0; k + 3 <= w.links().size(); k += 3) {
+      const int i = w.links()[k], j = w.links()[k + 1], st = w.links()[k + 2];
+      if (i < 0 || j < 0 || i >= n || j >= n) continue;
+      const json c = st == 2 ? rgba(0.85, 0.1, 0.1, 1) : st == 1 ? rgba(1.0, 0.6, 0.0, 1) : rgba(0.2, 0.6, 0.9, 0.6);
+      pts.push_back(vec3(w.positions()[2 * i], w.positions()[2 * i + 1], 1.0));
+      pts.push_back(vec3(w.positions()[2 * j], w.positions()[2 * j + 1], 1.0));
+      cols.push_back(c);
+      cols.push_back(c);
+    }
+    links["lines"].push_back(line(2, 0.2, std::move(pts), rgba(0.2, 0.6, 0.9, 0.6), std::move(cols)));
+    for (json* e : {&uavs, &targets, &trail, &links}) ents.push_back(std::move(*e));
+  }
+  {
+    const std::string text = update.dump();
+    write(channel("/scene", "json", "foxglove.SceneUpdate", "jsonschema", assets::kSceneUpdateSchema),
+          reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), ns, ns);
+    shown_tick = tick;
+  }
+  // The network's story, at the drawn ticks.
+  {
+    std::vector<Vec2> p(static_cast<std::size_t>(n));
+    std::vector<char> al(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      p[static_cast<std::size_t>(i)] = Vec2(w.positions()[2 * i], w.positions()[2 * i + 1]);
+      al[static_cast<std::size_t>(i)] = static_cast<char>(w.alive()[static_cast<std::size_t>(i)]);
+    }
+    const GraphMetrics g = graph_metrics(p, al, s.comm_radius);
+    write_json("/network", "uavcov.Network", kNetworkSchema,
+               {{"episode", episode}, {"tick", tick}, {"time", w.time()}, {"agents", g.agents}, {"links", g.links},
+                {"components", g.components}, {"algebraic_connectivity", g.algebraic_connectivity},
+                {"pairs_in_range", g.pairs_in_range}, {"lost_links", lost_links}, {"delayed_links", delayed_links},
+                {"covered_fraction", static_cast<double>(w.covered_cells()) / grid.cells()}},
+               ns);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Reading (the MCAP specification, https://mcap.dev/spec)
+
+namespace {
+constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', 0x30, '\r', '\n'};
+
+struct Cursor {
+  const std::uint8_t* p;
+  std::size_t n, at = 0;
+  const std::string* where;
+  std::uint64_t base;  // the file offset of p[0], for messages
+  [[noreturn]] void fail(const std::string& what) const {
+    throw RecordError(*where + ": " + what + " at byte " + std::to_string(base + at));
+  }
+  void need(std::size_t k) const {
+    if (n - at < k) fail("a record ends early");
+  }
+  std::uint8_t u8() { need(1); return p[at++]; }
+  std::uint16_t u16() { need(2); std::uint16_t v; std::memcpy(&v, p + at, 2); at += 2; return v; }
+  std::uint32_t u32() { need(4); std::uint32_t v; std::memcpy(&v, p + at, 4); at += 4; return v; }
+  std::uint64_t u64() { need(8); std::uint64_t v; std::memcpy(&v, p + at, 8); at += 8; return v; }
+  std::string str() {
+    const std::uint32_t k = u32();
+    need(k);
+    std::string v(reinterpret_cast<const char*>(p + at), k);
+    at += k;
+    return v;
+  }
+  std::map<std::string, std::string> map() {
+    const std::uint32_t k = u32();
+    need(k);
+    const std::size_t end = at + k;
+    std::map<std::string, std::string> m;
+    while (at < end) {
+      std::string key = str();
+      m[key] = str();
+    }
+    if (at != end) fail("a map's entries overrun it");
+    return m;
+  }
+};
+
+struct ReadState {
+  std::map<std::uint16_t, std::pair<std::string, std::string>> schemas;  // id -> (name, encoding)
+  struct Chan {
+    std::string topic, encoding, schema;
+  };
+  std::map<std::uint16_t, Chan> channels;
+  bool stop = false;
+};
+
+// The records of the data section (or of a chunk): schemas, channels, messages, metadata.
+void read_records(Cursor c, ReadState& st, RecordingSummary& sum, bool in_chunk,
+                  const std::function<bool(const RecordedMessage&)>& on, bool& data_end, bool& footer) {
+  while (c.at < c.n && !st.stop) {
+    const std::size_t start = c.at;
+    if (c.n - c.at < 9) {
+      if (in_chunk) c.fail("a chunk's record ends early");
+      sum.truncated = true;
+      sum.truncation = "the file ends inside a record header at byte " + std::to_string(c.base + c.at);
+      return;
+    }
+    const std::uint8_t op = c.u8();
+    const std::uint64_t len = c.u64();
+    if (len > c.n - c.at) {
+      if (in_chunk) c.fail("a chunk's record of " + std::to_string(len) + " bytes overruns the chunk");
+      sum.truncated = true;
+      sum.truncation = "the file ends inside a record of " + std::to_string(len) + " bytes that starts at byte " +
+                       std::to_string(c.base + start);
+      return;
+    }
+    Cursor r{c.p + c.at, static_cast<std::size_t>(len), 0, c.where, c.base + c.at};
+    c.at += static_cast<std::size_t>(len);
+    switch (op) {
+      case 0x03: {  // Schema
+        const std::uint16_t id = r.u16();
+        std::string name = r.str(), enc = r.str();
+        st.schemas[id] = {name, enc};
+        break;
+      }
+      case 0x04: {  // Channel
+        const std::uint16_t id = r.u16(), schema = r.u16();
+        std::string topic = r.str(), enc = r.str();
+        auto sit = st.schemas.find(schema);
+        if (schema != 0 && sit == st.schemas.end()) r.fail("channel " + topic + " names schema " + std::to_string(schema) + ", never defined");
+        st.channels[id] = {topic, enc, schema == 0 ? "" : sit->second.first};
+        break;
+      }
+      case 0x05: {  // Message
+        const std::uint16_t ch = r.u16();
+        auto it = st.channels.find(ch);
+        if (it == st.channels.end()) r.fail("a message on channel " + std::to_string(ch) + ", never defined");
+        RecordedMessage m;
+        m.sequence = r.u32();
+        m.log_ns = r.u64();
+        m.publish_ns = r.u64();
+        m.topic = it->second.topic;
+        m.encoding = it->second.encoding;
+        m.schema = it->second.schema;
+        m.data.assign(r.p + r.at, r.p + r.n);
+        if (!on(m)) st.stop = true;
+        break;
+      }
+      case 0x06: {  // Chunk
+        if (in_chunk) r.fail("a chunk inside a chunk");
+        r.u64();
+        r.u64();
+        const std::uint64_t size = r.u64();
+        const std::uint32_t crc = r.u32();
+        const std::string compression = r.str();
+        const std::uint64_t clen = r.u64();
+        r.need(static_cast<std::size_t>(clen));
+        if (size > (std::uint64_t{1} << 34)) r.fail("a chunk of " + std::to_string(size) + " bytes uncompressed");
+        std::vector<std::uint8_t> buf;
+        const std::uint8_t* data = r.p + r.at;
+        if (compression == "zstd") {
+          buf.resize(static_cast<std::size_t>(size));
+          const std::size_t got = ZSTD_decompress(buf.data(), buf.size(), data, static_cast<std::size_t>(clen));
+          if (ZSTD_isError(got) || got != size)
+            r.fail(std::string("a zstd chunk that does not decompress (") +
+                   (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size") + ")");
+          data = buf.data();
+        } else if (!compression.empty()) {
+          r.fail("a chunk compressed with \"" + compression + "\", which this reader does not know");
+        } else if (clen != size) {
+          r.fail("an uncompressed chunk whose sizes differ");
+        }
+        if (crc != 0) {
+          const std::uint32_t got = mcap::internal::crc32Final(mcap::internal::crc32Update(
+              mcap::internal::CRC32_INIT, reinterpret_cast<const std::byte*>(data), static_cast<std::size_t>(size)));
+          if (got != crc) r.fail("a corrupt chunk (its CRC is " + std::to_string(got) + ", the chunk says " + std::to_string(crc) + ")");
+        }
+        ++sum.chunks;
+        Cursor inner{data, static_cast<std::size_t>(size), 0, c.where, r.base};
+        read_records(inner, st, sum, true, on, data_end, footer);
+        break;
+      }
+      case 0x0C: {  // Metadata
+        std::string name = r.str();
+        auto m = r.map();
+        if (name == "uavcov") {
+          sum.metadata = std::move(m);
+          sum.has_metadata = true;
+        }
+        break;
+      }
+      case 0x0F:  // Data End: the summary section follows (no messages)
+        data_end = true;
+        break;
+      case 0x02:  // Footer
+        footer = true;
+        break;
+      case 0x01:
+        r.fail("a second header");
+      default:
+        break;  // indexes, statistics, attachments: not needed
+    }
+    if (!in_chunk) sum.complete_bytes = c.base + c.at;
+    if (footer) return;
+  }
+}
+}  // namespace
+
+RecordingSummary read_recording(const std::string& path, const std::function<bool(const RecordedMessage&)>& on) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw RecordError(path + ": " + std::strerror(errno));
+  if (S_ISDIR(st.st_mode)) throw RecordError(path + ": a folder, not a recording");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw RecordError(path + ": cannot be read: " + std::strerror(errno));
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0)
+    throw RecordError(path + ": not an MCAP file (its first 8 bytes are not MCAP's magic)");
+  RecordingSummary sum;
+  Cursor c{bytes.data() + 8, bytes.size() - 8, 0, &path, 8};
+  if (c.n < 9 || c.p[0] != 0x01) c.fail("no header record");
+  c.u8();
+  const std::uint64_t hlen = c.u64();
+  c.need(static_cast<std::size_t>(hlen));
+  Cursor h{c.p + c.at, static_cast<std::size_t>(hlen), 0, &path, 8 + c.at};
+  const std::string profile = h.str();
+  sum.library = h.str();
+  (void)profile;
+  c.at += static_cast<std::size_t>(hlen);
+  sum.complete_bytes = 8 + c.at;
+  Cursor rest{c.p + c.at, c.n - c.at, 0, &path, 8 + c.at};
+  ReadState state;
+  bool data_end = false, footer = false;
+  read_records(rest, state, sum, false, on, data_end, footer);
+  if (state.stop) return sum;
+  if (!footer && !sum.truncated) {
+    sum.truncated = true;
+    sum.truncation = "the file ends at byte " + std::to_string(bytes.size()) + " without MCAP's footer";
+  }
+  if (footer && (bytes.size() < 8 || std::memcmp(bytes.data() + bytes.size() - 8, kMagic, 8) != 0)) {
+    sum.truncated = true;
+    sum.truncation = "the footer is not followed by MCAP's closing magic";
+  }
+  return sum;
+}
+
+// ---------------------------------------------------------------------------------------
+// In-process samples
+
+struct InProcessSamples::Impl {
+  Impl(const Scenario& sc, const Grid& gr, Engine& e, Sink k) : s(sc), g(gr), engine(e), sink(std::move(k)) {}
+  const Scenario& s;
+  const Grid& g;
+  Engine& engine;
+  Sink sink;
+  std::uint64_t run = 1;  // the in-process run's id (a fleet's is random: never compared)
+  std::uint32_t episode = 0;
+  std::uint64_t t0 = 0;  // the episode's start in simulated ns: episodes follow each other
+  std::uint64_t next_t0 = 0;
+  std::uint64_t at(int tick) const {
+    return t0 + static_cast<std::uint64_t>(std::llround(tick * s.motion.dt * 1e9));
+  }
+  template <dds::TopicId Id>
+  void put(typename dds::TopicType<Id>::Msg& m, int index, int tick) {
+    sink(dds::topic(Id), index, &m, at(tick < 0 ? 0 : tick));
+  }
+};
+
+InProcessSamples::InProcessSamples(const Scenario& s, const Grid& g, Engine& engine, Sink sink)
+    : impl_(std::make_unique<Impl>(s, g, engine, std::move(sink))) {}
+InProcessSamples::~InProcessSamples() = default;
+
+void InProcessSamples::begin(const World& w, EpisodeMode mode) {
+  Impl& m = *impl_;
+  m.episode = static_cast<std::uint32_t>(w.episode());
+  m.t0 = m.next_t0;
+  msg::EpisodeControl c;
+  c.header(dds::stamp(m.run, m.episode, -1, dds::kSenderCoordinator));
+  c.command(msg::CONTROL_START);
+  c.mode(dds::mode_msg(mode));
+  std::vector<double> v;
+  for (const Vec2& p : w.positions()) v.insert(v.end(), {p.x(), p.y()});
+  c.starts(v);
+  std::vector<std::int16_t> alive;
+  for (int i = 0; i < w.agents(); ++i)
+    if (w.alive(i)) alive.push_back(static_cast<std::int16_t>(i));
+  c.alive(alive);
+  c.learned(m.engine.agent(0).learned());
+  m.put<dds::TopicId::Control>(c, -1, 0);
+}
+
+void InProcessSamples::killed(int agent, const World& w) {
+  Impl& m = *impl_;
+  msg::DecisionRequest r;
+  r.header(dds::stamp(m.run, m.episode, w.tick(), dds::kSenderWorld));
+  r.agent(static_cast<std::int16_t>(agent));
+  r.reason(msg::REASON_KILLED);
+  m.put<dds::TopicId::Request>(r, agent, w.tick());
+}
+
+void InProcessSamples::round(const std::vector<DecisionTask>& tasks, const std::vector<Decision>& decisions,
+                             const std::vector<const CellSet*>& maps) {
+  Impl& m = *impl_;
+  for (std::size_t k = 0; k < tasks.size(); ++k) {
+    const int tick = tasks[k].request.tick;
+    msg::DecisionRequest r;
+    r.header(dds::stamp(m.run, m.episode, tick, dds::kSenderWorld));
+    dds::request_msg(tasks[k], r);
+    m.put<dds::TopicId::Request>(r, tasks[k].agent, tick);
+  }
+  for (std::size_t k = 0; k < tasks.size(); ++k) {
+    if (decisions[k].lost || maps[k] == nullptr) continue;
+    const int tick = tasks[k].request.tick;
+    msg::GammaDecision d;
+    d.header(dds::stamp(m.run, m.episode, tick, static_cast<std::int16_t>(tasks[k].agent)));
+    dds::decision_msg(decisions[k], *maps[k], tasks[k].request.round, d);
+    m.put<dds::TopicId::Decision>(d, tasks[k].agent, tick);
+  }
+}
+
+void InProcessSamples::tick(const World& w) {
+  Impl& m = *impl_;
+  msg::WorldState st;
+  st.header(dds::stamp(m.run, m.episode, w.tick(), dds::kSenderWorld));
+  dds::world_state_msg(w, m.g, st);
+  m.put<dds::TopicId::WorldState>(st, -1, w.tick());
+}
+
+void InProcessSamples::finished(const EpisodeResult& r, const World& w) {
+  Impl& m = *impl_;
+  const int last = r.ticks - 1;
+  msg::EpisodeReport rep;
+  rep.header(dds::stamp(m.run, m.episode, last, dds::kSenderWorld));
+  dds::report_msg(r, w, rep);
+  m.put<dds::TopicId::Report>(rep, -1, last);
+  std::vector<std::int16_t> learners;
+  std::vector<std::vector<int>> nb;
+  for (int i = 0; i < w.agents(); ++i) {
+    nb.push_back(w.neighbours(i));
+    if (w.alive(i)) learners.push_back(static_cast<std::int16_t>(i));
+  }
+  msg::EpisodicReward rw;
+  rw.header(dds::stamp(m.run, m.episode, last, dds::kSenderCoordinator));
+  rw.R(r.R);
+  rw.T(r.T);
+  rw.ticks(r.ticks);
+  rw.final_neighbours(dds::neighbours_msg(nb));
+  rw.learners(learners);
+  m.put<dds::TopicId::Reward>(rw, -1, last);
+  for (std::int16_t i : learners) {
+    const AgentCore& a = m.engine.agent(i);
+    msg::AgentStatus st;
+    st.header(dds::stamp(m.run, m.episode, last, i));
+    st.kind(msg::STATUS_LEARNED);
+    st.learned(a.learned());
+    st.q_entries(a.entries());
+    st.q_checksum(a.checksum());
+    m.put<dds::TopicId::Status>(st, i, last);
+  }
+  m.next_t0 = m.at(last) + 1000000000ULL;  // a second of simulated time between episodes
+}
+
+InProcessRecorder::InProcessRecorder(const std::string& path, const Scenario& s, const Grid& g, Engine& engine,
+                                     RunInfo info)
+    : rec_(path, s, info),
+      samples_(s, g, engine,
+               [this](const dds::TopicSpec& t, int index, const void* data, std::uint64_t ns) {
+                 rec_.sample(t, index, data, ns, ns);
+               }),
+      engine_(engine) {
+  engine_.set_observer(&samples_);
+}
+
+InProcessRecorder::~InProcessRecorder() { engine_.set_observer(nullptr); }
+
+}  // namespace uavcov::rec
