@@ -4,6 +4,7 @@
 // or stays silent past the deadline is lost (faults.h): the episode goes on without it.
 #include <signal.h>
 
+#include <filesystem>
 #include <thread>
 #include <spdlog/spdlog.h>
 
@@ -12,6 +13,7 @@
 #include "uavcov/dds/security.h"
 #include "uavcov/engine.h"
 #include "uavcov/faults.h"
+#include "uavcov/report.h"
 #include "uavcov/actions.h"
 #include "uavcov/world.h"
 #include "uavcov/world/world_process.h"
@@ -259,6 +261,7 @@ struct WorldProcess::Impl {
   dds::Heartbeats hb;
   DdsFleet fleet;
   dds::MatchList needed;
+  std::string out;  // write_episodes
 };
 
 int WorldProcess::Impl::run() {
@@ -278,7 +281,21 @@ int WorldProcess::Impl::run() {
       EpisodeOptions opt;
       opt.episode = static_cast<int>(e.episode);
       opt.alive = e.alive;
+      const bool files = !out.empty() && e.mode != EpisodeMode::Learning;
+      opt.trajectory = opt.coverage_curve = opt.network = files;
       const EpisodeResult r = run_episode(s, grid, world, fleet, e.starts, opt);
+      if (files) {
+        const std::string dir = out + "/episode-" + std::to_string(e.episode);
+        try {
+          std::filesystem::create_directories(dir);
+          nlohmann::json j = episode_json(r, grid);
+          j["mode"] = e.mode == EpisodeMode::Greedy ? "greedy" : "untrained";
+          j["source"] = "the world process of a fleet";
+          write_episode_files(dir, r, s, j);
+        } catch (const std::exception& ex) {
+          spdlog::error("cannot write the files of episode {} to {}: {} (the run goes on)", e.episode, dir, ex.what());
+        }
+      }
       spdlog::debug("episode {}: T = {} s ({}), {} ticks, {} rounds, {} lost", e.episode, r.T,
                     r.covered ? "covered" : "time-out", r.ticks, r.rounds, r.lost_agents.size());
     });
@@ -307,5 +324,6 @@ WorldProcess::WorldProcess(const Scenario& s, int domain, const dds::Seams& seam
 WorldProcess::~WorldProcess() = default;
 int WorldProcess::run() { return impl_->run(); }
 void WorldProcess::stop() { impl_->bus.stop(); }
+void WorldProcess::write_episodes(const std::string& dir) { impl_->out = dir; }
 
 }  // namespace uavcov::runtime

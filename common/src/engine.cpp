@@ -102,6 +102,21 @@ EpisodeResult run_episode(const Scenario& sc, const Grid& grid, World& world, Fl
     }
     if (opt.trajectory)
       for (int i = 0; i < n; ++i) r.positions.push_back(world.positions()[i]);
+    if (opt.network) {
+      EpisodeResult::NetworkTick nt;
+      nt.graph = graph_metrics(world.positions(), world.alive_mask(), sc.comm_radius);
+      nt.living = world.living();
+      for (int i = 0; i < n; ++i)
+        for (int j : world.neighbours(i)) {
+          if (j <= i) continue;
+          const LinkFilter::Verdict a = world.position_link(j, i), b = world.position_link(i, j);
+          if (a.lost || b.lost)
+            ++nt.lost_links;
+          else if (a.delay_ticks > 0 || b.delay_ticks > 0)
+            ++nt.delayed_links;
+        }
+      r.network.push_back(nt);
+    }
     if (curve) {
       for (int i = 0; i < n; ++i) curve->add(world.positions()[i]);
       r.covered_area.push_back(curve->covered_area());

@@ -1,5 +1,7 @@
 #include "uavcov/report.h"
 
+#include "uavcov/fileio.h"
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -46,6 +48,24 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
   j["delayed_exchanges"] = r.delayed_exchanges;
   j["lost_positions"] = r.lost_positions;
   j["delayed_positions"] = r.delayed_positions;
+  if (!r.network.empty()) {
+    // The communication graph over the episode (network.csv per tick).
+    GraphSummary g;
+    long lost = 0, delayed = 0;
+    for (const auto& n : r.network) {
+      g.add(n.graph);
+      lost += n.lost_links;
+      delayed += n.delayed_links;
+    }
+    j["network"] = {{"mean_components", g.mean_components},
+                    {"max_components", g.max_components},
+                    {"mean_algebraic_connectivity", g.mean_connectivity},
+                    {"min_algebraic_connectivity", g.min_connectivity},
+                    {"mean_pairs_in_range", g.mean_pairs_in_range},
+                    {"min_pairs_in_range", g.min_pairs_in_range},
+                    {"link_ticks_lost", lost},
+                    {"link_ticks_delayed", delayed}};
+  }
   return j;
 }
 
@@ -165,6 +185,30 @@ std::string trajectory_csv(const EpisodeResult& r, double dt) {
         o << ',';
       o << '\n';
     }
+  }
+  return o.str();
+}
+
+void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j) {
+  const std::string traj = dir + "/trajectory.csv", cov = dir + "/coverage.csv", res = dir + "/episode.json",
+                    net = dir + "/network.csv";
+  j["files"] = {{"trajectory", traj}, {"coverage", cov}, {"result", res}};
+  if (!r.network.empty()) j["files"]["network"] = net;
+  write_file_atomic(traj, trajectory_csv(r, s.motion.dt));
+  write_file_atomic(cov, coverage_csv(r, s.motion.dt, s.area.width * s.area.height));
+  if (!r.network.empty()) write_file_atomic(net, network_csv(r, s.motion.dt));
+  write_file_atomic(res, j.dump(2) + "\n");
+}
+
+std::string network_csv(const EpisodeResult& r, double dt) {
+  std::ostringstream o;
+  o.precision(10);
+  o << "tick,time,agents,links,components,algebraic_connectivity,pairs_in_range,lost_links,delayed_links\n";
+  for (std::size_t t = 0; t < r.network.size(); ++t) {
+    const auto& n = r.network[t];
+    o << t << ',' << t * dt << ',' << n.graph.agents << ',' << n.graph.links << ',' << n.graph.components << ','
+      << n.graph.algebraic_connectivity << ',' << n.graph.pairs_in_range << ',' << n.lost_links << ',' << n.delayed_links
+      << '\n';
   }
   return o.str();
 }

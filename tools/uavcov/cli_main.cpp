@@ -131,6 +131,8 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
                    "and the result says it was made so");
   };
   auto* world = app.add_subcommand("world", "the world process (started by launch, or by hand on any host)");
+  std::string world_out;
+  world->add_option("--out", world_out, "write each untrained and greedy episode's trajectory, coverage and network files to DIR/episode-<k>/");
   add_common(world, common);
   world->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   add_attempt(world);
@@ -336,7 +338,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     if (*world || *agent || *coordinator) {
       proc::set_exit_record(exit_record, *world ? "world" : *agent ? "agent" : "coordinator", *agent ? agent_id : -1);
       if (insecure) common.sets.push_back("security.enabled=false");
-      const int status = *world   ? run_world_role(common, domain, seams)
+      const int status = *world   ? run_world_role(common, domain, seams, world_out)
                          : *agent ? run_agent_role(common, domain, agent_id, launch_args, seams)
                                   : run_coordinator_role(common, domain, launch_args, seams);
       proc::write_exit_record(status, "ok", "run over");

@@ -78,13 +78,6 @@ nlohmann::json made(const Common& c, const Scenario& s, bool over_dds) {
           {"scenario_file_hash", file_hash}};
 }
 
-void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j) {
-  const std::string traj = dir + "/trajectory.csv", cov = dir + "/coverage.csv", res = dir + "/episode.json";
-  j["files"] = {{"trajectory", traj}, {"coverage", cov}, {"result", res}};
-  write_file_atomic(traj, trajectory_csv(r, s.motion.dt));
-  write_file_atomic(cov, coverage_csv(r, s.motion.dt, s.area.width * s.area.height));
-  write_file_atomic(res, j.dump(2) + "\n");
-}
 
 int run_episode(const Common& c, const std::string& algo_name, std::uint64_t init, const std::string& out_dir,
                 const std::string& record) {
@@ -92,7 +85,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   const Algorithm algo = parse_algorithm(algo_name);
   Engine engine(s, algo);
   EpisodeOptions opt;
-  opt.trajectory = opt.coverage_curve = !out_dir.empty();
+  opt.trajectory = opt.coverage_curve = opt.network = !out_dir.empty();
   std::unique_ptr<rec::InProcessRecorder> recorder;
   std::unique_ptr<Team> team;
   if (!record.empty()) {
@@ -122,7 +115,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
     std::printf("T = %.2f s (%s), T_min = %.2f s, %d x %d gamma map, %d ticks, min separation %.2f m, hash %s\n",
                 r.T, r.covered ? "area covered" : "TIME-OUT, area not covered", r.T_min, engine.grid().rows(),
                 engine.grid().cols(), r.ticks, r.min_separation, hex64(r.hash).c_str());
-    if (!out_dir.empty()) std::printf("wrote %s/{trajectory.csv,coverage.csv,episode.json}\n", out_dir.c_str());
+    if (!out_dir.empty()) std::printf("wrote %s/{trajectory.csv,coverage.csv,network.csv,episode.json}\n", out_dir.c_str());
   }
   return 0;
 }

@@ -34,10 +34,6 @@ std::string sha256_text(const std::string& bytes);
 // numbers typed by a user).
 extern const CLI::Validator kDecimal;
 
-// DIR/trajectory.csv, DIR/coverage.csv and DIR/episode.json (j, with a "files" entry added).
-// The episode must have been run with trajectory and coverage-curve records.
-void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j);
-
 struct TrainArgs {
   std::string algo = "miq";
   std::uint64_t init = 0;
@@ -62,7 +58,7 @@ struct LaunchArgs {
   std::string record;             // launch --record FILE.mcap
 };
 // The process roles; `seams`: what a test puts between a role and its transport (seams.h).
-int run_world_role(const Common& c, int domain, const dds::Seams& seams);
+int run_world_role(const Common& c, int domain, const dds::Seams& seams, const std::string& out = "");
 int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams);
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const dds::Seams& seams);
 int run_launch(const Common& c, const LaunchArgs& a);

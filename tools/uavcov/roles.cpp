@@ -245,10 +245,12 @@ const Scenario& secured_or_told(const Scenario& s) {
 }
 }  // namespace
 
-int run_world_role(const Common& c, int domain, const dds::Seams& seams) {
+int run_world_role(const Common& c, int domain, const dds::Seams& seams, const std::string& out) {
   const Scenario s = c.load();
   secured_or_told(s);
+  if (!out.empty()) check_writable_folder(out, "--out");
   runtime::WorldProcess world(s, domain, seams);
+  if (!out.empty()) world.write_episodes(out);
   return world.run();
 }
 
@@ -732,7 +734,9 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     auto pause = [&] {
       if (waves) std::this_thread::sleep_for(std::chrono::duration<double>(kAgentWaveGap));
     };
-    start("world", "world", {"world"}, false);
+    std::vector<std::string> world_args = {"world"};
+    if (!a.out.empty()) world_args.insert(world_args.end(), {"--out", a.out + "/episodes"});
+    start("world", "world", world_args, false);
     pause();
     std::vector<std::string> coord = {"coordinator", "--json", "--algo", a.algo, "--episodes", std::to_string(a.episodes)};
     if (a.train) coord.push_back("--train");
@@ -941,6 +945,13 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   int status = proc::kExitOk;
   if (!a.out.empty()) {
     j["files"] = {{"result", a.out + "/result.json"}, {"logs", logs}};
+    // The world's files of the untrained and greedy episodes it flew.
+    nlohmann::json eps = nlohmann::json::array();
+    std::error_code ec;
+    for (const auto& d : std::filesystem::directory_iterator(a.out + "/episodes", ec))
+      if (d.is_directory() && std::filesystem::exists(d.path() / "episode.json")) eps.push_back(d.path().string());
+    std::sort(eps.begin(), eps.end());
+    j["files"]["episodes"] = eps;
     try {
       write_file_atomic(a.out + "/result.json", j.dump(2) + "\n");
     } catch (const std::exception& e) {

@@ -34,7 +34,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   Engine engine(s, algo);
   const std::vector<Vec2> starts = initial_positions(s, s.seed, a.init);
   EpisodeOptions records;
-  records.trajectory = records.coverage_curve = !a.out.empty();
+  records.trajectory = records.coverage_curve = records.network = !a.out.empty();
   std::unique_ptr<rec::InProcessRecorder> recorder;
   if (!a.record.empty()) {
     if (!a.load.empty() || !a.resume.empty())

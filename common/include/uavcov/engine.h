@@ -11,6 +11,7 @@
 #include "uavcov/agent_core.h"
 #include "uavcov/decision.h"
 #include "uavcov/grid.h"
+#include "uavcov/network.h"
 #include "uavcov/scenario.h"
 #include "uavcov/world.h"
 
@@ -53,6 +54,7 @@ struct EpisodeOptions {
   std::vector<char> alive;     // agents taking part (empty: all); see ProcessSchedule
   bool trajectory = false;     // record every tick's positions and next γ points
   bool coverage_curve = false; // record the fine-grid covered area per tick (Fig. 6.2)
+  bool network = false;        // record the communication graph's metrics per tick (network.h)
   // Called every tick after the decisions settled, before the motion step (tests, tools).
   std::function<void(const World&)> on_tick;
   EpisodeObserver* observer = nullptr;  // unset: the engine's (Engine::set_observer)
@@ -88,6 +90,12 @@ struct EpisodeResult {
   std::vector<Vec2> positions;        // ticks x N, row-major
   std::vector<Cell> targets;          // ticks x N
   std::vector<double> covered_area;   // m^2 covered by the sensing discs up to each tick
+  struct NetworkTick {
+    GraphMetrics graph;
+    int lost_links = 0, delayed_links = 0;  // links within r_c whose position exchange the link filter lost / delayed
+    int living = 0;
+  };
+  std::vector<NetworkTick> network;   // with EpisodeOptions::network
 };
 
 // The covered-area curve of Figure 6.2: the area is cut into small squares of side f, and a

@@ -36,5 +36,12 @@ nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& 
 std::string trajectory_csv(const EpisodeResult& r, double dt);
 // tick,time,covered_area_m2,covered_fraction (needs EpisodeOptions::coverage_curve).
 std::string coverage_csv(const EpisodeResult& r, double dt, double area);
+// One line per tick of EpisodeResult::network: the r_c graph's components, algebraic
+// connectivity, fraction of pairs in range, links, and those the link filter lost or delayed.
+std::string network_csv(const EpisodeResult& r, double dt);
+// DIR/trajectory.csv, DIR/coverage.csv, DIR/network.csv (when recorded) and DIR/episode.json
+// (j, with a "files" entry added). The episode must have been run with trajectory and
+// coverage-curve records.
+void write_episode_files(const std::string& dir, const EpisodeResult& r, const Scenario& s, nlohmann::json& j);
 
 }  // namespace uavcov

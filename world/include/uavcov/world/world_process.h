@@ -2,6 +2,7 @@
 // simulated time: physics, the r_c link filter, reach detection and conflict arbitration.
 #pragma once
 #include <memory>
+#include <string>
 
 #include "uavcov/dds/seams.h"
 #include "uavcov/scenario.h"
@@ -19,6 +20,9 @@ class WorldProcess {
   int run();
   // From any thread: run() ends at its next step.
   void stop();
+  // Writes the trajectory, coverage and network files of every untrained and greedy episode
+  // it flies to DIR/episode-<k>/ (as `episode --out`; learning episodes are too many).
+  void write_episodes(const std::string& dir);
 
  private:
   struct Impl;
