@@ -30,8 +30,9 @@ add_executable(uavcov_tests
   test_faults.cpp
   test_safety.cpp
   test_sweep.cpp
+  test_record.cpp
 )
-target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds Catch2::Catch2 nlohmann_json::nlohmann_json)
+target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds uavcov_record Catch2::Catch2 nlohmann_json::nlohmann_json)
 # The roles with the tests' own faults, through the seams production code leaves open
 # (roles_under_test.cpp; run by `launch --wrap`).
 add_executable(uavcov_roles_under_test roles_under_test.cpp)

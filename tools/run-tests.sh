@@ -3,4 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/build.sh
+# Foxglove's own TypeScript readers of MCAP, for the recording tests (tests/mcap_reader).
+(cd tests/mcap_reader && npm ci --no-audit --no-fund --loglevel=error)
 ctest --test-dir build --output-on-failure -j "$(nproc)"

@@ -17,6 +17,12 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# Node.js and npm run Foxglove's MCAP readers in the tests: any Node >= 18 (Debian 12's, or a
+# newer one already on the machine).
+if ! command -v node > /dev/null || ! command -v npm > /dev/null; then
+  missing+=(nodejs npm)
+fi
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages present"
   exit 0

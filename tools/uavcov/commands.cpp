@@ -97,10 +97,8 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
     opt.mode = EpisodeMode::Untrained;
   }
   const EpisodeResult r = engine.run(initial_positions(s, s.seed, init), opt);
-  if (recorder) {
-    recorder->recording().close();
-    if (!recorder->recording().ok()) throw std::runtime_error(recorder->recording().error());
-  }
+  nlohmann::json recording;
+  if (recorder) recording = finish_recording(recorder->recording());
 
   nlohmann::json j = episode_json(r, engine.grid());
   j["algo"] = algorithm_name(algo);
@@ -108,6 +106,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   j["scenario"] = scenario_json(s, c.scenario);
   j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
+  if (!recording.is_null()) j["recording"] = recording;
   if (!out_dir.empty()) write_episode_files(out_dir, r, s, j);
   if (c.json) {
     std::cout << j.dump() << std::endl;
@@ -117,7 +116,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
                 engine.grid().cols(), r.ticks, r.min_separation, hex64(r.hash).c_str());
     if (!out_dir.empty()) std::printf("wrote %s/{trajectory.csv,coverage.csv,network.csv,episode.json}\n", out_dir.c_str());
   }
-  return 0;
+  return recording.is_null() || recording["ok"].get<bool>() ? 0 : 1;
 }
 
 int run_eval(const Common& c, const std::string& algo_name, int inits) {

@@ -1,5 +1,6 @@
 // `uavcov record`, `uavcov record info` and `uavcov replay` (docs/recording.md).
 #pragma once
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "commands.h"
@@ -29,6 +30,9 @@ int run_replay(const Common& c, const ReplayArgs& a);
 // The metadata of a recording made by this process.
 rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& source, const std::string& algo,
                       const std::string& command);
+// Closes an in-process run's recording: what the result says of it ({file, ok, messages,
+// bytes, error}); a recording that failed (a full disk) is said in one line on stderr.
+nlohmann::json finish_recording(rec::Recording& r);
 // The command line of this process, for a recording's metadata.
 std::string& command_line();
 

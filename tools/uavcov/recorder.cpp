@@ -44,6 +44,16 @@ struct Endpoint {
 
 }  // namespace
 
+nlohmann::json finish_recording(rec::Recording& r) {
+  r.close();
+  nlohmann::json j = {{"file", r.path()}, {"ok", r.ok()}, {"messages", r.messages()}, {"bytes", r.bytes()}};
+  if (!r.ok()) {
+    j["error"] = r.error();
+    std::fprintf(stderr, "uavcov: error: %s (the run's result follows as usual)\n", r.error().c_str());
+  }
+  return j;
+}
+
 std::string& command_line() {
   static std::string line;
   return line;

@@ -76,9 +76,9 @@ int run_train(const Common& c, const TrainArgs& a) {
   const TrainResult r = train(engine, team, starts, opt, history);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!save_dir.empty()) save_checkpoint(save_dir, team, s, r.history);
+  nlohmann::json recording;
   if (recorder) {  // the greedy test's re-run below is not part of the run
-    recorder->recording().close();
-    if (!recorder->recording().ok()) throw std::runtime_error(recorder->recording().error());
+    recording = finish_recording(recorder->recording());
     recorder.reset();
   }
   if (!a.out.empty()) {
@@ -104,6 +104,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
   if (!save_dir.empty()) j["saved"] = save_dir;
+  if (!recording.is_null()) j["recording"] = recording;
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {
@@ -113,7 +114,7 @@ int run_train(const Common& c, const TrainArgs& a) {
                 r.final_episode.T, r.T_best, team.entries());
     if (!save_dir.empty()) std::printf("Q-tables and training.json in %s\n", save_dir.c_str());
   }
-  return 0;
+  return recording.is_null() || recording["ok"].get<bool>() ? 0 : 1;
 }
 
 int run_eval_trained(const Common& c, const std::string& algo_name, int inits, int episodes) {
