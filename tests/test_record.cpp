@@ -130,7 +130,7 @@ TEST_CASE("an in-process recording is read by Foxglove's own readers and its pos
   CHECK(r["metadata"]["source"] == "in-process");
   CHECK(r["metadata"]["protocol"] == std::to_string(dds::kProtocolVersion));
   // Every channel: raw ones in omgidl and CDR, derived ones in Foxglove's schemas (JSON).
-  CHECK(r["channels"]["uavcov_world_state"]["schema"] == "uavcov::msg::WorldState");
+  CHECK(r["channels"]["uavcov_world_state"]["schema"] == "uavcov::msg::WorldStates");
   CHECK(r["channels"]["uavcov_world_state"]["schema_encoding"] == "omgidl");
   CHECK(r["channels"]["/scene"]["schema"] == "foxglove.SceneUpdate");
   CHECK(r["channels"]["/scene"]["encoding"] == "json");
@@ -257,7 +257,7 @@ TEST_CASE("a faulted fleet run recorded: Foxglove's readers decode it, its posit
   REQUIRE(o.status == 0);
   const auto res = nlohmann::json::parse(o.out);
   CHECK(res["recording"]["ok"] == true);
-  CHECK(res["recording"]["messages"].get<long>() > 500);
+  CHECK(res["recording"]["messages"].get<long>() > 150);
   CHECK(res["made"]["security"] != "off");  // the default: secured, the recorder as 'observer'
   // The same run in-process, file against file.
   const auto in = nlohmann::json::parse(shell(kBin + " episode --json --scenario " + faulted()).out);

@@ -178,7 +178,7 @@ class DdsFleet : public Fleet {
     req_[static_cast<std::size_t>(agent)].send(m);
   }
   void finish(const EpisodeResult& r, const World& w) override {
-    publish_state();  // the last tick's (the episode ended before its decisions)
+    publish_state(true);  // the last tick's (the episode ended before its decisions), and the rest
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
@@ -200,13 +200,14 @@ class DdsFleet : public Fleet {
  private:
   // For observers only (EpisodeObserver::tick's moments), and only while one listens: no
   // observer, no cost.
-  void publish_state() {
-    if (state_.matched() == 0) return;
-    msg::WorldState m;
-    m.header(dds::stamp(run_, episode_, world_.tick(), dds::kSenderWorld));
-    dds::world_state_msg(world_, g_, m);
-    state_.send(m);
+  void publish_state(bool last = false) {
+    if (state_.matched() == 0 && states_.empty()) return;
+    if (states_.add(world_, g_, run_, episode_) || last) {
+      state_.send(states_.sample());
+      states_.clear();
+    }
   }
+  dds::StateBatch states_;
   dds::Bus& bus_;
   dds::Admission& admission_;
   dds::Heartbeats& hb_;
@@ -291,6 +292,7 @@ int WorldProcess::Impl::run() {
           nlohmann::json j = episode_json(r, grid);
           j["mode"] = e.mode == EpisodeMode::Greedy ? "greedy" : "untrained";
           j["source"] = "the world process of a fleet";
+          j["scenario"] = scenario_json(s, "");
           write_episode_files(dir, r, s, j);
         } catch (const std::exception& ex) {
           spdlog::error("cannot write the files of episode {} to {}: {} (the run goes on)", e.episode, dir, ex.what());

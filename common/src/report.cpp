@@ -19,6 +19,7 @@ nlohmann::json episode_json(const EpisodeResult& r, const Grid& g) {
   j["T"] = r.T;
   j["covered"] = r.covered;
   j["grid"] = {{"rows", g.rows()}, {"cols", g.cols()}};
+  j["area"] = {{"width", g.width()}, {"height", g.height()}};
   j["T_min"] = r.T_min;
   j["R"] = r.R;
   j["ticks"] = r.ticks;

@@ -262,6 +262,15 @@ void world_state_msg(const World& w, const Grid& g, msg::WorldState& out) {
   out.delayed_positions(static_cast<std::int32_t>(w.delayed_positions()));
 }
 
+bool StateBatch::add(const World& w, const Grid& g, std::uint64_t run, std::uint32_t episode) {
+  msg::WorldState st;
+  st.header(stamp(run, episode, w.tick(), kSenderWorld));
+  world_state_msg(w, g, st);
+  if (m_.states().empty()) m_.header(stamp(run, episode, w.tick(), kSenderWorld));
+  m_.states().push_back(std::move(st));
+  return m_.states().size() >= kStatesPerSample;
+}
+
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
                         std::vector<std::vector<int>>& final_neighbours) {
   const int n = s.agents.count;

@@ -47,10 +47,10 @@ const std::vector<TopicSpec>& topic_table() {
       {TopicId::XiAnswer, "uavcov_xi_answer", Naming::PerAgent, "uavcov::msg::XiAnswer", "ξ answer",
        {P::OtherAgents}, {P::Indexed, P::Observer}, true, {}, &make<TopicId::XiAnswer>,
        "a neighbour's ξ answer to the agent the topic names, which asked"},
-      {TopicId::WorldState, "uavcov_world_state", Naming::Single, "uavcov::msg::WorldState", "world state",
+      {TopicId::WorldState, "uavcov_world_state", Naming::Single, "uavcov::msg::WorldStates", "world state",
        {P::World}, {P::Observer}, true, {}, &make<TopicId::WorldState>,
-       "every tick while an observer has matched it: positions, velocities, γ points, who is alive, the global "
-       "coverage, the r_c links with the link filter's verdict, the fault counters"},
+       "while an observer has matched it, every tick in samples of up to 32: positions, velocities, γ points, who is "
+       "alive, the global coverage, the r_c links with the link filter's verdict, the fault counters"},
       {TopicId::BenchPing, "uavcov_bench_ping", Naming::Single, "uavcov::msg::AgentStatus", "bench ping",
        {P::BenchPing}, {P::BenchPong}, false, {}, &make<TopicId::BenchPing>, "bench --dds: the round trip's ping"},
       {TopicId::BenchPong, "uavcov_bench_pong", Naming::Single, "uavcov::msg::AgentStatus", "bench pong",

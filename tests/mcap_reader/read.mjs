@@ -61,7 +61,7 @@ for await (const msg of reader.readMessages({ validateCrcs: true })) {
   channels[ch.topic].count++;
   decoded++;
   if (ch.topic === "uavcov_world_state") {
-    worldStates.push([value.header.episode, value.header.tick, Array.from(value.positions)]);
+    for (const st of value.states) worldStates.push([st.header.episode, st.header.tick, Array.from(st.positions)]);
   } else if (ch.topic === "uavcov_episode_report") {
     episodes.push({ episode: value.header.episode, T: value.T, ticks: value.ticks });
   } else if (ch.topic === "/scene") {

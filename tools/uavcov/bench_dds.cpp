@@ -121,6 +121,7 @@ struct FleetFigure {
   std::vector<std::string> hashes;  // each episode's trajectory hash
   nlohmann::json profile;       // the world's wall profile (coordinator JSON "wall_profile")
   nlohmann::json profile_warm;  // the same without the run's first episode ("wall_profile_warm")
+  nlohmann::json recording;  // launch --record: the recorder's summary
 };
 
 // Runs `cmd` (a uavcov command with --json) and parses what it prints; `what` names it in the error.
@@ -135,9 +136,11 @@ nlohmann::json json_of(const std::string& cmd, const std::string& what) {
   return nlohmann::json::parse(out);
 }
 
-FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {}) {
+FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {},
+                  const std::string& record = "") {
   const std::string exe = self_exe();
   std::string cmd = "timeout 600 " + exe + " launch --json --episodes " + std::to_string(episodes);
+  if (!record.empty()) cmd += " --record " + record;
   if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
   for (const auto& s : c.sets) cmd += " --set '" + s + "'";
   cmd += " --set agents.count=" + std::to_string(agents) + " --set area.width=" + std::to_string(side) +
@@ -149,6 +152,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.area = side;
   fig.episodes = episodes;
   fig.wall_s = j["run_wall_s"].get<double>();
+  if (j.contains("recording")) fig.recording = j["recording"];
   if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
   if (j.contains("startup_s")) fig.startup_s = j["startup_s"].get<double>();
   if (j.contains("wall_profile")) fig.profile = j["wall_profile"];
@@ -648,6 +652,29 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
     }
   add(3, "signed", fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=", "security.protection=sign"}));
   add(3, "encrypted", fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=", "security.protection=encrypt"}));
+  // The cost of a recording (docs/recording.md): plain fleets of N = 3 and 10 without and
+  // with launch --record, in turns (without, with, without, with).
+  struct Recorded {
+    int agents;
+    std::vector<double> plain_us, recorded_us, bytes_per_episode;
+  };
+  std::vector<Recorded> recorded;
+  const std::string rec_file = "/tmp/uavcov-bench-recording-" + std::to_string(::getpid()) + ".mcap";
+  for (int n : {3, 10}) {
+    Recorded r{n, {}, {}, {}};
+    const double side = n == 3 ? s.area.width : 100;
+    for (int rep = 0; rep < 2; ++rep) {
+      const FleetFigure p = fleet(c, n, side, episodes);
+      r.plain_us.push_back(p.wall_s * 1e6 / static_cast<double>(p.ticks));
+      const FleetFigure w = fleet(c, n, side, episodes, {}, rec_file);
+      if (!w.recording.is_object() || !w.recording.value("ok", false))
+        throw std::runtime_error("bench: the N = " + std::to_string(n) + " fleet's recording failed: " + w.recording.dump());
+      r.recorded_us.push_back(w.wall_s * 1e6 / static_cast<double>(w.ticks));
+      r.bytes_per_episode.push_back(w.recording["bytes"].get<double>() / episodes);
+      std::filesystem::remove(rec_file);
+    }
+    recorded.push_back(r);
+  }
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
@@ -758,6 +785,12 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   j["security"] = {{"round_trip_us", {{"p50", rt_sec.p50_us}, {"p90", rt_sec.p90_us}, {"mean", rt_sec.mean_us}}},
                    {"round_trip_ratio", rt_sec.p50_us / rt.p50_us},
                    {"fleets", sl}};
+  nlohmann::json rl = nlohmann::json::array();
+  for (const Recorded& r : recorded)
+    rl.push_back({{"agents", r.agents}, {"plain_us_per_tick", r.plain_us}, {"recorded_us_per_tick", r.recorded_us},
+                  {"tick_ratio", median(r.recorded_us) / median(r.plain_us)},
+                  {"bytes_per_episode", median(r.bytes_per_episode)}});
+  j["recording"] = rl;
   if (c.json) {
     std::cout << j.dump() << std::endl;
     return 0;
@@ -871,6 +904,16 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
                 ticks.c_str(), l["median_us_per_tick"].get<double>(), l["tick_ratio_to_plain"].get<double>(), starts.c_str());
   }
   std::printf("goals: authenticated <= 1.2 x plain per tick at N = 3 and N = 10; start-up within 2 s at N = 3\n");
+  std::printf("recording (launch --record against the same plain fleet, in turns; %d episodes each):\n", episodes);
+  std::printf("%-4s %-22s %-22s %10s %16s\n", "N", "plain us/tick", "recorded us/tick", "x plain", "MB per episode");
+  for (const auto& r : rl) {
+    std::string p, w;
+    for (double x : r["plain_us_per_tick"]) p += (p.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
+    for (double x : r["recorded_us_per_tick"]) w += (w.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
+    std::printf("%-4d %-22s %-22s %10.3f %16.3f\n", r["agents"].get<int>(), p.c_str(), w.c_str(),
+                r["tick_ratio"].get<double>(), r["bytes_per_episode"].get<double>() / 1e6);
+  }
+  std::printf("goal: recording adds <= 10 %% per simulated tick at N = 3 and N = 10\n");
   return 0;
 }
 

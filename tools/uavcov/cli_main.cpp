@@ -7,6 +7,7 @@
 #include <cstring>
 #include <unistd.h>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -209,10 +210,11 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   batch_merge->add_option("DIRS", batch_args.merge_dirs, "the shards' --out folders")->required();
   batch_merge->add_option("--out", batch_args.out, "the merged results folder")->required();
 
-  auto* plot = app.add_subcommand("plot", "figures (PNG and SVG) of a batch's results: T and s² against each swept key, "
-                                          "convergence curves");
+  auto* plot = app.add_subcommand("plot", "figures (PNG and SVG) of a batch's results (T and s² against each swept key, "
+                                          "convergence curves) or of episodes (episode, train or launch --out: paths, "
+                                          "coverage, the communication graph)");
   std::string plot_dir, plot_out;
-  plot->add_option("DIR", plot_dir, "a batch's --out folder")->required();
+  plot->add_option("DIR", plot_dir, "a batch's --out folder, or an episode, train or launch --out folder")->required();
   plot->add_option("--out", plot_out, "folder for the figures (default DIR/figures)");
 
   auto* security = app.add_subcommand("security", "DDS Security files for a fleet (docs/security.md)");
@@ -358,7 +360,12 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     if (*topics) return run_topics(topics_json, topics_markdown);
     if (*batch_merge) return run_batch_merge(batch_args);
     if (*plot) {
-      const std::string script = std::string(UAVCOV_SOURCE_DIR) + "/tools/plot_batch.py";
+      // A batch's results, or the episode files of episode/train/launch --out.
+      namespace fs = std::filesystem;
+      const bool episodes = !fs::exists(fs::path(plot_dir) / "runs.jsonl") &&
+                            (fs::exists(fs::path(plot_dir) / "trajectory.csv") || fs::exists(fs::path(plot_dir) / "episodes") ||
+                             fs::exists(fs::path(plot_dir) / "untrained"));
+      const std::string script = std::string(UAVCOV_SOURCE_DIR) + (episodes ? "/tools/plot_episode.py" : "/tools/plot_batch.py");
       std::vector<std::string> args = {"/usr/bin/python3", script, plot_dir};
       if (!plot_out.empty()) args.push_back(plot_out);
       std::vector<char*> argv2;

@@ -5,7 +5,12 @@
 // it misses no sample of the run.
 #include <spdlog/spdlog.h>
 
+#include <sched.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -79,6 +84,15 @@ rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& sou
 }
 
 int run_record(const Common& c, const RecordArgs& a) {
+  // A passive participant yields the CPU to the fleet: its samples wait in its readers
+  // (reliable), the fleet's processes do not wait for it (docs/recording.md, "Size and cost").
+  // SCHED_IDLE: it runs only on CPU the fleet leaves idle (a nice value alone still took CPU
+  // from the fleet's processes at their wake-ups: docs/recording.md).
+  sched_param sp{};
+  if (::sched_setscheduler(0, SCHED_IDLE, &sp) != 0) {
+    errno = 0;
+    if (::nice(19) == -1 && errno != 0) spdlog::debug("nice: {}", std::strerror(errno));
+  }
   const Scenario s = c.load();
   if (a.out.empty()) throw std::invalid_argument("record: give --out FILE.mcap");
   if (s.network.security_enabled) {

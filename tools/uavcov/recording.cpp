@@ -10,6 +10,7 @@
 #include <zstd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -76,32 +77,10 @@ class CheckedFile final : public mcap::IWritable {
   std::string error_;
 };
 
+// A UAV's trail in the scene: its last positions (the whole path is in the raw channel).
+constexpr std::size_t kTrail = 60;
+
 json stamp_json(std::uint64_t ns) { return {{"sec", ns / 1000000000ULL}, {"nsec", ns % 1000000000ULL}}; }
-json vec3(double x, double y, double z) { return {{"x", x}, {"y", y}, {"z", z}}; }
-json pose(double x, double y, double z) {
-  return {{"position", vec3(x, y, z)}, {"orientation", {{"x", 0}, {"y", 0}, {"z", 0}, {"w", 1}}}};
-}
-json rgba(double r, double g, double b, double a) { return {{"r", r}, {"g", g}, {"b", b}, {"a", a}}; }
-// One colour per agent (a qualitative palette), grey for a lost one.
-json agent_colour(int i, bool alive, double a = 1.0) {
-  static const double p[10][3] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
-                                  {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
-                                  {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}};
-  if (!alive) return rgba(0.35, 0.35, 0.35, 0.6 * a);
-  const double* c = p[i % 10];
-  return rgba(c[0], c[1], c[2], a);
-}
-json entity(const std::string& id, std::uint64_t ns) {
-  return {{"timestamp", stamp_json(ns)}, {"frame_id", "area"}, {"id", id}, {"lifetime", {{"sec", 0}, {"nsec", 0}}},
-          {"frame_locked", false}, {"metadata", json::array()}, {"arrows", json::array()}, {"cubes", json::array()},
-          {"spheres", json::array()}, {"cylinders", json::array()}, {"lines", json::array()},
-          {"triangles", json::array()}, {"texts", json::array()}, {"models", json::array()}};
-}
-json line(int type, double thickness, json points, json colour, json colours = json::array()) {
-  return {{"type", type}, {"pose", pose(0, 0, 0)}, {"thickness", thickness}, {"scale_invariant", false},
-          {"points", std::move(points)}, {"color", std::move(colour)}, {"colors", std::move(colours)},
-          {"indices", json::array()}};
-}
 
 const char* mode_name(msg::RunMode m) {
   return m == msg::MODE_LEARNING ? "learning" : m == msg::MODE_GREEDY ? "greedy" : "untrained";
@@ -193,6 +172,7 @@ struct Recording::Impl {
   std::vector<std::uint8_t> alive;
   std::set<std::pair<int, int>> bad_links;  // (i << 16 | j, state) shown as lost or delayed
   std::uint64_t last_state_ns = 0;
+  std::uint64_t prev_batch_ns = 0;  // the last world-state sample's log time
   long shown_tick = -1;
   std::optional<msg::WorldState> undrawn;  // the last state, when its tick was not drawn
   std::map<int, std::string> joined;  // agent -> "pid@host" first seen in this run
@@ -251,7 +231,7 @@ Recording::Recording(const std::string& path, const Scenario& s, const RunInfo& 
   if (!impl_->file.error().empty()) throw RecordError("cannot record to " + path + ": " + impl_->file.error());
   mcap::McapWriterOptions opt("uavcov");
   opt.compression = mcap::Compression::Zstd;
-  opt.compressionLevel = mcap::CompressionLevel::Fast;
+  opt.compressionLevel = mcap::CompressionLevel::Fastest;
   opt.chunkSize = 1024 * 1024;
   opt.library = "uavcov " + dds::build_id() + " (mcap C++ " MCAP_LIBRARY_VERSION ")";
   impl_->writer.open(impl_->file, opt);
@@ -322,14 +302,27 @@ void Recording::sample(const dds::TopicSpec& t, int index, const void* data, std
 void Recording::Impl::derived(const dds::TopicSpec& t, int index, const void* data, std::uint64_t ns) {
   switch (t.id) {
     case dds::TopicId::WorldState: {
-      const auto& w = *static_cast<const msg::WorldState*>(data);
-      if (!in_episode || w.header().episode() != episode) {  // joined mid-run, or no start recorded
-        in_episode = true;
-        episode = w.header().episode();
-        trails.clear();
-        covered_shown = -1;
+      const auto& batch = *static_cast<const msg::WorldStates*>(data);
+      // The ticks of a sample, drawn at the times they were simulated: the sample's time for
+      // its last tick, earlier ones spread back by motion.dt scaled as the fleet ran.
+      const std::size_t k = batch.states().size();
+      if (k == 0) break;
+      const std::uint64_t tick_ns =
+          info.source == "in-process" ? static_cast<std::uint64_t>(std::llround(s.motion.dt * 1e9))
+          : prev_batch_ns != 0 && ns > prev_batch_ns ? (ns - prev_batch_ns) / k
+                                                     : 0;
+      prev_batch_ns = ns;
+      for (std::size_t i = 0; i < k; ++i) {
+        const msg::WorldState& w = batch.states()[i];
+        if (!in_episode || w.header().episode() != episode) {  // joined mid-run, or no start recorded
+          in_episode = true;
+          episode = w.header().episode();
+          trails.clear();
+          covered_shown = -1;
+        }
+        const std::uint64_t back = (k - 1 - i) * tick_ns;
+        scene(w, ns > back ? ns - back : ns, false);
       }
-      scene(w, ns, false);
       break;
     }
     case dds::TopicId::Control: {
@@ -421,7 +414,7 @@ void Recording::Impl::update_story(const msg::WorldState& w, std::uint64_t ns) {
   for (int i = 0; i < n; ++i) {
     auto& tr = trails[static_cast<std::size_t>(i)];
     tr.push_back({w.positions()[2 * i], w.positions()[2 * i + 1]});
-    if (tr.size() > 4000) tr.pop_front();
+    if (tr.size() > kTrail) tr.pop_front();
   }
   // Losses and link faults, as log lines when they change.
   if (alive.size() == static_cast<std::size_t>(n))
@@ -447,96 +440,239 @@ void Recording::Impl::update_story(const msg::WorldState& w, std::uint64_t ns) {
   }
 }
 
+namespace {
+// The scene's JSON, written straight into a string: nlohmann::json's tree cost ~350 us a tick
+// of a 3-UAV scene (measured with `episode --record`), far more than the fleet's own tick.
+class Js {
+ public:
+  std::string s;
+  Js& raw(const char* t) {
+    s += t;
+    return *this;
+  }
+  Js& num(double v) {
+    char b[32];
+    const auto r = std::to_chars(b, b + sizeof b, std::isfinite(v) ? v : 0.0);
+    s.append(b, r.ptr);
+    return *this;
+  }
+  Js& vec(double x, double y, double z) {
+    raw("{\"x\":").num(x).raw(",\"y\":").num(y).raw(",\"z\":").num(z).raw("}");
+    return *this;
+  }
+  Js& pose(double x, double y, double z) {
+    raw("{\"position\":").vec(x, y, z).raw(",\"orientation\":{\"x\":0,\"y\":0,\"z\":0,\"w\":1}}");
+    return *this;
+  }
+  Js& colour(const double c[4]) {
+    raw("{\"r\":").num(c[0]).raw(",\"g\":").num(c[1]).raw(",\"b\":").num(c[2]).raw(",\"a\":").num(c[3]).raw("}");
+    return *this;
+  }
+  Js& stamp(std::uint64_t ns) {
+    s += "{\"sec\":" + std::to_string(ns / 1000000000ULL) + ",\"nsec\":" + std::to_string(ns % 1000000000ULL) + "}";
+    return *this;
+  }
+  // An entity's head; its primitive arrays follow as `"cubes":[...]` members, then end().
+  void begin(const std::string& id, std::uint64_t ns, bool first) {
+    if (!first) s += ',';
+    raw("{\"timestamp\":").stamp(ns);
+    s += ",\"frame_id\":\"area\",\"id\":\"" + id + "\",\"lifetime\":{\"sec\":0,\"nsec\":0},\"frame_locked\":false,\"metadata\":[]";
+    have_.clear();
+  }
+  void array(const char* name) {
+    s += ",\"";
+    s += name;
+    s += "\":[";
+    have_.push_back(name);
+  }
+  void end() {
+    for (const char* a : {"arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"}) {
+      bool had = false;
+      for (const char* h : have_) had = had || std::strcmp(h, a) == 0;
+      if (!had) {
+        s += ",\"";
+        s += a;
+        s += "\":[]";
+      }
+    }
+    s += '}';
+  }
+
+ private:
+  std::vector<const char*> have_;
+};
+
+void agent_rgba(int i, bool alive, double a, double out[4]) {
+  static const double p[10][3] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
+                                  {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
+                                  {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}};
+  if (!alive) {
+    out[0] = out[1] = out[2] = 0.35;
+    out[3] = 0.6 * a;
+    return;
+  }
+  const double* c = p[i % 10];
+  out[0] = c[0];
+  out[1] = c[1];
+  out[2] = c[2];
+  out[3] = a;
+}
+}  // namespace
+
 void Recording::Impl::draw(const msg::WorldState& w, std::uint64_t ns) {
   const int n = static_cast<int>(w.alive().size());
   const long tick = w.header().tick();
   int lost_links = 0, delayed_links = 0;
   for (std::size_t k = 0; k + 3 <= w.links().size(); k += 3)
     if (w.links()[k + 2] != 0) (w.links()[k + 2] == 2 ? lost_links : delayed_links)++;
-  json update = {{"deletions", json::array()}, {"entities", json::array()}};
-  auto& ents = update["entities"];
+  Js j;
+  j.s.reserve(4096);
+  j.raw("{\"deletions\":[],\"entities\":[");
+  bool first = true;
   const double cw = grid.cell_width(), ch = grid.cell_height();
   if (covered_shown < 0) {
-    json area = entity("area", ns);
-    const double W = grid.width(), H = grid.height();
-    area["lines"].push_back(line(1, 0.3,
-                                 {vec3(0, 0, 0), vec3(W, 0, 0), vec3(W, H, 0), vec3(0, H, 0)},
-                                 rgba(0.2, 0.2, 0.2, 1)));
-    ents.push_back(area);
+    const double W = grid.width(), H = grid.height(), c[4] = {0.2, 0.2, 0.2, 1};
+    j.begin("area", ns, first);
+    first = false;
+    j.array("lines");
+    j.raw("{\"type\":1,\"pose\":").pose(0, 0, 0).raw(",\"thickness\":0.3,\"scale_invariant\":false,\"points\":[");
+    j.vec(0, 0, 0).raw(",").vec(W, 0, 0).raw(",").vec(W, H, 0).raw(",").vec(0, H, 0);
+    j.raw("],\"color\":").colour(c).raw(",\"colors\":[],\"indices\":[]}]");
+    j.end();
   }
   if (w.covered_cells() != covered_shown) {
-    json cells = entity("gamma-cells", ns);
     CellSet cov(grid.cells());
     if (w.covered().size() == cov.words().size())
       for (std::size_t k = 0; k < cov.words().size(); ++k) cov.words()[k] = w.covered()[k];
+    const double on_c[4] = {0.30, 0.69, 0.31, 0.55}, off_c[4] = {0.75, 0.75, 0.75, 0.25};
+    j.begin("gamma-cells", ns, first);
+    first = false;
+    j.array("cubes");
     for (int c = 0; c < grid.cells(); ++c) {
       const Vec2& p = grid.centre(grid.cell(c));
-      const bool on = cov.test(c);
-      cells["cubes"].push_back({{"pose", pose(p.x(), p.y(), 0)},
-                                {"size", vec3(cw * 0.96, ch * 0.96, 0.05)},
-                                {"color", on ? rgba(0.30, 0.69, 0.31, 0.55) : rgba(0.75, 0.75, 0.75, 0.25)}});
+      if (c) j.raw(",");
+      j.raw("{\"pose\":").pose(p.x(), p.y(), 0).raw(",\"size\":").vec(cw * 0.96, ch * 0.96, 0.05).raw(",\"color\":");
+      j.colour(cov.test(c) ? on_c : off_c).raw("}");
     }
-    ents.push_back(cells);
+    j.raw("]");
+    j.end();
     covered_shown = w.covered_cells();
   }
-  {
-    json uavs = entity("uavs", ns), targets = entity("targets", ns), trail = entity("trails", ns),
-         links = entity("links", ns);
-    for (int i = 0; i < n; ++i) {
-      const bool a = w.alive()[static_cast<std::size_t>(i)] != 0;
-      const double x = w.positions()[2 * i], y = w.positions()[2 * i + 1];
-      uavs["spheres"].push_back({{"pose", pose(x, y, 1.0)}, {"size", vec3(2.0, 2.0, 2.0)}, {"color", agent_colour(i, a)}});
-      uavs["texts"].push_back({{"pose", pose(x, y, 3.0)}, {"billboard", true}, {"font_size", 14.0},
-                               {"scale_invariant", true}, {"color", agent_colour(i, a)},
-                               {"text", "UAV " + std::to_string(i) + (a ? "" : " (lost)")}});
-      if (a && i < static_cast<int>(w.next().size()) && grid.contains(Cell{w.next()[i].row(), w.next()[i].col()})) {
-        const Vec2& g = grid.centre(Cell{w.next()[i].row(), w.next()[i].col()});
-        targets["cubes"].push_back(
-            {{"pose", pose(g.x(), g.y(), 0.2)}, {"size", vec3(1.2, 1.2, 0.4)}, {"color", agent_colour(i, true, 0.8)}});
-        targets["lines"].push_back(line(0, 0.1, {vec3(x, y, 1.0), vec3(g.x(), g.y(), 0.2)}, agent_colour(i, true, 0.5)));
+  double c[4];
+  // The UAVs, labelled, grey once lost.
+  j.begin("uavs", ns, first);
+  first = false;
+  j.array("spheres");
+  for (int i = 0; i < n; ++i) {
+    const bool a = w.alive()[static_cast<std::size_t>(i)] != 0;
+    agent_rgba(i, a, 1.0, c);
+    if (i) j.raw(",");
+    j.raw("{\"pose\":").pose(w.positions()[2 * i], w.positions()[2 * i + 1], 1.0).raw(",\"size\":").vec(2, 2, 2);
+    j.raw(",\"color\":").colour(c).raw("}");
+  }
+  j.raw("]");
+  j.array("texts");
+  for (int i = 0; i < n; ++i) {
+    const bool a = w.alive()[static_cast<std::size_t>(i)] != 0;
+    agent_rgba(i, a, 1.0, c);
+    if (i) j.raw(",");
+    j.raw("{\"pose\":").pose(w.positions()[2 * i], w.positions()[2 * i + 1], 3.0);
+    j.raw(",\"billboard\":true,\"font_size\":14,\"scale_invariant\":true,\"color\":").colour(c);
+    j.s += ",\"text\":\"UAV " + std::to_string(i) + (a ? "" : " (lost)") + "\"}";
+  }
+  j.raw("]");
+  j.end();
+  // Each UAV's next γ point, and a line to it.
+  j.begin("targets", ns, false);
+  std::string lines;
+  j.array("cubes");
+  bool any = false;
+  Js l;
+  for (int i = 0; i < n && i < static_cast<int>(w.next().size()); ++i) {
+    const Cell g{w.next()[i].row(), w.next()[i].col()};
+    if (!w.alive()[static_cast<std::size_t>(i)] || !grid.contains(g)) continue;
+    const Vec2& gp = grid.centre(g);
+    agent_rgba(i, true, 0.8, c);
+    if (any) {
+      j.raw(",");
+      l.raw(",");
+    }
+    any = true;
+    j.raw("{\"pose\":").pose(gp.x(), gp.y(), 0.2).raw(",\"size\":").vec(1.2, 1.2, 0.4).raw(",\"color\":").colour(c).raw("}");
+    agent_rgba(i, true, 0.5, c);
+    l.raw("{\"type\":0,\"pose\":").pose(0, 0, 0).raw(",\"thickness\":0.1,\"scale_invariant\":false,\"points\":[");
+    l.vec(w.positions()[2 * i], w.positions()[2 * i + 1], 1.0).raw(",").vec(gp.x(), gp.y(), 0.2);
+    l.raw("],\"color\":").colour(c).raw(",\"colors\":[],\"indices\":[]}");
+  }
+  j.raw("]");
+  j.array("lines");
+  j.s += l.s;
+  j.raw("]");
+  j.end();
+  // Trails: the last positions of each UAV (every tick drawn; the whole path is in the raw channel).
+  j.begin("trails", ns, false);
+  j.array("lines");
+  for (int i = 0; i < n; ++i) {
+    agent_rgba(i, w.alive()[static_cast<std::size_t>(i)] != 0, 0.7, c);
+    if (i) j.raw(",");
+    j.raw("{\"type\":0,\"pose\":").pose(0, 0, 0).raw(",\"thickness\":0.25,\"scale_invariant\":false,\"points\":[");
+    bool f = true;
+    if (static_cast<std::size_t>(i) < trails.size())
+      for (const auto& q : trails[static_cast<std::size_t>(i)]) {
+        if (!f) j.raw(",");
+        f = false;
+        j.vec(q[0], q[1], 0.5);
       }
-      json pts = json::array();
-      const auto& tr = trails[static_cast<std::size_t>(i)];
-      const std::size_t step = std::max<std::size_t>(1, tr.size() / 800);
-      for (std::size_t k = 0; k < tr.size(); k += step) pts.push_back(vec3(tr[k][0], tr[k][1], 0.5));
-      if (!tr.empty()) pts.push_back(vec3(tr.back()[0], tr.back()[1], 0.5));
-      trail["lines"].push_back(line(0, 0.25, std::move(pts), agent_colour(i, a, 0.7)));
-    }
-    json pts = json::array(), cols = json::array();
-    for (std::size_t k = 0; k + 3 <= w.links().size(); k += 3) {
-      const int i = w.links()[k], j = w.links()[k + 1], st = w.links()[k + 2];
-      if (i < 0 || j < 0 || i >= n || j >= n) continue;
-      const json c = st == 2 ? rgba(0.85, 0.1, 0.1, 1) : st == 1 ? rgba(1.0, 0.6, 0.0, 1) : rgba(0.2, 0.6, 0.9, 0.6);
-      pts.push_back(vec3(w.positions()[2 * i], w.positions()[2 * i + 1], 1.0));
-      pts.push_back(vec3(w.positions()[2 * j], w.positions()[2 * j + 1], 1.0));
-      cols.push_back(c);
-      cols.push_back(c);
-    }
-    links["lines"].push_back(line(2, 0.2, std::move(pts), rgba(0.2, 0.6, 0.9, 0.6), std::move(cols)));
-    for (json* e : {&uavs, &targets, &trail, &links}) ents.push_back(std::move(*e));
+    j.raw("],\"color\":").colour(c).raw(",\"colors\":[],\"indices\":[]}");
   }
-  {
-    const std::string text = update.dump();
-    write(channel("/scene", "json", "foxglove.SceneUpdate", "jsonschema", assets::kSceneUpdateSchema),
-          reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), ns, ns);
-    shown_tick = tick;
+  j.raw("]");
+  j.end();
+  // The r_c links: blue delivered, orange delayed, red lost (the link filter's verdict).
+  j.begin("links", ns, false);
+  j.array("lines");
+  const double ok_c[4] = {0.2, 0.6, 0.9, 0.6}, late_c[4] = {1.0, 0.6, 0.0, 1}, lost_c[4] = {0.85, 0.1, 0.1, 1};
+  j.raw("{\"type\":2,\"pose\":").pose(0, 0, 0).raw(",\"thickness\":0.2,\"scale_invariant\":false,\"points\":[");
+  Js cols;
+  bool f = true;
+  for (std::size_t k = 0; k + 3 <= w.links().size(); k += 3) {
+    const int a = w.links()[k], b = w.links()[k + 1], st = w.links()[k + 2];
+    if (a < 0 || b < 0 || a >= n || b >= n) continue;
+    const double* lc = st == 2 ? lost_c : st == 1 ? late_c : ok_c;
+    if (!f) {
+      j.raw(",");
+      cols.raw(",");
+    }
+    f = false;
+    j.vec(w.positions()[2 * a], w.positions()[2 * a + 1], 1.0).raw(",").vec(w.positions()[2 * b], w.positions()[2 * b + 1], 1.0);
+    cols.colour(lc).raw(",").colour(lc);
   }
+  j.raw("],\"color\":").colour(ok_c).raw(",\"colors\":[");
+  j.s += cols.s;
+  j.raw("],\"indices\":[]}]");
+  j.end();
+  j.raw("]}");
+  write(channel("/scene", "json", "foxglove.SceneUpdate", "jsonschema", assets::kSceneUpdateSchema),
+        reinterpret_cast<const std::uint8_t*>(j.s.data()), j.s.size(), ns, ns);
+  shown_tick = tick;
   // The network's story, at the drawn ticks.
-  {
-    std::vector<Vec2> p(static_cast<std::size_t>(n));
-    std::vector<char> al(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      p[static_cast<std::size_t>(i)] = Vec2(w.positions()[2 * i], w.positions()[2 * i + 1]);
-      al[static_cast<std::size_t>(i)] = static_cast<char>(w.alive()[static_cast<std::size_t>(i)]);
-    }
-    const GraphMetrics g = graph_metrics(p, al, s.comm_radius);
-    write_json("/network", "uavcov.Network", kNetworkSchema,
-               {{"episode", episode}, {"tick", tick}, {"time", w.time()}, {"agents", g.agents}, {"links", g.links},
-                {"components", g.components}, {"algebraic_connectivity", g.algebraic_connectivity},
-                {"pairs_in_range", g.pairs_in_range}, {"lost_links", lost_links}, {"delayed_links", delayed_links},
-                {"covered_fraction", static_cast<double>(w.covered_cells()) / grid.cells()}},
-               ns);
+  std::vector<Vec2> p(static_cast<std::size_t>(n));
+  std::vector<char> al(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    p[static_cast<std::size_t>(i)] = Vec2(w.positions()[2 * i], w.positions()[2 * i + 1]);
+    al[static_cast<std::size_t>(i)] = static_cast<char>(w.alive()[static_cast<std::size_t>(i)]);
   }
+  const GraphMetrics g = graph_metrics(p, al, s.comm_radius);
+  Js nj;
+  nj.s = "{\"episode\":" + std::to_string(episode) + ",\"tick\":" + std::to_string(tick) + ",\"time\":";
+  nj.num(w.time()).raw(",\"agents\":");
+  nj.s += std::to_string(g.agents) + ",\"links\":" + std::to_string(g.links) + ",\"components\":" +
+          std::to_string(g.components) + ",\"algebraic_connectivity\":";
+  nj.num(g.algebraic_connectivity).raw(",\"pairs_in_range\":").num(g.pairs_in_range);
+  nj.s += ",\"lost_links\":" + std::to_string(lost_links) + ",\"delayed_links\":" + std::to_string(delayed_links) +
+          ",\"covered_fraction\":";
+  nj.num(static_cast<double>(w.covered_cells()) / grid.cells()).raw("}");
+  write(channel("/network", "json", "uavcov.Network", "jsonschema", kNetworkSchema),
+        reinterpret_cast<const std::uint8_t*>(nj.s.data()), nj.s.size(), ns, ns);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -752,6 +888,7 @@ struct InProcessSamples::Impl {
   std::uint32_t episode = 0;
   std::uint64_t t0 = 0;  // the episode's start in simulated ns: episodes follow each other
   std::uint64_t next_t0 = 0;
+  dds::StateBatch states;
   std::uint64_t at(int tick) const {
     return t0 + static_cast<std::uint64_t>(std::llround(tick * s.motion.dt * 1e9));
   }
@@ -815,15 +952,19 @@ void InProcessSamples::round(const std::vector<DecisionTask>& tasks, const std::
 
 void InProcessSamples::tick(const World& w) {
   Impl& m = *impl_;
-  msg::WorldState st;
-  st.header(dds::stamp(m.run, m.episode, w.tick(), dds::kSenderWorld));
-  dds::world_state_msg(w, m.g, st);
-  m.put<dds::TopicId::WorldState>(st, -1, w.tick());
+  if (m.states.add(w, m.g, m.run, m.episode)) {
+    m.put<dds::TopicId::WorldState>(m.states.sample(), -1, w.tick());
+    m.states.clear();
+  }
 }
 
 void InProcessSamples::finished(const EpisodeResult& r, const World& w) {
   Impl& m = *impl_;
   const int last = r.ticks - 1;
+  if (!m.states.empty()) {  // the episode's last states, as the world sends them before its report
+    m.put<dds::TopicId::WorldState>(m.states.sample(), -1, last);
+    m.states.clear();
+  }
   msg::EpisodeReport rep;
   rep.header(dds::stamp(m.run, m.episode, last, dds::kSenderWorld));
   dds::report_msg(r, w, rep);

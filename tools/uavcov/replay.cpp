@@ -5,6 +5,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -116,7 +117,7 @@ bool fields_of(const dds::TopicSpec& t, const void* d, Fields& f, std::uint32_t&
       f.seq("alive", m.alive());
       return true;
     }
-    case dds::TopicId::WorldState: {
+    case dds::TopicId::WorldState: {  // one state of a sample (see states_of)
       const auto& m = *static_cast<const msg::WorldState*>(d);
       head(m.header());
       f.num("time", m.time());
@@ -221,6 +222,20 @@ struct Expected {
   Fields fields;
 };
 
+// The compared items of a sample: the sample itself, or each tick's state of a world-state
+// sample (so a divergence names its tick, however the ticks were cut into samples).
+void each_expected(const dds::TopicSpec& t, const void* d, const std::function<void(Expected&&)>& on) {
+  if (t.id == dds::TopicId::WorldState) {
+    for (const msg::WorldState& w : static_cast<const msg::WorldStates*>(d)->states()) {
+      Expected e;
+      if (fields_of(t, &w, e.fields, e.episode, e.tick)) on(std::move(e));
+    }
+    return;
+  }
+  Expected e;
+  if (fields_of(t, d, e.fields, e.episode, e.tick)) on(std::move(e));
+}
+
 struct Divergence : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
@@ -282,8 +297,7 @@ int check(const Common& c, const ReplayArgs& a) {
         starts.push_back({st, {mode_of(ctl.mode()), {ctl.header().episode(), alive}}});
       }
     }
-    Expected e;
-    if (fields_of(*d.spec, d.data, e.fields, e.episode, e.tick)) recorded[m.topic].push_back(std::move(e));
+    each_expected(*d.spec, d.data, [&](Expected&& e) { recorded[m.topic].push_back(std::move(e)); });
     return true;
   });
   if (starts.empty()) throw rec::RecordError(a.file + ": no episode start recorded: nothing to re-run");
@@ -316,10 +330,8 @@ int check(const Common& c, const ReplayArgs& a) {
   std::set<std::string> missing_topics;
   long long total = 0;
   std::string divergence;
-  rec::InProcessSamples samples(s, grid, engine, [&](const dds::TopicSpec& t, int index, const void* data, std::uint64_t) {
+  auto compare = [&](const dds::TopicSpec& t, int index, Expected&& e) {
     if (!divergence.empty()) return;
-    Expected e;
-    if (!fields_of(t, data, e.fields, e.episode, e.tick)) return;
     const std::string name = t.name(index);
     auto it = recorded.find(name);
     if (it == recorded.end() && compared[name] == 0) {
@@ -346,6 +358,9 @@ int check(const Common& c, const ReplayArgs& a) {
     it->second.pop_front();
     ++compared[name];
     ++total;
+  };
+  rec::InProcessSamples samples(s, grid, engine, [&](const dds::TopicSpec& t, int index, const void* data, std::uint64_t) {
+    each_expected(t, data, [&](Expected&& e) { compare(t, index, std::move(e)); });
   });
   engine.set_observer(&samples);
   const ProcessSchedule schedule(s);

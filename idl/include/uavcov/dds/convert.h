@@ -67,6 +67,22 @@ Decision decision_of(const msg::GammaDecision& m, const Grid& g, CellSet& map);
 void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out);
 // The world's state at its tick (msg::WorldState), header left to the caller.
 void world_state_msg(const World& w, const Grid& g, msg::WorldState& out);
+// The ticks of one uavcov_world_state sample (WorldStates).
+constexpr std::size_t kStatesPerSample = 32;
+// Gathers the world's states tick by tick into samples of kStatesPerSample, the rest at the
+// episode's end: the world process and an in-process recording cut them alike.
+class StateBatch {
+ public:
+  // Adds the state of `w`'s tick; true when the batch is full (take() it).
+  bool add(const World& w, const Grid& g, std::uint64_t run, std::uint32_t episode);
+  bool empty() const { return m_.states().empty(); }
+  // The batch as a sample, and a fresh one.
+  msg::WorldStates& sample() { return m_; }
+  void clear() { m_.states().clear(); }
+
+ private:
+  msg::WorldStates m_;
+};
 // The result and each agent's final neighbours.
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
                         std::vector<std::vector<int>>& final_neighbours);
