@@ -12,7 +12,12 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <condition_variable>
+#include <deque>
 #include <iostream>
+#include <mutex>
+#include <thread>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -84,15 +89,6 @@ rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& sou
 }
 
 int run_record(const Common& c, const RecordArgs& a) {
-  // A passive participant yields the CPU to the fleet: its samples wait in its readers
-  // (reliable), the fleet's processes do not wait for it (docs/recording.md, "Size and cost").
-  // SCHED_IDLE: it runs only on CPU the fleet leaves idle (a nice value alone still took CPU
-  // from the fleet's processes at their wake-ups: docs/recording.md).
-  sched_param sp{};
-  if (::sched_setscheduler(0, SCHED_IDLE, &sp) != 0) {
-    errno = 0;
-    if (::nice(19) == -1 && errno != 0) spdlog::debug("nice: {}", std::strerror(errno));
-  }
   const Scenario s = c.load();
   if (a.out.empty()) throw std::invalid_argument("record: give --out FILE.mcap");
   if (s.network.security_enabled) {
@@ -117,10 +113,56 @@ int run_record(const Common& c, const RecordArgs& a) {
   if (c.json) std::cout << nlohmann::json{{"ready", true}, {"file", a.out}}.dump() << std::endl;
   const dds::Contract mine = dds::contract_of(s, "recorder", "");
   bool contract_seen = false, run_over = false;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::uint64_t> last_seq;
+  std::uint64_t lost = 0;
   std::uint64_t first_ns = 0, last_ns = 0;
   std::string ended;
   auto over_at = std::chrono::steady_clock::time_point{};
   int status = proc::kExitOk;
+  // Two threads: this one takes every sample off its reader as it comes (its history, KEEP_LAST,
+  // must never fill: a gap is counted and the recording says it is incomplete), and a writer
+  // thread, on CPU the fleet leaves idle (SCHED_IDLE), serializes, draws and compresses them.
+  struct Item {
+    Endpoint* e;
+    void* data;
+    std::uint64_t log_ns, pub_ns;
+  };
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<Item> queue;
+  bool taking = true;
+  std::string write_error;
+  std::thread writer([&] {
+    sched_param sp{};
+    if (::pthread_setschedparam(::pthread_self(), SCHED_IDLE, &sp) != 0)
+      spdlog::debug("the recorder's writer thread keeps its priority (SCHED_IDLE refused)");
+    for (;;) {
+      Item it{};
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return !queue.empty() || !taking; });
+        if (queue.empty()) return;
+        it = queue.front();
+        queue.pop_front();
+      }
+      if (write_error.empty()) {
+        recording.sample(*it.e->spec, it.e->index, it.data, it.log_ns, it.pub_ns);
+        if (!recording.ok()) {
+          std::lock_guard<std::mutex> lock(mu);
+          write_error = recording.error();
+        }
+      }
+      it.e->type->deleteData(it.data);
+    }
+  });
+  auto stop_writer = [&] {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      taking = false;
+    }
+    cv.notify_all();
+    if (writer.joinable()) writer.join();
+  };
   try {
     for (;;) {
       bus.check_stop();
@@ -130,6 +172,17 @@ int run_record(const Common& c, const RecordArgs& a) {
         while (e.reader->take_next_sample(e.buffer, &info) == ReturnCode_t::RETCODE_OK) {
           if (!info.valid_data) continue;
           any = true;
+          // Each writer numbers its samples 1, 2, ...: a gap is samples this recorder never got
+          // (it fell so far behind that its reader's history, KEEP_LAST, dropped them).
+          {
+            const auto& id = info.sample_identity;
+            const std::uint64_t seq = static_cast<std::uint64_t>(id.sequence_number().to64long());
+            auto [it, fresh] = last_seq.emplace(id.writer_guid(), seq);
+            if (!fresh) {
+              if (seq > it->second + 1) lost += seq - it->second - 1;
+              it->second = std::max(it->second, seq);
+            }
+          }
           std::uint64_t log_ns = ns_of(info.reception_timestamp);
           const std::uint64_t pub_ns = ns_of(info.source_timestamp);
           if (log_ns == 0) log_ns = pub_ns;
@@ -151,8 +204,13 @@ int run_record(const Common& c, const RecordArgs& a) {
             run_over = true;
             over_at = std::chrono::steady_clock::now();
           }
-          recording.sample(*e.spec, e.index, e.buffer, log_ns, pub_ns);
-          if (!recording.ok()) throw rec::RecordError(recording.error());
+          {
+            std::lock_guard<std::mutex> lock(mu);
+            if (!write_error.empty()) throw rec::RecordError(write_error);
+            queue.push_back({&e, e.buffer, log_ns, pub_ns});
+          }
+          cv.notify_one();
+          e.buffer = e.type->createData();  // the queued sample is the writer's now
         }
       }
       // The run is over: the agents' last statuses came before; a moment more for stragglers.
@@ -169,15 +227,33 @@ int run_record(const Common& c, const RecordArgs& a) {
     std::fprintf(stderr, "uavcov record: error: %s\n", e.what());
     ended = "failed";
     status = proc::kExitFailed;
+  } catch (...) {
+    stop_writer();
+    throw;
+  }
+  stop_writer();  // every sample taken is written first
+  if (!write_error.empty() && status == proc::kExitOk) {
+    std::fprintf(stderr, "uavcov record: error: %s\n", write_error.c_str());
+    ended = "failed";
+    status = proc::kExitFailed;
   }
   for (Endpoint& e : eps) e.type->deleteData(e.buffer);
+  recording.set_lost(lost);
   recording.close();
   if (!recording.ok() && status == proc::kExitOk) {
     std::fprintf(stderr, "uavcov record: error: %s\n", recording.error().c_str());
     status = proc::kExitFailed;
   }
+  if (lost > 0 && status == proc::kExitOk) {
+    std::fprintf(stderr,
+                 "uavcov record: error: %llu samples of the run never reached the recorder (it fell behind the fleet "
+                 "and its readers' histories dropped them): the recording is incomplete\n",
+                 static_cast<unsigned long long>(lost));
+    status = proc::kExitFailed;
+  }
   nlohmann::json j = {{"file", a.out},
                       {"messages", recording.messages()},
+                      {"lost_samples", lost},
                       {"bytes", recording.bytes()},
                       {"duration_s", last_ns > first_ns ? (last_ns - first_ns) * 1e-9 : 0.0},
                       {"ended", ended},

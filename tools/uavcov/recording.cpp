@@ -271,6 +271,11 @@ void Recording::close() {
     impl_->writer.terminate();
     return;
   }
+  mcap::Metadata end;
+  end.name = "uavcov.end";
+  end.metadata["messages"] = std::to_string(messages_);
+  end.metadata["lost_samples"] = std::to_string(lost_);
+  (void)impl_->writer.write(end);
   impl_->writer.close();
   if (!impl_->file.error().empty()) fail(impl_->file.error());
 }
@@ -818,6 +823,10 @@ void read_records(Cursor c, ReadState& st, RecordingSummary& sum, bool in_chunk,
         if (name == "uavcov") {
           sum.metadata = std::move(m);
           sum.has_metadata = true;
+        } else if (name == "uavcov.end") {
+          sum.has_end = true;
+          std::uint64_t v = 0;
+          if (m.count("lost_samples") && parse_decimal(m["lost_samples"], v)) sum.lost_samples = v;
         }
         break;
       }

@@ -70,12 +70,15 @@ class Recording {
   const std::string& path() const { return path_; }
   std::uint64_t messages() const { return messages_; }
   std::uint64_t bytes() const;
+  // Samples of the run the recorder knows it never got (gaps in a writer's sequence numbers):
+  // written at close in the metadata record "uavcov.end".
+  void set_lost(std::uint64_t n) { lost_ = n; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::string path_, error_;
-  std::uint64_t messages_ = 0;
+  std::uint64_t messages_ = 0, lost_ = 0;
   bool closed_ = false;
   void fail(const std::string& why);
 };
@@ -99,6 +102,8 @@ struct RecordingSummary {
   std::string truncation;          // what ended it, if truncated
   std::uint64_t chunks = 0;
   std::string library;             // the header's library
+  bool has_end = false;            // the "uavcov.end" record: the writer closed the file
+  std::uint64_t lost_samples = 0;  // as it says
 };
 // Reads every message in file order (within a chunk, the writer's order), calling `on`;
 // `on` returning false stops early. Throws RecordError, naming the file and the byte

@@ -522,6 +522,7 @@ int run_record_info(const std::string& file, bool json) {
                       {"lost_agents", losses},
                       {"restarts", restarts},
                       {"chunks", sum.chunks},
+                      {"lost_samples", sum.lost_samples},
                       {"truncated", sum.truncated}};
   if (sum.truncated) j["truncation"] = sum.truncation;
   if (json) {
@@ -539,6 +540,9 @@ int run_record_info(const std::string& file, bool json) {
               lost_exchanges, delayed_exchanges, lost_positions, delayed_positions, kills, losses, restarts);
   std::printf("  %zu channels in %llu chunks:\n", counts.size(), static_cast<unsigned long long>(sum.chunks));
   for (const auto& [t, n] : counts) std::printf("    %-34s %8lld  %s\n", t.c_str(), n, schemas[t].c_str());
+  if (sum.lost_samples > 0)
+    std::printf("  INCOMPLETE: %llu samples of the run never reached the recorder\n",
+                static_cast<unsigned long long>(sum.lost_samples));
   if (sum.truncated)
     std::printf("  TRUNCATED: %s; read up to byte %llu (its last complete chunk)\n", sum.truncation.c_str(),
                 static_cast<unsigned long long>(sum.complete_bytes));
