@@ -312,3 +312,28 @@ TEST_CASE("uavcov record joins a running fleet by hand; killed mid-run it leaves
   CHECK(j["episodes"].get<int>() >= 1);
   std::filesystem::remove_all(d);
 }
+
+TEST_CASE("a long MC-Q training recorded by launch misses no sample and replays identical", "[dds]") {
+  const std::string d = tmp_dir("long");
+  const std::string file = d + "/train.mcap";
+  const int domain = test::free_domain();
+  const auto o = shell("timeout 300 " + kBin + " launch --algo mcq --train --train-episodes 60 --json --record " + file +
+                       " --domain " + std::to_string(domain) + " 2>" + d + "/launch.err");
+  INFO(read_all(d + "/launch.err"));
+  REQUIRE(o.status == 0);
+  const auto res = nlohmann::json::parse(o.out);
+  CHECK(res["recording"]["ok"] == true);
+  CHECK(res["recording"]["lost_samples"] == 0);
+  const auto info = nlohmann::json::parse(shell(kBin + " record info --json " + file).out);
+  CHECK(info["episodes"] == 62);
+  CHECK(info["lost_samples"] == 0);
+  bool xi = false;
+  for (const auto& t : info["topics"]) xi = xi || t["topic"].get<std::string>().rfind("uavcov_xi_query_", 0) == 0;
+  CHECK(xi);  // MC-Q's neighbours' questions are on the wire, and in the file
+  const auto same = shell(kBin + " replay " + file + " --check 2>&1");
+  INFO(same.out);
+  CHECK(same.status == 0);
+  CHECK(same.out.find("identical: ") == 0);
+  CHECK(same.out.find(" of 62 episodes ") != std::string::npos);
+  std::filesystem::remove_all(d);
+}
