@@ -168,7 +168,7 @@ TEST_CASE("a recording that cannot be written is refused before the run, naming 
   std::filesystem::remove_all(d);
 }
 
-TEST_CASE("replay and record info refuse a file that is not MCAP, a corrupt chunk and another protocol; a cut file reads up to its last complete chunk") {
+TEST_CASE("replay and record info refuse a file that is not MCAP, a corrupt chunk and another protocol, and read a cut file up to its last complete chunk") {
   const std::string d = tmp_dir("bad");
   const std::string good = d + "/good.mcap";
   REQUIRE(shell(kBin + " train --algo miq --episodes 6 --record " + good + " > /dev/null").status == 0);
@@ -287,7 +287,7 @@ TEST_CASE("a faulted fleet run recorded: Foxglove's readers decode it, its posit
   std::filesystem::remove_all(d);
 }
 
-TEST_CASE("uavcov record joins a running fleet by hand; killed mid-run it leaves a readable file that says it is truncated", "[dds]") {
+TEST_CASE("uavcov record joins a running fleet by hand, and killed mid-run it leaves a readable file that says it is truncated", "[dds]") {
   const std::string d = tmp_dir("byhand");
   const int domain = test::free_domain();
   const std::string D = std::to_string(domain);
@@ -335,5 +335,31 @@ TEST_CASE("a long MC-Q training recorded by launch misses no sample and replays 
   CHECK(same.status == 0);
   CHECK(same.out.find("identical: ") == 0);
   CHECK(same.out.find(" of 62 episodes ") != std::string::npos);
+  std::filesystem::remove_all(d);
+}
+
+TEST_CASE("replay --publish plays a recording onto a domain, where a recorder records it again, sample for sample", "[dds]") {
+  const std::string d = tmp_dir("publish");
+  const std::string first = d + "/first.mcap", again = d + "/again.mcap";
+  REQUIRE(shell(kBin + " train --algo miq --episodes 3 --record " + first + " > /dev/null").status == 0);
+  const std::string D = std::to_string(test::free_domain());
+  // The recorder ends by itself once the played run is over (its control's last sample).
+  const auto o = shell("(timeout 120 " + kBin + " record --insecure --domain " + D + " --out " + again + " --json > " + d +
+                       "/rec.json 2>" + d + "/rec.err &); sleep 1.5; timeout 120 " + kBin + " replay " + first +
+                       " --publish --insecure --domain " + D + " --rate 20 2>&1; for i in $(seq 200); do [ -s " + d +
+                       "/rec.json ] && grep -q messages " + d + "/rec.json && break; sleep 0.1; done");
+  INFO(o.out + read_all(d + "/rec.err"));
+  REQUIRE(o.status == 0);
+  CHECK(o.out.find("replay: published ") != std::string::npos);
+  const auto a = nlohmann::json::parse(shell(kBin + " record info --json " + first).out);
+  const auto b = nlohmann::json::parse(shell(kBin + " record info --json " + again).out);
+  std::map<std::string, long> ca, cb;
+  for (const auto& t : a["topics"])
+    if (t["topic"].get<std::string>()[0] != '/') ca[t["topic"]] = t["messages"];
+  for (const auto& t : b["topics"])
+    if (t["topic"].get<std::string>()[0] != '/') cb[t["topic"]] = t["messages"];
+  CHECK(ca == cb);
+  CHECK(b["episodes"] == a["episodes"]);
+  CHECK(b["T"] == a["T"]);
   std::filesystem::remove_all(d);
 }

@@ -98,7 +98,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   }
   const EpisodeResult r = engine.run(initial_positions(s, s.seed, init), opt);
   nlohmann::json recording;
-  if (recorder) recording = finish_recording(recorder->recording());
+  if (recorder) recording = finish_recording(*recorder);
 
   nlohmann::json j = episode_json(r, engine.grid());
   j["algo"] = algorithm_name(algo);

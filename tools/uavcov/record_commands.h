@@ -32,7 +32,7 @@ rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& sou
                       const std::string& command);
 // Closes an in-process run's recording: what the result says of it ({file, ok, messages,
 // bytes, error}); a recording that failed (a full disk) is said in one line on stderr.
-nlohmann::json finish_recording(rec::Recording& r);
+nlohmann::json finish_recording(rec::InProcessRecorder& r);
 // The command line of this process, for a recording's metadata.
 std::string& command_line();
 

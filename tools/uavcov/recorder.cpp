@@ -54,8 +54,9 @@ struct Endpoint {
 
 }  // namespace
 
-nlohmann::json finish_recording(rec::Recording& r) {
-  r.close();
+nlohmann::json finish_recording(rec::InProcessRecorder& in) {
+  in.close();
+  rec::Recording& r = in.recording();
   nlohmann::json j = {{"file", r.path()}, {"ok", r.ok()}, {"messages", r.messages()}, {"bytes", r.bytes()}};
   if (!r.ok()) {
     j["error"] = r.error();

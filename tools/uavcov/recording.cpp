@@ -1005,6 +1005,14 @@ void InProcessSamples::finished(const EpisodeResult& r, const World& w) {
   m.next_t0 = m.at(last) + 1000000000ULL;  // a second of simulated time between episodes
 }
 
+void InProcessSamples::run_over() {
+  Impl& m = *impl_;
+  msg::EpisodeControl c;
+  c.header(dds::stamp(m.run, m.episode + 1, -1, dds::kSenderCoordinator));
+  c.command(msg::CONTROL_RUN_OVER);
+  m.sink(dds::topic(dds::TopicId::Control), -1, &c, m.next_t0);
+}
+
 InProcessRecorder::InProcessRecorder(const std::string& path, const Scenario& s, const Grid& g, Engine& engine,
                                      RunInfo info)
     : rec_(path, s, info),

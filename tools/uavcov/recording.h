@@ -126,6 +126,8 @@ class InProcessSamples : public EpisodeObserver {
              const std::vector<const CellSet*>& maps) override;
   void tick(const World& w) override;
   void finished(const EpisodeResult& r, const World& w) override;
+  // The run is over: the coordinator's last control sample (CONTROL_RUN_OVER).
+  void run_over();
 
  private:
   struct Impl;
@@ -138,6 +140,11 @@ class InProcessRecorder {
   InProcessRecorder(const std::string& path, const Scenario& s, const Grid& g, Engine& engine, RunInfo info);
   ~InProcessRecorder();
   Recording& recording() { return rec_; }
+  // Ends the run's samples (CONTROL_RUN_OVER, as a fleet's coordinator sends) and closes.
+  void close() {
+    samples_.run_over();
+    rec_.close();
+  }
 
  private:
   Recording rec_;

@@ -78,7 +78,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   if (!save_dir.empty()) save_checkpoint(save_dir, team, s, r.history);
   nlohmann::json recording;
   if (recorder) {  // the greedy test's re-run below is not part of the run
-    recording = finish_recording(recorder->recording());
+    recording = finish_recording(*recorder);
     recorder.reset();
   }
   if (!a.out.empty()) {
