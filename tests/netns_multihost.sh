@@ -74,11 +74,18 @@ faults=(--set "faults.links=[{loss: 0.3}, {from: 0, to: 2, delay: 2, start: 10, 
 saved=("${common[@]}")
 common+=("${faults[@]}")
 "$bin" episode "${common[@]}" --json > "$work/local-faulted.json" || exit 1
+# The faulted episode recorded from a host of its own: a recorder (the folder's 'observer')
+# that every process waits for (network.observers), then checked against the in-process engine.
+common+=(--set network.observers=1)
+on 2 "$bin" record "${common[@]}" --domain "$domain" --out "$work/faulted.mcap" --algo miq --json > "$work/record.json" 2> "$work/record.err" & pids+=($!)
 run_fleet "$domain" > "$work/net-faulted.json" || { echo "FAIL: the faulted multi-host episode did not finish"; exit 1; }
 wait
 for f in "j['trajectory_hash']" "j['T']" "j['lost_agents']" "j['lost_exchanges']" "j['delayed_positions']"; do
   check "faulted episode $f" "$(field "$work/local-faulted.json" "$f")" "$(field "$work/net-faulted.json" "$f")"
 done
+check "the faulted episode's recording from a third host" "True" "$(tail -1 "$work/record.json" | /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['ok'])" 2>&1)"
+replayed=$("$bin" replay "$work/faulted.mcap" --check 2>&1)
+check "its replay --check" "identical" "${replayed%%:*}"
 common=("${saved[@]}")
 # 5. Without multicast discovery: unicast initial peers, then a Fast DDS discovery server.
 for how in peers server; do

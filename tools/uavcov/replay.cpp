@@ -428,7 +428,30 @@ int publish(const Common& c, const ReplayArgs& a) {
     throw std::invalid_argument("replay --publish writes the fleet's topics as no role of a fleet: give --insecure, on a "
                                 "domain of viewers and tools (docs/recording.md)");
   dds::Bus bus(a.domain, s.network, "replay");
+  // Every topic's writer first, each matched by a reader, before the first sample: the
+  // topics are VOLATILE, so a sample written before a reader matched never reaches it.
   std::map<std::string, dds::fdds::DataWriter*> writers;
+  rec::read_recording(a.file, [&](const rec::RecordedMessage& m) {
+    int index = -1;
+    if (m.encoding != "cdr" || writers.count(m.topic)) return true;
+    if (const dds::TopicSpec* t = dds::find_topic(m.topic, info.agents, &index)) writers[m.topic] = bus.writer(*t, index);
+    return true;
+  });
+  spdlog::info("replay: waiting for a reader of each of {} topics on domain {}", writers.size(), a.domain);
+  dds::WaitWatch matched(s.network.discovery_timeout);
+  for (;;) {
+    std::size_t missing = 0;
+    for (const auto& [name, w] : writers) missing += dds::matched(w) < 1;
+    if (missing == 0) break;
+    bus.check_stop();
+    if (matched.expired()) {
+      spdlog::warn("replay: {} of {} topics have no reader after network.discovery_timeout = {} s: publishing anyway",
+                   missing, writers.size(), s.network.discovery_timeout);
+      break;
+    }
+    bus.wait(0.05);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the readers' side of the match
   const auto t0 = std::chrono::steady_clock::now();
   std::uint64_t first_ns = 0;
   long long sent = 0;
@@ -437,7 +460,7 @@ int publish(const Common& c, const ReplayArgs& a) {
     Decoded d;
     if (!decode(m, info.agents, d, a.file)) return true;
     auto it = writers.find(m.topic);
-    if (it == writers.end()) it = writers.emplace(m.topic, bus.writer(*d.spec, d.index)).first;
+    if (it == writers.end()) return true;
     if (first_ns == 0) first_ns = m.log_ns;
     const double at = m.log_ns > first_ns ? (m.log_ns - first_ns) * 1e-9 / a.rate : 0.0;
     const auto due = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(at));
