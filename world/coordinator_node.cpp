@@ -76,11 +76,13 @@ class DdsRunner : public EpisodeRunner {
       control_.send(c);
       told.insert(whom.begin(), whom.end());
     };
-    const auto until = Clock::now() + std::chrono::milliseconds(1500);
     // A process that joined has its control reader, but our writer may not have matched it
-    // yet (the join's writer and reader match on their own): a moment for that.
-    while (control_.matched() < static_cast<int>(refusing_.size()) && Clock::now() < until)
+    // yet (the join's writer and reader match on their own): up to 5 s for that (under CI
+    // load 1.5 s was once too little, and that agent waited out network.discovery_timeout).
+    const auto matched_by = Clock::now() + std::chrono::seconds(5);
+    while (control_.matched() < static_cast<int>(refusing_.size()) && Clock::now() < matched_by)
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const auto until = Clock::now() + std::chrono::milliseconds(1500);
     tell(refusing_);
     while (Clock::now() < until) {
       std::vector<dds::Prefix> late;

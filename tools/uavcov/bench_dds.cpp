@@ -657,21 +657,27 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   struct Recorded {
     int agents;
     std::vector<double> plain_us, recorded_us, bytes_per_episode;
+    std::vector<std::string> failed;  // recordings that did not complete, and why
   };
   std::vector<Recorded> recorded;
   const std::string rec_file = "/tmp/uavcov-bench-recording-" + std::to_string(::getpid()) + ".mcap";
   for (int n : {3, 10}) {
-    Recorded r{n, {}, {}, {}};
+    Recorded r{n, {}, {}, {}, {}};
     const double side = n == 3 ? s.area.width : 100;
     for (int rep = 0; rep < 2; ++rep) {
       const FleetFigure p = fleet(c, n, side, episodes);
       r.plain_us.push_back(p.wall_s * 1e6 / static_cast<double>(p.ticks));
       const FleetFigure w = fleet(c, n, side, episodes, {}, rec_file);
-      if (!w.recording.is_object() || !w.recording.value("ok", false))
-        throw std::runtime_error("bench: the N = " + std::to_string(n) + " fleet's recording failed: " + w.recording.dump());
+      std::filesystem::remove(rec_file);
+      // A recording that did not complete (its recorder died: Fast DDS 2.9.1's PDP.cpp:1140
+      // abort was seen once) is no figure of a recording's cost: said, and left out.
+      if (!w.recording.is_object() || !w.recording.value("ok", false)) {
+        if (proc::stop_requested()) throw proc::Stopped();
+        r.failed.push_back(w.recording.is_object() ? w.recording.value("error", w.recording.dump()) : "no recording");
+        continue;
+      }
       r.recorded_us.push_back(w.wall_s * 1e6 / static_cast<double>(w.ticks));
       r.bytes_per_episode.push_back(w.recording["bytes"].get<double>() / episodes);
-      std::filesystem::remove(rec_file);
     }
     recorded.push_back(r);
   }
@@ -786,10 +792,15 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
                    {"round_trip_ratio", rt_sec.p50_us / rt.p50_us},
                    {"fleets", sl}};
   nlohmann::json rl = nlohmann::json::array();
-  for (const Recorded& r : recorded)
-    rl.push_back({{"agents", r.agents}, {"plain_us_per_tick", r.plain_us}, {"recorded_us_per_tick", r.recorded_us},
-                  {"tick_ratio", median(r.recorded_us) / median(r.plain_us)},
-                  {"bytes_per_episode", median(r.bytes_per_episode)}});
+  for (const Recorded& r : recorded) {
+    nlohmann::json e = {{"agents", r.agents}, {"plain_us_per_tick", r.plain_us}, {"recorded_us_per_tick", r.recorded_us},
+                        {"failed", r.failed}};
+    if (!r.recorded_us.empty()) {
+      e["tick_ratio"] = median(r.recorded_us) / median(r.plain_us);
+      e["bytes_per_episode"] = median(r.bytes_per_episode);
+    }
+    rl.push_back(e);
+  }
   j["recording"] = rl;
   if (c.json) {
     std::cout << j.dump() << std::endl;
@@ -910,8 +921,11 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
     std::string p, w;
     for (double x : r["plain_us_per_tick"]) p += (p.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
     for (double x : r["recorded_us_per_tick"]) w += (w.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
-    std::printf("%-4d %-22s %-22s %10.3f %16.3f\n", r["agents"].get<int>(), p.c_str(), w.c_str(),
-                r["tick_ratio"].get<double>(), r["bytes_per_episode"].get<double>() / 1e6);
+    if (r.contains("tick_ratio"))
+      std::printf("%-4d %-22s %-22s %10.3f %16.3f\n", r["agents"].get<int>(), p.c_str(), w.c_str(),
+                  r["tick_ratio"].get<double>(), r["bytes_per_episode"].get<double>() / 1e6);
+    for (const auto& f : r["failed"])
+      std::printf("%-4d a recording did not complete: %s\n", r["agents"].get<int>(), f.get<std::string>().c_str());
   }
   std::printf("goal: recording adds <= 10 %% per simulated tick at N = 3 and N = 10\n");
   return 0;
