@@ -667,7 +667,15 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
     for (int rep = 0; rep < 2; ++rep) {
       const FleetFigure p = fleet(c, n, side, episodes);
       r.plain_us.push_back(p.wall_s * 1e6 / static_cast<double>(p.ticks));
-      const FleetFigure w = fleet(c, n, side, episodes, {}, rec_file);
+      FleetFigure w;
+      try {
+        w = fleet(c, n, side, episodes, {}, rec_file);
+      } catch (const std::exception& e) {
+        if (proc::stop_requested()) throw;
+        std::filesystem::remove(rec_file);
+        r.failed.push_back(std::string("the recorded fleet did not run: ") + e.what());
+        continue;
+      }
       std::filesystem::remove(rec_file);
       // A recording that did not complete (its recorder died: Fast DDS 2.9.1's PDP.cpp:1140
       // abort was seen once) is no figure of a recording's cost: said, and left out.

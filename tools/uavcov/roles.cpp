@@ -592,7 +592,11 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // secured launches of 10 agents here, one of them failing after 30 s; through a server of
   // its own, 0 of 14 launches of 3 and 10 agents (2026-12-22).
   const bool secured_server = s.network.security_enabled && !profile.empty();
-  if ((s.agents.count > simple_max || secured_server) && s.network.discovery_server.empty()) {
+  // launch --record's recorder is one more participant: a plain fleet of 10 agents and a
+  // recorder with simple discovery aborted in Fast DDS 2.9.1's PDP.cpp:1140 (docs/dds-notes.md
+  // 12) in 2 of 2 fresh-clone CI runs of bench --dds.
+  const int participants_over = s.agents.count + (a.record.empty() ? 0 : 1);
+  if ((participants_over > simple_max || secured_server) && s.network.discovery_server.empty()) {
     if (s.network.security_enabled && profile.empty())
       throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) +
                                   " with DDS Security: a fleet this large needs a discovery server, and " + why_simple);
@@ -601,7 +605,11 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         secured_server ? std::string("a secured fleet")
                        : "agents.count = " + std::to_string(s.agents.count) + " > " + std::to_string(simple_max),
         where, profile);
-    if (s.agents.count > simple_max)
+    if (s.agents.count <= simple_max && participants_over > simple_max && !secured_server)
+      spdlog::info("agents.count = {} and a recorder: a discovery server of this run's own on {} (with simple "
+                   "discovery Fast DDS 2.9.1 aborted)",
+                   s.agents.count, where);
+    else if (s.agents.count > simple_max)
       spdlog::info("agents.count = {} > {}: a discovery server of this run's own on {} ({})", s.agents.count, simple_max,
                    where,
                    s.agents.count > kMaxAgentsAtOnce
