@@ -173,10 +173,8 @@ struct Recording::Impl {
   std::set<std::pair<int, int>> bad_links;  // (i << 16 | j, state) shown as lost or delayed
   std::uint64_t last_state_ns = 0;
   std::uint64_t prev_batch_ns = 0;  // the last world-state sample's log time
-  long shown_tick = -1;
   std::optional<msg::WorldState> undrawn;  // the last state, when its tick was not drawn
   std::map<int, std::string> joined;  // agent -> "pid@host" first seen in this run
-  bool run_started = false;
 
   mcap::ChannelId channel(const std::string& topic, const std::string& encoding, const std::string& schema_name,
                           const std::string& schema_encoding, const std::string& schema_data) {
@@ -333,7 +331,6 @@ void Recording::Impl::derived(const dds::TopicSpec& t, int index, const void* da
     case dds::TopicId::Control: {
       const auto& c = *static_cast<const msg::EpisodeControl*>(data);
       if (c.command() == msg::CONTROL_START) {
-        run_started = true;
         episode = c.header().episode();
         in_episode = true;
         trails.assign(static_cast<std::size_t>(s.agents.count), {});
@@ -658,7 +655,6 @@ void Recording::Impl::draw(const msg::WorldState& w, std::uint64_t ns) {
   j.raw("]}");
   write(channel("/scene", "json", "foxglove.SceneUpdate", "jsonschema", assets::kSceneUpdateSchema),
         reinterpret_cast<const std::uint8_t*>(j.s.data()), j.s.size(), ns, ns);
-  shown_tick = tick;
   // The network's story, at the drawn ticks.
   std::vector<Vec2> p(static_cast<std::size_t>(n));
   std::vector<char> al(static_cast<std::size_t>(n));
