@@ -301,7 +301,6 @@ AgentProcess::Impl::Impl(const Scenario& sc, int domain, const AgentJob& j, cons
   needed.need(status.get(), 1, "coordinator");
   needed.need(requests.get(), 1, "world");
   needed.need(rewards.get(), 1, "coordinator");
-  needed.need_observed(decisions.get(), 1, s.network.observers);
   needed.need_observed(status.get(), 1, s.network.observers);
   if (peers) {
     peers->need(needed);

@@ -30,7 +30,7 @@ add_custom_target(uavcov_build_id
           -P ${CMAKE_CURRENT_SOURCE_DIR}/build_id.cmake
   BYPRODUCTS ${UAVCOV_BUILD_ID_H}
   COMMENT "uavcov build id")
-add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp src/follower.cpp src/process.cpp src/security.cpp src/topics.cpp src/trust.cpp)
+add_library(uavcov_dds STATIC src/bus.cpp src/convert.cpp src/raw.cpp src/follower.cpp src/process.cpp src/security.cpp src/topics.cpp src/trust.cpp)
 add_dependencies(uavcov_dds uavcov_build_id)
 target_include_directories(uavcov_dds PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen_build_id)
 target_include_directories(uavcov_dds PUBLIC include)

@@ -57,14 +57,18 @@ TEST_CASE("security init makes one identity per process, granted exactly its own
   CHECK(std::find(g.publish.begin(), g.publish.end(), "uavcov_episode_control") == g.publish.end());
   CHECK(std::find(g.subscribe.begin(), g.subscribe.end(), "uavcov_episode_control") != g.subscribe.end());
   CHECK_THROWS_WITH(grant_for("agent-3", 3), "no identity 'agent-3' in a fleet of 3 agents");
-  // The observer (a recorder, a viewer) reads every fleet topic and writes none; the
-  // discovery server has no topic; both have their files, and the server its profile.
+  // The observer (a recorder, a viewer) reads every fleet topic but the requests and answers
+  // (the world relays them in its states) and writes none; the discovery server has no
+  // topic; both have their files, and the server its profile.
   const Grant obs = grant_for("observer", 3);
   CHECK(obs.publish.empty());
   std::size_t fleet_topics = 0;
   for (const auto& t : uavcov::dds::topic_table())
-    if (t.fleet) fleet_topics += t.indices(3).size();
+    if (t.fleet && t.id != uavcov::dds::TopicId::Request && t.id != uavcov::dds::TopicId::Decision)
+      fleet_topics += t.indices(3).size();
   CHECK(obs.subscribe.size() == fleet_topics);
+  CHECK(std::find(obs.subscribe.begin(), obs.subscribe.end(), "uavcov_world_state") != obs.subscribe.end());
+  CHECK(std::find(obs.subscribe.begin(), obs.subscribe.end(), "uavcov_decision_request_0") == obs.subscribe.end());
   CHECK(grant_for(kDiscoveryServerIdentity, 3).publish.empty());
   CHECK(grant_for(kDiscoveryServerIdentity, 3).subscribe.empty());
   CHECK_NOTHROW(check(d.path, "observer", 0));

@@ -48,13 +48,13 @@ class DdsFleet : public Fleet {
     for (std::size_t i = 0; i < dec_.size(); ++i) {
       m.need(dec_[i].get(), 1, dds::security::agent_identity(static_cast<int>(i)));
       m.need(req_[i].get(), 1, dds::security::agent_identity(static_cast<int>(i)));
-      m.need_observed(req_[i].get(), 1, obs);
     }
   }
 
   void begin(std::uint64_t run, const dds::EpisodeStart& e) {
     run_ = run;
     episode_ = e.episode;
+    observed_ = state_.matched() > 0;
     kill_tick_ = e.process_faults && schedule_.role_kill_episode(FaultRole::World) == static_cast<int>(e.episode)
                      ? schedule_.role_kill_tick(FaultRole::World)
                      : -1;
@@ -78,6 +78,7 @@ class DdsFleet : public Fleet {
       dds::request_msg(tasks[k], m);
       profile_.neighbours += static_cast<long>(m.neighbours().size());
       req_[static_cast<std::size_t>(tasks[k].agent)].send(m);
+      if (observed_) relay_request(tasks[k].agent, m);
     }
     decisions.assign(tasks.size(), Decision{});
     maps.assign(tasks.size(), nullptr);
@@ -110,6 +111,7 @@ class DdsFleet : public Fleet {
         dec_[static_cast<std::size_t>(a)].take([&](const msg::GammaDecision& d, const dds::From& from) {
           const auto& h = d.header();
           if (!from.bound) throw dds::BadSample("not agent " + std::to_string(a) + " of this run");
+          if (observed_) states_.relay(dds::TopicId::Decision, a, &d, from.received_ns, from.sourced_ns);
           if (done[k] || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
           CellSet& buf = maps_[static_cast<std::size_t>(a)];
           Decision dec = dds::decision_of(d, g_, buf);
@@ -176,6 +178,7 @@ class DdsFleet : public Fleet {
     m.agent(static_cast<std::int16_t>(agent));
     m.reason(msg::REASON_KILLED);
     req_[static_cast<std::size_t>(agent)].send(m);
+    if (observed_) relay_request(agent, m);
   }
   void finish(const EpisodeResult& r, const World& w) override {
     publish_state(true);  // the last tick's (the episode ended before its decisions), and the rest
@@ -201,13 +204,27 @@ class DdsFleet : public Fleet {
   // For observers only (EpisodeObserver::tick's moments), and only while one listens: no
   // observer, no cost.
   void publish_state(bool last = false) {
-    if (state_.matched() == 0 && states_.empty()) return;
-    if (states_.add(world_, g_, run_, episode_) || last) {
+    observed_ = state_.matched() > 0;
+    if (!observed_ && states_.empty()) return;
+    const bool full = states_.add(world_, g_, run_, episode_);
+    // A slow fleet's states reach a live viewer at least ten times a second.
+    const auto now = Clock::now();
+    if (full || last || now - state_sent_ > std::chrono::milliseconds(100)) {
+      state_sent_ = now;
       state_.send(states_.sample());
       states_.clear();
     }
   }
+  // Observers get the world's requests and the answers it takes inside its states (uavcov.idl's
+  // Relayed), not as readers of their own.
+  void relay_request(int agent, const msg::DecisionRequest& m) {
+    const auto now = std::chrono::system_clock::now().time_since_epoch();
+    const auto ns = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count());
+    states_.relay(dds::TopicId::Request, agent, &m, ns, ns);
+  }
   dds::StateBatch states_;
+  bool observed_ = false;  // an observer has matched the world's states (as of the last tick)
+  Clock::time_point state_sent_{};
   dds::Bus& bus_;
   dds::Admission& admission_;
   dds::Heartbeats& hb_;

@@ -316,10 +316,11 @@ fdds::DataWriter* Bus::writer(const TopicSpec& t, int index) {
   return w;
 }
 
-fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderListener* listener, bool wakes) {
+fdds::DataReader* Bus::reader(const TopicSpec& t, int index, fdds::DataReaderListener* listener, bool wakes,
+                              fdds::TypeSupport type) {
   check_party(t, index, false);
   const std::string name = t.name(index);
-  fdds::TypeSupport type = t.make_type();
+  if (type.empty()) type = t.make_type();
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = t.qos.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;

@@ -221,33 +221,38 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
   out.delayed_positions(static_cast<std::int32_t>(r.delayed_positions));
 }
 
+// Into `out`'s own sequences, which keep their storage from one tick to the next (a batch
+// reuses its states): the world builds this every tick while an observer listens.
 void world_state_msg(const World& w, const Grid& g, msg::WorldState& out) {
   const int n = w.agents();
   out.time(w.time());
-  std::vector<double> p, v;
-  std::vector<msg::GammaCell> cur, nxt;
-  std::vector<std::uint8_t> alive;
-  p.reserve(2 * static_cast<std::size_t>(n));
-  v.reserve(2 * static_cast<std::size_t>(n));
+  auto& p = out.positions();
+  auto& v = out.velocities();
+  auto& cur = out.current();
+  auto& nxt = out.next();
+  auto& alive = out.alive();
+  p.clear();
+  v.clear();
+  cur.clear();
+  nxt.clear();
+  alive.clear();
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    p.insert(p.end(), {w.positions()[k].x(), w.positions()[k].y()});
-    v.insert(v.end(), {w.velocities()[k].x(), w.velocities()[k].y()});
+    p.push_back(w.positions()[k].x());
+    p.push_back(w.positions()[k].y());
+    v.push_back(w.velocities()[k].x());
+    v.push_back(w.velocities()[k].y());
     cur.push_back(cell_msg(w.current(i)));
     nxt.push_back(cell_msg(w.next(i)));
     alive.push_back(w.alive(i) ? 1 : 0);
   }
-  out.positions(std::move(p));
-  out.velocities(std::move(v));
-  out.current(std::move(cur));
-  out.next(std::move(nxt));
-  out.alive(std::move(alive));
   out.covered_cells(w.covered_cells());
-  CellSet covered(g.cells());
+  auto& covered = out.covered();
+  covered.assign((static_cast<std::size_t>(g.cells()) + 63) / 64, 0);
   for (int c = 0; c < g.cells(); ++c)
-    if (w.coverings(g.cell(c)) > 0) covered.set(c);
-  out.covered(words_of(covered));
-  std::vector<std::int16_t> links;
+    if (w.coverings(g.cell(c)) > 0) covered[static_cast<std::size_t>(c) / 64] |= std::uint64_t{1} << (c % 64);
+  auto& links = out.links();
+  links.clear();
   for (int i = 0; i < n; ++i)
     for (int j : w.neighbours(i)) {
       if (j <= i) continue;
@@ -255,7 +260,6 @@ void world_state_msg(const World& w, const Grid& g, msg::WorldState& out) {
       const int state = (a.lost || b.lost) ? 2 : (a.delay_ticks > 0 || b.delay_ticks > 0) ? 1 : 0;
       links.insert(links.end(), {static_cast<std::int16_t>(i), static_cast<std::int16_t>(j), static_cast<std::int16_t>(state)});
     }
-  out.links(std::move(links));
   out.lost_exchanges(static_cast<std::int32_t>(w.lost_exchanges()));
   out.delayed_exchanges(static_cast<std::int32_t>(w.delayed_exchanges()));
   out.lost_positions(static_cast<std::int32_t>(w.lost_positions()));
@@ -263,12 +267,54 @@ void world_state_msg(const World& w, const Grid& g, msg::WorldState& out) {
 }
 
 bool StateBatch::add(const World& w, const Grid& g, std::uint64_t run, std::uint32_t episode) {
-  msg::WorldState st;
+  auto& states = m_.states();
+  if (n_ == 0) m_.header(stamp(run, episode, w.tick(), kSenderWorld));
+  if (n_ == states.size()) states.emplace_back();
+  msg::WorldState& st = states[n_++];
   st.header(stamp(run, episode, w.tick(), kSenderWorld));
   world_state_msg(w, g, st);
-  if (m_.states().empty()) m_.header(stamp(run, episode, w.tick(), kSenderWorld));
-  m_.states().push_back(std::move(st));
-  return m_.states().size() >= kStatesPerSample;
+  return n_ >= kStatesPerSample;
+}
+
+msg::WorldStates& StateBatch::sample() {
+  // A batch cut short (the episode's end) drops the states it did not fill this time, and
+  // every batch the relayed samples it did not.
+  if (m_.states().size() > n_) m_.states().resize(n_);
+  if (m_.relayed().size() > relayed_) m_.relayed().resize(relayed_);
+  return m_;
+}
+
+void StateBatch::clear() {
+  n_ = 0;
+  relayed_ = 0;
+}
+
+std::uint8_t relayed_code(TopicId id) {
+  return id == TopicId::Request ? 1 : id == TopicId::Decision ? 2 : 0;
+}
+bool relayed_topic(std::uint8_t code, TopicId& id) {
+  if (code == 1) id = TopicId::Request;
+  else if (code == 2) id = TopicId::Decision;
+  else return false;
+  return true;
+}
+
+void StateBatch::relay(TopicId id, int agent, const void* sample, std::uint64_t log_ns, std::uint64_t publish_ns) {
+  fdds::TypeSupport& type = id == TopicId::Request ? request_type_ : decision_type_;
+  if (type.empty()) type = topic(id).make_type();
+  void* d = const_cast<void*>(sample);
+  const std::uint32_t size = type->getSerializedSizeProvider(d)();
+  if (payload_.max_size < size) payload_.reserve(size);
+  payload_.length = 0;
+  if (!type->serialize(d, &payload_)) throw DdsError("a sample of " + topic(id).name(agent) + " could not be serialized for observers");
+  auto& all = m_.relayed();
+  if (relayed_ == all.size()) all.emplace_back();
+  msg::RelayedSample& r = all[relayed_++];
+  r.topic(relayed_code(id));
+  r.agent(static_cast<std::int16_t>(agent));
+  r.log_ns(log_ns);
+  r.publish_ns(publish_ns);
+  r.cdr().assign(payload_.data, payload_.data + payload_.length);
 }
 
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,

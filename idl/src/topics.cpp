@@ -18,12 +18,14 @@ const std::vector<TopicSpec>& topic_table() {
        "the start of each episode (mode, start positions, who takes part, the members table, the run's learning "
        "episodes), a checkpoint request, the end of the run"},
       {TopicId::Request, "uavcov_decision_request", Naming::PerAgent, "uavcov::msg::DecisionRequest", "decision request",
-       {P::World}, {P::Indexed, P::Observer}, true, {}, &make<TopicId::Request>,
+       {P::World}, {P::Indexed}, true, {}, &make<TopicId::Request>,
        "a tick at which the agent must decide, with only what the link filter lets it hear: its neighbours within "
-       "r_c, their current and next γ points and γ-maps, its own position, the coverage counts; or its scripted kill"},
+       "r_c, their current and next γ points and γ-maps, its own position, the coverage counts; or its scripted kill "
+       "(observers get each one inside uavcov_world_state)"},
       {TopicId::Decision, "uavcov_gamma_decision", Naming::PerAgent, "uavcov::msg::GammaDecision", "γ decision",
-       {P::Indexed}, {P::World, P::Observer}, true, {}, &make<TopicId::Decision>,
-       "the answer to a request: action, next γ point, case, A', the agent's γ-map after fusion"},
+       {P::Indexed}, {P::World}, true, {}, &make<TopicId::Decision>,
+       "the answer to a request: action, next γ point, case, A', the agent's γ-map after fusion (observers get "
+       "each one the world takes inside uavcov_world_state)"},
       {TopicId::Report, "uavcov_episode_report", Naming::Single, "uavcov::msg::EpisodeReport", "episode report",
        {P::World}, {P::Coordinator, P::Observer}, true, {}, &make<TopicId::Report>,
        "the episode is over: T, covered, hash, visits, final neighbours, counters, losses, the world's wall profile"},
@@ -49,8 +51,9 @@ const std::vector<TopicSpec>& topic_table() {
        "a neighbour's ξ answer to the agent the topic names, which asked"},
       {TopicId::WorldState, "uavcov_world_state", Naming::Single, "uavcov::msg::WorldStates", "world state",
        {P::World}, {P::Observer}, true, {}, &make<TopicId::WorldState>,
-       "while an observer has matched it, every tick in samples of up to 32: positions, velocities, γ points, who is "
-       "alive, the global coverage, the r_c links with the link filter's verdict, the fault counters"},
+       "while an observer has matched it, every tick in samples of up to 512 (at least every 0.1 s): positions, velocities, γ points, who is "
+       "alive, the global coverage, the r_c links with the link filter's verdict, the fault counters; and, relayed, "
+       "every decision request the world wrote and every answer it took since the last sample"},
       {TopicId::BenchPing, "uavcov_bench_ping", Naming::Single, "uavcov::msg::AgentStatus", "bench ping",
        {P::BenchPing}, {P::BenchPong}, false, {}, &make<TopicId::BenchPing>, "bench --dds: the round trip's ping"},
       {TopicId::BenchPong, "uavcov_bench_pong", Naming::Single, "uavcov::msg::AgentStatus", "bench pong",

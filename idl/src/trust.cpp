@@ -22,6 +22,11 @@ Prefix to_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& g) {
 
 Prefix prefix_of(const eprosima::fastdds::dds::SampleInfo& info) { return to_prefix(info.sample_identity.writer_guid().guidPrefix); }
 
+std::uint64_t ns_of(const eprosima::fastrtps::rtps::Time_t& t) {
+  if (t.seconds() < 0) return 0;
+  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ULL + t.nanosec();
+}
+
 std::string show(const Prefix& p) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%02x%02x%02x%02x.%02x%02x%02x%02x.%02x%02x%02x%02x", p[0], p[1], p[2], p[3], p[4], p[5],

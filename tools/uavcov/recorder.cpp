@@ -2,7 +2,9 @@
 // under DDS Security) that writes every sample of every fleet topic of the topic table into
 // an MCAP recording (recording.h). It writes nothing on the bus, so it changes no result;
 // started by `launch --record`, the fleet waits for it to match (network.observers) so that
-// it misses no sample of the run.
+// it misses no sample of the run. During the run it only copies each sample's bytes as they
+// came (raw.h) into the recording's spool; the requests and answers the world relays, the
+// derived channels and the compression are done when the recording closes.
 #include <spdlog/spdlog.h>
 
 #include <sched.h>
@@ -25,16 +27,12 @@
 #include "record_commands.h"
 #include "recording.h"
 #include "uavcov/dds/bus.h"
+#include "uavcov/dds/raw.h"
 #include "uavcov/dds/security.h"
 #include "uavcov/dds/trust.h"
 
 namespace uavcov::cli {
 namespace {
-
-std::uint64_t ns_of(const eprosima::fastrtps::rtps::Time_t& t) {
-  if (t.seconds() < 0) return 0;
-  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ULL + t.nanosec();
-}
 
 std::string file_text(const std::string& path) {
   if (path.empty()) return "";
@@ -48,8 +46,7 @@ struct Endpoint {
   const dds::TopicSpec* spec;
   int index;
   dds::fdds::DataReader* reader;
-  dds::fdds::TypeSupport type;
-  void* buffer;
+  dds::RawSample* buffer;
 };
 
 }  // namespace
@@ -105,11 +102,17 @@ int run_record(const Common& c, const RecordArgs& a) {
   for (const dds::TopicSpec& t : dds::topic_table()) {
     if (!t.fleet) continue;
     for (int i : t.indices(s.agents.count)) {
-      Endpoint e{&t, i, bus.reader(t, i), t.make_type(), nullptr};
-      e.buffer = e.type->createData();
-      eps.push_back(e);
+      // Requests and answers come relayed inside the world's states (uavcov.idl's RelayedSample).
+      if (!t.reads(dds::Party::Observer, -1, i)) continue;
+      eps.push_back({&t, i, bus.reader(t, i, nullptr, true, dds::raw_type(t)), new dds::RawSample()});
     }
   }
+  // The two topics the recorder itself looks into: the world's join (the contract) and the
+  // episode control (the end of the run).
+  dds::fdds::TypeSupport join_type = dds::topic(dds::TopicId::Join).make_type();
+  dds::fdds::TypeSupport control_type = dds::topic(dds::TopicId::Control).make_type();
+  msg::Join join;
+  msg::EpisodeControl control;
   spdlog::info("recording domain {} ({} topics) to {}", a.domain, eps.size(), a.out);
   if (c.json) std::cout << nlohmann::json{{"ready", true}, {"file", a.out}}.dump() << std::endl;
   const dds::Contract mine = dds::contract_of(s, "recorder", "");
@@ -125,7 +128,7 @@ int run_record(const Common& c, const RecordArgs& a) {
   // thread, on CPU the fleet leaves idle (SCHED_IDLE), serializes, draws and compresses them.
   struct Item {
     Endpoint* e;
-    void* data;
+    dds::RawSample* data;
     std::uint64_t log_ns, pub_ns;
   };
   std::mutex mu;
@@ -147,13 +150,13 @@ int run_record(const Common& c, const RecordArgs& a) {
         queue.pop_front();
       }
       if (write_error.empty()) {
-        recording.sample(*it.e->spec, it.e->index, it.data, it.log_ns, it.pub_ns);
+        recording.raw(*it.e->spec, it.e->index, it.data->cdr.data(), it.data->cdr.size(), it.log_ns, it.pub_ns);
         if (!recording.ok()) {
           std::lock_guard<std::mutex> lock(mu);
           write_error = recording.error();
         }
       }
-      it.e->type->deleteData(it.data);
+      delete it.data;
     }
   });
   auto stop_writer = [&] {
@@ -184,15 +187,17 @@ int run_record(const Common& c, const RecordArgs& a) {
               it->second = std::max(it->second, seq);
             }
           }
-          std::uint64_t log_ns = ns_of(info.reception_timestamp);
-          const std::uint64_t pub_ns = ns_of(info.source_timestamp);
+          std::uint64_t log_ns = dds::ns_of(info.reception_timestamp);
+          const std::uint64_t pub_ns = dds::ns_of(info.source_timestamp);
           if (log_ns == 0) log_ns = pub_ns;
           if (first_ns == 0) first_ns = log_ns;
           last_ns = log_ns;
-          if (e.spec->id == dds::TopicId::Join && e.index == dds::kSenderWorld && !contract_seen) {
+          const auto& bytes = e.buffer->cdr;
+          if (e.spec->id == dds::TopicId::Join && e.index == dds::kSenderWorld && !contract_seen &&
+              dds::decode(join_type, bytes.data(), bytes.size(), &join)) {
             // The fleet's own contract: a recorder of another scenario would draw and check
             // another world.
-            dds::Contract theirs = dds::contract_of(*static_cast<const msg::Join*>(e.buffer));
+            dds::Contract theirs = dds::contract_of(join);
             dds::Contract me = mine;
             me.build = theirs.build;
             me.algo = theirs.algo;
@@ -200,8 +205,8 @@ int run_record(const Common& c, const RecordArgs& a) {
             if (!why.empty()) throw dds::ContractError("record: " + why + " (give the recorder the fleet's scenario and --set)");
             contract_seen = true;
           }
-          if (e.spec->id == dds::TopicId::Control &&
-              static_cast<const msg::EpisodeControl*>(e.buffer)->command() == msg::CONTROL_RUN_OVER) {
+          if (e.spec->id == dds::TopicId::Control && dds::decode(control_type, bytes.data(), bytes.size(), &control) &&
+              control.command() == msg::CONTROL_RUN_OVER) {
             run_over = true;
             over_at = std::chrono::steady_clock::now();
           }
@@ -211,7 +216,7 @@ int run_record(const Common& c, const RecordArgs& a) {
             queue.push_back({&e, e.buffer, log_ns, pub_ns});
           }
           cv.notify_one();
-          e.buffer = e.type->createData();  // the queued sample is the writer's now
+          e.buffer = new dds::RawSample();  // the queued sample is the writer's now
         }
       }
       // The run is over: the agents' last statuses came before; a moment more for stragglers.
@@ -238,9 +243,11 @@ int run_record(const Common& c, const RecordArgs& a) {
     ended = "failed";
     status = proc::kExitFailed;
   }
-  for (Endpoint& e : eps) e.type->deleteData(e.buffer);
+  for (Endpoint& e : eps) delete e.buffer;
   recording.set_lost(lost);
-  recording.close();
+  const auto closing = std::chrono::steady_clock::now();
+  recording.close();  // the final file: relayed samples unpacked, derived channels, zstd
+  const double finish_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - closing).count();
   if (!recording.ok() && status == proc::kExitOk) {
     std::fprintf(stderr, "uavcov record: error: %s\n", recording.error().c_str());
     status = proc::kExitFailed;
@@ -258,6 +265,7 @@ int run_record(const Common& c, const RecordArgs& a) {
                       {"bytes", recording.bytes()},
                       {"duration_s", last_ns > first_ns ? (last_ns - first_ns) * 1e-9 : 0.0},
                       {"ended", ended},
+                      {"finish_s", finish_s},
                       {"ok", recording.ok() && status == proc::kExitOk}};
   if (!recording.ok()) j["error"] = recording.error();
   if (c.json)

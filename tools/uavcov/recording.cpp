@@ -24,6 +24,7 @@
 
 #include "recording_assets.h"
 #include "uavcov/dds/convert.h"
+#include "uavcov/dds/raw.h"
 #include "uavcov/dds/trust.h"
 #include "uavcov/network.h"
 
@@ -152,9 +153,13 @@ RunInfo from_metadata(const std::map<std::string, std::string>& m, const std::st
 
 struct Recording::Impl {
   Impl(const std::string& path, const Scenario& sc, const RunInfo& in)
-      : file(path), s(sc), grid(sc.area.width, sc.area.height, sc.sensing_radius), info(in) {}
-  CheckedFile file;
-  mcap::McapWriter writer;
+      : file(std::make_unique<CheckedFile>(path)), writer(std::make_unique<mcap::McapWriter>()), s(sc),
+        grid(sc.area.width, sc.area.height, sc.sensing_radius), info(in) {}
+  // During the run: the spool (raw channels, uncompressed); at close, the final file.
+  std::unique_ptr<CheckedFile> file;
+  std::unique_ptr<mcap::McapWriter> writer;
+  std::uint64_t closed_bytes = 0;  // the file's size once closed
+  std::uint64_t final_messages = 0;  // the raw messages of the final file
   Scenario s;
   Grid grid;
   RunInfo info;
@@ -183,11 +188,11 @@ struct Recording::Impl {
     auto sit = schemas.find(schema_name);
     if (sit == schemas.end()) {
       mcap::Schema sc(schema_name, schema_encoding, schema_data);
-      writer.addSchema(sc);
+      writer->addSchema(sc);
       sit = schemas.emplace(schema_name, sc.id).first;
     }
     mcap::Channel ch(topic, encoding, sit->second);
-    writer.addChannel(ch);
+    writer->addChannel(ch);
     return channels.emplace(topic, ch.id).first->second;
   }
   void write(mcap::ChannelId ch, const std::uint8_t* data, std::size_t size, std::uint64_t log_ns,
@@ -199,7 +204,7 @@ struct Recording::Impl {
     m.publishTime = pub_ns;
     m.data = reinterpret_cast<const std::byte*>(data);
     m.dataSize = size;
-    (void)writer.write(m);
+    (void)writer->write(m);
   }
   void write_json(const std::string& topic, const char* schema_name, const std::string& schema, const json& j,
                   std::uint64_t ns) {
@@ -214,6 +219,33 @@ struct Recording::Impl {
                ns);
   }
 
+  // Opens `writer` on `file`: the spool uncompressed, the final file zstd; and the metadata.
+  void open(bool compressed) {
+    mcap::McapWriterOptions opt("uavcov");
+    opt.compression = compressed ? mcap::Compression::Zstd : mcap::Compression::None;
+    opt.compressionLevel = mcap::CompressionLevel::Fastest;
+    opt.chunkSize = 1024 * 1024;
+    opt.noChunkCRC = !compressed;  // the spool's cost stays off the fleet; the final file has them
+    opt.library = "uavcov " + dds::build_id() + " (mcap C++ " MCAP_LIBRARY_VERSION ")";
+    writer->open(*file, opt);
+    mcap::Metadata md;
+    md.name = "uavcov";
+    for (const auto& [k, v] : to_metadata(info)) md.metadata[k] = v;
+    (void)writer->write(md);
+    file->flush();
+  }
+  void end(std::uint64_t messages, std::uint64_t lost) {
+    mcap::Metadata end;
+    end.name = "uavcov.end";
+    end.metadata["messages"] = std::to_string(messages);
+    end.metadata["lost_samples"] = std::to_string(lost);
+    (void)writer->write(end);
+    writer->close();
+  }
+  // The final file from the spool: every raw message again, the derived channels drawn from
+  // them, zstd; then renamed over the spool. "" or why not.
+  std::string finish(const std::string& path, std::uint64_t messages, std::uint64_t lost);
+
   void derived(const dds::TopicSpec& t, int index, const void* data, std::uint64_t ns);
   void scene(const msg::WorldState& w, std::uint64_t ns, bool force);
   void update_story(const msg::WorldState& w, std::uint64_t ns);
@@ -226,21 +258,11 @@ Recording::Recording(const std::string& path, const Scenario& s, const RunInfo& 
   if (existed && S_ISDIR(st.st_mode))
     throw RecordError("cannot record to " + path + ": it is a folder (give a file, e.g. " + path + "/run.mcap)");
   impl_ = std::make_unique<Impl>(path, s, info);
-  if (!impl_->file.error().empty()) throw RecordError("cannot record to " + path + ": " + impl_->file.error());
-  mcap::McapWriterOptions opt("uavcov");
-  opt.compression = mcap::Compression::Zstd;
-  opt.compressionLevel = mcap::CompressionLevel::Fastest;
-  opt.chunkSize = 1024 * 1024;
-  opt.library = "uavcov " + dds::build_id() + " (mcap C++ " MCAP_LIBRARY_VERSION ")";
-  impl_->writer.open(impl_->file, opt);
-  mcap::Metadata md;
-  md.name = "uavcov";
-  for (const auto& [k, v] : to_metadata(info)) md.metadata[k] = v;
-  (void)impl_->writer.write(md);
-  impl_->file.flush();
-  if (!impl_->file.error().empty()) {
-    const std::string e = impl_->file.error();
-    impl_->writer.terminate();
+  if (!impl_->file->error().empty()) throw RecordError("cannot record to " + path + ": " + impl_->file->error());
+  impl_->open(false);
+  if (!impl_->file->error().empty()) {
+    const std::string e = impl_->file->error();
+    impl_->writer->terminate();
     impl_.reset();
     // Only a file of this recording's own (never /dev/full or a file that was there).
     if (!existed && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) std::remove(path.c_str());
@@ -255,7 +277,7 @@ Recording::~Recording() {
   }
 }
 
-std::uint64_t Recording::bytes() const { return impl_ ? impl_->file.size() : 0; }
+std::uint64_t Recording::bytes() const { return !impl_ ? 0 : closed_ && impl_->closed_bytes ? impl_->closed_bytes : impl_->file->size(); }
 
 void Recording::fail(const std::string& why) {
   if (!error_.empty()) return;
@@ -266,16 +288,126 @@ void Recording::close() {
   if (closed_ || !impl_) return;
   closed_ = true;
   if (!ok()) {
-    impl_->writer.terminate();
+    impl_->writer->terminate();
     return;
   }
-  mcap::Metadata end;
-  end.name = "uavcov.end";
-  end.metadata["messages"] = std::to_string(messages_);
-  end.metadata["lost_samples"] = std::to_string(lost_);
-  (void)impl_->writer.write(end);
-  impl_->writer.close();
-  if (!impl_->file.error().empty()) fail(impl_->file.error());
+  impl_->end(messages_, lost_);
+  if (!impl_->file->error().empty()) {
+    fail(impl_->file->error());
+    return;
+  }
+  const std::string why = impl_->finish(path_, messages_, lost_);
+  if (why.empty()) messages_ = impl_->final_messages;
+  if (!why.empty())
+    error_ = "the recording " + path_ + " has its raw channels complete (uncompressed) but no derived channels: " + why;
+}
+
+std::string Recording::Impl::finish(const std::string& path, std::uint64_t messages, std::uint64_t lost) {
+  const std::string part = path + ".part";
+  const std::uint64_t spool_size = file->size();
+  file = std::make_unique<CheckedFile>(part);
+  if (!file->error().empty()) return "cannot write " + part + ": " + file->error();
+  writer = std::make_unique<mcap::McapWriter>();
+  schemas.clear();
+  channels.clear();
+  sequence.clear();
+  open(true);
+  // Every raw channel's topic, to draw the derived channels from its samples.
+  std::map<std::string, std::pair<const dds::TopicSpec*, int>> topics;
+  for (const dds::TopicSpec& t : dds::topic_table())
+    if (t.fleet)
+      for (int i : t.indices(info.agents)) topics[t.name(i)] = {&t, i};
+  std::map<dds::TopicId, void*> buffers;
+  std::uint64_t written = 0;  // raw messages, the relayed ones on their own
+  auto type_of = [&](const dds::TopicSpec& t) -> dds::fdds::TypeSupport& {
+    auto tit = types.find(t.id);
+    if (tit == types.end()) tit = types.emplace(t.id, t.make_type()).first;
+    return tit->second;
+  };
+  auto buffer_of = [&](const dds::TopicSpec& t) {
+    void*& buf = buffers[t.id];
+    if (!buf) buf = type_of(t)->createData();
+    return buf;
+  };
+  // A raw message to the final file, and what the derived channels make of it.
+  auto put = [&](const dds::TopicSpec& t, int index, const std::string& name, const std::uint8_t* data, std::size_t size,
+                 std::uint64_t log_ns, std::uint64_t pub_ns, const void* typed) {
+    write(channel(name, "cdr", t.type, "omgidl", idl_text()), data, size, log_ns, pub_ns);
+    ++written;
+    derived(t, index, typed, log_ns);
+  };
+  eprosima::fastrtps::rtps::SerializedPayload_t payload;
+  std::string why;
+  try {
+    read_recording(path, [&](const RecordedMessage& r) {
+      if (r.encoding != "cdr") return true;
+      auto it = topics.find(r.topic);
+      if (it == topics.end()) {  // not a topic of this fleet's table: kept as it is
+        write(channel(r.topic, "cdr", r.schema, "omgidl", idl_text()), r.data.data(), r.data.size(), r.log_ns, r.publish_ns);
+        ++written;
+        return file->error().empty();
+      }
+      const dds::TopicSpec& t = *it->second.first;
+      void* buf = buffer_of(t);
+      if (!dds::decode(type_of(t), r.data.data(), r.data.size(), buf)) {
+        why = "a sample of " + r.topic + " (log time " + std::to_string(r.log_ns) + ") does not decode";
+        return false;
+      }
+      if (t.id != dds::TopicId::WorldState) {
+        put(t, it->second.second, r.topic, r.data.data(), r.data.size(), r.log_ns, r.publish_ns, buf);
+        return file->error().empty();
+      }
+      // The requests and answers the world relayed, each to its own channel as it crossed
+      // the wire, then the states without them.
+      auto& batch = *static_cast<msg::WorldStates*>(buf);
+      for (const msg::RelayedSample& x : batch.relayed()) {
+        dds::TopicId id{};
+        if (!dds::relayed_topic(x.topic(), id) || x.agent() < 0 || x.agent() >= info.agents) {
+          why = "a world state sample (log time " + std::to_string(r.log_ns) + ") relays a sample of topic code " +
+                std::to_string(x.topic()) + " for agent " + std::to_string(x.agent()) +
+                ", no relayed topic of this fleet";
+          return false;
+        }
+        const dds::TopicSpec& rt = dds::topic(id);
+        void* rbuf = buffer_of(rt);
+        if (!dds::decode(type_of(rt), x.cdr().data(), x.cdr().size(), rbuf)) {
+          why = "a relayed sample of " + rt.name(x.agent()) + " (log time " + std::to_string(x.log_ns()) + ") does not decode";
+          return false;
+        }
+        put(rt, x.agent(), rt.name(x.agent()), x.cdr().data(), x.cdr().size(), x.log_ns(), x.publish_ns(), rbuf);
+      }
+      if (batch.relayed().empty()) {
+        put(t, it->second.second, r.topic, r.data.data(), r.data.size(), r.log_ns, r.publish_ns, buf);
+      } else {
+        batch.relayed().clear();
+        dds::fdds::TypeSupport& type = type_of(t);
+        const std::uint32_t size = type->getSerializedSizeProvider(buf)();
+        if (payload.max_size < size) payload.reserve(size);
+        payload.length = 0;
+        if (!type->serialize(buf, &payload)) {
+          why = "a world state sample could not be written again";
+          return false;
+        }
+        put(t, it->second.second, r.topic, payload.data, payload.length, r.log_ns, r.publish_ns, buf);
+      }
+      return file->error().empty();
+    });
+  } catch (const RecordError& e) {
+    why = e.what();
+  }
+  for (auto& [id, buf] : buffers) types[id]->deleteData(buf);
+  (void)messages;
+  if (why.empty() && file->error().empty()) end(written, lost);
+  if (why.empty()) final_messages = written;
+  if (why.empty()) why = file->error();
+  if (why.empty() && std::rename(part.c_str(), path.c_str()) != 0) why = std::strerror(errno);
+  closed_bytes = file->size();
+  if (!why.empty()) {
+    writer->terminate();
+    std::remove(part.c_str());
+    closed_bytes = spool_size;
+  }
+  return why;
 }
 
 void Recording::sample(const dds::TopicSpec& t, int index, const void* data, std::uint64_t log_ns,
@@ -292,13 +424,19 @@ void Recording::sample(const dds::TopicSpec& t, int index, const void* data, std
     fail("a sample of " + t.name(index) + " could not be serialized");
     return;
   }
+  raw(t, index, payload.data, payload.length, log_ns, publish_ns);
+}
+
+void Recording::raw(const dds::TopicSpec& t, int index, const std::uint8_t* cdr, std::size_t size, std::uint64_t log_ns,
+                    std::uint64_t publish_ns) {
+  if (!ok() || closed_) return;
+  Impl& m = *impl_;
   const mcap::ChannelId ch = m.channel(t.name(index), "cdr", t.type, "omgidl", idl_text());
-  m.write(ch, payload.data, payload.length, log_ns, publish_ns);
+  m.write(ch, cdr, size, log_ns, publish_ns);
   ++messages_;
-  m.derived(t, index, data, log_ns);
-  if (!m.file.error().empty()) {
-    fail(m.file.error());
-    m.writer.terminate();
+  if (!m.file->error().empty()) {
+    fail(m.file->error());
+    m.writer->terminate();
   }
 }
 

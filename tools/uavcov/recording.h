@@ -52,6 +52,13 @@ const std::string& idl_text();
 // permission, a full disk) throws RecordError before a run starts. Afterwards a failed
 // write (the disk filled up) ends the recording: ok() turns false, error() says why, and
 // every later sample is dropped; the file stays readable up to its last complete chunk.
+//
+// During the run the file is a spool: the raw channels only, in uncompressed chunks, so that
+// recording costs the fleet little more than a copy of each sample (docs/recording.md).
+// close() then writes the final file beside it (FILE.part): the raw messages again, the
+// derived channels drawn from them, zstd; and renames it over the spool. A recorder killed
+// during the run leaves the spool, readable up to its last complete chunk; one that cannot
+// finish (the disk fills) keeps the spool, complete, and says so in error().
 class Recording {
  public:
   Recording(const std::string& path, const Scenario& s, const RunInfo& info);
@@ -63,7 +70,11 @@ class Recording {
   // and what the derived channels make of it. Times in ns since 1970 (fleet: receive and
   // source time) or of simulated time (in-process).
   void sample(const dds::TopicSpec& t, int index, const void* data, std::uint64_t log_ns, std::uint64_t publish_ns);
-  // Writes the summary and closes (idempotent; also the destructor).
+  // The same, already serialized (CDR, encapsulation first), as the world relays requests
+  // and answers to observers.
+  void raw(const dds::TopicSpec& t, int index, const std::uint8_t* cdr, std::size_t size, std::uint64_t log_ns,
+           std::uint64_t publish_ns);
+  // Closes the spool and writes the final file (idempotent; also the destructor).
   void close();
   bool ok() const { return error_.empty(); }
   const std::string& error() const { return error_; }

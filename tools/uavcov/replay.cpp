@@ -431,22 +431,26 @@ int publish(const Common& c, const ReplayArgs& a) {
   // Every topic's writer first, each matched by a reader, before the first sample: the
   // topics are VOLATILE, so a sample written before a reader matched never reaches it.
   std::map<std::string, dds::fdds::DataWriter*> writers;
+  std::set<std::string> observed;  // the topics an observer reads (the rest it gets relayed)
   rec::read_recording(a.file, [&](const rec::RecordedMessage& m) {
     int index = -1;
     if (m.encoding != "cdr" || writers.count(m.topic)) return true;
-    if (const dds::TopicSpec* t = dds::find_topic(m.topic, info.agents, &index)) writers[m.topic] = bus.writer(*t, index);
+    if (const dds::TopicSpec* t = dds::find_topic(m.topic, info.agents, &index)) {
+      writers[m.topic] = bus.writer(*t, index);
+      if (t->reads(dds::Party::Observer, -1, index)) observed.insert(m.topic);
+    }
     return true;
   });
-  spdlog::info("replay: waiting for a reader of each of {} topics on domain {}", writers.size(), a.domain);
+  spdlog::info("replay: waiting for a reader of each of {} topics on domain {}", observed.size(), a.domain);
   dds::WaitWatch matched(s.network.discovery_timeout);
   for (;;) {
     std::size_t missing = 0;
-    for (const auto& [name, w] : writers) missing += dds::matched(w) < 1;
+    for (const auto& [name, w] : writers) missing += observed.count(name) && dds::matched(w) < 1;
     if (missing == 0) break;
     bus.check_stop();
     if (matched.expired()) {
       spdlog::warn("replay: {} of {} topics have no reader after network.discovery_timeout = {} s: publishing anyway",
-                   missing, writers.size(), s.network.discovery_timeout);
+                   missing, observed.size(), s.network.discovery_timeout);
       break;
     }
     bus.wait(0.05);
@@ -455,12 +459,27 @@ int publish(const Common& c, const ReplayArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   std::uint64_t first_ns = 0;
   long long sent = 0;
+  // As the world relayed them: the requests and answers since the last world state go out
+  // inside the next one too (uavcov.idl's RelayedSample).
+  std::vector<msg::RelayedSample> relayed;
   rec::read_recording(a.file, [&](const rec::RecordedMessage& m) {
     bus.check_stop();
     Decoded d;
     if (!decode(m, info.agents, d, a.file)) return true;
     auto it = writers.find(m.topic);
     if (it == writers.end()) return true;
+    if (const std::uint8_t code = dds::relayed_code(d.spec->id)) {
+      msg::RelayedSample r;
+      r.topic(code);
+      r.agent(static_cast<std::int16_t>(d.index));
+      r.log_ns(m.log_ns);
+      r.publish_ns(m.publish_ns);
+      r.cdr(m.data);
+      relayed.push_back(std::move(r));
+    } else if (d.spec->id == dds::TopicId::WorldState) {
+      static_cast<msg::WorldStates*>(d.data)->relayed(std::move(relayed));
+      relayed.clear();
+    }
     if (first_ns == 0) first_ns = m.log_ns;
     const double at = m.log_ns > first_ns ? (m.log_ns - first_ns) * 1e-9 / a.rate : 0.0;
     const auto due = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(at));

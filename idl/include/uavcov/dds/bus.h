@@ -136,8 +136,9 @@ class Bus {
   // The reader is served by `listener` on Fast DDS's own thread, or without one wakes wait()
   // when data comes (`wakes`; false: it is only polled, as the heartbeats are).
   fdds::DataWriter* writer(const TopicSpec& topic, int index = -1);
+  // `type`: another type support of the topic's type name (raw.h); empty: the table's.
   fdds::DataReader* reader(const TopicSpec& topic, int index = -1, fdds::DataReaderListener* listener = nullptr,
-                           bool wakes = true);
+                           bool wakes = true, fdds::TypeSupport type = {});
   // This participant's identity ("world", "agent-3", ...).
   const std::string& identity() const { return identity_; }
   const Seams& seams() const { return seams_; }

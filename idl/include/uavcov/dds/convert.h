@@ -68,21 +68,33 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
 // The world's state at its tick (msg::WorldState), header left to the caller.
 void world_state_msg(const World& w, const Grid& g, msg::WorldState& out);
 // The ticks of one uavcov_world_state sample (WorldStates).
-constexpr std::size_t kStatesPerSample = 32;
-// Gathers the world's states tick by tick into samples of kStatesPerSample, the rest at the
-// episode's end: the world process and an in-process recording cut them alike.
+constexpr std::size_t kStatesPerSample = 512;
+// Gathers the world's states tick by tick into samples of up to kStatesPerSample, with the
+// requests and answers the world relays: the world process sends one when full, at the
+// episode's end and 0.1 s after the last; an in-process recording when full and at the end
+// (replay compares the states one by one, wherever samples were cut).
 class StateBatch {
  public:
   // Adds the state of `w`'s tick; true when the batch is full (take() it).
   bool add(const World& w, const Grid& g, std::uint64_t run, std::uint32_t episode);
-  bool empty() const { return m_.states().empty(); }
-  // The batch as a sample, and a fresh one.
-  msg::WorldStates& sample() { return m_; }
-  void clear() { m_.states().clear(); }
+  // A request the world wrote (TopicId::Request) or an answer it took (TopicId::Decision) to or
+  // from `agent`, relayed in the batch (uavcov.idl's RelayedSample) as its topic's type serializes it.
+  void relay(TopicId topic, int agent, const void* sample, std::uint64_t log_ns, std::uint64_t publish_ns);
+  bool empty() const { return n_ == 0 && relayed_ == 0; }
+  std::size_t size() const { return n_; }
+  // The batch as a sample; clear() starts the next one (in the same storage).
+  msg::WorldStates& sample();
+  void clear();
 
  private:
   msg::WorldStates m_;
+  std::size_t n_ = 0, relayed_ = 0;  // the states and relayed samples in use of m_'s
+  fdds::TypeSupport request_type_, decision_type_;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload_;
 };
+// The relayed samples' topic (Relayed.topic) and back; 0 for a topic that is not relayed.
+std::uint8_t relayed_code(TopicId id);
+bool relayed_topic(std::uint8_t code, TopicId& id);
 // The result and each agent's final neighbours.
 EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Grid& g, const std::vector<Vec2>& starts,
                         std::vector<std::vector<int>>& final_neighbours);

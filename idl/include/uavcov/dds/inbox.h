@@ -38,6 +38,7 @@ struct From {
   Prefix participant{};
   std::int16_t sender = 0;  // Stamp.sender, a sender the topic admits
   bool bound = false;       // the participant is the one bound to `sender` (false: before the run)
+  std::uint64_t received_ns = 0, sourced_ns = 0;  // its reception and source times (ns since 1970)
   // "sender 2 (participant 0f...)": how refusals name it.
   std::string name() const { return "sender " + std::to_string(sender) + " (participant " + show(participant) + ")"; }
 };
@@ -233,6 +234,8 @@ class Inbox {
   bool admit(const msg::Stamp& h, const fdds::SampleInfo& info, From& from) {
     from.participant = prefix_of(info);
     from.sender = h.sender();
+    from.received_ns = ns_of(info.reception_timestamp);
+    from.sourced_ns = ns_of(info.source_timestamp);
     if (!spec_->may_claim(h.sender(), index_)) {
       refuse(from, "claims a sender that may not write " + spec_->name(index_));
       return false;

@@ -18,13 +18,15 @@
 
 namespace uavcov::dds {
 
-constexpr std::uint32_t kProtocolVersion = 8;
+constexpr std::uint32_t kProtocolVersion = 9;
 // The build: version, commit (when built from a git checkout) and compiler. Bit-identity
 // across processes needs one build everywhere, so the contract compares it.
 std::string build_id();
 
 using Prefix = std::array<std::uint8_t, 12>;  // a participant's GUID prefix
 Prefix prefix_of(const eprosima::fastdds::dds::SampleInfo& info);
+// A sample's time (reception or source) in ns since 1970; 0 when unset.
+std::uint64_t ns_of(const eprosima::fastrtps::rtps::Time_t& t);
 Prefix to_prefix(const eprosima::fastrtps::rtps::GuidPrefix_t& g);
 std::string show(const Prefix& p);
 
