@@ -247,6 +247,66 @@ TEST_CASE("a disk that fills during an in-process run ends the recording with on
   std::filesystem::remove(d + ".err");
 }
 
+TEST_CASE("a recording whose final file does not fit keeps its spool, complete, and says it has no derived channels") {
+  if (::geteuid() != 0) {
+    WARN("needs root to mount a small tmpfs: skipped");
+    return;
+  }
+  // How large the spool and the final file of this run are, on a disk of room enough.
+  const std::string d = tmp_dir("finish");
+  const std::string roomy = d + "/roomy.mcap";
+  const std::string run = "train --algo miq --episodes 6 --json --record ";
+  const auto ok = shell(kBin + " " + run + roomy);
+  REQUIRE(ok.status == 0);
+  const auto j_ok = nlohmann::json::parse(ok.out);
+  REQUIRE(j_ok["recording"]["ok"] == true);
+  std::uintmax_t final_size = std::filesystem::file_size(roomy);
+  // The spool: the raw channels, uncompressed (the final file has the scene's JSON too).
+  std::uintmax_t raw = 0;
+  {
+    const auto info = nlohmann::json::parse(shell(kBin + " record info --json " + roomy).out);
+    REQUIRE(info["truncated"] == false);
+  }
+  rec::read_recording(roomy, [&](const rec::RecordedMessage& m) {
+    if (m.encoding == "cdr") raw += m.data.size() + 31 + m.topic.size() / 4;
+    return true;
+  });
+  REQUIRE(raw > 10000);
+  // A disk with room for the spool and a part of the final file only.
+  const std::string disk = d + "/disk";
+  std::filesystem::create_directories(disk);
+  const std::uintmax_t room = raw + 64 * 1024 + final_size / 4;
+  REQUIRE(shell("mount -t tmpfs -o size=" + std::to_string(room) + " tmpfs " + disk).status == 0);
+  const auto o = shell(kBin + " " + run + disk + "/run.mcap 2>" + d + "/err");
+  const auto info = shell(kBin + " record info --json " + disk + "/run.mcap");
+  const bool part_left = std::filesystem::exists(disk + "/run.mcap.part");
+  shell("umount " + disk);
+  const std::string err = read_all(d + "/err");
+  INFO(err);
+  INFO("raw " << raw << " final " << final_size << " room " << room);
+  CHECK(o.status == 1);
+  CHECK(err.find("has its raw channels complete (uncompressed) but no derived channels") != std::string::npos);
+  const auto j = nlohmann::json::parse(o.out);  // the result, whole
+  CHECK(j["episodes"] == 6);
+  CHECK(j["recording"]["ok"] == false);
+  CHECK(j["history"] == j_ok["history"]);
+  CHECK(j["q_checksums"] == j_ok["q_checksums"]);
+  CHECK_FALSE(part_left);
+  INFO(info.out);
+  REQUIRE(info.status == 0);
+  const auto ji = nlohmann::json::parse(info.out);
+  CHECK(ji["truncated"] == false);  // the spool was closed
+  CHECK(ji["episodes"] == nlohmann::json::parse(shell(kBin + " record info --json " + roomy).out)["episodes"]);
+  bool scene = false, requests = false;
+  for (const auto& t : ji["topics"]) {
+    scene = scene || t["topic"] == "/scene";
+    requests = requests || t["topic"] == "uavcov_decision_request_0";
+  }
+  CHECK_FALSE(scene);
+  CHECK(requests);  // in-process, the requests are samples of their own
+  std::filesystem::remove_all(d);
+}
+
 TEST_CASE("a faulted fleet run recorded: Foxglove's readers decode it, its positions are the world's, replay says identical", "[dds]") {
   const std::string d = tmp_dir("fleet");
   const std::string file = d + "/run.mcap";

@@ -104,7 +104,7 @@ int run_record(const Common& c, const RecordArgs& a) {
     for (int i : t.indices(s.agents.count)) {
       // Requests and answers come relayed inside the world's states (uavcov.idl's RelayedSample).
       if (!t.reads(dds::Party::Observer, -1, i)) continue;
-      eps.push_back({&t, i, bus.reader(t, i, nullptr, true, dds::raw_type(t)), new dds::RawSample()});
+      eps.push_back({&t, i, bus.reader(t, i, nullptr, false, dds::raw_type(t)), new dds::RawSample()});
     }
   }
   // The two topics the recorder itself looks into: the world's join (the contract) and the
@@ -123,9 +123,10 @@ int run_record(const Common& c, const RecordArgs& a) {
   std::string ended;
   auto over_at = std::chrono::steady_clock::time_point{};
   int status = proc::kExitOk;
-  // Two threads: this one takes every sample off its reader as it comes (its history, KEEP_LAST,
-  // must never fill: a gap is counted and the recording says it is incomplete), and a writer
-  // thread, on CPU the fleet leaves idle (SCHED_IDLE), serializes, draws and compresses them.
+  // Two threads: this one takes every sample off its readers (their histories, KEEP_LAST, must
+  // never fill: a gap is counted and the recording says it is incomplete), and a writer
+  // thread, on CPU the fleet leaves idle (SCHED_IDLE), appends them to the spool; a slow disk
+  // then makes the queue grow, never the readers' histories.
   struct Item {
     Endpoint* e;
     dds::RawSample* data;
@@ -215,7 +216,6 @@ int run_record(const Common& c, const RecordArgs& a) {
             if (!write_error.empty()) throw rec::RecordError(write_error);
             queue.push_back({&e, e.buffer, log_ns, pub_ns});
           }
-          cv.notify_one();
           e.buffer = new dds::RawSample();  // the queued sample is the writer's now
         }
       }
@@ -224,7 +224,12 @@ int run_record(const Common& c, const RecordArgs& a) {
         ended = "the run is over";
         break;
       }
-      if (!any) bus.wait(0.1);
+      // The writer is woken once per sweep, and the readers are swept every 20 ms rather than
+      // as each sample comes: every wake-up of this process is taken from a fleet that keeps
+      // the cores busy (docs/recording.md, "Size and cost"). A history of 1,024 samples per
+      // reader holds far more than 20 ms of any fleet's samples.
+      if (any) cv.notify_one();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   } catch (const proc::Stopped&) {
     ended = "stopped";
