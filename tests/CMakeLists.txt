@@ -14,6 +14,7 @@ add_executable(uavcov_tests
   test_reward.cpp
   test_decision.cpp
   test_world.cpp
+  test_progress.cpp
   test_engine.cpp
   test_qtable.cpp
   test_learners.cpp
@@ -32,7 +33,7 @@ add_executable(uavcov_tests
   test_sweep.cpp
   test_record.cpp
 )
-target_link_libraries(uavcov_tests PRIVATE uavcov_core uavcov_dds uavcov_record Catch2::Catch2 nlohmann_json::nlohmann_json)
+target_link_libraries(uavcov_tests PRIVATE uavcov_cli uavcov_core uavcov_dds uavcov_record Catch2::Catch2 nlohmann_json::nlohmann_json)
 # The roles with the tests' own faults, through the seams production code leaves open
 # (roles_under_test.cpp; run by `launch --wrap`).
 add_executable(uavcov_roles_under_test roles_under_test.cpp)

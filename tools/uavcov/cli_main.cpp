@@ -17,6 +17,7 @@
 #include "batch.h"
 #include "cli.h"
 #include "commands.h"
+#include "progress.h"
 #include "uavcov/dds/bus.h"
 #include "uavcov/dds/process.h"
 #include "uavcov/dds/security.h"
@@ -306,8 +307,10 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     if (*coordinator) name = "coordinator";
     if (*launch) name = "launch";
     proc::LogOptions log = common.log;
-    // In-process commands say nothing below a warning unless asked; processes say what they do.
-    if (log.level.empty()) log.level = process ? "info" : "warn";
+    // In-process commands say nothing below a warning unless asked; processes say what they
+    // do, and so does long work whose progress goes to a log (not a terminal: progress.h).
+    const bool long_work = (*train || *eval) && !stderr_is_terminal();
+    if (log.level.empty()) log.level = process || long_work ? "info" : "warn";
     proc::init_logging(name, log);
     if (process) {
       signals = std::make_unique<proc::SignalStop>();

@@ -281,7 +281,7 @@ int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const
   job.resume = a.resume;
   if (!job.resume.empty() && !job.train) throw std::invalid_argument("--resume: only with --train");
   if (!job.save.empty()) check_writable_folder(job.save, "--save");
-  ProgressLine line(std::string(algorithm_name(job.algo)) + " over DDS", !a.progress_json && stderr_is_terminal());
+  ProgressLine line(std::string(algorithm_name(job.algo)) + " over DDS", a.progress_json ? ProgressMode::Off : progress_mode());
   if (a.progress_json) {
     job.progress = [](const TrainProgress& p, int total) {
       std::cout << nlohmann::json{{"progress", {{"episode", p.episode}, {"total", total}, {"T", p.T}, {"T_best", p.T_best}}}}
@@ -736,7 +736,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     if (!fresh && !a.resume.empty()) agent.insert(agent.end(), {"--load", a.resume});
     return agent;
   };
-  const bool show_progress = a.train && stderr_is_terminal();
+  // A training's progress: from the coordinator's JSON lines, on the terminal or in the log.
+  const bool show_progress = a.train;
   std::chrono::steady_clock::time_point coordinator_started{};
   try {
     auto pause = [&] {
@@ -767,7 +768,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   spdlog::info("domain {}: {} processes started; logs in {}", domain, children.size(), logs);
 
   std::string out, result_line;
-  ProgressLine line(std::string(a.algo) + " fleet", show_progress);
+  ProgressLine line(std::string(a.algo) + " fleet", show_progress ? progress_mode() : ProgressMode::Off);
   auto take_output = [&] {
     char buf[65536];
     for (ssize_t n; (n = ::read(children[1].out_fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<std::size_t>(n));

@@ -66,7 +66,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   TrainOptions opt;
   opt.max_episodes = episodes_for(s, algo, a.episodes);
   opt.stop_unchanged = s.training.stop_unchanged;
-  ProgressLine progress(algorithm_name(algo), stderr_is_terminal());
+  ProgressLine progress(algorithm_name(algo), progress_mode());
   opt.progress = [&](const TrainProgress& p) { progress.update(p, opt.max_episodes); };
   if (!save_dir.empty()) {
     opt.checkpoint_every = s.training.checkpoint_every;
@@ -122,7 +122,7 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   const Algorithm algo = parse_learning_algorithm(algo_name, "eval --trained");
   std::vector<double> Tu, Tt;
   nlohmann::json runs = nlohmann::json::array();
-  ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", stderr_is_terminal());
+  ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", progress_mode());
   int covered = 0;
   double min_sep = std::numeric_limits<double>::infinity();
   for (int k = 0; k < inits; ++k) {
