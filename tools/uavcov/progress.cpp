@@ -37,10 +37,10 @@ std::string ProgressLine::text(const TrainProgress& p, int total, Clock::time_po
   // episode, and counting it made the first ETA of a 73 s run "66:12".
   const double s = std::chrono::duration<double>(now - first_t_).count();
   const int done = p.episode - first_episode_;
-  const double rate = started_ && s >= 1.0 && done > 0 ? done / s : 0.0;
+  const double rate = started_ && s > 0 && done > 0 ? done / s : 0.0;
   char rate_s[32] = "?", eta[32] = "?";
   if (rate > 0) std::snprintf(rate_s, sizeof rate_s, "%.1f", rate);
-  if (total > 0 && rate > 0) {
+  if (total > 0 && rate > 0 && s >= 1.0) {  // a rate of less than a second is no forecast
     const int left = static_cast<int>((total - p.episode) / rate + 0.5);
     std::snprintf(eta, sizeof eta, "%d:%02d", left / 60, left % 60);
   }
