@@ -311,6 +311,16 @@ TEST_CASE("launch --wrap runs a role under a command, and refuses a role that is
   const auto j = launch(test::paper_file(50) + " --wrap 'agent=env UAVCOV_WRAPPED=1' --wrap 'world=env'", d);
   const Out ref = sh(std::string(UAVCOV_BIN) + " episode --json --scenario " + test::paper_file(50));
   CHECK(j["trajectory_hash"] == nlohmann::json::parse(ref.out)["trajectory_hash"]);
+  // A wrapper that fails the world: the run failed, and its logs are kept and named.
+  const Out failed = sh("timeout 60 " + std::string(UAVCOV_BIN) + " launch " + test::paper_file(50) +
+                        " --wrap 'world=false' --domain " + std::to_string(d) + " 2>&1");
+  CHECK(failed.status == 1);
+  INFO(failed.out);
+  const auto at = failed.out.find("the processes' logs are kept in ");
+  REQUIRE(at != std::string::npos);
+  const std::string kept = failed.out.substr(at + 32, failed.out.find('\n', at) - at - 32);
+  CHECK(std::filesystem::is_directory(kept));
+  std::filesystem::remove_all(std::filesystem::path(kept).parent_path());
 }
 
 TEST_CASE("a UAV process that dies between episodes is lost through its liveliness, not after the deadline", "[dds][faults]") {
@@ -583,16 +593,29 @@ TEST_CASE("a coordinator that cannot start its run names every role and topic it
                                               "the status topics of agents 0, 1, 2 not matched"));
 }
 
-TEST_CASE("Ctrl-C on launch stops every process", "[dds][faults]") {
+TEST_CASE("Ctrl-C on launch stops every process, and launch without --out leaves no folder of logs behind", "[dds][faults]") {
   const int domain = domain_for(9);
   const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";
   const std::string cmd = "timeout 60 " + std::string(UAVCOV_BIN) + " launch " + file + " --train --domain " +
-                          std::to_string(domain) + " > /dev/null 2>&1 & L=$!; sleep 2; kill -INT $L; wait $L; echo $?";
+                          std::to_string(domain) + " > /dev/null 2>&1 & L=$!; sleep 2; kill -INT $L; wait $L; echo $?; echo $L";
   const Out o = sh(cmd);
-  CHECK(o.out == "130\n");
+  std::istringstream lines(o.out);
+  std::string status, pid;
+  std::getline(lines, status);
+  std::getline(lines, pid);
+  CHECK(status == "130");
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const Out left = sh("pgrep -f '^" + std::string(UAVCOV_BIN) + " .*--domain " + std::to_string(domain) + " ' | wc -l");
   CHECK(left.out == "0\n");
+  CHECK_FALSE(std::filesystem::exists("/tmp/uavcov-launch-" + pid));  // interrupted: the user has what it printed
+  // A run that succeeded: its logs' folder goes too.
+  const Out ok = sh("timeout 60 " + std::string(UAVCOV_BIN) + " launch " + file + " --domain " + std::to_string(domain) +
+                    " > /dev/null 2>&1 & L=$!; wait $L; echo $?; echo $L");
+  std::istringstream ok_lines(ok.out);
+  std::getline(ok_lines, status);
+  std::getline(ok_lines, pid);
+  CHECK(status == "0");
+  CHECK_FALSE(std::filesystem::exists("/tmp/uavcov-launch-" + pid));
 }
 
 

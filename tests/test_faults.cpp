@@ -51,7 +51,7 @@ TEST_CASE("faults are declared in a scenario and refused when they make no sense
   CHECK(s.faults.processes[3].role == FaultRole::Coordinator);
   CHECK(s.faults.processes[2].seconds == 3);
   CHECK(error_of("faults: {links: [{lose: 0.3}]}\n") ==
-        "f.yaml:1:19: key 'faults.links[0]': unknown key 'lose' (allowed: from, to, loss, delay, start, end, episode)");
+        "f.yaml:1:19: key 'faults.links[0]': unknown key 'lose' (did you mean 'loss'?) (allowed: from, to, loss, delay, start, end, episode)");
   CHECK(error_of("faults: {links: [{loss: 1.5}]}\n") == "f.yaml:1:25: key 'faults.links[0].loss': must be >= 0 and <= 1");
   CHECK(error_of("faults: {links: [{from: 0, to: 7, loss: 0.1}]}\n") ==
         "f.yaml:1:17: key 'faults.links[0].to': agent 7 does not exist (agents.count = 3)");

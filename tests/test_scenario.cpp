@@ -79,9 +79,16 @@ TEST_CASE("YAML and --set set every kind of key", "[scenario]") {
 }
 
 TEST_CASE("an unknown key is refused with file / line and key", "[scenario][bad-input]") {
-  CHECK(error_of("area:\n  width: 50\n  widht: 3\n") == "bad.yaml:3:3: unknown key 'area.widht'");
+  CHECK(error_of("area:\n  width: 50\n  widht: 3\n") ==
+        "bad.yaml:3:3: unknown key 'area.widht' (did you mean 'area.width'?)");
   CHECK(error_of("colour: red\n") == "bad.yaml:1:1: unknown key 'colour'");
-  CHECK(error_of("", {"comm.raduis=5"}) == "--set comm.raduis=5: unknown key 'comm.raduis'");
+  CHECK(error_of("", {"comm.raduis=5"}) == "--set comm.raduis=5: unknown key 'comm.raduis' (did you mean 'comm.radius'?)");
+  CHECK(error_of("", {"comm.radus=5"}) == "--set comm.radus=5: unknown key 'comm.radus' (did you mean 'comm.radius'?)");
+  // A key's last part alone names the key; a section misspelt names the section.
+  CHECK(error_of("", {"deadline=5"}) == "--set deadline=5: unknown key 'deadline' (did you mean 'network.deadline'?)");
+  CHECK(error_of("", {"radius=5"}) ==
+        "--set radius=5: unknown key 'radius' (did you mean 'sensing.radius' or 'comm.radius'?)");
+  CHECK(error_of("aera:\n  width: 50\n") == "bad.yaml:1:1: unknown key 'aera' (did you mean 'area'?)");
   CHECK(error_of("", {"comm.radius"}) == "--set comm.radius: expected KEY=VALUE");
 }
 

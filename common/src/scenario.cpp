@@ -20,6 +20,7 @@
 
 namespace uavcov {
 namespace {
+std::string did_you_mean(const std::string& key, const std::vector<std::string>& names);
 
 // ---------------------------------------------------------------- the key table
 // Every key's own range: what is physically meaningful for the model (docs/model.md,
@@ -139,7 +140,7 @@ void check_map(const YAML::Node& n, const std::string& where, const std::string&
     if (std::find(allowed.begin(), allowed.end(), k) == allowed.end()) {
       std::string names;
       for (const auto& a : allowed) names += (names.empty() ? "" : ", ") + a;
-      fail(at(it->first, where), item, "unknown key '" + k + "' (allowed: " + names + ")");
+      fail(at(it->first, where), item, "unknown key '" + k + "'" + did_you_mean(k, allowed) + " (allowed: " + names + ")");
     }
     if (!seen.insert(k).second) fail(at(it->first, where), item, "key '" + k + "' given twice");
   }
@@ -498,6 +499,56 @@ const Field* find_field(const std::string& key) {
   return nullptr;
 }
 
+// " (did you mean 'comm.radius'?)" for a key a letter or two from one of `names`, or one
+// whose last part is a key's (radius -> comm.radius); "" for none.
+std::string did_you_mean(const std::string& key, const std::vector<std::string>& names) {
+  auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diag = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        diag = up;
+      }
+    }
+    return row[b.size()];
+  };
+  std::vector<std::string> same_last;  // keys whose last part is `key`
+  std::string best;
+  std::size_t best_d = std::max<std::size_t>(2, key.size() / 5) + 1;
+  for (const std::string& n : names) {
+    const auto dot = n.rfind('.');
+    if (key.find('.') == std::string::npos && dot != std::string::npos && n.substr(dot + 1) == key) same_last.push_back(n);
+    const std::size_t d = distance(key, n);
+    if (d < best_d) {
+      best = n;
+      best_d = d;
+    }
+  }
+  if (!same_last.empty()) {
+    std::string list;
+    for (std::size_t i = 0; i < same_last.size(); ++i)
+      list += (i == 0 ? "'" : i + 1 == same_last.size() ? " or '" : ", '") + same_last[i] + "'";
+    return " (did you mean " + list + "?)";
+  }
+  return best.empty() ? "" : " (did you mean '" + best + "'?)";
+}
+
+std::vector<std::string> key_names() {
+  std::vector<std::string> v;
+  for (const auto& f : fields()) {
+    v.emplace_back(f.key);
+    for (std::string k = f.key; k.rfind('.') != std::string::npos;) {  // and its sections
+      k = k.substr(0, k.rfind('.'));
+      if (std::find(v.begin(), v.end(), k) == v.end()) v.push_back(k);
+    }
+  }
+  return v;
+}
+
 bool is_section(const std::string& prefix) {
   const std::string p = prefix + ".";
   for (const auto& f : fields())
@@ -642,7 +693,7 @@ void walk(Scenario& s, const YAML::Node& node, const std::string& prefix, const 
       s.origin[key] = where;
       walk(s, it->second, key, file);
     } else {
-      throw ScenarioError(where + ": unknown key '" + key + "'");
+      throw ScenarioError(where + ": unknown key '" + key + "'" + did_you_mean(key, key_names()));
     }
   }
 }
@@ -737,7 +788,7 @@ void apply_override(Scenario& s, const std::string& assignment) {
   const std::string key = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
   const Field* f = find_field(key);
-  if (!f) throw ScenarioError(where + ": unknown key '" + key + "'");
+  if (!f) throw ScenarioError(where + ": unknown key '" + key + "'" + did_you_mean(key, key_names()));
   YAML::Node n;
   try {
     n = YAML::Load(value);

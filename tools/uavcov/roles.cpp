@@ -523,10 +523,27 @@ int run_launch(const Common& common, const LaunchArgs& a) {
                  domain);
   }
   const std::string exe = self_exe();
-  // Each process logs to a file of its own: DIR/logs with --out, else a folder removed
-  // after a run that succeeded (kept, and named, after one that failed).
+  // Each process logs to a file of its own: DIR/logs with --out, else a folder removed when
+  // launch returns: after a run that succeeded, one that was interrupted, or bad input before
+  // any process logged; kept, and named, after a run that failed.
   const std::string logs = !a.out.empty() ? a.out + "/logs" : "/tmp/uavcov-launch-" + std::to_string(::getpid()) + "/logs";
   std::filesystem::create_directories(logs);
+  struct TemporaryLogs {
+    std::string dir;  // "" with --out
+    bool keep = false;
+    ~TemporaryLogs() {
+      if (dir.empty()) return;
+      std::error_code ec;
+      // An error on its way out that named a log keeps the folder (anything launch throws
+      // after processes started names its log); an empty folder goes in any case.
+      const bool logged = std::filesystem::directory_iterator(dir + "/logs", ec) != std::filesystem::directory_iterator();
+      if ((keep || (std::uncaught_exceptions() > 0 && logged)) && !proc::stop_requested()) {
+        std::fprintf(stderr, "uavcov launch: the processes' logs are kept in %s/logs\n", dir.c_str());
+        return;
+      }
+      std::filesystem::remove_all(dir, ec);
+    }
+  } temporary_logs{a.out.empty() ? std::filesystem::path(logs).parent_path().string() : std::string()};
   std::vector<std::string> shared;
   if (!common.scenario.empty()) shared.insert(shared.end(), {"--scenario", common.scenario});
   for (const auto& set : common.sets) shared.insert(shared.end(), {"--set", set});
@@ -893,6 +910,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       return 128 + sig;
     }
     std::fprintf(stderr, "uavcov launch: error: %s; stopped the other processes (logs in %s)\n", why.c_str(), logs.c_str());
+    temporary_logs.keep = true;
     const Child& f = children[static_cast<std::size_t>(failed)];
     return WIFEXITED(f.status) && WEXITSTATUS(f.status) == proc::kExitBadInput ? proc::kExitBadInput : proc::kExitFailed;
   }
@@ -904,9 +922,11 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     if (recording.is_null())
       recording = {{"file", a.record}, {"ok", false},
                    {"error", "the recorder " + describe(recorder.status) + ": " + last_log_line(logs + "/recorder.log")}};
-    if (!recording.value("ok", false))
+    if (!recording.value("ok", false)) {
       std::fprintf(stderr, "uavcov launch: the recording is incomplete: %s (the run's result is kept)\n",
                    recording.value("error", std::string("see ") + logs + "/recorder.log").c_str());
+      temporary_logs.keep = true;
+    }
   }
   nlohmann::json j;
   try {
@@ -914,6 +934,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "uavcov launch: error: the coordinator printed no result (%s; logs in %s)\n", e.what(),
                  logs.c_str());
+    temporary_logs.keep = true;
     return proc::kExitFailed;
   }
   nlohmann::json procs = nlohmann::json::array();
@@ -970,9 +991,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       return proc::kExitFailed;
     }
   } else {
-    std::error_code ec;
-    std::filesystem::remove_all(std::filesystem::path(logs).parent_path(), ec);
-    for (auto& p : j["processes"]) p.erase("log");
+    for (auto& p : j["processes"]) p.erase("log");  // the folder goes when launch returns
   }
   if (common.json) {
     std::cout << j.dump() << std::endl;
