@@ -395,3 +395,31 @@ TEST_CASE("a batch keeps every worker busy: short jobs run beside a long one ins
   CHECK(order.out == "1 \"part\":\"first\"\n3 \"part\":\"short\"\n2000 \"part\":\"long\"\n");
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("uavcov plot draws an episode folder, and --animate flies it again as a GIF", "[batch][plot]") {
+  const std::string bin = UAVCOV_BIN;
+  const std::string dir = "/tmp/uavcov-test-animate-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  REQUIRE(sh(bin + " episode --out " + dir + " > /dev/null").status == 0);
+  const Out o = sh(bin + " plot " + dir + " --animate 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  for (const char* f : {"/episode.png", "/episode.gif"}) {
+    INFO(f);
+    CHECK(std::filesystem::file_size(dir + f) > 20000);
+  }
+  std::ifstream in(dir + "/episode.gif", std::ios::binary);
+  std::string gif((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(gif.substr(0, 6) == "GIF89a");
+  // One image descriptor (0x2C after a graphic control block) per frame: tens of frames.
+  std::size_t frames = 0;
+  for (std::size_t at = gif.find("\x21\xF9\x04"); at != std::string::npos; at = gif.find("\x21\xF9\x04", at + 3)) ++frames;
+  CHECK(frames >= 30);
+  CHECK(frames <= 91);
+  // A folder of no episodes (a batch's results) has nothing to fly again.
+  std::filesystem::create_directories(dir + "/batch");
+  const Out bad = sh(bin + " plot " + dir + "/batch --animate 2>&1");
+  CHECK(bad.status == 2);
+  CHECK_THAT(bad.out, Catch::Matchers::Contains("animations are of episodes"));
+  std::filesystem::remove_all(dir);
+}

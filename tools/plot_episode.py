@@ -7,9 +7,11 @@ EPISODE_DIR/episode.png (and .svg): the paths over the γ grid with the covered 
 starts, where a UAV was lost, and the r_c links of the last tick (lost / delayed links drawn
 apart); beside it the covered fraction over time with T, and the communication graph over
 time: connected components, algebraic connectivity, the fraction of pairs within r_c, and
-the ticks with lost or delayed links.
+the ticks with lost or delayed links. With --animate also EPISODE_DIR/episode.gif: the episode
+flown again, at most 90 frames: the γ cells turning covered as they are reached, each UAV with
+its trail and next γ point, the r_c links, a lost UAV crossed out from its loss on.
 
-usage: plot_episode.py DIR [OUT_DIR]
+usage: plot_episode.py DIR [OUT_DIR] [--animate]
 """
 import csv
 import json
@@ -147,16 +149,112 @@ def plot(d, out):
     return os.path.join(out, "episode.png")
 
 
+MAX_FRAMES = 90
+TRAIL_TICKS = 40
+
+
+def animate(d, out):
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    ep = json.load(open(os.path.join(d, "episode.json")))
+    traj = rows(os.path.join(d, "trajectory.csv"))
+    width, height = ep["area"]["width"], ep["area"]["height"]
+    k, l = ep["grid"]["rows"], ep["grid"]["cols"]
+    rc = ep.get("scenario", {}).get("comm_radius")
+    n = len(ep["agents"])
+    ticks = {}
+    for r in traj:
+        ticks.setdefault(int(r["tick"]), {})[int(r["agent"])] = r
+    order = sorted(ticks)
+    dt = float(ticks[order[1]][0]["time"]) - float(ticks[order[0]][0]["time"]) if len(order) > 1 else 1.0
+    first_visit = {}
+    for a in ep["agents"]:
+        for v in a["visited"]:
+            key = (v[0], v[1])
+            first_visit[key] = min(first_visit.get(key, v[2]), v[2])
+    lost = {a["agent"]: a["tick"] for a in ep.get("lost_agents", [])}
+    step = max(1, -(-len(order) // MAX_FRAMES))
+    frames = order[::step]
+    if frames[-1] != order[-1]:
+        frames.append(order[-1])
+
+    fig, ax = plt.subplots(figsize=(6.4, 6.4 * height / width + 0.6), constrained_layout=True)
+    cw, ch = width / l, height / k
+    cells = {}
+    for row in range(k):
+        for col in range(l):
+            cells[(row, col)] = ax.add_patch(plt.Rectangle((col * cw, height - (row + 1) * ch), cw, ch,
+                                                           facecolor="#dddddd", alpha=0.35, edgecolor="#bbbbbb", lw=0.5))
+    trails = [ax.plot([], [], color=COLOURS[i % len(COLOURS)], lw=1.4)[0] for i in range(n)]
+    dots = [ax.plot([], [], "o", color=COLOURS[i % len(COLOURS)], ms=8, mec="black", label=f"UAV {i}")[0] for i in range(n)]
+    targets = [ax.plot([], [], "x", color=COLOURS[i % len(COLOURS)], ms=7)[0] for i in range(n)]
+    links = []
+    ax.set_xlim(0, width)
+    ax.set_ylim(0, height)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    title = ax.set_title("", fontsize=9)
+
+    def draw(tick):
+        for key, patch in cells.items():
+            on = first_visit.get(key, 1 << 60) <= tick
+            patch.set_facecolor("#4caf50" if on else "#dddddd")
+            patch.set_alpha(0.3 if on else 0.35)
+        now = ticks[tick]
+        for i in range(n):
+            span = [t for t in range(max(order[0], tick - TRAIL_TICKS), tick + 1) if t in ticks and i in ticks[t]]
+            trails[i].set_data([float(ticks[t][i]["x"]) for t in span], [float(ticks[t][i]["y"]) for t in span])
+            gone = i in lost and tick >= lost[i]
+            if i in now:
+                dots[i].set_data([float(now[i]["x"])], [float(now[i]["y"])])
+                dots[i].set_marker("X" if gone else "o")
+                dots[i].set_color("grey" if gone else COLOURS[i % len(COLOURS)])
+                tr, tc = now[i]["target_row"], now[i]["target_col"]
+                if gone or tr == "" or tc == "":  # no next γ point: lost, or done
+                    targets[i].set_data([], [])
+                else:
+                    targets[i].set_data([(int(tc) + 0.5) * cw], [height - (int(tr) + 0.5) * ch])
+        for line in links:
+            line.remove()
+        links.clear()
+        if rc:
+            alive = [i for i in now if not (i in lost and tick >= lost[i])]
+            for a in alive:
+                for b in alive:
+                    if a < b:
+                        xa, ya, xb, yb = (float(now[a]["x"]), float(now[a]["y"]), float(now[b]["x"]), float(now[b]["y"]))
+                        if (xa - xb) ** 2 + (ya - yb) ** 2 <= rc * rc:
+                            links.append(ax.plot([xa, xb], [ya, yb], color="#1f77b4", lw=0.8, ls=":")[0])
+        covered = sum(1 for t in first_visit.values() if t <= tick)
+        text = f"episode {ep['episode']}: t = {tick * dt:.1f} s of T = {ep['T']:.1f} s, {covered}/{k * l} γ cells covered"
+        if rc:
+            text += f", r_c = {rc:g} m"
+        title.set_text(text)
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    os.makedirs(out, exist_ok=True)
+    path = os.path.join(out, "episode.gif")
+    anim.save(path, writer=PillowWriter(fps=10), dpi=64)
+    plt.close(fig)
+    return path
+
+
 def main():
-    if len(sys.argv) < 2:
-        sys.exit("usage: plot_episode.py DIR [OUT_DIR]")
-    root = sys.argv[1]
+    args = [a for a in sys.argv[1:] if a != "--animate"]
+    if not args:
+        sys.exit("usage: plot_episode.py DIR [OUT_DIR] [--animate]")
+    root = args[0]
     dirs = episode_dirs(root)
     if not dirs:
         sys.exit(f"plot: {root}: no episode files (trajectory.csv) in it, its episodes/, untrained/ or trained/")
     for d in dirs:
-        out = d if len(sys.argv) < 3 else os.path.join(sys.argv[2], os.path.relpath(d, root))
+        out = d if len(args) < 2 else os.path.join(args[1], os.path.relpath(d, root))
         print(plot(d, out))
+        if "--animate" in sys.argv[1:]:
+            print(animate(d, out))
 
 
 if __name__ == "__main__":

@@ -217,6 +217,9 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   std::string plot_dir, plot_out;
   plot->add_option("DIR", plot_dir, "a batch's --out folder, or an episode, train or launch --out folder")->required();
   plot->add_option("--out", plot_out, "folder for the figures (default DIR/figures)");
+  bool plot_animate = false;
+  plot->add_flag("--animate", plot_animate,
+                 "episode folders: also an animation of each episode, EPISODE_DIR/episode.gif (at most 90 frames)");
 
   auto* security = app.add_subcommand("security", "DDS Security files for a fleet (docs/security.md)");
   security->require_subcommand(1);
@@ -369,8 +372,12 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
                             (fs::exists(fs::path(plot_dir) / "trajectory.csv") || fs::exists(fs::path(plot_dir) / "episodes") ||
                              fs::exists(fs::path(plot_dir) / "untrained"));
       const std::string script = std::string(UAVCOV_SOURCE_DIR) + (episodes ? "/tools/plot_episode.py" : "/tools/plot_batch.py");
+      if (plot_animate && !episodes)
+        throw std::invalid_argument("plot --animate: " + plot_dir +
+                                    " is a batch's results; animations are of episodes (episode, train or launch --out)");
       std::vector<std::string> args = {"/usr/bin/python3", script, plot_dir};
       if (!plot_out.empty()) args.push_back(plot_out);
+      if (plot_animate) args.push_back("--animate");
       std::vector<char*> argv2;
       for (auto& x : args) argv2.push_back(x.data());
       argv2.push_back(nullptr);
