@@ -423,3 +423,31 @@ TEST_CASE("uavcov plot draws an episode folder, and --animate flies it again as 
   CHECK_THAT(bad.out, Catch::Matchers::Contains("animations are of episodes"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("a curve batch's rows carry T_min, and uavcov plot draws one convergence panel per swept value", "[batch][plot]") {
+  const std::string bin = UAVCOV_BIN;
+  const std::string dir = "/tmp/uavcov-test-convergence-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string f = dir + "/curve.yaml";
+  std::ofstream(f) << "base: " << base() << "\nmode: curve\nalgos: [mcq, miq]\nset:\n  mcq.episodes: 40\n  miq.episodes: 40\n"
+                   << "grid:\n  comm.radius: [20, 60]\n";
+  const Out b = sh(bin + " batch " + f + " --out " + dir + "/out 2>&1");
+  INFO(b.out);
+  REQUIRE(b.status == 0);
+  const auto rs = rows(dir + "/out");
+  REQUIRE(rs.size() == 4);
+  for (const auto& r : rs) {
+    CHECK(r["T_min"] == 131.25);  // the paper area's, as `train` reports it
+    CHECK(r["history"].size() >= 1);
+  }
+  const Out p = sh(bin + " plot " + dir + "/out 2>&1");
+  INFO(p.out);
+  REQUIRE(p.status == 0);
+  CHECK(std::filesystem::file_size(dir + "/out/figures/convergence.png") > 20000);
+  const Out svg = sh("cat " + dir + "/out/figures/convergence.svg");
+  // Both panels and the T_min line, named.
+  CHECK_THAT(svg.out, Catch::Matchers::Contains("comm.radius = 20") && Catch::Matchers::Contains("comm.radius = 60") &&
+                          Catch::Matchers::Contains("T_min = 131.25 s"));
+  std::filesystem::remove_all(dir);
+}

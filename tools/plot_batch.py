@@ -66,6 +66,7 @@ def save(fig, out, name, written):
 
 
 ALGO = {"mcq": "MC-Q", "miq": "MI-Q", "sweep": "sweep baseline"}
+COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 PLANNERS = {"sweep"}  # no training: never labelled "untrained"
 MODE = {"episodes": "untrained", "train": "trained"}
 
@@ -148,19 +149,53 @@ def sweeps_of(summary, out, written, suffix, base):
             save(fig, out, "var_vs_" + tag, written)
 
 
+def moving(h, w):
+    """The moving average of h over w episodes (fewer at the start), and the band of its
+    10th to 90th percentile over the same window."""
+    mean, lo, hi = [], [], []
+    for i in range(len(h)):
+        win = sorted(h[max(0, i - w + 1):i + 1])
+        mean.append(sum(win) / len(win))
+        lo.append(win[int(0.1 * (len(win) - 1))])
+        hi.append(win[int(0.9 * (len(win) - 1))])
+    return mean, lo, hi
+
+
 def convergence(rows, out, written):
+    """One panel per value of the swept keys (r_c, ...), each method a moving average with the
+    band its window spans: raw traces of thousands of episodes drawn over each other hide
+    whole curves."""
     curves = [r for r in rows if r.get("history") and r.get("mode") == "curve"]
     if not curves:
         return
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for r in curves:
-        h = r["history"]
-        label = ALGO.get(r["algo"], r["algo"]) + "".join(f", {k}={v}" for k, v in r["overrides"].items())
-        ax.plot(range(1, len(h) + 1), h, lw=1, label=label)
-    ax.set_xlabel("training episode")
-    ax.set_ylabel("coverage time T (s)")
-    ax.set_title("Convergence")
-    ax.legend(fontsize=8)
+    def group(r):
+        return ", ".join(f"{k} = {v}" for k, v in sorted(r["overrides"].items()) if not k.endswith(".episodes"))
+    groups = sorted({group(r) for r in curves}, key=lambda g: [number(x.split(" = ")[-1]) or 0 for x in g.split(", ")])
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups) + 1, 4.2), sharey=True, squeeze=False,
+                             constrained_layout=True)
+    algos = sorted({r["algo"] for r in curves})
+    for ax, g in zip(axes[0], groups):
+        t_min = None
+        # One window for the panel: a fortieth of its longest training.
+        w = max(1, max(len(r["history"]) for r in curves if group(r) == g) // 40)
+        for r in curves:
+            if group(r) != g:
+                continue
+            h = r["history"]
+            mean, lo, hi = moving(h, w)
+            x = range(1, len(h) + 1)
+            c = COLOURS[algos.index(r["algo"]) % len(COLOURS)]
+            ax.fill_between(x, lo, hi, color=c, alpha=0.18, lw=0)
+            ax.plot(x, mean, color=c, lw=1.6, label=f"{ALGO.get(r['algo'], r['algo'])} (mean of {w})")
+            t_min = r.get("T_min", t_min)
+        if t_min:
+            ax.axhline(t_min, color="black", ls=":", lw=1, label=f"T_min = {t_min:g} s")
+        ax.set_title(g or "convergence", fontsize=10)
+        ax.set_xlabel("training episode")
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel("coverage time T (s)")
+    fig.suptitle("Convergence: T per training episode (one run per curve, n = 1; band: 10th to 90th percentile "
+                 "of the window)", fontsize=10)
     save(fig, out, "convergence", written)
 
 

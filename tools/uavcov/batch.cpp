@@ -429,6 +429,7 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
                                                    : std::nan("");
     row["episodes"] = r.contains("history") ? json(r["history"].size()) : json();
     row["T_best"] = num(r, "T_best");
+    if (fin.contains("T_min")) row["T_min"] = num(fin, "T_min");
     row["converged"] = r.contains("converged") ? r["converged"] : json();
     if (kind.mode == "curve") row["history"] = r.contains("history") ? r["history"] : json::array();
     if (kind.mode == "trajectory") {
