@@ -244,7 +244,7 @@ struct Recording::Impl {
   }
   // The final file from the spool: every raw message again, the derived channels drawn from
   // them, zstd; then renamed over the spool. "" or why not.
-  std::string finish(const std::string& path, std::uint64_t messages, std::uint64_t lost);
+  std::string finish(const std::string& path, std::uint64_t lost);
 
   void derived(const dds::TopicSpec& t, int index, const void* data, std::uint64_t ns);
   void scene(const msg::WorldState& w, std::uint64_t ns, bool force);
@@ -296,13 +296,13 @@ void Recording::close() {
     fail(impl_->file->error());
     return;
   }
-  const std::string why = impl_->finish(path_, messages_, lost_);
+  const std::string why = impl_->finish(path_, lost_);
   if (why.empty()) messages_ = impl_->final_messages;
   if (!why.empty())
     error_ = "the recording " + path_ + " has its raw channels complete (uncompressed) but no derived channels: " + why;
 }
 
-std::string Recording::Impl::finish(const std::string& path, std::uint64_t messages, std::uint64_t lost) {
+std::string Recording::Impl::finish(const std::string& path, std::uint64_t lost) {
   const std::string part = path + ".part";
   const std::uint64_t spool_size = file->size();
   file = std::make_unique<CheckedFile>(part);
@@ -396,7 +396,6 @@ std::string Recording::Impl::finish(const std::string& path, std::uint64_t messa
     why = e.what();
   }
   for (auto& [id, buf] : buffers) types[id]->deleteData(buf);
-  (void)messages;
   if (why.empty() && file->error().empty()) end(written, lost);
   if (why.empty()) final_messages = written;
   if (why.empty()) why = file->error();
