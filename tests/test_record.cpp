@@ -411,6 +411,10 @@ TEST_CASE("replay --publish plays a recording onto a domain, where a recorder re
   INFO(o.out + read_all(d + "/rec.err"));
   REQUIRE(o.status == 0);
   CHECK(o.out.find("replay: published ") != std::string::npos);
+  // Its last line: the recorder saw the played run's last control sample and ended by itself.
+  const std::string rec = read_all(d + "/rec.json");
+  REQUIRE(rec.find("\"messages\"") != std::string::npos);
+  CHECK(nlohmann::json::parse(rec.substr(rec.rfind("{")))["ended"] == "the run is over");
   const auto a = nlohmann::json::parse(shell(kBin + " record info --json " + first).out);
   const auto b = nlohmann::json::parse(shell(kBin + " record info --json " + again).out);
   std::map<std::string, long> ca, cb;

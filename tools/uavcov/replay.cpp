@@ -488,6 +488,17 @@ int publish(const Common& c, const ReplayArgs& a) {
     ++sent;
     return true;
   });
+  // The last samples are still on their way when the loop ends: a writer deleted before its
+  // readers acknowledged them drops them (the re-recording then missed the run's last control
+  // sample and never ended). Wait for each reader's acknowledgement, as long as discovery.
+  std::string unacked;
+  const eprosima::fastrtps::Duration_t ack(static_cast<long double>(std::max(1.0, s.network.discovery_timeout)));
+  for (const auto& [name, w] : writers)
+    if (w->wait_for_acknowledgments(ack) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      unacked += (unacked.empty() ? "" : ", ") + name;
+  if (!unacked.empty())
+    spdlog::warn("replay: no acknowledgement within {} s from a reader of {}: its last samples may not have arrived",
+                 std::max(1.0, s.network.discovery_timeout), unacked);
   std::printf("replay: published %lld samples of %s on domain %d at %g x\n", sent, a.file.c_str(), a.domain, a.rate);
   return proc::kExitOk;
 }
