@@ -32,6 +32,7 @@ add_executable(uavcov_tests
   test_safety.cpp
   test_sweep.cpp
   test_record.cpp
+  test_view.cpp
 )
 target_link_libraries(uavcov_tests PRIVATE uavcov_cli uavcov_core uavcov_dds uavcov_record Catch2::Catch2 nlohmann_json::nlohmann_json)
 # The roles with the tests' own faults, through the seams production code leaves open

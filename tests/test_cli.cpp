@@ -152,7 +152,7 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
   struct Case {
     std::string args, message;
   } cases[] = {
-      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, record, replay, keys, topics, batch, plot, security, bench; see uavcov --help)\n"},
+      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, record, view, replay, keys, topics, batch, plot, security, bench; see uavcov --help)\n"},
       {"world --domain 5",
        "uavcov: error: security is on by default (security.enabled): give --set security.dir=DIR, the files of `uavcov "
        "security init DIR --agents 3` (one folder for the whole fleet), or --insecure to run without DDS Security, where "
@@ -286,7 +286,7 @@ TEST_CASE("uavcov topics lists the topic table, and docs/topics.md is its output
   const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   CHECK(doc == md.out);  // regenerate with: build/uavcov topics --markdown > docs/topics.md
   const auto j = nlohmann::json::parse(run("topics --json").out);
-  CHECK(j["topics"].size() == 15);
+  CHECK(j["topics"].size() == 16);
   CHECK(j["topics"][1]["name"] == "uavcov_decision_request_<agent>");
   CHECK(j["topics"][1]["writers"] == "world");
 }

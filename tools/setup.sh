@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev catch2 libspdlog-dev
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
   libzstd-dev libssl-dev openssl iproute2 procps python3 python3-matplotlib bc slurm-wlm munge git
+  libcpp-httplib-dev chromium curl
 )
 
 missing=()

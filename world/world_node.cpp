@@ -32,7 +32,7 @@ class DdsFleet : public Fleet {
  public:
   DdsFleet(dds::Bus& bus, dds::Admission& admission, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world)
       : bus_(bus), admission_(admission), hb_(hb), s_(s), g_(g), world_(world), schedule_(s),
-        report_(bus), state_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
+        report_(bus), state_(bus), view_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
     for (int i = 0; i < s.agents.count; ++i) {
       req_.emplace_back(bus, i);
       dec_.emplace_back(bus, i, admission);
@@ -54,6 +54,10 @@ class DdsFleet : public Fleet {
   void begin(std::uint64_t run, const dds::EpisodeStart& e) {
     run_ = run;
     episode_ = e.episode;
+    mode_ = e.mode == EpisodeMode::Learning ? msg::MODE_LEARNING
+            : e.mode == EpisodeMode::Greedy ? msg::MODE_GREEDY
+                                            : msg::MODE_UNTRAINED;
+    answered_.assign(maps_.size(), 0);
     observed_ = state_.matched() > 0;
     kill_tick_ = e.process_faults && schedule_.role_kill_episode(FaultRole::World) == static_cast<int>(e.episode)
                      ? schedule_.role_kill_tick(FaultRole::World)
@@ -119,6 +123,7 @@ class DdsFleet : public Fleet {
             throw dds::BadSample("γ decision: target is not action " + std::to_string(dec.action) + " from the agent's current point");
           decisions[k] = dec;
           maps[k] = &buf;
+          answered_[static_cast<std::size_t>(a)] = 1;
           done[k] = 1;
           if (got++ == 0) t_first = Clock::now();
         });
@@ -150,6 +155,7 @@ class DdsFleet : public Fleet {
   void end_tick() override {
     proc::note_place(episode_, world_.tick());
     publish_state();
+    publish_view(nullptr);
     hb_.beat(run_, episode_);
     if (kill_tick_ >= 0 && world_.tick() >= kill_tick_) {
       spdlog::warn("scripted kill (faults.processes): the world ends itself at episode {} tick {}", episode_,
@@ -182,6 +188,7 @@ class DdsFleet : public Fleet {
   }
   void finish(const EpisodeResult& r, const World& w) override {
     publish_state(true);  // the last tick's (the episode ended before its decisions), and the rest
+    publish_view(&r);     // every episode's end, for a viewer's T curve and its last picture
     msg::EpisodeReport m;
     m.header(dds::stamp(run_, episode_, r.ticks - 1, dds::kSenderWorld));
     dds::report_msg(r, w, m);
@@ -215,6 +222,37 @@ class DdsFleet : public Fleet {
       states_.clear();
     }
   }
+  // A live viewer's frame (uavcov_world_view): the tick of the moment, at most 20 times a
+  // second, and each episode's end (`r`); nothing while no viewer has matched.
+  void publish_view(const EpisodeResult* r) {
+    if (view_.matched() == 0) return;
+    const auto now = Clock::now();
+    if (!r && now - view_sent_ < std::chrono::milliseconds(50)) return;
+    view_sent_ = now;
+    msg::WorldView& v = view_msg_;
+    v.header(dds::stamp(run_, episode_, world_.tick(), dds::kSenderWorld));
+    v.mode(mode_);
+    v.width(g_.width());
+    v.height(g_.height());
+    v.rows(static_cast<std::int16_t>(g_.rows()));
+    v.cols(static_cast<std::int16_t>(g_.cols()));
+    v.comm_radius(s_.comm_radius);
+    v.t_min(t_min(g_, s_.agents.count, s_.motion.v_max));
+    v.ended(r != nullptr);
+    v.T(r ? r->T : 0.0);
+    v.state().header(v.header());
+    dds::world_state_msg(world_, g_, v.state());
+    v.maps().resize(maps_.size());
+    for (std::size_t a = 0; a < maps_.size(); ++a) {
+      auto& bits = v.maps()[a].bits();
+      if (answered_.size() > a && answered_[a])
+        bits.assign(maps_[a].words().begin(), maps_[a].words().end());
+      else
+        bits.clear();
+    }
+    v.rejected(admission_.rejected().json());
+    view_.send(v);
+  }
   // Observers get the world's requests and the answers it takes inside its states (uavcov.idl's
   // Relayed), not as readers of their own.
   void relay_request(int agent, const msg::DecisionRequest& m) {
@@ -236,6 +274,11 @@ class DdsFleet : public Fleet {
   std::vector<dds::Inbox<dds::TopicId::Decision>> dec_;  // one per agent
   dds::Writer<dds::TopicId::Report> report_;
   dds::Writer<dds::TopicId::WorldState> state_;
+  dds::Writer<dds::TopicId::WorldView> view_;
+  msg::WorldView view_msg_;
+  Clock::time_point view_sent_{};
+  msg::RunMode mode_ = msg::MODE_UNTRAINED;
+  std::vector<char> answered_;  // per agent: has answered a request this episode (its map is its own)
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;
   std::uint32_t episode_ = 0;

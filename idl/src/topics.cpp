@@ -54,6 +54,13 @@ const std::vector<TopicSpec>& topic_table() {
        "while an observer has matched it, every tick in samples of up to 512 (at least every 0.1 s): positions, velocities, γ points, who is "
        "alive, the global coverage, the r_c links with the link filter's verdict, the fault counters; and, relayed, "
        "every decision request the world wrote and every answer it took since the last sample"},
+      {TopicId::WorldView, "uavcov_world_view", Naming::Single, "uavcov::msg::WorldView", "world view",
+       // Best effort, the last one: a viewer shows the moment, and one that falls behind
+       // drops frames rather than holding the world's writer up.
+       {P::World}, {P::Observer}, true, {false, true, 1}, &make<TopicId::WorldView>,
+       "while a viewer (uavcov view) has matched it, at most 20 times a second and at each episode's end: the "
+       "tick of the moment (as in uavcov_world_state), each agent's own γ-map, the area, r_c, T_min, and T at an "
+       "episode's end; not recorded"},
       {TopicId::BenchPing, "uavcov_bench_ping", Naming::Single, "uavcov::msg::AgentStatus", "bench ping",
        {P::BenchPing}, {P::BenchPong}, false, {}, &make<TopicId::BenchPing>, "bench --dds: the round trip's ping"},
       {TopicId::BenchPong, "uavcov_bench_pong", Naming::Single, "uavcov::msg::AgentStatus", "bench pong",

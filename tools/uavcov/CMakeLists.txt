@@ -18,9 +18,17 @@ target_include_directories(uavcov_record PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen
 target_include_directories(uavcov_record SYSTEM PRIVATE ${PROJECT_SOURCE_DIR}/third_party/mcap/include)
 target_link_libraries(uavcov_record PUBLIC uavcov_dds nlohmann_json::nlohmann_json PRIVATE PkgConfig::ZSTD)
 
-add_library(uavcov_cli STATIC cli_main.cpp commands.cpp bench.cpp train.cpp roles.cpp bench_dds.cpp progress.cpp batch.cpp recorder.cpp replay.cpp)
+# `uavcov view`: Debian's cpp-httplib (a compiled library: its pkg-config flags), the page
+# built into the binary.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/view.html)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/view.html UAVCOV_VIEW_PAGE)
+configure_file(view_page.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/view_page.h @ONLY)
+
+add_library(uavcov_cli STATIC cli_main.cpp commands.cpp bench.cpp train.cpp roles.cpp bench_dds.cpp progress.cpp batch.cpp recorder.cpp replay.cpp view.cpp)
 target_include_directories(uavcov_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(uavcov_cli PUBLIC uavcov_core uavcov_world uavcov_agent uavcov_record CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_include_directories(uavcov_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
+target_link_libraries(uavcov_cli PUBLIC uavcov_core uavcov_world uavcov_agent uavcov_record CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE PkgConfig::HTTPLIB)
 # `uavcov plot` runs tools/plot_batch.py of this source tree.
 target_compile_definitions(uavcov_cli PRIVATE UAVCOV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

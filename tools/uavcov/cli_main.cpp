@@ -179,6 +179,15 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   record_info->add_option("FILE", info_file, "a recording (.mcap)")->required();
   record_info->add_flag("--json", info_json, "as JSON");
 
+  ViewArgs view_args;
+  auto* view = app.add_subcommand("view", "watch a live fleet or a recording in the browser (docs/guide.md)");
+  add_common(view, common);
+  view->add_option("FILE", view_args.file, "a recording (.mcap) to play; without it, a live fleet on --domain");
+  view->add_option("--domain", view_args.domain, "a live fleet's DDS domain id")->check(CLI::Range(0, 232));
+  view->add_option("--port", view_args.port, "the page's port on 127.0.0.1 (0: any free one)")->check(CLI::Range(0, 65535));
+  bool view_insecure = false;
+  view->add_flag("--insecure", view_insecure, "watch a fleet that runs without DDS Security");
+
   ReplayArgs replay_args;
   auto* replay = app.add_subcommand("replay", "check a recording against the in-process engine, or publish it on a domain");
   add_common(replay, common);
@@ -300,7 +309,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   // The process roles and the launcher stop cleanly on SIGINT, SIGTERM and SIGHUP; the
   // in-process commands keep the default action (they hold nothing to clean up).
   const bool process = *launch || *world || *agent || *coordinator || *pong || (*bench && bench_dds) ||
-                       (*record && !*record_info) || (*replay && replay_args.publish);
+                       (*record && !*record_info) || (*replay && replay_args.publish) || *view;
   for (int k = 0; k < argc; ++k) command_line() += (k ? " " : "") + std::string(argv[k]);
   std::unique_ptr<proc::SignalStop> signals;
   try {
@@ -357,6 +366,10 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       if (record_insecure) common.sets.push_back("security.enabled=false");
       record_args.command = made_by.empty() ? command_line() : made_by;
       return run_record(common, record_args);
+    }
+    if (*view) {
+      if (view_insecure) common.sets.push_back("security.enabled=false");
+      return run_view(common, view_args);
     }
     if (*replay) {
       if (replay_insecure) common.sets.push_back("security.enabled=false");

@@ -27,6 +27,21 @@ struct ReplayArgs {
 };
 int run_replay(const Common& c, const ReplayArgs& a);
 
+// The scenario a recording was made with: its file's text and the contract as run; with
+// --scenario, that file instead; then --set. A scenario that does not load throws, naming it.
+Scenario recorded_scenario(const Common& c, const rec::RunInfo& info, const std::string& file);
+// A recording's metadata (read_recording's summary), checked: a uavcov recording of this
+// build's protocol, else RecordError naming the file.
+rec::RunInfo info_of(const rec::RecordingSummary& sum, const std::string& file);
+
+struct ViewArgs {
+  std::string file;       // a recording (.mcap), or "" for a live fleet on `domain`
+  int domain = -1;
+  int port = 8347;        // 0: any free port
+  std::string bind = "127.0.0.1";
+};
+int run_view(const Common& c, const ViewArgs& a);
+
 // The metadata of a recording made by this process.
 rec::RunInfo run_info(const Common& c, const Scenario& s, const std::string& source, const std::string& algo,
                       const std::string& command);

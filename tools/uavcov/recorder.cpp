@@ -104,6 +104,7 @@ int run_record(const Common& c, const RecordArgs& a) {
     for (int i : t.indices(s.agents.count)) {
       // Requests and answers come relayed inside the world's states (uavcov.idl's RelayedSample).
       if (!t.reads(dds::Party::Observer, -1, i)) continue;
+      if (t.id == dds::TopicId::WorldView) continue;  // a live viewer's frames follow the wall clock, not the run
       eps.push_back({&t, i, bus.reader(t, i, nullptr, false, dds::raw_type(t)), new dds::RawSample()});
     }
   }

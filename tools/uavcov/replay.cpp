@@ -240,8 +240,8 @@ struct Divergence : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The scenario a recording was made with: its file's text and the contract as run; with
-// --scenario, that file instead; then --set.
+}  // namespace
+
 Scenario recorded_scenario(const Common& c, const rec::RunInfo& info, const std::string& file) {
   Scenario s;
   try {
@@ -268,6 +268,8 @@ rec::RunInfo info_of(const rec::RecordingSummary& sum, const std::string& file) 
                            " (replay it with the build that made it: " + info.build + ")");
   return info;
 }
+
+namespace {
 
 int check(const Common& c, const ReplayArgs& a) {
   // The recording's raw samples, per topic, in the order they were received.

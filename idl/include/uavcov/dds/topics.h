@@ -58,6 +58,7 @@ enum class TopicId : std::uint8_t {
   XiQuery,
   XiAnswer,
   WorldState,   // the world's state per tick, for observers
+  WorldView,    // the tick of the moment, for live viewers
   BenchPing,    // the round trip's ping
   BenchPong,    // and pong
   BareRequest,  // the bench's bare fleet: the fleet's request and answer types
@@ -120,6 +121,7 @@ UAVCOV_TOPIC_TYPE(Heartbeat, Heartbeat)
 UAVCOV_TOPIC_TYPE(XiQuery, XiQuery)
 UAVCOV_TOPIC_TYPE(XiAnswer, XiAnswer)
 UAVCOV_TOPIC_TYPE(WorldState, WorldStates)
+UAVCOV_TOPIC_TYPE(WorldView, WorldView)
 UAVCOV_TOPIC_TYPE(BenchPing, AgentStatus)
 UAVCOV_TOPIC_TYPE(BenchPong, AgentStatus)
 UAVCOV_TOPIC_TYPE(BareRequest, DecisionRequest)
