@@ -183,3 +183,42 @@ TEST_CASE("view --domain watches a live fleet: waiting, then every episode's T a
   CHECK(v.stop() == 0);
   std::filesystem::remove_all(d);
 }
+
+TEST_CASE("launch --view: a viewer of the run's own, as 'observer' under DDS Security, sees the secured fleet's episodes", "[dds]") {
+  const std::string d = tmp_dir("launch");
+  const std::string D = std::to_string(test::free_domain());
+  // Long enough (a few seconds) that the viewer, authenticated, hears it during the run.
+  shell("(timeout 300 " + kBin + " launch --domain " + D + " --algo miq --train --train-episodes 800 --view 0 --json > " + d +
+        "/launch.json 2> " + d + "/launch.err; echo $? > " + d + "/launch.rc) > /dev/null 2>&1 &");
+  std::string url;
+  nlohmann::json seen;
+  for (int k = 0; k < 1200 && read_all(d + "/launch.rc").empty(); ++k) {
+    const std::string err = read_all(d + "/launch.err");
+    const std::string at = "uavcov launch: watch the run at ";
+    if (url.empty() && err.find(at) != std::string::npos) url = err.substr(err.find(at) + at.size(), err.find('\n', err.find(at)) - err.find(at) - at.size());
+    if (!url.empty()) {
+      const auto o = shell("curl -s " + url + "api/state");
+      const auto j = nlohmann::json::parse(o.out, nullptr, false);
+      if (j.is_object() && j["episodes"].size() > 0) {
+        seen = j;
+        break;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  for (int k = 0; k < 3000 && read_all(d + "/launch.rc").empty(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  INFO(read_all(d + "/launch.err"));
+  REQUIRE(read_all(d + "/launch.rc") == "0\n");
+  REQUIRE(!url.empty());
+  REQUIRE(seen.is_object());
+  CHECK(seen["info"]["source"] == "live");
+  CHECK(seen["info"]["geometry"]["agents"] == 3);
+  CHECK(seen["refused"].empty());
+  const auto res = nlohmann::json::parse(read_all(d + "/launch.json"));
+  CHECK(res["made"]["security"] == "authenticated");
+  // The episodes it saw are the run's, T for T.
+  const auto& eps = seen["episodes"];
+  CHECK(eps[0]["T"] == res["T_untrained"]);
+  for (std::size_t k = 1; k < eps.size() && k <= 800; ++k) CHECK(eps[k]["T"] == res["history"][k - 1]);
+  std::filesystem::remove_all(d);
+}

@@ -108,6 +108,8 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   launch->add_option("--domain", launch_args.domain, "DDS domain id (default: a free one)")->check(CLI::Range(0, 232));
   launch->add_option("--out", launch_args.out, "folder for result.json, the episodes' trajectories and logs/");
   launch->add_option("--record", launch_args.record, "record every sample of the run to FILE.mcap (a recorder process of its own)");
+  launch->add_option("--view", launch_args.view, "watch the run in the browser: a viewer process of its own on PORT (0: any free one)")
+      ->check(CLI::Range(0, 65535));
   launch->add_option("--save", launch_args.save, "checkpoint folder: the agents' Q-tables and training.json");
   launch->add_option("--load", launch_args.load, "the agents start from the checkpoint in this folder");
   launch->add_option("--resume", launch_args.resume, "continue the fleet checkpoint in this folder (and save there)");

@@ -56,6 +56,7 @@ struct LaunchArgs {
   bool progress_json = false;  // coordinator: progress as JSON lines on stdout (for launch)
   std::vector<std::string> wrap;  // launch --wrap ROLE=COMMAND: run that role's processes under COMMAND
   std::string record;             // launch --record FILE.mcap
+  int view = -1;                  // launch --view PORT: a viewer of the run on that port (0: any free one); -1: none
 };
 // The process roles; `seams`: what a test puts between a role and its transport (seams.h).
 int run_world_role(const Common& c, int domain, const dds::Seams& seams, const std::string& out = "");

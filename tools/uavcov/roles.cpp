@@ -612,7 +612,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // launch --record's recorder is one more participant: a plain fleet of 10 agents and a
   // recorder with simple discovery aborted in Fast DDS 2.9.1's PDP.cpp:1140 (docs/dds-notes.md
   // 12) in 2 of 2 fresh-clone CI runs of bench --dds.
-  const int participants_over = s.agents.count + (a.record.empty() ? 0 : 1);
+  const int participants_over = s.agents.count + (a.record.empty() ? 0 : 1) + (a.view >= 0 ? 1 : 0);
   if ((participants_over > simple_max || secured_server) && s.network.discovery_server.empty()) {
     if (s.network.security_enabled && profile.empty())
       throw std::invalid_argument("agents.count = " + std::to_string(s.agents.count) +
@@ -720,6 +720,48 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     spdlog::info("recording to {} (pid {})", a.record, recorder.pid);
   }
 
+  // launch --view: a viewer of its own (uavcov view --domain, as 'observer' under DDS
+  // Security). The fleet does not wait for it (a viewer changes nothing and may come late);
+  // it stops with the run.
+  Child viewer;
+  auto end_viewer = [&] {
+    if (viewer.pid < 0 || viewer.exited) return;
+    std::vector<Child> one = {viewer};
+    stop_all(one);
+    viewer = one.front();
+  };
+  if (a.view >= 0) {
+    std::vector<std::string> args = {exe, "view", "--port", std::to_string(a.view), "--json"};
+    args.insert(args.end(), shared.begin(), shared.end());
+    args.insert(args.end(), {"--log-file", logs + "/viewer.log"});
+    viewer = spawn("viewer", args, true, logs + "/viewer.log", true);
+    std::string said, url;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (url.empty()) {
+      char buf[4096];
+      for (ssize_t n; (n = ::read(viewer.out_fd, buf, sizeof buf)) > 0;) said.append(buf, static_cast<std::size_t>(n));
+      const auto j = nlohmann::json::parse(said.substr(0, said.find('\n')), nullptr, false);
+      if (said.find('\n') != std::string::npos && j.is_object() && j.contains("url")) {
+        url = j["url"];
+        break;
+      }
+      if (::waitpid(viewer.pid, &viewer.status, WNOHANG) == viewer.pid) {
+        viewer.exited = true;
+        end_recorder(true);
+        throw std::invalid_argument("launch --view: the viewer ended before the run (" + describe(viewer.status) +
+                                    "): " + last_log_line(logs + "/viewer.log"));
+      }
+      if (std::chrono::steady_clock::now() > until) {
+        end_viewer();
+        end_recorder(true);
+        throw dds::DdsError("launch --view: the viewer was not serving within 20 s (its log: " + logs + "/viewer.log)");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    spdlog::info("watch the run at {} (viewer pid {})", url, viewer.pid);
+    std::fprintf(stderr, "uavcov launch: watch the run at %s\n", url.c_str());
+  }
+
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Child> children;
   std::vector<Child> gone;  // agent processes that died and were started again
@@ -780,6 +822,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   } catch (...) {
     stop_all(children);
     end_recorder(true);
+    end_viewer();
     throw;
   }
   spdlog::info("domain {}: {} processes started; logs in {}", domain, children.size(), logs);
@@ -901,6 +944,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     const std::string why = failed >= 0 ? blame(children, children[static_cast<std::size_t>(failed)]) : std::string();
     stop_all(children);
     end_recorder(true);
+    end_viewer();
     if (!a.record.empty()) std::fprintf(stderr, "uavcov launch: the recording %s holds the run up to here\n", a.record.c_str());
     if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
     release_shm();
@@ -915,6 +959,9 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     return WIFEXITED(f.status) && WEXITSTATUS(f.status) == proc::kExitBadInput ? proc::kExitBadInput : proc::kExitFailed;
   }
   end_recorder(false);
+  // The viewer's page hears of the run's end (it takes its samples every 20 ms) before it stops.
+  if (viewer.pid > 0) std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  end_viewer();
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   release_shm();
   if (!a.record.empty()) {
