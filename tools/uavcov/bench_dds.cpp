@@ -122,6 +122,7 @@ struct FleetFigure {
   nlohmann::json profile;       // the world's wall profile (coordinator JSON "wall_profile")
   nlohmann::json profile_warm;  // the same without the run's first episode ("wall_profile_warm")
   nlohmann::json recording;  // launch --record: the recorder's summary
+  nlohmann::json view;       // launch --view: what the viewer saw
 };
 
 // Runs `cmd` (a uavcov command with --json) and parses what it prints; `what` names it in the error.
@@ -137,10 +138,11 @@ nlohmann::json json_of(const std::string& cmd, const std::string& what) {
 }
 
 FleetFigure fleet(const Common& c, int agents, double side, int episodes, const std::vector<std::string>& extra = {},
-                  const std::string& record = "") {
+                  const std::string& record = "", bool view = false) {
   const std::string exe = self_exe();
   std::string cmd = "timeout 600 " + exe + " launch --json --episodes " + std::to_string(episodes);
   if (!record.empty()) cmd += " --record " + record;
+  if (view) cmd += " --view 0";
   if (!c.scenario.empty()) cmd += " --scenario " + c.scenario;
   for (const auto& s : c.sets) cmd += " --set '" + s + "'";
   cmd += " --set agents.count=" + std::to_string(agents) + " --set area.width=" + std::to_string(side) +
@@ -153,6 +155,7 @@ FleetFigure fleet(const Common& c, int agents, double side, int episodes, const 
   fig.episodes = episodes;
   fig.wall_s = j["run_wall_s"].get<double>();
   if (j.contains("recording")) fig.recording = j["recording"];
+  if (j.contains("view")) fig.view = j["view"];
   if (j.contains("discovery_s")) fig.discovery_s = j["discovery_s"].get<double>();
   if (j.contains("startup_s")) fig.startup_s = j["startup_s"].get<double>();
   if (j.contains("wall_profile")) fig.profile = j["wall_profile"];
@@ -693,6 +696,32 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
     }
     recorded.push_back(r);
   }
+  // The cost of a live viewer (docs/guide.md, "Watching a fleet"): the same plain fleets
+  // without and with launch --view, in turns. A viewed run whose viewer saw no frame is no
+  // figure of a viewer's cost: said, and left out.
+  struct Viewed {
+    int agents;
+    std::vector<double> plain_us, viewed_us, frames;
+    std::vector<std::string> failed;
+  };
+  std::vector<Viewed> viewed;
+  for (int n : {3, 10}) {
+    Viewed v{n, {}, {}, {}, {}};
+    const double side = n == 3 ? s.area.width : 100;
+    for (int rep = 0; rep < 3; ++rep) {
+      const FleetFigure p = fleet(c, n, side, rec_episodes);
+      v.plain_us.push_back(p.wall_s * 1e6 / static_cast<double>(p.ticks));
+      const FleetFigure w = fleet(c, n, side, rec_episodes, {}, "", true);
+      const int frames = w.view.is_object() ? w.view.value("frames", 0) : 0;
+      if (frames == 0) {
+        v.failed.push_back(w.view.is_object() ? "the viewer saw no frame: " + w.view.dump() : "no viewer");
+        continue;
+      }
+      v.viewed_us.push_back(w.wall_s * 1e6 / static_cast<double>(w.ticks));
+      v.frames.push_back(frames);
+    }
+    viewed.push_back(v);
+  }
   nlohmann::json j;
   j["transport"] = s.network.transport == Transport::Udp ? "udp" : "shm_udp";
   j["round_trip_us"] = {{"p50", rt.p50_us}, {"p90", rt.p90_us}, {"mean", rt.mean_us}, {"samples", rt.samples},
@@ -816,6 +845,14 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
     rl.push_back(e);
   }
   j["recording"] = rl;
+  nlohmann::json vl = nlohmann::json::array();
+  for (const Viewed& v : viewed) {
+    nlohmann::json e = {{"agents", v.agents}, {"plain_us_per_tick", v.plain_us}, {"viewed_us_per_tick", v.viewed_us},
+                        {"frames", v.frames}, {"episodes", rec_episodes}, {"failed", v.failed}};
+    if (!v.viewed_us.empty()) e["tick_ratio"] = median(v.viewed_us) / median(v.plain_us);
+    vl.push_back(e);
+  }
+  j["view"] = vl;
   if (c.json) {
     std::cout << j.dump() << std::endl;
     return 0;
@@ -945,6 +982,20 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   }
   std::printf("goal: recording adds <= 10 %% per simulated tick at N = 3 and N = 10 (the file is written after the "
               "run: the last column)\n");
+  std::printf("live viewer (launch --view against the same plain fleet, in turns; %d episodes each):\n", rec_episodes);
+  std::printf("%-4s %-22s %-22s %10s %18s\n", "N", "plain us/tick", "viewed us/tick", "x plain", "frames it showed");
+  for (const auto& r : vl) {
+    std::string p, w, f;
+    for (double x : r["plain_us_per_tick"]) p += (p.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
+    for (double x : r["viewed_us_per_tick"]) w += (w.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
+    for (double x : r["frames"]) f += (f.empty() ? "" : ", ") + fmt::format("{:.0f}", x);
+    if (r.contains("tick_ratio"))
+      std::printf("%-4d %-22s %-22s %10.3f %18s\n", r["agents"].get<int>(), p.c_str(), w.c_str(), r["tick_ratio"].get<double>(),
+                  f.c_str());
+    for (const auto& x : r["failed"])
+      std::printf("%-4d a viewed run left out: %s\n", r["agents"].get<int>(), x.get<std::string>().c_str());
+  }
+  std::printf("goal: a live viewer costs <= 5 %% per simulated tick\n");
   return 0;
 }
 

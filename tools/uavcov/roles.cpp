@@ -34,6 +34,9 @@
 #include "uavcov/report.h"
 #include "uavcov/world/world_process.h"
 
+// Last: cpp-httplib's system headers break Eigen's templates when included before them.
+#include <httplib.h>
+
 namespace uavcov::cli {
 namespace {
 
@@ -724,6 +727,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   // Security). The fleet does not wait for it (a viewer changes nothing and may come late);
   // it stops with the run.
   Child viewer;
+  std::string viewer_url;
   auto end_viewer = [&] {
     if (viewer.pid < 0 || viewer.exited) return;
     std::vector<Child> one = {viewer};
@@ -735,7 +739,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     args.insert(args.end(), shared.begin(), shared.end());
     args.insert(args.end(), {"--log-file", logs + "/viewer.log"});
     viewer = spawn("viewer", args, true, logs + "/viewer.log", true);
-    std::string said, url;
+    std::string said, &url = viewer_url;
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
     while (url.empty()) {
       char buf[4096];
@@ -959,8 +963,24 @@ int run_launch(const Common& common, const LaunchArgs& a) {
     return WIFEXITED(f.status) && WEXITSTATUS(f.status) == proc::kExitBadInput ? proc::kExitBadInput : proc::kExitFailed;
   }
   end_recorder(false);
-  // The viewer's page hears of the run's end (it takes its samples every 20 ms) before it stops.
-  if (viewer.pid > 0) std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The viewer's page hears of the run's end (it takes its samples every 20 ms) before it
+  // stops; what it showed goes into the result (a viewer that saw nothing is said so).
+  nlohmann::json view_seen;
+  if (viewer.pid > 0 && !viewer.exited) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    view_seen = {{"url", viewer_url}};
+    httplib::Client client(viewer_url.substr(0, viewer_url.size() - 1));
+    client.set_read_timeout(5, 0);
+    const auto got = client.Get("/api/state");
+    const auto st = got && got->status == 200 ? nlohmann::json::parse(got->body, nullptr, false) : nlohmann::json();
+    if (st.is_object()) {
+      view_seen["frames"] = st.value("frames", 0);
+      view_seen["episodes"] = st["episodes"].size();
+      view_seen["refused"] = st["refused"];
+    } else {
+      view_seen["error"] = "the viewer did not answer at its address";
+    }
+  }
   end_viewer();
   if (s.network.transport == Transport::ShmUdp) dds::clean_shared_memory();
   release_shm();
@@ -1013,6 +1033,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   }
   if (identities) j["identities_s"] = identities_s;
   if (!recording.is_null()) j["recording"] = recording;
+  if (!view_seen.is_null()) j["view"] = view_seen;
   // The launch's start to the run's: its identities, its discovery server, the processes'
   // start and their discovery (the coordinator's discovery_s, from its own start).
   if (j.contains("discovery_s") && j["discovery_s"].is_number())

@@ -142,6 +142,7 @@ class Board {
     std::lock_guard<std::mutex> l(mu_);
     frame_ = std::move(f);
     ++frame_version_;
+    ++frames_;
     bump();
   }
   void refused(const std::string& what) {
@@ -159,7 +160,7 @@ class Board {
   // The whole board, as /api/state gives it.
   json snapshot() const {
     std::lock_guard<std::mutex> l(mu_);
-    return {{"info", info_}, {"status", status_}, {"episodes", episodes_}, {"frame", frame_}, {"refused", refused()}};
+    return {{"info", info_}, {"status", status_}, {"episodes", episodes_}, {"frame", frame_}, {"frames", frames_}, {"refused", refused()}};
   }
   // Server-sent events since `seen` (versions of the board, the episodes, the frame); waits up
   // to `wait` for news. Empty when there is none.
@@ -191,7 +192,7 @@ class Board {
   }
   mutable std::mutex mu_;
   mutable std::condition_variable cv_;
-  std::uint64_t version_ = 1, frame_version_ = 0;
+  std::uint64_t version_ = 1, frame_version_ = 0, frames_ = 0;  // frames_: taken from the fleet
   json info_ = json::object(), status_ = {{"state", "waiting"}, {"text", ""}}, episodes_ = json::array(), frame_;
   json refused_ = json::object(), rejected_ = json::object();
 };
