@@ -222,3 +222,19 @@ TEST_CASE("launch --view: a viewer of the run's own, as 'observer' under DDS Sec
   for (std::size_t k = 1; k < eps.size() && k <= 800; ++k) CHECK(eps[k]["T"] == res["history"][k - 1]);
   std::filesystem::remove_all(d);
 }
+
+TEST_CASE("network.pace keeps a fleet's world to a pace of simulated time, and its result is the unpaced one", "[dds]") {
+  const std::string base = "timeout 120 " + kBin + " launch --set security.enabled=false --json --episodes 2";
+  const auto fast = shell(base + " 2> /dev/null");
+  const auto slow = shell(base + " --set network.pace=400 2> /dev/null");
+  REQUIRE(fast.status == 0);
+  REQUIRE(slow.status == 0);
+  const auto a = nlohmann::json::parse(fast.out), b = nlohmann::json::parse(slow.out);
+  CHECK(a["T"] == b["T"]);
+  CHECK(a["ticks"] == b["ticks"]);
+  REQUIRE(a["runs"].size() == 2);
+  for (int k = 0; k < 2; ++k) CHECK(a["runs"][k]["trajectory_hash"] == b["runs"][k]["trajectory_hash"]);
+  // A lower bound, not a speed: the world waits at least the simulated time over the pace.
+  const double simulated = b["T"][0].get<double>() + b["T"][1].get<double>();
+  CHECK(b["run_wall_s"].get<double>() >= 0.95 * simulated / 400);
+}

@@ -58,6 +58,7 @@ class DdsFleet : public Fleet {
             : e.mode == EpisodeMode::Greedy ? msg::MODE_GREEDY
                                             : msg::MODE_UNTRAINED;
     answered_.assign(maps_.size(), 0);
+    paced_from_ = Clock::now();
     observed_ = state_.matched() > 0;
     kill_tick_ = e.process_faults && schedule_.role_kill_episode(FaultRole::World) == static_cast<int>(e.episode)
                      ? schedule_.role_kill_tick(FaultRole::World)
@@ -157,6 +158,7 @@ class DdsFleet : public Fleet {
     publish_state();
     publish_view(nullptr);
     hb_.beat(run_, episode_);
+    keep_pace();
     if (kill_tick_ >= 0 && world_.tick() >= kill_tick_) {
       spdlog::warn("scripted kill (faults.processes): the world ends itself at episode {} tick {}", episode_,
                    world_.tick());
@@ -253,6 +255,20 @@ class DdsFleet : public Fleet {
     v.rejected(admission_.rejected().json());
     view_.send(v);
   }
+  // network.pace: the episode's ticks kept to at most `pace` simulated seconds per second, the
+  // world beating (its heartbeats, every 0.25 s) while it waits. Wall time only: no result
+  // changes.
+  void keep_pace() {
+    if (!(s_.network.pace > 0)) return;
+    const auto due = paced_from_ + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>((world_.tick() + 1) * s_.motion.dt / s_.network.pace));
+    for (auto now = Clock::now(); now < due; now = Clock::now()) {
+      std::this_thread::sleep_for(std::min<Clock::duration>(due - now, std::chrono::milliseconds(100)));
+      hb_.beat(run_, episode_);
+      publish_view(nullptr);
+      bus_.check_stop();
+    }
+  }
   // Observers get the world's requests and the answers it takes inside its states (uavcov.idl's
   // Relayed), not as readers of their own.
   void relay_request(int agent, const msg::DecisionRequest& m) {
@@ -278,6 +294,7 @@ class DdsFleet : public Fleet {
   msg::WorldView view_msg_;
   Clock::time_point view_sent_{};
   msg::RunMode mode_ = msg::MODE_UNTRAINED;
+  Clock::time_point paced_from_{};  // the episode's start, for network.pace
   std::vector<char> answered_;  // per agent: has answered a request this episode (its map is its own)
   std::vector<CellSet> maps_;
   std::uint64_t run_ = 0;

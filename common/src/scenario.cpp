@@ -353,6 +353,10 @@ const std::vector<Field>& fields() {
     t.push_back(integer<In<&S::network, &NetworkConfig::observers>>(
         "network.observers", Scope::Deployment,
         "observers (launch --record's recorder) every process waits to have matched before a run", closed(0, 8)));
+    t.push_back(dbl<In<&S::network, &NetworkConfig::pace>>(
+        "network.pace", Scope::Deployment,
+        "at most this many simulated s per s of wall time (the world waits: someone watches the run); 0: as fast as it can",
+        closed(0, 1e6)));
     t.push_back(integer<In<&S::network, &NetworkConfig::max_initial_peers>>(
         "network.max_initial_peers", Scope::Deployment, "participants tried per peer address", closed(1, 120)));
     t.push_back(dbl<In<&S::network, &NetworkConfig::deadline>>(

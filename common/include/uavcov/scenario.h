@@ -143,6 +143,9 @@ struct NetworkConfig {
   // Observers (a recorder: launch --record) every process's writers must have matched before
   // the process is ready, so that an observer misses no sample of the run.
   int observers = 0;
+  // network.pace: a world that keeps to at most this many simulated seconds per second of wall
+  // time (someone watching: uavcov view); 0: as fast as it can. No result depends on it.
+  double pace = 0.0;
 };
 
 // Injected faults (docs/faults.md). Times are simulated seconds of an episode; `episode` is
