@@ -451,3 +451,35 @@ TEST_CASE("a curve batch's rows carry T_min, and uavcov plot draws one convergen
                           Catch::Matchers::Contains("T_min = 131.25 s"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("every figure the docs show is drawn by uavcov plot from the results in docs/results-data", "[batch][plot]") {
+  const std::string src = uavcov::test::source_dir();
+  const std::string dir = "/tmp/uavcov-test-docfigures-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  const Out o = sh("cd " + src + " && bash tools/figures.sh " + dir + " 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  // Every image a doc names, where tools/figures.sh puts it (the screenshots of uavcov view
+  // come from tools/view-screenshots.sh instead).
+  int checked = 0;
+  for (const auto& e : std::filesystem::directory_iterator(src + "/docs")) {
+    if (e.path().extension() != ".md") continue;
+    std::ifstream in(e.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (std::size_t at = text.find("](", 0); at != std::string::npos; at = text.find("](", at + 2)) {
+      const std::string link = text.substr(at + 2, text.find(')', at) - at - 2);
+      if (link.size() < 4 || link.substr(link.size() - 4) != ".png") continue;
+      if (link.rfind("figures/view-", 0) == 0) continue;
+      std::string drawn;
+      if (link.rfind("figures/", 0) == 0) drawn = dir + "/" + link.substr(8);
+      else if (link.rfind("results-data/baseline/figures/", 0) == 0) drawn = dir + "/baseline/" + link.substr(30);
+      INFO(e.path().filename().string() + " shows " + link);
+      REQUIRE(!drawn.empty());  // a figure of no committed results
+      CHECK(std::filesystem::exists(drawn));
+      CHECK(std::filesystem::exists(src + "/docs/" + link));
+      ++checked;
+    }
+  }
+  CHECK(checked >= 10);
+  std::filesystem::remove_all(dir);
+}

@@ -31,4 +31,4 @@ for cells in recover keep; do
       > "$out/lost-$cells-$algo-untrained.json"
   done
 done
-/usr/bin/python3 tools/plot_faults.py "$out" docs/figures
+$bin plot "$out" --out docs/figures  # the fault experiments' figures and table

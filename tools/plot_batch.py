@@ -15,7 +15,9 @@ as PNG and SVG:
                   (Figure 6.1-style);
   coverage        the covered area against time of the same episodes (Figure 6.2-style).
 Rows of mode episodes are labelled "untrained", of mode train "trained" when both are in
-the batch (the four methods of Figures 6.3 and 6.4); the sweep baseline is "sweep baseline".
+the batch (the four methods of Figures 6.3 and 6.4; one colour per method, untrained dashed);
+the sweep baseline is "sweep". The results of scenarios/batches/paper.yaml get the thesis'
+own figures and tables instead (plot_results.py: fig61..fig65, tables.md).
 Prints the files written.
 """
 import csv
@@ -27,6 +29,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plot_results  # noqa: E402  (the thesis' chapter 6, for the paper batch)
+import plot_style as style  # noqa: E402
 
 UNITS = {
     "comm.radius": "communication distance r_c (m)",
@@ -65,7 +71,7 @@ def save(fig, out, name, written):
     plt.close(fig)
 
 
-ALGO = {"mcq": "MC-Q", "miq": "MI-Q", "sweep": "sweep baseline"}
+ALGO = style.METHOD
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 PLANNERS = {"sweep"}  # no training: never labelled "untrained"
 MODE = {"episodes": "untrained", "train": "trained"}
@@ -95,6 +101,7 @@ def sweeps_of(summary, out, written, suffix, base):
     for key in keys:
         # x of each cell for this key; cells grouped by algo and every other key's value.
         series = {}
+        meta = {}  # name -> (algo, kind, whether other keys split it)
         xlabel = UNITS.get(key, key)
         for row in summary:
             v = row["overrides"].get(key)
@@ -108,10 +115,10 @@ def sweeps_of(summary, out, written, suffix, base):
                 if x is None:
                     continue
             others = ", ".join(f"{k}={row['overrides'][k]}" for k in keys if k != key and k in row["overrides"])
-            name = ALGO.get(row["algo"], row["algo"])
-            if len(modes) > 1 and row["algo"] not in PLANNERS:
-                name = MODE[row.get("mode", "episodes")] + " " + name
+            kind = MODE[row.get("mode", "episodes")] if len(modes) > 1 and row["algo"] not in PLANNERS else ""
+            name = style.label(row["algo"], kind)
             name += f" ({others})" if others else ""
+            meta[name] = (row["algo"], kind, bool(others))
             if key == "faults.links":
                 for k in ("loss", "delay"):
                     if label_kind in (k, "none"):
@@ -125,26 +132,36 @@ def sweeps_of(summary, out, written, suffix, base):
                 continue
             tag = key.replace(".", "_") + (f"_{g}" if g else "") + suffix
             label = xlabel if not g else ("link loss rate" if g == "loss" else "link delay (s)")
+            ns = sorted({p[1]["n"] for v in items.values() for p in v if "n" in p[1]})
+            n_text = "n = " + "/".join(str(n) for n in ns) + " runs per point"
+
+            def kw(n):  # the method's colour, untrained dashed; split by other keys: the cycle's
+                algo, kind, split = meta[n]
+                k = style.line(algo, kind)
+                if split:
+                    k.pop("color")
+                return k
+
             fig, ax = plt.subplots(figsize=(7, 4.5))
             for n, pts in items.items():
                 xs = [p[0] for p in pts]
                 m = [p[1]["T_mean"] for p in pts]
                 lo = [p[1]["ci95"][0] for p in pts]
                 hi = [p[1]["ci95"][1] for p in pts]
-                line, = ax.plot(xs, m, marker="o", label=n)
+                line, = ax.plot(xs, m, label=n, **kw(n))
                 ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15)
             ax.set_xlabel(label)
             ax.set_ylabel("mean coverage time (s)")
-            ax.set_title("Mean coverage time and its 95 % interval" + (f"\n{base}" if base else ""))
+            ax.set_title(f"Mean coverage time and its 95 % interval ({n_text})" + (f"\n{base}" if base else ""),
+                         fontsize=10)
             ax.legend(fontsize=9)
             save(fig, out, "T_vs_" + tag, written)
             fig, ax = plt.subplots(figsize=(7, 4.5))
             for n, pts in items.items():
-                ax.plot([p[0] for p in pts], [p[1]["T_var"] for p in pts], marker="s", label=n)
+                ax.plot([p[0] for p in pts], [p[1]["T_var"] for p in pts], label=n, **kw(n))
             ax.set_xlabel(label)
             ax.set_ylabel("variance s² of T (s²)")
-            if base:
-                ax.set_title(base)
+            ax.set_title(f"Variance of T ({n_text})" + (f"\n{base}" if base else ""), fontsize=10)
             ax.legend(fontsize=9)
             save(fig, out, "var_vs_" + tag, written)
 
@@ -184,7 +201,7 @@ def convergence(rows, out, written):
             h = r["history"]
             mean, lo, hi = moving(h, w)
             x = range(1, len(h) + 1)
-            c = COLOURS[algos.index(r["algo"]) % len(COLOURS)]
+            c = style.COLOUR.get(r["algo"], COLOURS[algos.index(r["algo"]) % len(COLOURS)])
             ax.fill_between(x, lo, hi, color=c, alpha=0.18, lw=0)
             ax.plot(x, mean, color=c, lw=1.6, label=f"{ALGO.get(r['algo'], r['algo'])} (mean of {w})")
             t_min = r.get("T_min", t_min)
@@ -242,28 +259,51 @@ def trajectories(res, rows, out, written):
     for col, r in enumerate(runs):
         w, h = r.get("area", [None, None])
         kinds = kinds_of(r)
-        if len(kinds) < nrows:  # a planner's one episode beside learners: its second panel stays empty
-            axes[1][col].axis("off")
+        if len(kinds) < nrows:  # a planner's one episode beside learners: no empty panel under it
+            fig.delaxes(axes[1][col])
         for row, kind in enumerate(kinds):
             ax = axes[row][col]
             traj = next(t for rr, k, t, _ in eps if rr is r and k == kind)
+            try:
+                with open(os.path.join(res, r["files"], kind, "episode.json")) as f:
+                    ep = json.load(f)
+            except (OSError, ValueError):
+                ep = None
+            if ep and w and h and "grid" in ep:  # the γ grid, each cell shaded by when it was first covered
+                times = {int(p["tick"]): float(p["time"]) for p in traj}
+                cols_ = ep["grid"]["cols"]
+                covered = {k: None for k in range(ep["grid"]["rows"] * cols_)}
+                for ag in ep.get("agents", []):
+                    for rr_, cc_, tick, _ in ag.get("visited", []):
+                        t = times.get(tick, 0.0)
+                        k = rr_ * cols_ + cc_
+                        covered[k] = t if covered[k] is None else min(covered[k], t)
+                style.gamma_grid(ax, w, h, ep["grid"]["rows"], cols_, covered, ep.get("T"))
+            lost = {a["agent"]: a for a in (ep or {}).get("lost_agents", [])}
             for a in sorted({int(p["agent"]) for p in traj}):
                 xs = [float(p["x"]) for p in traj if int(p["agent"]) == a]
                 ys = [float(p["y"]) for p in traj if int(p["agent"]) == a]
-                line, = ax.plot(xs, ys, lw=1.2, label=f"UAV {a}")
-                ax.plot(xs[0], ys[0], "o", ms=9, mfc="none", color=line.get_color())
-                ax.plot(xs[-1], ys[-1], "x", ms=9, mew=2, color=line.get_color())
+                line, = ax.plot(xs, ys, lw=1.2, label=f"UAV {a}", zorder=3)
+                ax.plot(xs[0], ys[0], "o", ms=9, mfc="none", color=line.get_color(), zorder=4)
+                if a in lost:
+                    ax.plot(xs[-1], ys[-1], "X", ms=11, color="tab:red", zorder=5)
+                    ax.annotate(f"UAV {a} lost, tick {lost[a]['tick']}", (xs[-1], ys[-1]), xytext=(5, 5),
+                                textcoords="offset points", fontsize=8, color="tab:red")
+                else:
+                    ax.plot(xs[-1], ys[-1], "x", ms=9, mew=2, color=line.get_color(), zorder=4)
             T = float(traj[-1]["time"])
-            ax.set_title(f"{kind} {name_of(r)}\nT = {T:.1f} s", fontsize=11)
+            ax.set_title(f"{kind if kind != 'planned' else ''} {name_of(r)}\nT = {T:.1f} s".strip(), fontsize=11)
             if w and h:
                 ax.set_xlim(0, w)
                 ax.set_ylim(0, h)
             ax.set_aspect("equal")
             ax.set_xlabel("x (m)")
             ax.set_ylabel("y (m)")
-            ax.legend(fontsize=8, loc="upper right")
-    fig.suptitle("Trajectories (o start, x end)")
-    fig.tight_layout()
+    handles, labels = max((a.get_legend_handles_labels() for a in fig.axes), key=lambda hl: len(hl[1]))
+    fig.legend(handles, labels, loc="lower center", ncol=min(8, len(labels)), fontsize=9)
+    fig.suptitle("Trajectories (o start, x end; γ cells shaded by when first covered, darker later; n = 1 episode "
+                 "per panel)", fontsize=11)
+    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
     save(fig, out, "trajectories", written)
 
 
@@ -272,14 +312,35 @@ def coverage(res, rows, out, written):
     if not eps:
         return
     fig, ax = plt.subplots(figsize=(8, 4.8))
+    t_min = None
     for r, kind, _, cov in eps:
-        ax.plot([float(c["time"]) for c in cov], [float(c["covered_area_m2"]) for c in cov],
-                "--" if kind == "untrained" else "-", label=f"{kind} {name_of(r)}")
+        k = style.line(r["algo"], "untrained" if kind == "untrained" else "trained")
+        k.pop("marker")
+        if len(eps) > 4:  # several runs of one method: the cycle's colours
+            k.pop("color")
+        ax.plot([float(c["time"]) for c in cov], [float(c["covered_fraction"]) for c in cov],
+                label=f"{kind if kind != 'planned' else ''} {name_of(r)}".strip(), **k)
+        t_min = r.get("T_min", t_min)
+    ax.axhline(1.0, color="0.4", lw=0.8, label="the whole area")
+    if t_min:
+        ax.axvline(t_min, color="tab:red", ls=":", lw=1, label=f"T_min = {t_min:g} s")
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("covered area (m²)")
-    ax.set_title("Covered area over time")
+    ax.set_ylabel("covered fraction of the area")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("Covered area over time (n = 1 episode per line)")
     ax.legend(fontsize=9)
     save(fig, out, "coverage", written)
+
+
+def paper_batch(res, rows):
+    """Whether `res` holds the results of scenarios/batches/paper.yaml (its four parts)."""
+    try:
+        with open(os.path.join(res, "batch.json")) as f:
+            name = json.load(f).get("batch", "")
+    except (OSError, ValueError):
+        return False
+    parts = {r.get("part") for r in rows}
+    return name.endswith("batches/paper.yaml") and {"trajectories", "untrained", "trained", "convergence"} <= parts
 
 
 def main():
@@ -300,6 +361,17 @@ def main():
         return 2
     os.makedirs(out, exist_ok=True)
     written = []
+    if paper_batch(res, rows):
+        # The thesis' chapter 6: its figures and tables (docs/results.md).
+        plot_results.trajectories(res, out, rows)
+        plot_results.coverage(res, out, rows)
+        data = plot_results.sweep(out, summary)
+        conv = plot_results.convergence(out, rows)
+        plot_results.tables(out, data, conv, rows, echo=False)
+        for name in ("fig61_trajectories.png", "fig62_coverage.png", "fig63_mean.png", "fig64_variance.png",
+                     "fig65_convergence.png", "tables.md"):
+            print(os.path.join(out, name))
+        return 0
     sweeps(summary, out, written, bases)
     convergence(rows, out, written)
     trajectories(res, rows, out, written)

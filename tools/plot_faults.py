@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Plots and the table of the fault experiments (tools/fault_experiments.sh).
 
-usage: plot_faults.py RESULTS_DIR FIGURES_DIR
-Writes FIGURES_DIR/{faults_loss.png, faults_delay.png, faults_tables.md}.
+usage: plot_faults.py RESULTS_DIR [FIGURES_DIR]  (uavcov plot RESULTS_DIR runs it)
+Writes FIGURES_DIR (default RESULTS_DIR/figures)/{faults_loss.png, faults_delay.png,
+faults_tables.md}, and prints their paths.
 """
 import json
 import math
@@ -13,6 +14,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plot_style as style  # noqa: E402
 
 LOSSES = [0, 0.1, 0.2, 0.3, 0.5, 0.7]
 DELAYS = [0, 0.5, 1, 2, 3, 5]
@@ -34,21 +38,26 @@ def stats(j):
 
 
 def curve(res, figs, xs, name_of, label, fname):
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    ns = set()
     for algo, kind in METHODS:
         m, lo, hi = [], [], []
         for x in xs:
-            mean, _, ci, _ = stats(load(res, name_of(x), algo, kind))
+            j = load(res, name_of(x), algo, kind)
+            ns.add(len(j["T"]))
+            mean, _, ci, _ = stats(j)
             m.append(mean)
             lo.append(mean - ci)
             hi.append(mean + ci)
-        style = "--" if kind == "untrained" else "-"
-        line, = ax.plot(xs, m, style, marker="o" if kind == "untrained" else "s", label=f"{kind} {algo.upper()}")
-        ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15)
-    ax.axhline(131.25, color="grey", lw=0.8, ls=":", label="T_min = 131.25 s")
+        kw = style.line(algo, kind)
+        ax.plot(xs, m, label=style.label(algo, kind), **kw)
+        ax.fill_between(xs, lo, hi, color=kw["color"], alpha=0.12)
+    ax.axhline(131.25, color="tab:red", lw=1, ls=":", label="T_min = 131.25 s")
     ax.set_xlabel(label)
     ax.set_ylabel("mean coverage time T (s)")
-    ax.set_title(f"T against {label.split(' (')[0]} (r_c = 50 m, 95 % confidence bands)")
+    n_text = "/".join(str(n) for n in sorted(ns))
+    ax.set_title(f"T against {label.split(' (')[0]} (r_c = 50 m; n = {n_text} initial conditions per point, "
+                 "95 % bands)", fontsize=10)
     ax.grid(True, lw=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -57,7 +66,10 @@ def curve(res, figs, xs, name_of, label, fname):
 
 
 def main():
-    res, figs = sys.argv[1], sys.argv[2]
+    if len(sys.argv) not in (2, 3):
+        sys.exit(__doc__)
+    res = sys.argv[1]
+    figs = sys.argv[2] if len(sys.argv) == 3 else os.path.join(res, "figures")
     os.makedirs(figs, exist_ok=True)
     curve(res, figs, LOSSES, lambda p: f"loss-{p}", "loss rate (fraction of exchanges lost)", "faults_loss.png")
     curve(res, figs, DELAYS, lambda d: "loss-0" if d == 0 else f"delay-{d}", "delay (s)", "faults_delay.png")
@@ -88,6 +100,8 @@ def main():
                 c.append(f"{mean:.2f} ({var:.1f})")
                 sep = min(sep, j["min_separation"])
             out.write(f"| faults.lost_cells = {cells_mode} | " + " | ".join(c) + f" | {sep:.2f} |\n")
+    for name in ("faults_loss.png", "faults_delay.png", "faults_tables.md"):
+        print(os.path.join(figs, name))
 
 
 if __name__ == "__main__":

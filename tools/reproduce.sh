@@ -10,5 +10,4 @@ bin=./build/uavcov
 out=docs/results-data/paper
 rm -rf "$out"
 $bin batch scenarios/batches/paper.yaml --out "$out"
-$bin plot "$out" --out "$out/figures"
-/usr/bin/python3 tools/plot_results.py "$out" docs/figures
+$bin plot "$out" --out docs/figures  # the paper batch: the thesis' figures and tables

@@ -222,11 +222,12 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   batch_merge->add_option("DIRS", batch_args.merge_dirs, "the shards' --out folders")->required();
   batch_merge->add_option("--out", batch_args.out, "the merged results folder")->required();
 
-  auto* plot = app.add_subcommand("plot", "figures (PNG and SVG) of a batch's results (T and s² against each swept key, "
-                                          "convergence curves) or of episodes (episode, train or launch --out: paths, "
-                                          "coverage, the communication graph)");
+  auto* plot = app.add_subcommand("plot", "every figure uavcov draws: of a batch's results (T and s² against each swept key, "
+                                          "convergence curves; the paper batch: the thesis' chapter 6), of the fault "
+                                          "experiments, or of episodes (episode, train or launch --out: paths, coverage, "
+                                          "the communication graph)");
   std::string plot_dir, plot_out;
-  plot->add_option("DIR", plot_dir, "a batch's --out folder, or an episode, train or launch --out folder")->required();
+  plot->add_option("DIR", plot_dir, "a batch's --out folder, tools/fault_experiments.sh's, or an episode, train or launch --out folder")->required();
   plot->add_option("--out", plot_out, "folder for the figures (default DIR/figures)");
   bool plot_animate = false;
   plot->add_flag("--animate", plot_animate,
@@ -386,7 +387,11 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       const bool episodes = !fs::exists(fs::path(plot_dir) / "runs.jsonl") &&
                             (fs::exists(fs::path(plot_dir) / "trajectory.csv") || fs::exists(fs::path(plot_dir) / "episodes") ||
                              fs::exists(fs::path(plot_dir) / "untrained"));
-      const std::string script = std::string(UAVCOV_SOURCE_DIR) + (episodes ? "/tools/plot_episode.py" : "/tools/plot_batch.py");
+      // The fault experiments' folder (tools/fault_experiments.sh): its own figures and table.
+      const bool faults = !episodes && fs::exists(fs::path(plot_dir) / "loss-0-mcq-untrained.json");
+      const std::string script = std::string(UAVCOV_SOURCE_DIR) + (episodes ? "/tools/plot_episode.py"
+                                                                   : faults ? "/tools/plot_faults.py"
+                                                                            : "/tools/plot_batch.py");
       if (plot_animate && !episodes)
         throw std::invalid_argument("plot --animate: " + plot_dir +
                                     " is a batch's results; animations are of episodes (episode, train or launch --out)");

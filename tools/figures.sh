@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Draws every figure the docs show again, with `uavcov plot`, from the results committed in
+# docs/results-data (a test checks that each figure docs/*.md names is among what this writes):
+#   paper/          scenarios/batches/paper.yaml (tools/reproduce.sh)  -> docs/figures/fig6*.png, tables.md
+#   faults/         tools/fault_experiments.sh                          -> docs/figures/faults_*.png, faults_tables.md
+#   baseline/       scenarios/batches/baseline.yaml                     -> docs/results-data/baseline/figures/
+#   fleet-faulted/  launch --scenario scenarios/faults/recorded.yaml --out  -> docs/figures/fleet-faulted/
+# The screenshots of `uavcov view` come from tools/view-screenshots.sh.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# With a folder: everything goes there instead (baseline's into FOLDER/baseline).
+out=${1:-docs/figures}
+baseline=docs/results-data/baseline/figures
+if [ $# -gt 0 ]; then baseline=$1/baseline; fi
+bin=build/uavcov
+$bin plot docs/results-data/paper --out "$out"
+$bin plot docs/results-data/faults --out "$out"
+$bin plot docs/results-data/baseline --out "$baseline"
+$bin plot docs/results-data/fleet-faulted --out "$out/fleet-faulted"
