@@ -66,7 +66,7 @@ def link_param(v):
 def save(fig, out, name, written):
     for ext in ("png", "svg"):
         path = os.path.join(out, f"{name}.{ext}")
-        fig.savefig(path, dpi=110, bbox_inches="tight")
+        fig.savefig(path, dpi=110, bbox_inches="tight", metadata=style.METADATA[ext])
         written.append(path)
     plt.close(fig)
 
@@ -166,16 +166,7 @@ def sweeps_of(summary, out, written, suffix, base):
             save(fig, out, "var_vs_" + tag, written)
 
 
-def moving(h, w):
-    """The moving average of h over w episodes (fewer at the start), and the band of its
-    10th to 90th percentile over the same window."""
-    mean, lo, hi = [], [], []
-    for i in range(len(h)):
-        win = sorted(h[max(0, i - w + 1):i + 1])
-        mean.append(sum(win) / len(win))
-        lo.append(win[int(0.1 * (len(win) - 1))])
-        hi.append(win[int(0.9 * (len(win) - 1))])
-    return mean, lo, hi
+moving = style.moving
 
 
 def convergence(rows, out, written):

@@ -23,6 +23,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plot_style as style  # noqa: E402
+
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
@@ -144,7 +147,7 @@ def plot(d, out):
     ax3.set_ylabel("communication graph")
     os.makedirs(out, exist_ok=True)
     for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"episode.{ext}"), dpi=110)
+        fig.savefig(os.path.join(out, f"episode.{ext}"), dpi=110, metadata=style.METADATA[ext])
     plt.close(fig)
     return os.path.join(out, "episode.png")
 

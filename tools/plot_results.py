@@ -197,12 +197,7 @@ def convergence(figs, rows_all):
                 continue
             h = j["history"]
             w = max(1, len(h) // 40)
-            mean, lo, hi = [], [], []
-            for i in range(len(h)):
-                win = sorted(h[max(0, i - w + 1):i + 1])
-                mean.append(sum(win) / len(win))
-                lo.append(win[int(0.1 * (len(win) - 1))])
-                hi.append(win[int(0.9 * (len(win) - 1))])
+            mean, lo, hi = style.moving(h, w)
             x = range(1, len(h) + 1)
             c = style.COLOUR[algo]
             ax.fill_between(x, lo, hi, color=c, alpha=0.18, lw=0, label="10–90 % of the window")

@@ -8,6 +8,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 METHOD = {"mcq": "MC-Q", "miq": "MI-Q", "sweep": "sweep"}
 COLOUR = {"mcq": "tab:blue", "miq": "tab:orange", "sweep": "black"}
 AGENT_COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+# The same figure, the same bytes: no date in the files, fixed SVG element ids.
+plt.rcParams["svg.hashsalt"] = "uavcov"
+METADATA = {"png": {"Software": None}, "svg": {"Date": None}}
 
 
 def method(algo):
@@ -77,6 +80,18 @@ def save(fig, out_dir, name, written, dpi=100):
 
     for ext in ("png", "svg"):
         path = os.path.join(out_dir, f"{name}.{ext}")
-        fig.savefig(path, dpi=dpi)
+        fig.savefig(path, dpi=dpi, metadata=METADATA[ext])
         written.append(path)
     plt.close(fig)
+
+
+def moving(h, w):
+    """The moving average of h over w episodes (fewer at the start), and the band of its
+    10th to 90th percentile over the same window."""
+    mean, lo, hi = [], [], []
+    for i in range(len(h)):
+        win = sorted(h[max(0, i - w + 1):i + 1])
+        mean.append(sum(win) / len(win))
+        lo.append(win[int(0.1 * (len(win) - 1))])
+        hi.append(win[int(0.9 * (len(win) - 1))])
+    return mean, lo, hi
