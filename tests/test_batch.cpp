@@ -483,3 +483,29 @@ TEST_CASE("every figure the docs show is drawn by uavcov plot from the results i
   CHECK(checked >= 10);
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("uavcov plot of a recording draws its untrained and greedy episodes, replayed and checked, and a diverging replay writes none", "[batch][plot]") {
+  const std::string bin = UAVCOV_BIN;
+  const std::string dir = "/tmp/uavcov-test-plotrec-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  REQUIRE(sh(bin + " train --algo miq --episodes 2 --record " + dir + "/run.mcap --out " + dir + "/train > /dev/null").status == 0);
+  const Out o = sh(bin + " plot " + dir + "/run.mcap 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  CHECK(o.out.find("identical: ") != std::string::npos);
+  // Episode 0 is the untrained one, 3 the trained test: the very files train --out wrote.
+  for (const auto& [episode, kind] : {std::pair<std::string, std::string>{"0", "untrained"}, {"3", "trained"}}) {
+    const std::string e = dir + "/run-plot/episodes/episode-" + episode;
+    INFO(e);
+    CHECK(std::filesystem::file_size(e + "/episode.png") > 20000);
+    CHECK(uavcov::test::read_all(e + "/trajectory.csv") == uavcov::test::read_all(dir + "/train/" + kind + "/trajectory.csv"));
+    CHECK(uavcov::test::read_all(e + "/coverage.csv") == uavcov::test::read_all(dir + "/train/" + kind + "/coverage.csv"));
+  }
+  CHECK(!std::filesystem::exists(dir + "/run-plot/episodes/episode-1"));  // a learning episode: no files, as a fleet's world
+  const Out d = sh(bin + " replay " + dir + "/run.mcap --check --set miq.p_start=0.3 --out " + dir + "/other 2>&1");
+  CHECK(d.status == 1);
+  CHECK(d.out.find("no episode files written") != std::string::npos);
+  CHECK(!std::filesystem::exists(dir + "/other"));
+  std::filesystem::remove_all(dir);
+}

@@ -198,6 +198,9 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   replay->add_flag("--publish", replay_args.publish, "play its samples onto --domain in recorded order");
   replay->add_option("--domain", replay_args.domain, "with --publish: the DDS domain id")->check(CLI::Range(0, 232));
   replay->add_option("--rate", replay_args.rate, "with --publish: times recorded speed")->check(CLI::Range(1e-3, 1e6));
+  replay->add_option("--out", replay_args.out,
+                     "with --check: each untrained and greedy episode's files in DIR/episodes (uavcov plot DIR), once "
+                     "the replay is identical to the recording");
   bool replay_insecure = false;
   replay->add_flag("--insecure", replay_insecure, "with --publish: publish without DDS Security");
 
@@ -227,7 +230,8 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
                                           "experiments, or of episodes (episode, train or launch --out: paths, coverage, "
                                           "the communication graph)");
   std::string plot_dir, plot_out;
-  plot->add_option("DIR", plot_dir, "a batch's --out folder, tools/fault_experiments.sh's, or an episode, train or launch --out folder")->required();
+  plot->add_option("DIR", plot_dir, "a batch's --out folder, tools/fault_experiments.sh's, an episode, train or launch --out folder, or a "
+                   "recording (FILE.mcap: its untrained and greedy episodes, replayed and checked, in FILE-plot/)")->required();
   plot->add_option("--out", plot_out, "folder for the figures (default DIR/figures)");
   bool plot_animate = false;
   plot->add_flag("--animate", plot_animate,
@@ -384,6 +388,19 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
     if (*plot) {
       // A batch's results, or the episode files of episode/train/launch --out.
       namespace fs = std::filesystem;
+      // A recording: its episodes flown again in-process and checked identical (replay --check
+      // --out), then drawn as any episode folder.
+      if (fs::is_regular_file(plot_dir) && fs::path(plot_dir).extension() == ".mcap") {
+        ReplayArgs r;
+        r.file = plot_dir;
+        r.check = true;
+        r.out = plot_out.empty() ? (fs::path(plot_dir).parent_path() / fs::path(plot_dir).stem()).string() + "-plot"
+                                 : plot_out;
+        if (const int st = run_replay(common, r); st != proc::kExitOk) return st;
+        std::fflush(stdout);  // its lines, before python3 takes this process's place
+        plot_dir = r.out;
+        plot_out.clear();
+      }
       const bool episodes = !fs::exists(fs::path(plot_dir) / "runs.jsonl") &&
                             (fs::exists(fs::path(plot_dir) / "trajectory.csv") || fs::exists(fs::path(plot_dir) / "episodes") ||
                              fs::exists(fs::path(plot_dir) / "untrained"));

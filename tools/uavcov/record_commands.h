@@ -24,6 +24,8 @@ struct ReplayArgs {
   bool publish = false;
   int domain = -1;
   double rate = 1.0;
+  std::string out;  // with --check: each untrained and greedy episode's files (trajectory, coverage,
+                    // network, episode.json), written once the whole recording replayed identical
 };
 int run_replay(const Common& c, const ReplayArgs& a);
 

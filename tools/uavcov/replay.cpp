@@ -19,7 +19,9 @@
 #include "uavcov/dds/trust.h"
 #include "uavcov/eval.h"
 #include "uavcov/faults.h"
+#include "uavcov/report.h"
 #include "uavcov/training.h"
+#include <filesystem>
 
 namespace uavcov::cli {
 namespace {
@@ -366,6 +368,12 @@ int check(const Common& c, const ReplayArgs& a) {
   });
   engine.set_observer(&samples);
   const ProcessSchedule schedule(s);
+  struct Flown {
+    std::uint32_t episode;
+    EpisodeMode mode;
+    EpisodeResult r;
+  };
+  std::vector<Flown> flown;
   for (const auto& [st, rest] : starts) {
     if (!divergence.empty()) break;
     const auto& [mode, ep_alive] = rest;
@@ -388,7 +396,12 @@ int check(const Common& c, const ReplayArgs& a) {
     opt.alive = alive;
     const long k = init_of(st);
     as_given = as_given || k < 0;
-    engine.run(k < 0 ? st : initial_positions(s, s.seed, static_cast<std::uint64_t>(k)), opt);
+    // --out: the episodes a fleet's world writes files of (untrained, greedy), recorded as
+    // they are flown again; the records change no sample (the comparison goes on).
+    const bool files = !a.out.empty() && mode != EpisodeMode::Learning;
+    opt.trajectory = opt.coverage_curve = opt.network = files;
+    EpisodeResult r = engine.run(k < 0 ? st : initial_positions(s, s.seed, static_cast<std::uint64_t>(k)), opt);
+    if (files) flown.push_back({episode, mode, std::move(r)});
   }
   engine.set_observer(nullptr);
   if (divergence.empty())
@@ -417,6 +430,23 @@ int check(const Common& c, const ReplayArgs& a) {
   if (sum.truncated)
     std::fprintf(stderr, "uavcov replay: the recording is truncated (%s): checked up to its last complete chunk\n",
                  sum.truncation.c_str());
+  // Episode files only of a replay that is the recording, sample for sample: files of a
+  // diverging one would pass for the recorded run's.
+  if (!a.out.empty() && divergence.empty()) {
+    for (Flown& f : flown) {
+      const std::string dir = a.out + "/episodes/episode-" + std::to_string(f.episode);
+      std::filesystem::create_directories(dir);
+      nlohmann::json ej = episode_json(f.r, grid);
+      ej["mode"] = f.mode == EpisodeMode::Greedy ? "greedy" : "untrained";
+      ej["source"] = "replay --check of " + a.file + " (identical to the recording)";
+      ej["scenario"] = scenario_json(s, "");
+      write_episode_files(dir, f.r, s, ej);
+    }
+    if (!c.json) std::printf("replay: the files of %zu episodes in %s/episodes\n", flown.size(), a.out.c_str());
+  } else if (!a.out.empty()) {
+    std::fprintf(stderr, "uavcov replay: no episode files written to %s: the replay diverged from the recording\n",
+                 a.out.c_str());
+  }
   return divergence.empty() ? proc::kExitOk : proc::kExitFailed;
 }
 
@@ -509,6 +539,7 @@ int publish(const Common& c, const ReplayArgs& a) {
 
 int run_replay(const Common& c, const ReplayArgs& a) {
   if (a.check == a.publish) throw std::invalid_argument("replay: give --check or --publish");
+  if (!a.out.empty() && !a.check) throw std::invalid_argument("replay --out: only with --check (the files of a checked replay)");
   return a.check ? check(c, a) : publish(c, a);
 }
 
