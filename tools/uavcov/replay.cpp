@@ -487,7 +487,11 @@ int publish(const Common& c, const ReplayArgs& a) {
     }
     bus.wait(0.05);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the readers' side of the match
+  // The readers' side of the match: a VOLATILE reader that matches a writer after the
+  // writer's first samples never gets them (Fast DDS starts it at the writer's next sample),
+  // and only the writer's side is visible here. 200 ms was too short once on a busy CI host
+  // (a recorder got the last control sample and nothing before it); a second is plenty.
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   const auto t0 = std::chrono::steady_clock::now();
   std::uint64_t first_ns = 0;
   long long sent = 0;
