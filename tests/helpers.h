@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
 #include <sstream>
@@ -24,6 +25,13 @@ inline std::string read_all(const std::string& path) {
   std::ostringstream o;
   o << f.rdbuf();
   return o.str();
+}
+// An empty folder of this test process's own: /tmp/uavcov-test-<prefix>-<name>-<pid>.
+inline std::string fresh_dir(const std::string& prefix, const std::string& name) {
+  const std::string d = "/tmp/uavcov-test-" + prefix + "-" + name + "-" + std::to_string(::getpid());
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
 }
 inline std::string paper_file(int rc) { return source_dir() + "/scenarios/paper/rc" + std::to_string(rc) + ".yaml"; }
 inline Scenario paper(int rc = 50) { return load_scenario(paper_file(rc), {}); }

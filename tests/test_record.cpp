@@ -23,12 +23,7 @@ using test::shell;
 namespace {
 const std::string kBin = UAVCOV_BIN;
 
-std::string tmp_dir(const std::string& name) {
-  const std::string d = "/tmp/uavcov-test-record-" + name + "-" + std::to_string(::getpid());
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
+std::string tmp_dir(const std::string& name) { return test::fresh_dir("record", name); }
 
 std::string faulted() { return test::source_dir() + "/scenarios/faults/recorded.yaml"; }
 

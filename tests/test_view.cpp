@@ -22,12 +22,7 @@ using test::shell;
 namespace {
 const std::string kBin = UAVCOV_BIN;
 
-std::string tmp_dir(const std::string& name) {
-  const std::string d = "/tmp/uavcov-test-view-" + name + "-" + std::to_string(::getpid());
-  std::filesystem::remove_all(d);
-  std::filesystem::create_directories(d);
-  return d;
-}
+std::string tmp_dir(const std::string& name) { return test::fresh_dir("view", name); }
 
 // A `uavcov view ARGS` in the background: its URL (from its --json line) and pid; its exit
 // status lands in DIR/view.rc.

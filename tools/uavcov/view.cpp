@@ -289,14 +289,13 @@ Recorded load_recording(const Common& c, const std::string& file) {
 
 // The live side: takes the fleet's samples every 20 ms (no wake-up per sample, as the
 // recorder) onto the board, until stopped.
-void watch_fleet(const Common& c, const Scenario& s, int domain, Board& board) {
+void watch_fleet(const Scenario& s, int domain, Board& board) {
   dds::Bus bus(domain, s.network, "observer");
   dds::Admission adm(1000);
   dds::Inbox<dds::TopicId::WorldView> view(bus, -1, adm, dds::Bind::Known, nullptr, false);
   dds::Inbox<dds::TopicId::Control> control(bus, -1, adm, dds::Bind::Known, nullptr, false);
   dds::Inbox<dds::TopicId::Report> report(bus, -1, adm, dds::Bind::Known, nullptr, false);
   dds::Inbox<dds::TopicId::Heartbeat> heartbeat(bus, -1, adm, dds::Bind::Known, nullptr, false);
-  (void)c;
   Geometry g;
   bool have_geometry = false, over = false;
   std::uint64_t run = 0;
@@ -467,7 +466,7 @@ int run_view(const Common& c, const ViewArgs& a) {
   int status = proc::kExitOk;
   try {
     if (live) {
-      watch_fleet(c, s, a.domain, board);
+      watch_fleet(s, a.domain, board);
     } else {
       for (;;) {
         if (proc::stop_requested()) break;
