@@ -54,9 +54,7 @@ class DdsFleet : public Fleet {
   void begin(std::uint64_t run, const dds::EpisodeStart& e) {
     run_ = run;
     episode_ = e.episode;
-    mode_ = e.mode == EpisodeMode::Learning ? msg::MODE_LEARNING
-            : e.mode == EpisodeMode::Greedy ? msg::MODE_GREEDY
-                                            : msg::MODE_UNTRAINED;
+    mode_ = dds::mode_msg(e.mode);
     answered_.assign(maps_.size(), 0);
     paced_from_ = Clock::now();
     observed_ = state_.matched() > 0;
@@ -227,10 +225,11 @@ class DdsFleet : public Fleet {
   // A live viewer's frame (uavcov_world_view): the tick of the moment, at most 20 times a
   // second, and each episode's end (`r`); nothing while no viewer has matched.
   void publish_view(const EpisodeResult* r) {
-    if (view_.matched() == 0) return;
+    // The clock first: a tick without a frame due asks Fast DDS nothing.
     const auto now = Clock::now();
     if (!r && now - view_sent_ < std::chrono::milliseconds(50)) return;
     view_sent_ = now;
+    if (view_.matched() == 0) return;
     msg::WorldView& v = view_msg_;
     v.header(dds::stamp(run_, episode_, world_.tick(), dds::kSenderWorld));
     v.mode(mode_);
