@@ -275,7 +275,7 @@ AgentProcess::Impl::Impl(const Scenario& sc, int domain, const AgentJob& j, cons
       id(j.id),
       grid(s.area.width, s.area.height, s.sensing_radius),
       domain(domain),
-      core(grid, id, make_untrained_policy(job.algo, s.decision.tie_break, grid, id), make_learner(s, grid, job)),
+      core(grid, id, make_untrained_policy(job.algo, s.decision.tie_break, grid, id, &s.motion), make_learner(s, grid, job)),
       admission(s.agents.count),
       bus(domain, s.network, dds::security::agent_identity(id), dds::participant_id_of(id), seams),
       follower(bus, admission, static_cast<std::int16_t>(id),

@@ -20,6 +20,7 @@ add_library(uavcov_core STATIC
   src/faults.cpp
   src/safety.cpp
   src/sweep.cpp
+  src/route.cpp
   src/network.cpp
 )
 target_include_directories(uavcov_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -31,6 +31,7 @@ add_executable(uavcov_tests
   test_faults.cpp
   test_safety.cpp
   test_sweep.cpp
+  test_route.cpp
   test_record.cpp
   test_view.cpp
 )

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <limits>
+#include <stdexcept>
 
+#include "uavcov/route.h"
 #include "uavcov/sweep.h"
 
 namespace uavcov {
@@ -20,14 +22,15 @@ int pick_tied(ActionSet candidates, TieBreak rule) {
 }
 
 const char* algorithm_name(Algorithm a) {
-  return a == Algorithm::Mcq ? "mcq" : a == Algorithm::Miq ? "miq" : "sweep";
+  return a == Algorithm::Mcq ? "mcq" : a == Algorithm::Miq ? "miq" : a == Algorithm::Sweep ? "sweep" : "route";
 }
 
 Algorithm parse_algorithm(const std::string& name) {
   if (name == "mcq") return Algorithm::Mcq;
   if (name == "miq") return Algorithm::Miq;
   if (name == "sweep") return Algorithm::Sweep;
-  throw ScenarioError("--algo: unknown algorithm '" + name + "' (allowed: mcq, miq, sweep)");
+  if (name == "route") return Algorithm::Route;
+  throw ScenarioError("--algo: unknown algorithm '" + name + "' (allowed: mcq, miq, sweep, route)");
 }
 
 Algorithm parse_learning_algorithm(const std::string& name, const std::string& what) {
@@ -45,8 +48,13 @@ int UntrainedMiqPolicy::select(const DecisionContext& ctx) {
   return pick_tied(hv.empty() ? (ctx.restricted & kDiagonal) : hv, tie_);
 }
 
-std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t, const Grid& g, int agent) {
+std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t, const Grid& g, int agent,
+                                              const MotionConfig* motion) {
   if (a == Algorithm::Sweep) return std::make_unique<SweepPolicy>(g, agent);
+  if (a == Algorithm::Route) {
+    if (!motion) throw std::logic_error("make_untrained_policy: the route planner needs the motion model");
+    return std::make_unique<RoutePolicy>(g, *motion, agent);
+  }
   if (a == Algorithm::Mcq) return std::make_unique<UntrainedMcqPolicy>(t);
   return std::make_unique<UntrainedMiqPolicy>(t);
 }

@@ -40,10 +40,10 @@ int fail(int status, const std::string& msg, const std::string& silent = "") {
   return status;
 }
 
-// --algo: every algorithm's name is accepted here; commands that need a learner refuse sweep
+// --algo: every algorithm's name is accepted here; commands that need a learner refuse the planners
 // themselves, saying why (parse_learning_algorithm).
 void add_algo(CLI::App* app, std::string& algo, const std::string& help) {
-  app->add_option("--algo", algo, help)->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+  app->add_option("--algo", algo, help)->check(CLI::IsMember({"mcq", "miq", "sweep", "route"}));
 }
 }  // namespace
 
@@ -65,7 +65,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
 
   auto* episode = app.add_subcommand("episode", "one untrained episode");
   add_common(episode, common);
-  add_algo(episode, algo, "mcq | miq | sweep (the classical baseline: no learning)");
+  add_algo(episode, algo, "mcq | miq | sweep | route (the classical baselines: no learning)");
   episode->add_option("--init", init, "which initial condition of the seed (eval's run index)")->check(kDecimal);
   episode->add_option("--out", out_dir, "folder for trajectory.csv, coverage.csv and episode.json");
   std::string record_file;
@@ -73,7 +73,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
 
   auto* eval = app.add_subcommand("eval", "K episodes from K initial conditions (untrained, or --trained): T mean and variance");
   add_common(eval, common);
-  add_algo(eval, algo, "mcq | miq | sweep (the classical baseline: no learning)");
+  add_algo(eval, algo, "mcq | miq | sweep | route (the classical baselines: no learning)");
   eval->add_option("--inits", inits, "number of initial conditions K")->check(CLI::Range(1, 1000000));
 
   eval->add_flag("--trained", trained, "train per initial condition, then report the greedy runs");
@@ -82,7 +82,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
 
   auto* train = app.add_subcommand("train", "train MC-Q or MI-Q from one initial condition, then a greedy test");
   add_common(train, common);
-  add_algo(train, train_args.algo, "mcq | miq (sweep does not learn)");
+  add_algo(train, train_args.algo, "mcq | miq (sweep and route do not learn)");
   train->add_option("--init", train_args.init, "which initial condition of the seed (fixed positions if given)")
       ->check(kDecimal);
   train->add_option("--episodes", train_args.episodes, "maximum episodes (default: mcq.episodes / miq.episodes)")
@@ -99,7 +99,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   auto* launch = app.add_subcommand("launch", "world, coordinator and N agent processes over DDS on this host");
   add_common(launch, common);
   launch->add_option("scenario_file", positional_scenario, "scenario YAML file (or --scenario)");
-  add_algo(launch, launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)");
+  add_algo(launch, launch_args.algo, "mcq | miq | sweep | route (the classical baselines: no learning)");
   launch->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   launch->add_flag("--train", launch_args.train, "untrained episode, training, greedy test (like `train`)");
@@ -144,14 +144,14 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   add_common(agent, common);
   agent->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   agent->add_option("--id", agent_id, "agent id 0..N-1")->required();
-  add_algo(agent, launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)");
+  add_algo(agent, launch_args.algo, "mcq | miq | sweep | route (the classical baselines: no learning)");
   agent->add_option("--save", launch_args.save, "checkpoint folder: write DIR/agent-<id>.e<E>.qt when asked");
   agent->add_option("--load", launch_args.load, "start from this agent's table of the checkpoint in DIR");
   add_attempt(agent);
   auto* coordinator = app.add_subcommand("coordinator", "the episode lifecycle; prints the run's result");
   add_common(coordinator, common);
   coordinator->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
-  add_algo(coordinator, launch_args.algo, "mcq | miq | sweep (the classical baseline: no learning)");
+  add_algo(coordinator, launch_args.algo, "mcq | miq | sweep | route (the classical baselines: no learning)");
   coordinator->add_option("--episodes", launch_args.episodes, "untrained episodes from K initial conditions")
       ->check(CLI::Range(1, 1000000));
   coordinator->add_flag("--train", launch_args.train, "untrained episode, training, greedy test");
@@ -169,7 +169,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   record->add_option("--domain", record_args.domain, "the fleet's DDS domain id")->check(CLI::Range(0, 232));
   record->add_option("--out", record_args.out, "the recording, FILE.mcap");
   record->add_option("--algo", record_args.algo, "the fleet's algorithm, for the metadata (else read from its joins)")
-      ->check(CLI::IsMember({"mcq", "miq", "sweep"}));
+      ->check(CLI::IsMember({"mcq", "miq", "sweep", "route"}));
   record->add_flag("--keep", record_args.keep, "go on recording after the run is over, until stopped");
   std::string made_by;
   record->add_option("--made-by", made_by, "the command line the metadata names (launch's own)")->group("");

@@ -93,7 +93,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
                                                         run_info(c, s, "in-process", algorithm_name(algo), command_line()));
     // As a fleet's agents: a learner's (empty) table behind the untrained policy, so that the
     // recorded statuses carry the same Q-table checksums.
-    if (algo != Algorithm::Sweep) team = std::make_unique<Team>(engine, algo, s.seed);
+    if (learns(algo)) team = std::make_unique<Team>(engine, algo, s.seed);
     opt.mode = EpisodeMode::Untrained;
   }
   const EpisodeResult r = engine.run(initial_positions(s, s.seed, init), opt);

@@ -329,7 +329,7 @@ int check(const Common& c, const ReplayArgs& a) {
   const Grid grid(s.area.width, s.area.height, s.sensing_radius);
   Engine engine(s, al);
   std::unique_ptr<Team> team;
-  if (al != Algorithm::Sweep) team = std::make_unique<Team>(engine, al, s.seed);
+  if (learns(al)) team = std::make_unique<Team>(engine, al, s.seed);
   std::map<std::string, std::size_t> compared;
   std::set<std::string> missing_topics;
   long long total = 0;

@@ -129,12 +129,13 @@ enum class EpisodeMode : std::uint8_t {
   Greedy = 2,     // the learners' greedy policy, no exploration, no updates (the trained test)
 };
 
-// Sweep: the classical baseline of sweep.h (no learning; not part of the thesis).
-enum class Algorithm { Mcq, Miq, Sweep };
+// Sweep and Route: the classical baselines of sweep.h and route.h (no learning; not part of
+// the thesis).
+enum class Algorithm { Mcq, Miq, Sweep, Route };
 const char* algorithm_name(Algorithm a);
-Algorithm parse_algorithm(const std::string& name);  // "mcq" | "miq" | "sweep", throws ScenarioError
+Algorithm parse_algorithm(const std::string& name);  // "mcq" | "miq" | "sweep" | "route", throws ScenarioError
 // Whether the algorithm learns (train, curve and checkpoints exist for it).
-inline bool learns(Algorithm a) { return a != Algorithm::Sweep; }
+inline bool learns(Algorithm a) { return a == Algorithm::Mcq || a == Algorithm::Miq; }
 // parse_algorithm, refusing an algorithm that does not learn: `what` names the command.
 Algorithm parse_learning_algorithm(const std::string& name, const std::string& what);
 
@@ -160,9 +161,10 @@ class UntrainedMiqPolicy : public Policy {
   TieBreak tie_;
 };
 
-// The policy of an agent that does not learn: the untrained MC-Q or MI-Q policy, or the sweep
-// planner.
-std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t, const Grid& g, int agent);
+// The policy of an agent that does not learn: the untrained MC-Q or MI-Q policy, or one of the
+// planners (the route planner prices its routes with `motion`, which it then needs).
+std::unique_ptr<Policy> make_untrained_policy(Algorithm a, TieBreak t, const Grid& g, int agent,
+                                              const MotionConfig* motion = nullptr);
 
 // (5.3) A'_i: in-grid actions whose target is uncovered in `map` and is no neighbour's next
 // γ point.
