@@ -783,28 +783,33 @@ TEST_CASE("faulted runs over DDS are bit-identical to in-process: losses, delays
   for (int k = 0; k < 3; ++k) CHECK(j["runs"][k]["trajectory_hash"] == hex64(ev.runs[static_cast<std::size_t>(k)].hash));
 }
 
-TEST_CASE("the sweep baseline over DDS is bit-identical to in-process, and re-divides a lost UAV's region alike",
-          "[dds][sweep][faults]") {
+TEST_CASE("the planners over DDS are bit-identical to in-process, and re-plan a lost UAV's cells alike",
+          "[dds][sweep][route][faults]") {
   // Three episodes at r_c = 10 m; then agent 1 lost 40 s into the episode (agent-loss.yaml) at
-  // r_c = 50 and 10 m: the living agents re-divide from the alive set the world sends.
-  const Scenario s = test::paper(10);
-  Engine e(s, Algorithm::Sweep);
-  const EvalResult ev = evaluate(e, s.seed, 3);
-  const auto j = launch(test::paper_file(10) + " --algo sweep --episodes 3", domain_for(30));
-  CHECK(j["algo"] == "sweep");
-  for (int k = 0; k < 3; ++k) CHECK(j["runs"][k]["trajectory_hash"] == hex64(ev.runs[static_cast<std::size_t>(k)].hash));
-  const std::string loss = test::source_dir() + "/scenarios/faults/agent-loss.yaml";
-  for (const char* rc : {"50", "10"}) {
-    INFO("r_c = " << rc);
-    const Scenario f = load_scenario(loss, {std::string("comm.radius=") + rc});
-    Engine ef(f, Algorithm::Sweep);
-    const EpisodeResult r = ef.run(initial_positions(f, f.seed, 0));
-    REQUIRE(r.lost_agents.size() == 1);
-    REQUIRE(r.covered);
-    const auto jf = launch(loss + " --algo sweep --set comm.radius=" + rc, domain_for(31));
-    CHECK(jf["trajectory_hash"] == hex64(r.hash));
-    CHECK(jf["T"].get<double>() == r.T);
-    CHECK(jf["lost_agents"] == lost_agents_json(r.lost_agents));
+  // r_c = 50 and 10 m: the living agents re-divide (sweep) or re-plan (route) from the alive
+  // set the world sends, each in its own process.
+  for (const Algorithm algo : {Algorithm::Sweep, Algorithm::Route}) {
+    const std::string name = algorithm_name(algo);
+    INFO("--algo " << name);
+    const Scenario s = test::paper(10);
+    Engine e(s, algo);
+    const EvalResult ev = evaluate(e, s.seed, 3);
+    const auto j = launch(test::paper_file(10) + " --algo " + name + " --episodes 3", domain_for(30));
+    CHECK(j["algo"] == name);
+    for (int k = 0; k < 3; ++k) CHECK(j["runs"][k]["trajectory_hash"] == hex64(ev.runs[static_cast<std::size_t>(k)].hash));
+    const std::string loss = test::source_dir() + "/scenarios/faults/agent-loss.yaml";
+    for (const char* rc : {"50", "10"}) {
+      INFO("r_c = " << rc);
+      const Scenario f = load_scenario(loss, {std::string("comm.radius=") + rc});
+      Engine ef(f, algo);
+      const EpisodeResult r = ef.run(initial_positions(f, f.seed, 0));
+      REQUIRE(r.lost_agents.size() == 1);
+      REQUIRE(r.covered);
+      const auto jf = launch(loss + " --algo " + name + " --set comm.radius=" + rc, domain_for(31));
+      CHECK(jf["trajectory_hash"] == hex64(r.hash));
+      CHECK(jf["T"].get<double>() == r.T);
+      CHECK(jf["lost_agents"] == lost_agents_json(r.lost_agents));
+    }
   }
 }
 
