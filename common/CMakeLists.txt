@@ -21,6 +21,7 @@ add_library(uavcov_core STATIC
   src/safety.cpp
   src/sweep.cpp
   src/route.cpp
+  src/stats.cpp
   src/network.cpp
 )
 target_include_directories(uavcov_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -32,6 +32,7 @@ add_executable(uavcov_tests
   test_safety.cpp
   test_sweep.cpp
   test_route.cpp
+  test_stats.cpp
   test_record.cpp
   test_view.cpp
 )

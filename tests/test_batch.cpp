@@ -111,7 +111,7 @@ TEST_CASE("a bad batch file is refused before anything runs, naming the file, li
              Contains("b.yaml:4:35: when.set.reward.c1_T: ") && Contains("status 2"));
   CHECK_THAT(refuse("base: " + base() + "\nseeds: [1, 07]\n"), Contains("'07' is not a decimal seed"));
   CHECK_THAT(refuse("mode: episodes\n"), Contains("key 'base': the base scenario file is required"));
-  CHECK_THAT(refuse("base: " + base() + "\nalgos: [miq, qlearn]\n"), Contains("key 'algos': 'qlearn' (allowed: mcq, miq, sweep)"));
+  CHECK_THAT(refuse("base: " + base() + "\nalgos: [miq, qlearn]\n"), Contains("key 'algos': 'qlearn' (allowed: mcq, miq, sweep, route)"));
   CHECK_THAT(refuse("base: " + base() + "\nmode: train\nalgos: [sweep]\n"),
              Contains("key 'algos': sweep is a planner that does not learn: mode train trains (sweep runs in modes episodes and trajectory)"));
   CHECK_THAT(refuse("base: " + base() + "\nmode: curve\nalgos: [miq, sweep]\n"),

@@ -25,7 +25,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/view.html UAVCOV_VIEW_PAGE)
 configure_file(view_page.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/view_page.h @ONLY)
 
-add_library(uavcov_cli STATIC cli_main.cpp commands.cpp bench.cpp train.cpp roles.cpp bench_dds.cpp progress.cpp batch.cpp recorder.cpp replay.cpp view.cpp)
+add_library(uavcov_cli STATIC cli_main.cpp commands.cpp bench.cpp train.cpp roles.cpp bench_dds.cpp progress.cpp batch.cpp compare.cpp recorder.cpp replay.cpp view.cpp)
 target_include_directories(uavcov_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(uavcov_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 target_link_libraries(uavcov_cli PUBLIC uavcov_core uavcov_world uavcov_agent uavcov_record CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE PkgConfig::HTTPLIB)

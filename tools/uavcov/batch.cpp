@@ -136,7 +136,7 @@ void expand(const std::string& file, const Spec& sp, const std::string& part, Ba
       try {
         algo = parse_algorithm(a);
       } catch (const ScenarioError&) {
-        bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq, sweep)");
+        bad(file, sp["algos"], pre + "algos", "'" + a + "' (allowed: mcq, miq, sweep, route)");
       }
       // A planner's trajectory is its one episode (job_command); train and curve train.
       if (!learns(algo) && kind.mode != "episodes" && kind.mode != "trajectory")
@@ -878,6 +878,10 @@ int run_batch_merge(const BatchArgs& a) {
   std::fprintf(stderr, "batch merge: %zu jobs, %zu rows from %zu shards into %s\n", b.jobs.size(), all.size(), a.merge_dirs.size(),
                a.out.c_str());
   return 0;
+}
+
+bool row_check_ok(const std::string& batch_hash, const json& row) {
+  return row.contains("check") && row["check"].is_string() && row["check"].get<std::string>() == row_check(batch_hash, row);
 }
 
 }  // namespace uavcov::cli

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace uavcov::cli {
 
 // How a job runs: a batch file's settings, or one of its `parts`.
@@ -55,6 +57,9 @@ struct BatchArgs {
   std::vector<std::string> merge_dirs;
 };
 int run_batch(const BatchArgs& a);
+// Whether a row of a batch's runs.jsonl carries the check its batch (of hash `batch_hash`)
+// wrote with it: a row edited since, or of another batch, does not.
+bool row_check_ok(const std::string& batch_hash, const nlohmann::json& row);
 int run_batch_merge(const BatchArgs& a);
 
 }  // namespace uavcov::cli

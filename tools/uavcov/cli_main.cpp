@@ -204,6 +204,22 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
   bool replay_insecure = false;
   replay->add_flag("--insecure", replay_insecure, "with --publish: publish without DDS Security");
 
+  auto* compare = app.add_subcommand(
+      "compare", "paired statistics of two methods over the initial conditions their batch folders share: the mean "
+                 "difference with a 95 % bootstrap interval, the Wilcoxon signed-rank p-value, wins/ties/losses "
+                 "(docs/batches.md)");
+  CompareArgs compare_args;
+  compare->add_option("SIDES", compare_args.sides,
+                      "DIR_A DIR_B, each a batch's --out folder, optionally DIR:KEY=VALUE,... to pick its rows (keys: algo, "
+                      "kind = untrained | trained | planned, part, or any scenario key); or one DIR with --against")
+      ->required();
+  compare->add_option("--by", compare_args.by, "group by these keys (e.g. comm.radius): one comparison per value");
+  compare->add_option("--against", compare_args.against,
+                      "with one DIR: KEY=VALUE,... picking the method every other method of DIR is compared with");
+  compare->add_option("--resamples", compare_args.resamples, "bootstrap resamples (default 10000)")->check(CLI::Range(100, 10000000));
+  compare->add_flag("--json", compare_args.json, "as JSON");
+  compare->add_flag("--markdown", compare_args.markdown, "as a Markdown table");
+
   auto* keys = app.add_subcommand("keys", "list every scenario key with its default and bounds");
   bool keys_json = false, keys_markdown = false;
   keys->add_flag("--json", keys_json, "as JSON");
@@ -383,6 +399,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       return run_replay(common, replay_args);
     }
     if (*keys) return run_keys(keys_json, keys_markdown);
+    if (*compare) return run_compare(common, compare_args);
     if (*topics) return run_topics(topics_json, topics_markdown);
     if (*batch_merge) return run_batch_merge(batch_args);
     if (*plot) {

@@ -121,6 +121,15 @@ int run_episode(const Common& c, const std::string& algo, std::uint64_t init, co
                 const std::string& record = "");
 int run_eval(const Common& c, const std::string& algo, int inits);
 int run_keys(bool json, bool markdown);
+// `uavcov compare`: paired statistics over the initial conditions batch folders share.
+struct CompareArgs {
+  std::vector<std::string> sides;  // DIR[:KEY=VALUE,...], one or two
+  std::vector<std::string> by;     // keys the comparison is grouped by
+  std::string against;             // one folder: the method every other one is compared with
+  bool json = false, markdown = false;
+  int resamples = 10000;
+};
+int run_compare(const Common& c, const CompareArgs& a);
 // The topic table (idl/include/uavcov/dds/topics.h), as text, JSON or docs/topics.md.
 int run_topics(bool json, bool markdown);
 int run_bench(const Common& c, double seconds);
