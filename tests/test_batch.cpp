@@ -509,3 +509,82 @@ TEST_CASE("uavcov plot of a recording draws its untrained and greedy episodes, r
   CHECK(!std::filesystem::exists(dir + "/other"));
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("uavcov compare pairs two methods on the initial conditions they share, and refuses what it cannot pair", "[batch][compare]") {
+  const std::string dir = tmp("compare");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  // Two folders: the planners on the paper's area (6 initial conditions), and MI-Q untrained on
+  // 4 of them plus, in another part, a 60 m area whose starts are other positions.
+  const std::string fa = write(dir + "/a.yaml", "parts:\n  p:\n    base: " + base() +
+                                                    "\n    algos: [sweep, route]\n    inits: 6\n");
+  const std::string fb = write(dir + "/b.yaml", "parts:\n  p:\n    base: " + base() +
+                                                    "\n    algos: [miq]\n    inits: 4\n  other:\n    base: " + base() +
+                                                    "\n    algos: [miq]\n    inits: 4\n    set:\n      area.width: 60\n");
+  REQUIRE(sh(bin + " batch " + fa + " --out " + dir + "/A > /dev/null 2>&1").status == 0);
+  REQUIRE(sh(bin + " batch " + fb + " --out " + dir + "/B > /dev/null 2>&1").status == 0);
+  auto T_of = [&](const std::string& d, const std::string& algo, const std::string& part, int init) {
+    for (const json& r : rows(d))
+      if (r["algo"] == algo && r.value("part", "") == part && r["init"] == init) return r["T"].get<double>();
+    FAIL("no row");
+    return 0.0;
+  };
+  const Out o = sh(bin + " compare " + dir + "/A:algo=route " + dir + "/B:part=p --json 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  const json j = json::parse(o.out);
+  REQUIRE(j["comparisons"].size() == 1);
+  const json& c = j["comparisons"][0];
+  CHECK(c["n"] == 4);  // the four initial conditions of seed 1 both ran; the area of 60 m is another start
+  CHECK(c["unpaired_a"] == 2);
+  double diff = 0;
+  int wins = 0, ties = 0, losses = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double a = T_of(dir + "/A", "route", "p", k), b = T_of(dir + "/B", "miq", "p", k);
+    diff += (a - b) / 4;
+    wins += a < b;
+    ties += a == b;
+    losses += a > b;
+  }
+  CHECK(c["mean_diff"].get<double>() == Approx(diff));
+  CHECK(c["wins"] == wins);
+  CHECK(c["ties"] == ties);
+  CHECK(c["losses"] == losses);
+  CHECK(c["ci95"][0].get<double>() <= c["mean_diff"].get<double>());
+  CHECK(c["ci95"][1].get<double>() >= c["mean_diff"].get<double>());
+  CHECK(j["unchecked_rows"] == 0);
+  // One folder against one of its methods: every other method (sweep here) against it.
+  const Out one = sh(bin + " compare " + dir + "/A --against algo=route 2>&1");
+  INFO(one.out);
+  CHECK(one.status == 0);
+  CHECK_THAT(one.out, Contains("sweep") && Contains("route"));
+  // Markdown for the docs.
+  CHECK_THAT(sh(bin + " compare " + dir + "/A:algo=route " + dir + "/A:algo=sweep --markdown").out, Contains("| --- |"));
+  // What cannot be paired is refused, naming why.
+  const Out amb = sh(bin + " compare " + dir + "/A " + dir + "/B:part=p 2>&1");
+  CHECK(amb.status == 2);
+  CHECK_THAT(amb.out, Contains("they differ in algo (sweep, route)") || Contains("they differ in algo (route, sweep)"));
+  const Out none = sh(bin + " compare " + dir + "/A:algo=route " + dir + "/B:part=other 2>&1");
+  CHECK(none.status == 2);
+  CHECK_THAT(none.out, Contains("share no initial condition"));
+  CHECK_THAT(sh(bin + " compare " + dir + "/A:colour=red " + dir + "/B 2>&1").out, Contains("'colour' is no key of the rows"));
+  CHECK_THAT(sh(bin + " compare " + dir + "/A:algo=route " + dir + "/B:part=p --by nonsense.key 2>&1").out,
+             Contains("--by nonsense.key"));
+  CHECK_THAT(sh(bin + " compare " + dir + "/nowhere " + dir + "/B 2>&1").out, Contains("not a folder"));
+  CHECK_THAT(sh(bin + " compare " + dir + "/A 2>&1").out, Contains("--against"));
+  // A row edited after the batch wrote it is refused, naming the file and line.
+  {
+    std::ifstream in(dir + "/B/runs.jsonl");
+    std::stringstream all;
+    all << in.rdbuf();
+    std::string text = all.str();
+    const auto at = text.find("\"T\":");
+    REQUIRE(at != std::string::npos);
+    text.insert(at + 4, "9");  // T = 9174.0 s
+    std::ofstream(dir + "/B/runs.jsonl") << text;
+  }
+  const Out edited = sh(bin + " compare " + dir + "/A:algo=route " + dir + "/B:part=p 2>&1");
+  CHECK(edited.status == 2);
+  CHECK_THAT(edited.out, Contains("runs.jsonl:1: the row does not match its check"));
+  std::filesystem::remove_all(dir);
+}

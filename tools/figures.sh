@@ -4,6 +4,7 @@
 #   paper/          scenarios/batches/paper.yaml (tools/reproduce.sh)  -> docs/figures/fig6*.png, tables.md
 #   faults/         tools/fault_experiments.sh                          -> docs/figures/faults_*.png, faults_tables.md
 #   baseline/       scenarios/batches/baseline.yaml                     -> docs/results-data/baseline/figures/
+#   planner/        scenarios/batches/planner.yaml                      -> docs/results-data/planner/figures/
 #   fleet-faulted/  launch --scenario scenarios/faults/recorded.yaml --out  -> docs/figures/fleet-faulted/
 # The screenshots of `uavcov view` come from tools/view-screenshots.sh.
 set -euo pipefail
@@ -11,9 +12,11 @@ cd "$(dirname "$0")/.."
 # With a folder: everything goes there instead (baseline's into FOLDER/baseline).
 out=${1:-docs/figures}
 baseline=docs/results-data/baseline/figures
-if [ $# -gt 0 ]; then baseline=$1/baseline; fi
+planner=docs/results-data/planner/figures
+if [ $# -gt 0 ]; then baseline=$1/baseline; planner=$1/planner; fi
 bin=build/uavcov
 $bin plot docs/results-data/paper --out "$out"
 $bin plot docs/results-data/faults --out "$out"
 $bin plot docs/results-data/baseline --out "$baseline"
+$bin plot docs/results-data/planner --out "$planner"
 $bin plot docs/results-data/fleet-faulted --out "$out/fleet-faulted"

@@ -73,7 +73,7 @@ def save(fig, out, name, written):
 
 ALGO = style.METHOD
 COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-PLANNERS = {"sweep"}  # no training: never labelled "untrained"
+PLANNERS = style.PLANNERS  # no training: never labelled "untrained"
 MODE = {"episodes": "untrained", "train": "trained"}
 
 

@@ -5,8 +5,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-METHOD = {"mcq": "MC-Q", "miq": "MI-Q", "sweep": "sweep"}
-COLOUR = {"mcq": "tab:blue", "miq": "tab:orange", "sweep": "black"}
+METHOD = {"mcq": "MC-Q", "miq": "MI-Q", "sweep": "sweep", "route": "route"}
+COLOUR = {"mcq": "tab:blue", "miq": "tab:orange", "sweep": "black", "route": "tab:green"}
+PLANNERS = {"sweep", "route"}  # no training: never labelled "untrained" or "trained"
 AGENT_COLOURS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 # The same figure, the same bytes: no date in the files, fixed SVG element ids.
 plt.rcParams["svg.hashsalt"] = "uavcov"
@@ -19,16 +20,19 @@ def method(algo):
 
 def label(algo, kind=""):
     """"untrained MC-Q", "trained MI-Q", "sweep" (a planner is never untrained or trained)."""
-    if algo == "sweep" or not kind:
+    if algo in PLANNERS or not kind:
         return method(algo)
     return f"{kind} {method(algo)}"
 
 
 def line(algo, kind=""):
     """matplotlib keywords of a method's line: its colour, dashed with circles when untrained,
-    solid with squares when trained, dotted with triangles for the sweep baseline."""
+    solid with squares when trained, dotted with triangles for the sweep baseline, dash-dotted
+    with diamonds for the route planner."""
     if algo == "sweep":
         return {"color": COLOUR["sweep"], "ls": ":", "marker": "^"}
+    if algo == "route":
+        return {"color": COLOUR["route"], "ls": "-.", "marker": "D"}
     untrained = kind == "untrained"
     return {"color": COLOUR.get(algo), "ls": "--" if untrained else "-", "marker": "o" if untrained else "s"}
 
