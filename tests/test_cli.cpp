@@ -152,7 +152,7 @@ TEST_CASE("bad input exits with status 2 and one line naming the problem", "[cli
   struct Case {
     std::string args, message;
   } cases[] = {
-      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, record, view, replay, keys, topics, batch, plot, security, bench; see uavcov --help)\n"},
+      {"fly", "uavcov: error: unknown subcommand 'fly' (allowed: episode, eval, train, launch, world, agent, coordinator, record, view, replay, compare, keys, topics, batch, plot, security, bench; see uavcov --help)\n"},
       {"world --domain 5",
        "uavcov: error: security is on by default (security.enabled): give --set security.dir=DIR, the files of `uavcov "
        "security init DIR --agents 3` (one folder for the whole fleet), or --insecure to run without DDS Security, where "
