@@ -217,9 +217,16 @@ def convergence(figs, rows_all):
     return conv
 
 
+def mean_ci(cell):
+    """T̄ with its 95 % interval (the batch summary's, T̄ ± 1.96 s/√n)."""
+    if "ci95" in cell:
+        return f"{cell['T_mean']:.2f} ({cell['ci95'][0]:.2f}–{cell['ci95'][1]:.2f})"
+    return f"{cell['T_mean']:.2f}"
+
+
 def tables(figs, data, conv, rows_all, echo=True):
-    lines = ["| r_c (m) | untrained MC-Q T̄ | s² | trained MC-Q T̄ | s² | untrained MI-Q T̄ | s² | trained MI-Q T̄ | s² "
-             "| sweep T̄ | s² |",
+    lines = ["| r_c (m) | untrained MC-Q T̄ (95 % CI) | s² | trained MC-Q T̄ (95 % CI) | s² | untrained MI-Q T̄ (95 % CI) "
+             "| s² | trained MI-Q T̄ (95 % CI) | s² | sweep T̄ (95 % CI) | s² |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for rc in RCS:
         cells = [str(rc)]
@@ -229,9 +236,8 @@ def tables(figs, data, conv, rows_all, echo=True):
             if d is None:
                 cells += ["–"] * 4
                 continue
-            cells += [f"{d['untrained']['T_mean']:.2f}", f"{d['untrained']['T_var']:.1f}",
-                      f"{d['T_mean']:.2f}", f"{d['T_var']:.1f}"]
-        cells += [f"{sweep_cell['T_mean']:.2f}", f"{sweep_cell['T_var']:.1f}"] if sweep_cell else ["–"] * 2
+            cells += [mean_ci(d["untrained"]), f"{d['untrained']['T_var']:.1f}", mean_ci(d), f"{d['T_var']:.1f}"]
+        cells += [mean_ci(sweep_cell), f"{sweep_cell['T_var']:.1f}"] if sweep_cell else ["–"] * 2
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "| fixed start | r_c (m) | untrained T | trained T | best T | episodes | converged |",
               "| --- | --- | --- | --- | --- | --- | --- |"]

@@ -67,6 +67,19 @@ bool allocated(Cell c, const NeighbourView* nb, int count) {
 }
 }  // namespace
 
+Decision planned_step(const Grid& g, const DecisionContext& ctx, const DecisionRequest& req, Cell goal) {
+  Decision d;
+  d.kase = DecisionCase::Planned;
+  if (!goal.valid()) goal = nearest_unallocated(g, *ctx.map, ctx.neighbours, ctx.neighbour_count, req.position);
+  if (!goal.valid()) {
+    d.kase = DecisionCase::Hover;
+    d.action = 1;
+    return d;
+  }
+  d.action = step_towards(g, ctx.current, goal, ctx.neighbours, ctx.neighbour_count);
+  return d;
+}
+
 ActionSet restricted_actions(const Grid& g, Cell current, const CellSet& map, const NeighbourView* nb, int count) {
   ActionSet out;
   const ActionSet in_grid = boundary_actions(g, current);

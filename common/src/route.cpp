@@ -542,18 +542,7 @@ Decision RoutePolicy::plan(const DecisionContext& ctx, const DecisionRequest& re
     cursor_ = 0;
   }
   while (cursor_ < route_.size() && ctx.map->test(route_[cursor_])) ++cursor_;
-  Decision d;
-  d.kase = DecisionCase::Planned;
-  const Cell goal = cursor_ < route_.size()
-                        ? g.cell(route_[cursor_])
-                        : nearest_unallocated(g, *ctx.map, ctx.neighbours, ctx.neighbour_count, req.position);
-  if (!goal.valid()) {
-    d.kase = DecisionCase::Hover;
-    d.action = 1;
-    return d;
-  }
-  d.action = step_towards(g, ctx.current, goal, ctx.neighbours, ctx.neighbour_count);
-  return d;
+  return planned_step(g, ctx, req, cursor_ < route_.size() ? g.cell(route_[cursor_]) : kNoCell);
 }
 
 }  // namespace uavcov

@@ -428,18 +428,7 @@ Decision SweepPolicy::plan(const DecisionContext& ctx, const DecisionRequest& re
     started_ = true;
   }
   while (cursor_ < path_.size() && ctx.map->test(g.index(path_[cursor_]))) ++cursor_;
-  Decision d;
-  d.kase = DecisionCase::Planned;
-  const Cell goal = cursor_ < path_.size()
-                        ? path_[cursor_]
-                        : nearest_unallocated(g, *ctx.map, ctx.neighbours, ctx.neighbour_count, req.position);
-  if (!goal.valid()) {
-    d.kase = DecisionCase::Hover;
-    d.action = 1;
-    return d;
-  }
-  d.action = step_towards(g, ctx.current, goal, ctx.neighbours, ctx.neighbour_count);
-  return d;
+  return planned_step(g, ctx, req, cursor_ < path_.size() ? path_[cursor_] : kNoCell);
 }
 
 }  // namespace uavcov

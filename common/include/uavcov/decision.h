@@ -172,6 +172,10 @@ ActionSet restricted_actions(const Grid& g, Cell current, const CellSet& map, co
 // (5.4) whether S^γ_i is non-empty, and (5.6) its point nearest to `position` (ties: the
 // lowest cell index). Returns kNoCell when S^γ_i is empty.
 Cell nearest_unallocated(const Grid& g, const CellSet& map, const NeighbourView* nb, int count, const Vec2& position);
+// A planner's decision (sweep.h, route.h): one adjacent step towards `goal`, never onto a
+// neighbour's next γ point; with no goal (kNoCell: its own path done), towards the nearest
+// uncovered, unallocated γ point it knows of (as case 2); with its map full, it hovers.
+Decision planned_step(const Grid& g, const DecisionContext& ctx, const DecisionRequest& req, Cell goal);
 // (5.7)-(5.8): the in-grid action, whose target is no neighbour's next γ point, closest to
 // `goal` (squared distance of γ points in metres; ties: the lowest action number).
 int step_towards(const Grid& g, Cell current, Cell goal, const NeighbourView* nb, int count);
