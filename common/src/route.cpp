@@ -496,12 +496,11 @@ void RoutePolicy::reset_team(const std::vector<Vec2>& starts, const std::vector<
   starts_ = starts;
   alive_start_ = alive.empty() ? std::vector<char>(starts.size(), 1) : alive;
   const MotionConfig& m = costs_.motion();
-  if (!(memo.same(*grid_, m) && memo.starts == starts && memo.alive == alive_start_ && memo.base.empty())) {
+  if (!(memo.same(*grid_, m) && memo.starts == starts && memo.alive == alive_start_)) {
     memo.result = plan_routes(*grid_, costs_, starts, alive_start_);
     memo.set(*grid_, m);
     memo.starts = starts;
     memo.alive = alive_start_;
-    memo.base.clear();
   }
   base_ = current_ = memo.result;
   alive_now_ = alive_start_;

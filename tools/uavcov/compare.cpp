@@ -332,9 +332,8 @@ int run_compare(const Common& c, const CompareArgs& a) {
     const std::vector<std::string> keys = varying(others, a.by);
     std::map<std::string, std::vector<const Row*>> methods;
     for (const Row* r : others) methods[method_of(*r, keys)].push_back(r);
-    Side view = sides[0];
     for (const auto& [name, rows] : methods) {
-      const auto M = by_group(view, rows, a.by);
+      const auto M = by_group(sides[0], rows, a.by);
       for (auto& x : pair_up(name, M, method_of(*rr.front(), {}), R, a.resamples)) results.push_back(x);
     }
     sides.push_back(ref);

@@ -15,7 +15,9 @@
 //    segment of one to three cells, either way round, next to a cell within two cells of it, in
 //    its own route or another UAV's; reverse a stretch of a route (2-opt). A move is taken when
 //    it makes the routes' prices, sorted from the longest, smaller in lexicographic order: the
-//    makespan first, then the second longest, and so on.
+//    makespan first, then the second longest, and so on. Then kicks (iterated local search):
+//    a few random segments of the longest route moved, the search again, kept if better;
+//    the draws from a fixed stream.
 //  - Every agent computes the same plan from what the whole team knows (the start positions
 //    and who takes part); when UAVs are lost, the living re-plan from the first plan and the
 //    set of the living (the lost UAVs' cells inserted into the living routes, the search run
