@@ -288,6 +288,7 @@ AgentProcess::Impl::Impl(const Scenario& sc, int domain, const AgentJob& j, cons
       schedule(s) {
   // Without DDS Security an outsider's refused sample ends the run (inbox.h).
   admission.set_strict(!s.network.security_enabled);
+  core.set_keep_best(s.training.keep_best);
   bus.set_guard([this] { admission.check(); });
   if (McqLearner* mcq = core.mcq()) {
     peers = std::make_unique<DdsPeers>(bus, id, s.agents.count, mcq->keys().words(), s.network.deadline, admission);

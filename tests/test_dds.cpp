@@ -187,6 +187,49 @@ TEST_CASE("MC-Q training over DDS, with neighbours' ξ exchanged, learns exactly
   }
 }
 
+TEST_CASE("training.keep_best over DDS probes, snapshots and keeps exactly as in-process, for both learners", "[dds][keep-best]") {
+  // Both cases keep the best snapshot, not the final tables (test_training.cpp).
+  struct Case {
+    std::string file, sets, algo;
+    int episodes;
+  };
+  const std::vector<Case> cases = {
+      {test::paper_file(50), "agents.initial_positions=[[14.17,39.17],[49.66,44.1],[16.3,48.29]]", "mcq", 8000},
+      {test::source_dir() + "/scenarios/heldout/area-80x50.yaml", "", "miq", 100},
+  };
+  for (const Case& c : cases) {
+    INFO(c.file << " " << c.algo);
+    std::vector<std::string> sets = {"training.keep_best=true"};
+    if (!c.sets.empty()) sets.push_back(c.sets);
+    const Scenario s = load_scenario(c.file, sets);
+    const Algorithm algo = parse_algorithm(c.algo);
+    Engine e(s, algo);
+    const auto starts = initial_positions(s, s.seed, 0);
+    const EpisodeResult untrained = e.run(starts);
+    Team team(e, algo, s.seed);
+    TrainOptions o;
+    o.max_episodes = c.episodes;
+    o.stop_unchanged = s.training.stop_unchanged;
+    o.untrained = &untrained;
+    const TrainResult r = train(e, team, starts, o);
+    REQUIRE(r.kept == Kept::Best);
+    std::string args = c.file + " --algo " + c.algo + " --train --train-episodes " + std::to_string(c.episodes);
+    for (const auto& x : sets) args += " --set " + x;
+    const auto j = launch(args, domain_for(46));
+    CHECK(j["history"].get<std::vector<double>>() == r.history);
+    CHECK(j["T_final"].get<double>() == r.trained.T);
+    CHECK(j["final"]["trajectory_hash"] == hex64(r.trained.hash));
+    CHECK(j["keep_best"]["kept"] == "best");
+    CHECK(j["keep_best"]["T_greedy_final"].get<double>() == r.final_episode.T);
+    CHECK(j["keep_best"]["trajectory_hash_best"] == hex64(r.best_episode.hash));
+    CHECK(j["keep_best"]["trajectory_hash_final"] == hex64(r.final_episode.hash));
+    // Probes, greedy-best and the final test are episodes too: the fleet flew them all.
+    CHECK(j["simulated_episodes"].get<std::size_t>() == 1 + r.history.size() + r.probes.size() + 2);
+    // The run ends on the final tables, in-process and in the agents.
+    CHECK(j["q_checksums"] == checksums(team));
+  }
+}
+
 TEST_CASE("a fleet's --save is a checkpoint that in-process --resume continues exactly", "[dds][persist]") {
   for (const char* algo : {"miq", "mcq"}) {
     const std::string file = test::source_dir() + "/scenarios/paper/fixed-start.yaml";

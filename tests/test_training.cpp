@@ -213,3 +213,116 @@ TEST_CASE("a checkpoint save that fails half-way leaves the previous checkpoint 
   CHECK_FALSE(std::ifstream(agent_table_file(dir, 0, 20)).good());
   std::system(("rm -rf " + dir).c_str());
 }
+
+namespace {
+// A training with its untrained episode as the keep-best floor, as `train` runs it.
+struct KeptRun {
+  EpisodeResult untrained;
+  TrainResult r;
+};
+KeptRun train_from(const Scenario& s, Algorithm a, int episodes) {
+  Engine e(s, a);
+  const auto starts = initial_positions(s, s.seed, 0);
+  KeptRun k;
+  k.untrained = e.run(starts);
+  Team team(e, a, s.seed);
+  TrainOptions o;
+  o.max_episodes = episodes;
+  o.stop_unchanged = s.training.stop_unchanged;
+  o.untrained = &k.untrained;
+  k.r = train(e, team, starts, o);
+  return k;
+}
+}  // namespace
+
+TEST_CASE("training.keep_best probes the greedy policy at new bests and keeps the shortest, never learning otherwise", "[training][keep-best]") {
+  // MC-Q from a start where its final tables fly 183.0 s but the tables after episode 2's new
+  // best fly 163.5 s; MI-Q on the held-out area, where no explored episode beats the untrained
+  // one and the kept policy is the first probe's (nearly empty tables: 173.5 s).
+  struct Case {
+    std::string file;
+    std::vector<std::string> sets;
+    Algorithm algo;
+    int episodes;
+    Kept kept;
+  };
+  const std::vector<Case> cases = {
+      {test::paper_file(50), {"agents.initial_positions=[[14.17,39.17],[49.66,44.1],[16.3,48.29]]"}, Algorithm::Mcq, 8000, Kept::Best},
+      {test::source_dir() + "/scenarios/heldout/area-80x50.yaml", {}, Algorithm::Miq, 100, Kept::Best},
+      {test::source_dir() + "/scenarios/paper/fixed-start.yaml", {}, Algorithm::Miq, 60, Kept::Final},
+  };
+  for (const Case& c : cases) {
+    INFO(c.file << " " << algorithm_name(c.algo));
+    const Scenario off = load_scenario(c.file, c.sets);
+    std::vector<std::string> sets = c.sets;
+    sets.push_back("training.keep_best=true");
+    const Scenario on = load_scenario(c.file, sets);
+    const KeptRun a = train_from(off, c.algo, c.episodes), b = train_from(on, c.algo, c.episodes);
+    // Off: no probes, the final greedy test is the result.
+    CHECK_FALSE(a.r.keep_best);
+    CHECK(a.r.probes.empty());
+    CHECK(a.r.trained.hash == a.r.final_episode.hash);
+    // On: the probes test, they never learn: the same history and final greedy test.
+    CHECK(b.r.keep_best);
+    CHECK(b.r.history == a.r.history);
+    CHECK(b.r.final_episode.T == a.r.final_episode.T);
+    REQUIRE_FALSE(b.r.probes.empty());
+    CHECK(b.r.probes.front().after == 1);
+    double best_probe = b.r.probes.front().T;
+    for (std::size_t k = 1; k < b.r.probes.size(); ++k) {
+      CHECK(b.r.probes[k].after > b.r.probes[k - 1].after);
+      // A probe follows a learning episode that set a new best.
+      const auto& h = b.r.history;
+      const auto at = static_cast<std::size_t>(b.r.probes[k].after);
+      CHECK(h[at - 1] < *std::min_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(at - 1)));
+      best_probe = std::min(best_probe, b.r.probes[k].T);
+    }
+    // The best snapshot flies its probe's T again; the shortest of the three is kept.
+    CHECK(b.r.best_episode.T == best_probe);
+    CHECK(b.r.kept == c.kept);
+    CHECK(b.r.trained.T == std::min({b.r.final_episode.T, b.r.best_episode.T, b.untrained.T}));
+    CHECK(b.r.trained.T <= b.untrained.T);
+    if (c.kept == Kept::Best) {
+      CHECK(b.r.trained.T < b.r.final_episode.T);
+      CHECK(b.r.trained.hash == b.r.best_episode.hash);
+    }
+    // The report says what was kept and both tests.
+    const nlohmann::json j = train_json(b.r, b.untrained.T, Grid(on.area.width, on.area.height, on.sensing_radius));
+    CHECK(j["T_final"].get<double>() == b.r.trained.T);
+    CHECK(j["keep_best"]["kept"] == kept_name(c.kept));
+    CHECK(j["keep_best"]["T_greedy_final"].get<double>() == b.r.final_episode.T);
+    CHECK(j["keep_best"]["T_greedy_best"].get<double>() == b.r.best_episode.T);
+    CHECK_FALSE(train_json(a.r, a.untrained.T, Grid(off.area.width, off.area.height, off.sensing_radius)).contains("keep_best"));
+  }
+}
+
+TEST_CASE("a greedy-best episode flies the snapshot, and the next start puts the learner's own table back", "[training][keep-best]") {
+  Scenario s = load_scenario(test::paper_file(50), {"agents.initial_positions=[[14.17,39.17],[49.66,44.1],[16.3,48.29]]",
+                                                    "training.keep_best=true"});
+  Engine e(s, Algorithm::Mcq);
+  const auto starts = s.agents.initial_positions;
+  Team team(e, Algorithm::Mcq, s.seed);
+  // Without a snapshot, greedy-best is the greedy policy of the current tables.
+  EpisodeOptions o;
+  o.mode = EpisodeMode::GreedyBest;
+  CHECK_FALSE(e.agent(0).has_best());
+  const EpisodeResult none = e.run(starts, o);
+  o.mode = EpisodeMode::Greedy;
+  CHECK(e.run(starts, o).hash == none.hash);
+  CHECK(e.agent(0).has_best());  // that greedy episode was the first probe
+  const double probe_T = e.agent(0).best_T();
+  o.mode = EpisodeMode::Learning;
+  for (int k = 0; k < 30; ++k) e.run(starts, o);
+  std::vector<std::uint64_t> own;
+  for (int i = 0; i < team.size(); ++i) own.push_back(table_checksum(team.learner(i).table()));
+  o.mode = EpisodeMode::GreedyBest;
+  const EpisodeResult best = e.run(starts, o);
+  CHECK(best.T == probe_T);
+  CHECK(table_checksum(team.learner(0).table()) != own[0]);  // the snapshot flies
+  o.mode = EpisodeMode::Untrained;
+  e.run(starts, o);
+  for (int i = 0; i < team.size(); ++i) CHECK(table_checksum(team.learner(i).table()) == own[static_cast<std::size_t>(i)]);
+  // A fresh learner (a restart) has no snapshot.
+  team.restart(1);
+  CHECK_FALSE(e.agent(1).has_best());
+}

@@ -685,6 +685,7 @@ nlohmann::json CoordinatorProcess::Impl::run() {
     TrainOptions opt;
     opt.max_episodes = job.train_episodes > 0 ? job.train_episodes : training_episodes(s, job.algo);
     opt.stop_unchanged = s.training.stop_unchanged;
+    opt.untrained = &untrained;
     if (job.progress) opt.progress = [&](const TrainProgress& p) { job.progress(p, opt.max_episodes); };
     if (!job.save.empty()) {
       opt.checkpoint_every = s.training.checkpoint_every;

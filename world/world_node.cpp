@@ -366,7 +366,7 @@ int WorldProcess::Impl::run() {
         try {
           std::filesystem::create_directories(dir);
           nlohmann::json j = episode_json(r, grid);
-          j["mode"] = e.mode == EpisodeMode::Greedy ? "greedy" : "untrained";
+          j["mode"] = mode_name(e.mode);
           j["source"] = "the world process of a fleet";
           j["scenario"] = scenario_json(s, "");
           write_episode_files(dir, r, s, j);

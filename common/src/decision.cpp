@@ -21,6 +21,16 @@ int pick_tied(ActionSet candidates, TieBreak rule) {
   return 0;
 }
 
+const char* mode_name(EpisodeMode m) {
+  switch (m) {
+    case EpisodeMode::Untrained: return "untrained";
+    case EpisodeMode::Learning: return "learning";
+    case EpisodeMode::Greedy: return "greedy";
+    case EpisodeMode::GreedyBest: return "greedy-best";
+  }
+  return "?";
+}
+
 const char* algorithm_name(Algorithm a) {
   return a == Algorithm::Mcq ? "mcq" : a == Algorithm::Miq ? "miq" : a == Algorithm::Sweep ? "sweep" : "route";
 }

@@ -53,7 +53,10 @@ void CoverageRecorder::add(const Vec2& p) {
 Engine::Engine(const Scenario& s, Algorithm algo)
     : scenario_(s), grid_(s.area.width, s.area.height, s.sensing_radius), world_(scenario_, grid_) {
   for (int i = 0; i < s.agents.count; ++i)
+  {
     agents_.push_back(std::make_unique<AgentCore>(grid_, i, make_untrained_policy(algo, s.decision.tie_break, grid_, i, &s.motion)));
+    agents_.back()->set_keep_best(s.training.keep_best);
+  }
 }
 
 Policy& Engine::policy(int i) {

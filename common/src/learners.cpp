@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "uavcov/reward.h"
 
@@ -60,6 +61,12 @@ int McqLearner::select(const DecisionContext& ctx) {
   std::lock_guard<std::mutex> lock(mu_);
   keys_.build(ctx, key_.data());
   return greedy(key_.data(), ctx.restricted);  // (5.5): no random exploration in MC-Q
+}
+
+void McqLearner::swap_table(QTable& other) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!writes_.empty()) throw std::logic_error("MC-Q table swapped with deferred updates pending");
+  std::swap(table_, other);
 }
 
 bool McqLearner::xi_at(XiWhen when, const std::uint64_t* key, int action, double reward, double& out) {

@@ -149,11 +149,17 @@ nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& 
   j["episodes"] = r.episodes;
   j["converged"] = r.converged;
   j["T_untrained"] = T_untrained;
-  j["T_final"] = r.final_episode.T;
+  j["T_final"] = r.trained.T;
   j["T_best"] = r.T_best;
-  j["covered_final"] = r.final_episode.covered;
+  j["covered_final"] = r.trained.covered;
   j["history"] = r.history;
-  j["final"] = episode_json(r.final_episode, g);
+  j["final"] = episode_json(r.trained, g);
+  if (r.keep_best)
+    j["keep_best"] = {{"kept", kept_name(r.kept)},
+                      {"T_greedy_final", r.final_episode.T},
+                      {"T_greedy_best", r.best_episode.T},
+                      {"trajectory_hash_final", hex64(r.final_episode.hash)},
+                      {"trajectory_hash_best", hex64(r.best_episode.hash)}};
   nlohmann::json faults = nlohmann::json::array();
   std::vector<LostAgent> lost;
   for (const EpisodeFaults& f : r.faults) {
@@ -162,6 +168,7 @@ nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& 
                       {"lost_agents", lost_agents_json(f.lost_agents)}});
     lost.insert(lost.end(), f.lost_agents.begin(), f.lost_agents.end());
   }
+  if (r.keep_best) lost.insert(lost.end(), r.best_episode.lost_agents.begin(), r.best_episode.lost_agents.end());
   lost.insert(lost.end(), r.final_episode.lost_agents.begin(), r.final_episode.lost_agents.end());
   j["faults_per_episode"] = faults;
   j["lost_agents"] = lost_agents_json(lost);

@@ -341,6 +341,11 @@ const std::vector<Field>& fields() {
                                                            closed(1, 1e9)));
     t.push_back(integer<In<&S::training, &TrainingConfig::stop_unchanged>>(
         "training.stop_unchanged", Scope::Run, "stop when T is unchanged for this many episodes; 0: never", closed(0, 1e9)));
+    t.push_back(choice<In<&S::training, &TrainingConfig::keep_best>>(
+        "training.keep_best", Scope::Run,
+        "also test greedily the tables kept after the learning episode of the shortest T, and report the shortest of "
+        "that test, the final tables' test and the untrained episode as the trained T (not in the thesis)",
+        {"false", "true"}));
     t.push_back(integer<In<&S::training, &TrainingConfig::checkpoint_every>>(
         "training.checkpoint_every", Scope::Deployment, "episodes between checkpoints with --save; 0: at the end", closed(0, 1e9)));
     t.push_back(choice<In<&S::network, &NetworkConfig::transport>>(

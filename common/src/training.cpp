@@ -160,8 +160,14 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
     EpisodeFaults f;
     if (episode_faults(r, f)) res.faults.push_back(std::move(f));
     ticks += r.ticks;
+    const bool new_best = res.history.empty() || r.T < res.T_best;
     res.history.push_back(r.T);
     res.T_best = res.history.size() == 1 ? r.T : std::min(res.T_best, r.T);
+    if (s.training.keep_best && new_best) {  // a probe: the tables as they are now, tested greedily
+      const EpisodeResult g = runner.run(starts, EpisodeMode::Greedy);
+      if (episode_faults(g, f)) res.faults.push_back(std::move(f));
+      res.probes.push_back({static_cast<int>(res.history.size()), g.T});
+    }
     p.episode = static_cast<int>(res.history.size());
     p.T = r.T;
     p.T_best = res.T_best;
@@ -171,8 +177,30 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
   }
   if (!res.converged) res.converged = unchanged();
   res.episodes = static_cast<int>(res.history.size());
+  res.keep_best = s.training.keep_best;
+  if (res.keep_best) {
+    res.best_episode = runner.run(starts, EpisodeMode::GreedyBest);
+    EpisodeFaults f;
+    if (episode_faults(res.best_episode, f)) res.faults.push_back(std::move(f));
+  }
+  // Last, so that the tables the run ends with (checkpoints, checksums) are the final ones.
   res.final_episode = runner.run(starts, EpisodeMode::Greedy);
+  res.trained = res.final_episode;
+  if (res.keep_best) {
+    if (res.best_episode.T < res.trained.T) {
+      res.kept = Kept::Best;
+      res.trained = res.best_episode;
+    }
+    if (opt.untrained != nullptr && opt.untrained->T < res.trained.T) {
+      res.kept = Kept::Untrained;
+      res.trained = *opt.untrained;
+    }
+  }
   return res;
+}
+
+const char* kept_name(Kept k) {
+  return k == Kept::Best ? "best" : k == Kept::Untrained ? "untrained" : "final";
 }
 
 bool episode_faults(const EpisodeResult& r, EpisodeFaults& out) {

@@ -19,7 +19,20 @@ msg::Stamp stamp(std::uint64_t run, std::uint32_t episode, std::int32_t tick, st
 }
 
 msg::RunMode mode_msg(EpisodeMode m) {
-  return m == EpisodeMode::Untrained ? msg::MODE_UNTRAINED : m == EpisodeMode::Learning ? msg::MODE_LEARNING : msg::MODE_GREEDY;
+  switch (m) {
+    case EpisodeMode::Untrained: return msg::MODE_UNTRAINED;
+    case EpisodeMode::Learning: return msg::MODE_LEARNING;
+    case EpisodeMode::Greedy: return msg::MODE_GREEDY;
+    case EpisodeMode::GreedyBest: return msg::MODE_GREEDY_BEST;
+  }
+  return msg::MODE_UNTRAINED;
+}
+
+EpisodeMode mode_of(msg::RunMode m) {
+  return m == msg::MODE_LEARNING      ? EpisodeMode::Learning
+         : m == msg::MODE_GREEDY      ? EpisodeMode::Greedy
+         : m == msg::MODE_GREEDY_BEST ? EpisodeMode::GreedyBest
+                                      : EpisodeMode::Untrained;
 }
 
 msg::GammaCell cell_msg(Cell c) {
@@ -371,7 +384,7 @@ EpisodeResult result_of(const msg::EpisodeReport& m, const Scenario& s, const Gr
 
 EpisodeStart start_of(const msg::EpisodeControl& c, int agents) {
   EpisodeStart e;
-  if (static_cast<std::uint32_t>(c.mode()) > static_cast<std::uint32_t>(msg::MODE_GREEDY))
+  if (static_cast<std::uint32_t>(c.mode()) > static_cast<std::uint32_t>(msg::MODE_GREEDY_BEST))
     throw BadSample("mode " + std::to_string(static_cast<std::uint32_t>(c.mode())));
   const auto& v = c.starts();
   if (static_cast<int>(v.size()) != 2 * agents)
@@ -391,9 +404,7 @@ EpisodeStart start_of(const msg::EpisodeControl& c, int agents) {
     if (!std::isfinite(x) || !std::isfinite(y)) throw BadSample("start of agent " + std::to_string(i) + " is not finite");
     e.starts.emplace_back(x, y);
   }
-  e.mode = c.mode() == msg::MODE_UNTRAINED ? EpisodeMode::Untrained
-           : c.mode() == msg::MODE_LEARNING ? EpisodeMode::Learning
-                                            : EpisodeMode::Greedy;
+  e.mode = mode_of(c.mode());
   return e;
 }
 

@@ -398,6 +398,14 @@ double num(const json& j, const char* k, double def = std::nan("")) {
   return j.contains(k) && j[k].is_number() ? j[k].get<double>() : def;
 }
 
+// training.keep_best's report (train_json, eval --trained): which policy is the row's T,
+// and both greedy tests.
+void keep_best_fields(json& row, const json& k) {
+  row["kept"] = k.contains("kept") ? k["kept"] : json();
+  row["T_greedy_final"] = num(k, "T_greedy_final");
+  row["T_greedy_best"] = num(k, "T_greedy_best");
+}
+
 // The tidy rows of one finished job: one per initial condition (one for a curve).
 std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, double wall_s) {
   const JobKind& kind = b.kind(j);
@@ -431,6 +439,7 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
     row["T_best"] = num(r, "T_best");
     if (fin.contains("T_min")) row["T_min"] = num(fin, "T_min");
     row["converged"] = r.contains("converged") ? r["converged"] : json();
+    if (r.contains("keep_best")) keep_best_fields(row, r["keep_best"]);
     if (kind.mode == "curve") row["history"] = r.contains("history") ? r["history"] : json::array();
     if (kind.mode == "trajectory") {
       row["files"] = files_of(j);
@@ -452,6 +461,8 @@ std::vector<json> rows_of(const Batch& b, const BatchJob& j, const json& r, doub
         row["covered"] = x.contains("covered") ? x["covered"] : json();
         row["min_separation"] = num(x, "min_separation");
         row["near_miss_ticks"] = x.contains("near_miss_ticks") ? x["near_miss_ticks"] : json();
+        if (x.contains("T_best")) row["T_best"] = num(x, "T_best");
+        if (x.contains("keep_best")) keep_best_fields(row, x["keep_best"]);
       } else {
         row["T"] = num(x, "T");
         row["covered"] = x.contains("covered") ? x["covered"] : json();

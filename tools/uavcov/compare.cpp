@@ -84,6 +84,9 @@ std::string ic_of(const Scenario& s, std::uint64_t seed, std::uint64_t init) {
     mix(p.x());
     mix(p.y());
   }
+  // Fixed starts (agents.initial_positions): the runs of one start differ in their run seed,
+  // which the index draws (a trained run's learners), so the index is part of the condition.
+  if (!s.agents.initial_positions.empty()) h = splitmix64(h ^ init);
   return fmt::format("{:016x}", h);
 }
 

@@ -83,9 +83,7 @@ constexpr std::size_t kTrail = 60;
 
 json stamp_json(std::uint64_t ns) { return {{"sec", ns / 1000000000ULL}, {"nsec", ns % 1000000000ULL}}; }
 
-const char* mode_name(msg::RunMode m) {
-  return m == msg::MODE_LEARNING ? "learning" : m == msg::MODE_GREEDY ? "greedy" : "untrained";
-}
+const char* mode_name(msg::RunMode m) { return uavcov::mode_name(dds::mode_of(m)); }
 
 // The schema of the per-episode channel and of the network channel (JSON schema, for
 // Foxglove's plot panel).

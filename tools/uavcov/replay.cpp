@@ -27,9 +27,6 @@ namespace uavcov::cli {
 namespace {
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
-EpisodeMode mode_of(msg::RunMode m) {
-  return m == msg::MODE_LEARNING ? EpisodeMode::Learning : m == msg::MODE_GREEDY ? EpisodeMode::Greedy : EpisodeMode::Untrained;
-}
 
 // A recorded raw sample, decoded into its generated type (the topic table's).
 struct Decoded {
@@ -298,7 +295,7 @@ int check(const Common& c, const ReplayArgs& a) {
         for (std::int16_t i : ctl.alive())
           if (i >= 0 && i < info.agents) alive[static_cast<std::size_t>(i)] = 1;
         if (starts.empty() && ctl.learned() != 0) checkpoint_start = true;
-        starts.push_back({st, {mode_of(ctl.mode()), {ctl.header().episode(), alive}}});
+        starts.push_back({st, {dds::mode_of(ctl.mode()), {ctl.header().episode(), alive}}});
       }
     }
     each_expected(*d.spec, d.data, [&](Expected&& e) { recorded[m.topic].push_back(std::move(e)); });
@@ -437,7 +434,7 @@ int check(const Common& c, const ReplayArgs& a) {
       const std::string dir = a.out + "/episodes/episode-" + std::to_string(f.episode);
       std::filesystem::create_directories(dir);
       nlohmann::json ej = episode_json(f.r, grid);
-      ej["mode"] = f.mode == EpisodeMode::Greedy ? "greedy" : "untrained";
+      ej["mode"] = mode_name(f.mode);
       ej["source"] = "replay --check of " + a.file + " (identical to the recording)";
       ej["scenario"] = scenario_json(s, "");
       write_episode_files(dir, f.r, s, ej);

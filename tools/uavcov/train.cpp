@@ -66,6 +66,7 @@ int run_train(const Common& c, const TrainArgs& a) {
   TrainOptions opt;
   opt.max_episodes = episodes_for(s, algo, a.episodes);
   opt.stop_unchanged = s.training.stop_unchanged;
+  opt.untrained = &untrained;
   ProgressLine progress(algorithm_name(algo), progress_mode());
   opt.progress = [&](const TrainProgress& p) { progress.update(p, opt.max_episodes); };
   if (!save_dir.empty()) {
@@ -83,9 +84,11 @@ int run_train(const Common& c, const TrainArgs& a) {
   }
   if (!a.out.empty()) {
     EpisodeOptions again = records;
-    again.episode = r.final_episode.episode;
-    const EpisodeResult trained = engine.run(starts, again);  // the greedy test again, with records
-    if (trained.hash != r.final_episode.hash) throw std::logic_error("greedy test episode not reproducible");
+    again.episode = r.trained.episode;
+    again.mode = r.trained_mode();
+    // The trained result again, with records (the untrained episode's records, if it was kept).
+    const EpisodeResult trained = r.kept == Kept::Untrained ? untrained : engine.run(starts, again);
+    if (trained.hash != r.trained.hash) throw std::logic_error("greedy test episode not reproducible");
     nlohmann::json ju = episode_json(untrained, engine.grid()), jt = episode_json(trained, engine.grid());
     write_episode_files(a.out + "/untrained", untrained, s, ju);
     write_episode_files(a.out + "/trained", trained, s, jt);
@@ -111,7 +114,10 @@ int run_train(const Common& c, const TrainArgs& a) {
     std::printf("%s trained %d episodes (%s) in %.1f s: untrained T = %.2f s, trained T = %.2f s, best %.2f s, "
                 "%zu Q entries\n",
                 algorithm_name(algo), r.episodes, r.converged ? "converged" : "episode limit", wall, untrained.T,
-                r.final_episode.T, r.T_best, team.entries());
+                r.trained.T, r.T_best, team.entries());
+    if (r.keep_best)
+      std::printf("keep_best: greedy test of the final tables %.2f s, of the best snapshot %.2f s; kept: %s\n",
+                  r.final_episode.T, r.best_episode.T, kept_name(r.kept));
     if (!save_dir.empty()) std::printf("Q-tables and training.json in %s\n", save_dir.c_str());
   }
   return recording.is_null() || recording["ok"].get<bool>() ? 0 : 1;
@@ -133,14 +139,17 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
     TrainOptions opt;
     opt.max_episodes = episodes_for(s, algo, episodes);
     opt.stop_unchanged = s.training.stop_unchanged;
+    opt.untrained = &u;
     const TrainResult r = train(engine, team, starts, opt);
     Tu.push_back(u.T);
-    Tt.push_back(r.final_episode.T);
-    covered += r.final_episode.covered;
-    min_sep = std::min(min_sep, r.final_episode.min_separation);
-    runs.push_back({{"T_untrained", u.T}, {"T_trained", r.final_episode.T}, {"episodes", r.episodes},
-                    {"converged", r.converged}, {"T_best", r.T_best}, {"covered", r.final_episode.covered},
-                    {"min_separation", r.final_episode.min_separation}, {"near_miss_ticks", r.final_episode.near_miss_ticks}});
+    Tt.push_back(r.trained.T);
+    covered += r.trained.covered;
+    min_sep = std::min(min_sep, r.trained.min_separation);
+    runs.push_back({{"T_untrained", u.T}, {"T_trained", r.trained.T}, {"episodes", r.episodes},
+                    {"converged", r.converged}, {"T_best", r.T_best}, {"covered", r.trained.covered},
+                    {"min_separation", r.trained.min_separation}, {"near_miss_ticks", r.trained.near_miss_ticks}});
+    if (r.keep_best)
+      runs.back()["keep_best"] = {{"kept", kept_name(r.kept)}, {"T_greedy_final", r.final_episode.T}, {"T_greedy_best", r.best_episode.T}};
     TrainProgress p;
     p.episode = k + 1;
     p.T = r.final_episode.T;

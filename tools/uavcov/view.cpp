@@ -116,7 +116,7 @@ json frame_json(const msg::WorldState& w, const Geometry& g) {
 }
 
 const char* mode_name(msg::RunMode m) {
-  return m == msg::MODE_LEARNING ? "learning" : m == msg::MODE_GREEDY ? "trained" : "untrained";
+  return m == msg::MODE_LEARNING ? "learning" : m == msg::MODE_GREEDY || m == msg::MODE_GREEDY_BEST ? "trained" : "untrained";
 }
 
 // What the page is shown, shared by the source's thread and the server's.

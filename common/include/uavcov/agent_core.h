@@ -18,8 +18,18 @@
 //              agent's table as it was before them (McqLearner::xi_at).
 //   settle():  applies every deferred update: once every agent has learned (the next start,
 //              a checkpoint, the in-process fleet at the episode's end).
+//
+// Keep-best (training.keep_best, not in the thesis): after a learning episode whose T is
+// shorter than that of every learning episode this learner learned from before, settle()
+// copies its table (all updates applied) as the best snapshot. A GreedyBest episode flies
+// the greedy policy on that snapshot; the next start puts the learner's own table back. Every
+// agent knows T from the reward, so the agents of a fleet snapshot after the same episodes
+// without a word between them. A fresh learner (set_learner: a scripted restart, a new agent
+// process, a resumed run) starts without a snapshot; until it has one, GreedyBest flies its
+// current table.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -67,6 +77,11 @@ class AgentCore {
   void learn(double R, double T, int ticks, const std::vector<int>& neighbours);
   // Applies every deferred update (see above).
   void settle();
+  // Keep a best snapshot (above); off by default.
+  void set_keep_best(bool on) { keep_best_ = on; }
+  // T of the learning episode the best snapshot was taken after (infinity: none yet).
+  double best_T() const { return best_T_; }
+  bool has_best() const { return best_ != nullptr; }
   // The learning episodes of the run behind the learner's table: set where a run's count is
   // known (an agent process takes it from the coordinator when it first flies), and one more
   // after each learning episode learned from.
@@ -86,6 +101,11 @@ class AgentCore {
   Brain* flying_;
   EpisodeMode mode_ = EpisodeMode::Untrained;
   std::uint64_t learned_ = 0;
+  bool keep_best_ = false;
+  bool snapshot_due_ = false;
+  bool flying_best_ = false;  // best_ holds the learner's own table, the learner the snapshot
+  double best_T_;
+  std::unique_ptr<QTable> best_;
 };
 
 }  // namespace uavcov

@@ -127,7 +127,10 @@ enum class EpisodeMode : std::uint8_t {
   Untrained = 0,  // the untrained policies (all-zero Q-tables, no exploration)
   Learning = 1,   // the learners explore and update
   Greedy = 2,     // the learners' greedy policy, no exploration, no updates (the trained test)
+  GreedyBest = 3, // the same on each learner's best snapshot (training.keep_best; AgentCore)
 };
+// "untrained", "learning", "greedy", "greedy-best" (results, recordings, logs).
+const char* mode_name(EpisodeMode m);
 
 // Sweep and Route: the classical baselines of sweep.h and route.h (no learning; not part of
 // the thesis).

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include "uavcov/decision.h"
@@ -55,6 +56,8 @@ class Learner : public Policy {
   QTable& table() { return table_; }
   const QTable& table() const { return table_; }
   const StateKeyBuilder& keys() const { return keys_; }
+  // Exchanges the table with `other` (AgentCore's best snapshot), between episodes.
+  virtual void swap_table(QTable& other) { std::swap(table_, other); }
 
  protected:
   // The greedy choice (5.5) among `candidates` on the row of `key` (all zero if absent).
@@ -74,6 +77,7 @@ class McqLearner : public Learner {
  public:
   McqLearner(const Scenario& s, const Grid& g, int agent);
   void set_peers(const PeerTables* peers) { peers_ = peers; }
+  void swap_table(QTable& other) override;
 
   void reset_episode(int episode) override;
   int select(const DecisionContext& ctx) override;

@@ -28,8 +28,9 @@ nlohmann::json lost_agents_json(const std::vector<LostAgent>& lost);
 // The scenario a result was computed in: file ("<defaults>" if none), hash, seed, r_c, N.
 nlohmann::json scenario_json(const Scenario& s, const std::string& file);
 
-// Fields: episodes, converged, T_untrained, T_final (the greedy test), T_best,
-// covered_final, history (T per training episode), final (the greedy episode).
+// Fields: episodes, converged, T_untrained, T_final (the greedy test; with keep_best, the
+// kept result), T_best, covered_final, history (T per training episode), final (that
+// episode), and with keep_best: keep_best {kept, T_greedy_final, T_greedy_best, hashes}.
 nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& g);
 
 // tick,time,agent,x,y,target_row,target_col (needs EpisodeOptions::trajectory).

@@ -108,6 +108,10 @@ struct MiqConfig {
 struct TrainingConfig {
   int stop_unchanged = 10;   // stop once T is unchanged for this many episodes (§6.1.1); 0: never
   int checkpoint_every = 0;  // episodes between checkpoints (with --save); 0: only at the end
+  // Keep the best policy found (not in the thesis; training.h): the tables after the learning
+  // episode of the shortest T are tested greedily too, and the shorter of the two greedy
+  // tests, or the untrained episode if shorter still, is the run's trained result.
+  bool keep_best = false;
 };
 
 // The distributed runtime's network (docs/dds-notes.md). Ignored in-process.

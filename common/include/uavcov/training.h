@@ -1,6 +1,12 @@
 // Training (§6.1.1): episodes from a fixed initial condition until N_T episodes or until T
 // has been the same for `training.stop_unchanged` episodes in a row; then one greedy test
 // episode (no exploration, no updates) gives the trained T.
+//
+// With training.keep_best (not in the thesis), a greedy test of every agent's best snapshot
+// (agent_core.h: its tables after the learning episode of the shortest T) flies first, then
+// the greedy test of the final tables. The trained result is the shorter of the two (the
+// final one on a tie), or the untrained episode if it is shorter than both: the policy kept
+// is the best one the run found, the untrained policy included.
 #pragma once
 #include <functional>
 #include <memory>
@@ -70,6 +76,8 @@ struct TrainOptions {
   std::function<void(const TrainProgress&)> progress;  // after every episode
   int checkpoint_every = 0;
   std::function<void(int episodes, const std::vector<double>& history)> checkpoint;
+  // The run's untrained episode: with training.keep_best, the floor of the trained result.
+  const EpisodeResult* untrained = nullptr;
 };
 
 // N_T of the scenario for an algorithm: mcq.episodes or miq.episodes.
@@ -82,12 +90,31 @@ struct EpisodeFaults {
   std::vector<LostAgent> lost_agents;
 };
 
+// Which policy a run's trained result is (training.keep_best; Final without it).
+enum class Kept : std::uint8_t { Final, Best, Untrained };
+const char* kept_name(Kept k);  // "final", "best", "untrained"
+
 struct TrainResult {
   int episodes = 0;
   bool converged = false;        // stopped because T was unchanged
   std::vector<double> history;   // T of every training episode
   double T_best = 0;
-  EpisodeResult final_episode;   // the greedy test episode
+  EpisodeResult final_episode;   // the greedy test episode of the final tables
+  // training.keep_best: the probes (learning episodes done, greedy T), the greedy test of the
+  // best snapshots, and what was kept.
+  bool keep_best = false;
+  struct Probe {
+    int after = 0;  // learning episodes done
+    double T = 0;
+  };
+  std::vector<Probe> probes;
+  EpisodeResult best_episode;
+  Kept kept = Kept::Final;
+  EpisodeResult trained;         // the trained result: the kept policy's episode
+  // The mode that flies the trained result again (Greedy, GreedyBest or Untrained).
+  EpisodeMode trained_mode() const {
+    return kept == Kept::Best ? EpisodeMode::GreedyBest : kept == Kept::Untrained ? EpisodeMode::Untrained : EpisodeMode::Greedy;
+  }
   std::vector<EpisodeFaults> faults;  // per training episode where faults acted (this run's part)
 };
 // The faults of an episode, if any acted (false: nothing to record).

@@ -47,6 +47,8 @@ void check_xi_query(const msg::XiQuery& q, int self, int words);
 void check_xi_answer(const msg::XiAnswer& a, int self);
 
 msg::RunMode mode_msg(EpisodeMode m);
+// The mode of a validated sample's RunMode.
+EpisodeMode mode_of(msg::RunMode m);
 
 msg::Stamp stamp(std::uint64_t run, std::uint32_t episode, std::int32_t tick, std::int16_t sender);
 msg::GammaCell cell_msg(Cell c);

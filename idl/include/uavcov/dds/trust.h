@@ -18,7 +18,7 @@
 
 namespace uavcov::dds {
 
-constexpr std::uint32_t kProtocolVersion = 10;
+constexpr std::uint32_t kProtocolVersion = 11;
 // The build: version, commit (when built from a git checkout) and compiler. Bit-identity
 // across processes needs one build everywhere, so the contract compares it.
 std::string build_id();
