@@ -19,6 +19,9 @@ if(UAVCOV_IPO AND CMAKE_BUILD_TYPE STREQUAL "Release")
   set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
 endif()
 
+# The static libraries are linked into the Python module (tools/python) too.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 # All binaries land at the top of the build tree: build/uavcov, build/uavcov_tests.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
@@ -26,6 +29,12 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# Debian's interpreter (/usr/bin/python3, with python3-numpy and python3-pytest) unless one is
+# named: the Python module (tools/python) is built for it and its tests run under it.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 
 add_subdirectory(common)
 add_subdirectory(idl)

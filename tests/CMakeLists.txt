@@ -88,3 +88,9 @@ set_tests_properties(netns_fleet100 PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 R
 add_test(NAME slurm_batch
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_batch.sh $<TARGET_FILE:uavcov> ${PROJECT_SOURCE_DIR})
 set_tests_properties(slurm_batch PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS host)
+
+# The Python module (tools/python, docs/python.md) under Debian's pytest, against the CLI.
+add_test(NAME python_module
+         COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python UAVCOV_BIN=$<TARGET_FILE:uavcov>
+                 ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+set_tests_properties(python_module PROPERTIES LABELS unit TIMEOUT 120)

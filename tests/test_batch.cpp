@@ -559,6 +559,16 @@ TEST_CASE("uavcov compare pairs two methods on the initial conditions they share
   INFO(one.out);
   CHECK(one.status == 0);
   CHECK_THAT(one.out, Contains("sweep") && Contains("route"));
+  // Each group's methods are named by their own rows: with --by algo, the route's group says
+  // route on both sides (it once named every group after the side's first row).
+  const Out by_algo = sh(bin + " compare " + dir + "/A " + dir + "/A --by algo --json 2>&1");
+  INFO(by_algo.out);
+  REQUIRE(by_algo.status == 0);
+  for (const json& g : json::parse(by_algo.out)["comparisons"]) {
+    const std::string algo = g["group"].get<std::string>().substr(5);
+    CHECK_THAT(g["a"].get<std::string>(), Contains(algo));
+    CHECK_THAT(g["b"].get<std::string>(), Contains(algo));
+  }
   // Markdown for the docs.
   CHECK_THAT(sh(bin + " compare " + dir + "/A:algo=route " + dir + "/A:algo=sweep --markdown").out, Contains("| --- |"));
   // What cannot be paired is refused, naming why.

@@ -217,8 +217,8 @@ TEST_CASE("training.keep_best over DDS probes, snapshots and keeps exactly as in
     for (const auto& x : sets) args += " --set " + x;
     const auto j = launch(args, domain_for(46));
     CHECK(j["history"].get<std::vector<double>>() == r.history);
-    CHECK(j["T_final"].get<double>() == r.trained.T);
-    CHECK(j["final"]["trajectory_hash"] == hex64(r.trained.hash));
+    CHECK(j["T_final"].get<double>() == r.trained().T);
+    CHECK(j["final"]["trajectory_hash"] == hex64(r.trained().hash));
     CHECK(j["keep_best"]["kept"] == "best");
     CHECK(j["keep_best"]["T_greedy_final"].get<double>() == r.final_episode.T);
     CHECK(j["keep_best"]["trajectory_hash_best"] == hex64(r.best_episode.hash));

@@ -261,7 +261,7 @@ TEST_CASE("training.keep_best probes the greedy policy at new bests and keeps th
     // Off: no probes, the final greedy test is the result.
     CHECK_FALSE(a.r.keep_best);
     CHECK(a.r.probes.empty());
-    CHECK(a.r.trained.hash == a.r.final_episode.hash);
+    CHECK(a.r.trained().hash == a.r.final_episode.hash);
     // On: the probes test, they never learn: the same history and final greedy test.
     CHECK(b.r.keep_best);
     CHECK(b.r.history == a.r.history);
@@ -280,15 +280,15 @@ TEST_CASE("training.keep_best probes the greedy policy at new bests and keeps th
     // The best snapshot flies its probe's T again; the shortest of the three is kept.
     CHECK(b.r.best_episode.T == best_probe);
     CHECK(b.r.kept == c.kept);
-    CHECK(b.r.trained.T == std::min({b.r.final_episode.T, b.r.best_episode.T, b.untrained.T}));
-    CHECK(b.r.trained.T <= b.untrained.T);
+    CHECK(b.r.trained().T == std::min({b.r.final_episode.T, b.r.best_episode.T, b.untrained.T}));
+    CHECK(b.r.trained().T <= b.untrained.T);
     if (c.kept == Kept::Best) {
-      CHECK(b.r.trained.T < b.r.final_episode.T);
-      CHECK(b.r.trained.hash == b.r.best_episode.hash);
+      CHECK(b.r.trained().T < b.r.final_episode.T);
+      CHECK(b.r.trained().hash == b.r.best_episode.hash);
     }
     // The report says what was kept and both tests.
     const nlohmann::json j = train_json(b.r, b.untrained.T, Grid(on.area.width, on.area.height, on.sensing_radius));
-    CHECK(j["T_final"].get<double>() == b.r.trained.T);
+    CHECK(j["T_final"].get<double>() == b.r.trained().T);
     CHECK(j["keep_best"]["kept"] == kept_name(c.kept));
     CHECK(j["keep_best"]["T_greedy_final"].get<double>() == b.r.final_episode.T);
     CHECK(j["keep_best"]["T_greedy_best"].get<double>() == b.r.best_episode.T);

@@ -1,1 +1,2 @@
 add_subdirectory(uavcov)
+add_subdirectory(python)

@@ -9,6 +9,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless fastdds-tools
   libzstd-dev libssl-dev openssl iproute2 procps python3 python3-matplotlib bc slurm-wlm munge git
   libcpp-httplib-dev chromium curl
+  python3-dev pybind11-dev python3-numpy python3-pytest
 )
 
 missing=()

@@ -149,17 +149,21 @@ nlohmann::json train_json(const TrainResult& r, double T_untrained, const Grid& 
   j["episodes"] = r.episodes;
   j["converged"] = r.converged;
   j["T_untrained"] = T_untrained;
-  j["T_final"] = r.trained.T;
+  j["T_final"] = r.trained().T;
   j["T_best"] = r.T_best;
-  j["covered_final"] = r.trained.covered;
+  j["covered_final"] = r.trained().covered;
   j["history"] = r.history;
-  j["final"] = episode_json(r.trained, g);
-  if (r.keep_best)
+  j["final"] = episode_json(r.trained(), g);
+  if (r.keep_best) {
+    nlohmann::json probes = nlohmann::json::array();
+    for (const auto& p : r.probes) probes.push_back({{"after", p.after}, {"T", p.T}});
     j["keep_best"] = {{"kept", kept_name(r.kept)},
+                      {"probes", probes},
                       {"T_greedy_final", r.final_episode.T},
                       {"T_greedy_best", r.best_episode.T},
                       {"trajectory_hash_final", hex64(r.final_episode.hash)},
                       {"trajectory_hash_best", hex64(r.best_episode.hash)}};
+  }
   nlohmann::json faults = nlohmann::json::array();
   std::vector<LostAgent> lost;
   for (const EpisodeFaults& f : r.faults) {

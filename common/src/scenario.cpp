@@ -1031,6 +1031,12 @@ std::string value_text(const Field& f, const Scenario& s) {
 }
 }  // namespace
 
+std::vector<std::pair<std::string, std::string>> key_values(const Scenario& s) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& f : fields()) out.emplace_back(f.key, value_text(f, s));
+  return out;
+}
+
 std::vector<std::string> contract_values(const Scenario& s) {
   std::vector<std::string> out;
   for (const auto& f : fields())

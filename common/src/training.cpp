@@ -185,15 +185,11 @@ TrainResult train(EpisodeRunner& runner, const Scenario& s, Algorithm algo, cons
   }
   // Last, so that the tables the run ends with (checkpoints, checksums) are the final ones.
   res.final_episode = runner.run(starts, EpisodeMode::Greedy);
-  res.trained = res.final_episode;
   if (res.keep_best) {
-    if (res.best_episode.T < res.trained.T) {
-      res.kept = Kept::Best;
-      res.trained = res.best_episode;
-    }
-    if (opt.untrained != nullptr && opt.untrained->T < res.trained.T) {
+    if (res.best_episode.T < res.final_episode.T) res.kept = Kept::Best;
+    if (opt.untrained != nullptr && opt.untrained->T < res.trained().T) {
       res.kept = Kept::Untrained;
-      res.trained = *opt.untrained;
+      res.untrained_episode = *opt.untrained;
     }
   }
   return res;

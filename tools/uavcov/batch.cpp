@@ -404,6 +404,7 @@ void keep_best_fields(json& row, const json& k) {
   row["kept"] = k.contains("kept") ? k["kept"] : json();
   row["T_greedy_final"] = num(k, "T_greedy_final");
   row["T_greedy_best"] = num(k, "T_greedy_best");
+  row["probes"] = !k.contains("probes") ? json() : k["probes"].is_array() ? json(k["probes"].size()) : k["probes"];
 }
 
 // The tidy rows of one finished job: one per initial condition (one for a curve).

@@ -79,6 +79,27 @@ nlohmann::json made(const Common& c, const Scenario& s, bool over_dds) {
 }
 
 
+nlohmann::json episode_report(const Common& c, const Scenario& s, Algorithm algo, std::uint64_t init, const EpisodeResult& r,
+                              const Grid& g) {
+  nlohmann::json j = episode_json(r, g);
+  j["algo"] = algorithm_name(algo);
+  j["init"] = init;
+  j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
+  j["faults"] = faults_json(s);
+  return j;
+}
+
+nlohmann::json eval_report(const Common& c, const Scenario& s, Algorithm algo, const EvalResult& e) {
+  nlohmann::json j = eval_json(e);
+  j["algo"] = algorithm_name(algo);
+  j["T_min"] = e.runs.empty() ? 0.0 : e.runs.front().T_min;
+  j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
+  j["faults"] = faults_json(s);
+  return j;
+}
+
 int run_episode(const Common& c, const std::string& algo_name, std::uint64_t init, const std::string& out_dir,
                 const std::string& record) {
   const Scenario s = c.load();
@@ -100,12 +121,7 @@ int run_episode(const Common& c, const std::string& algo_name, std::uint64_t ini
   nlohmann::json recording;
   if (recorder) recording = finish_recording(*recorder);
 
-  nlohmann::json j = episode_json(r, engine.grid());
-  j["algo"] = algorithm_name(algo);
-  j["init"] = init;
-  j["scenario"] = scenario_json(s, c.scenario);
-  j["made"] = made(c, s, false);
-  j["faults"] = faults_json(s);
+  nlohmann::json j = episode_report(c, s, algo, init, r, engine.grid());
   if (!recording.is_null()) j["recording"] = recording;
   if (!out_dir.empty()) write_episode_files(out_dir, r, s, j);
   if (c.json) {
@@ -124,12 +140,7 @@ int run_eval(const Common& c, const std::string& algo_name, int inits) {
   const Algorithm algo = parse_algorithm(algo_name);
   Engine engine(s, algo);
   const EvalResult e = evaluate(engine, s.seed, inits);
-  nlohmann::json j = eval_json(e);
-  j["algo"] = algorithm_name(algo);
-  j["T_min"] = e.runs.empty() ? 0.0 : e.runs.front().T_min;
-  j["scenario"] = scenario_json(s, c.scenario);
-  j["made"] = made(c, s, false);
-  j["faults"] = faults_json(s);
+  const nlohmann::json j = eval_report(c, s, algo, e);
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {

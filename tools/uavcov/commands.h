@@ -10,6 +10,9 @@
 #include "uavcov/dds/process.h"
 #include "uavcov/dds/seams.h"
 #include "uavcov/engine.h"
+#include "uavcov/eval.h"
+#include "uavcov/training.h"
+#include <functional>
 #include "uavcov/scenario.h"
 
 namespace uavcov::cli {
@@ -120,6 +123,17 @@ int run_eval_trained(const Common& c, const std::string& algo, int inits, int ep
 int run_episode(const Common& c, const std::string& algo, std::uint64_t init, const std::string& out_dir,
                 const std::string& record = "");
 int run_eval(const Common& c, const std::string& algo, int inits);
+// What `episode --json`, `eval --json`, `train --json` and `eval --trained --json` print, for
+// the CLI and the Python module alike (tools/python): one episode flown from initial
+// condition `init`; an evaluation; a training (its untrained episode, result and team);
+// per-initial-condition trainings (`progress` after each, may be empty).
+nlohmann::json episode_report(const Common& c, const Scenario& s, Algorithm algo, std::uint64_t init, const EpisodeResult& r,
+                              const Grid& g);
+nlohmann::json eval_report(const Common& c, const Scenario& s, Algorithm algo, const EvalResult& e);
+nlohmann::json train_report(const Common& c, const Scenario& s, Algorithm algo, std::uint64_t init, const EpisodeResult& untrained,
+                            const TrainResult& r, const Team& team, double wall_s);
+nlohmann::json eval_trained_report(const Common& c, const Scenario& s, Algorithm algo, int inits, int episodes,
+                                   const std::function<void(int done, double T, double T_best)>& progress);
 int run_keys(bool json, bool markdown);
 // `uavcov compare`: paired statistics over the initial conditions batch folders share.
 struct CompareArgs {

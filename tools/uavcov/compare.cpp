@@ -267,8 +267,9 @@ struct Result {
   int only_a = 0, only_b = 0, uncovered_a = 0, uncovered_b = 0;
 };
 
-std::vector<Result> pair_up(const std::string& a_name, const std::map<std::string, std::map<std::string, const Row*>>& A,
-                            const std::string& b_name, const std::map<std::string, std::map<std::string, const Row*>>& B,
+// `a_keys`, `b_keys`: what names each side's method in a group (method_of its first row).
+std::vector<Result> pair_up(const std::vector<std::string>& a_keys, const std::map<std::string, std::map<std::string, const Row*>>& A,
+                            const std::vector<std::string>& b_keys, const std::map<std::string, std::map<std::string, const Row*>>& B,
                             int resamples) {
   std::vector<Result> out;
   for (const auto& [g, rows_a] : A) {
@@ -276,8 +277,8 @@ std::vector<Result> pair_up(const std::string& a_name, const std::map<std::strin
     if (gb == B.end()) continue;
     Result res;
     res.group = g;
-    res.a = a_name;
-    res.b = b_name;
+    res.a = method_of(*rows_a.begin()->second, a_keys);
+    res.b = method_of(*gb->second.begin()->second, b_keys);
     std::vector<double> ta, tb;
     for (const auto& [ic, ra] : rows_a) {
       auto rb = gb->second.find(ic);
@@ -318,7 +319,11 @@ int run_compare(const Common& c, const CompareArgs& a) {
     for (const Row& r : sides[0].rows) ra.push_back(&r);
     for (const Row& r : sides[1].rows) rb.push_back(&r);
     const auto A = by_group(sides[0], ra, a.by), B = by_group(sides[1], rb, a.by);
-    results = pair_up(method_of(*ra.front(), {}), A, method_of(*rb.front(), {}), B, a.resamples);
+    // Each side's method is named by what tells the two sides apart (the --by keys aside).
+    std::vector<const Row*> both = ra;
+    both.insert(both.end(), rb.begin(), rb.end());
+    const std::vector<std::string> keys = varying(both, a.by);
+    results = pair_up(keys, A, keys, B, a.resamples);
   } else {
     sides.push_back(load_side(a.sides[0]));
     Side ref = load_side(a.sides[0] + ":" + a.against);
@@ -337,7 +342,7 @@ int run_compare(const Common& c, const CompareArgs& a) {
     for (const Row* r : others) methods[method_of(*r, keys)].push_back(r);
     for (const auto& [name, rows] : methods) {
       const auto M = by_group(sides[0], rows, a.by);
-      for (auto& x : pair_up(name, M, method_of(*rr.front(), {}), R, a.resamples)) results.push_back(x);
+      for (auto& x : pair_up(keys, M, {}, R, a.resamples)) results.push_back(x);
     }
     sides.push_back(ref);
   }

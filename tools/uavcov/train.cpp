@@ -28,6 +28,24 @@ int episodes_for(const Scenario& s, Algorithm a, int override_episodes) {
 
 }  // namespace
 
+nlohmann::json train_report(const Common& c, const Scenario& s, Algorithm algo, std::uint64_t init, const EpisodeResult& untrained,
+                            const TrainResult& r, const Team& team, double wall_s) {
+  const Grid g(s.area.width, s.area.height, s.sensing_radius);
+  nlohmann::json j = train_json(r, untrained.T, g);
+  j["algo"] = algorithm_name(algo);
+  j["q_entries"] = team.entries();
+  std::string sums;
+  for (int i = 0; i < team.size(); ++i) sums += (i ? "," : "") + hex64(table_checksum(team.learner(i).table()));
+  j["q_checksums"] = sums;
+  j["q_memory_bytes"] = team.memory_bytes();
+  j["wall_s"] = wall_s;
+  j["init"] = init;
+  j["scenario"] = scenario_json(s, c.scenario);
+  j["made"] = made(c, s, false);
+  j["faults"] = faults_json(s);
+  return j;
+}
+
 int run_train(const Common& c, const TrainArgs& a) {
   const Scenario s = c.load();
   const Algorithm algo = parse_learning_algorithm(a.algo, "train");
@@ -84,28 +102,17 @@ int run_train(const Common& c, const TrainArgs& a) {
   }
   if (!a.out.empty()) {
     EpisodeOptions again = records;
-    again.episode = r.trained.episode;
+    again.episode = r.trained().episode;
     again.mode = r.trained_mode();
     // The trained result again, with records (the untrained episode's records, if it was kept).
     const EpisodeResult trained = r.kept == Kept::Untrained ? untrained : engine.run(starts, again);
-    if (trained.hash != r.trained.hash) throw std::logic_error("greedy test episode not reproducible");
+    if (trained.hash != r.trained().hash) throw std::logic_error("greedy test episode not reproducible");
     nlohmann::json ju = episode_json(untrained, engine.grid()), jt = episode_json(trained, engine.grid());
     write_episode_files(a.out + "/untrained", untrained, s, ju);
     write_episode_files(a.out + "/trained", trained, s, jt);
   }
 
-  nlohmann::json j = train_json(r, untrained.T, engine.grid());
-  j["algo"] = algorithm_name(algo);
-  j["q_entries"] = team.entries();
-  std::string sums;
-  for (int i = 0; i < team.size(); ++i) sums += (i ? "," : "") + hex64(table_checksum(team.learner(i).table()));
-  j["q_checksums"] = sums;
-  j["q_memory_bytes"] = team.memory_bytes();
-  j["wall_s"] = wall;
-  j["init"] = a.init;
-  j["scenario"] = scenario_json(s, c.scenario);
-  j["made"] = made(c, s, false);
-  j["faults"] = faults_json(s);
+  nlohmann::json j = train_report(c, s, algo, a.init, untrained, r, team, wall);
   if (!save_dir.empty()) j["saved"] = save_dir;
   if (!recording.is_null()) j["recording"] = recording;
   if (c.json) {
@@ -114,7 +121,7 @@ int run_train(const Common& c, const TrainArgs& a) {
     std::printf("%s trained %d episodes (%s) in %.1f s: untrained T = %.2f s, trained T = %.2f s, best %.2f s, "
                 "%zu Q entries\n",
                 algorithm_name(algo), r.episodes, r.converged ? "converged" : "episode limit", wall, untrained.T,
-                r.trained.T, r.T_best, team.entries());
+                r.trained().T, r.T_best, team.entries());
     if (r.keep_best)
       std::printf("keep_best: greedy test of the final tables %.2f s, of the best snapshot %.2f s; kept: %s\n",
                   r.final_episode.T, r.best_episode.T, kept_name(r.kept));
@@ -123,12 +130,10 @@ int run_train(const Common& c, const TrainArgs& a) {
   return recording.is_null() || recording["ok"].get<bool>() ? 0 : 1;
 }
 
-int run_eval_trained(const Common& c, const std::string& algo_name, int inits, int episodes) {
-  const Scenario s = c.load();
-  const Algorithm algo = parse_learning_algorithm(algo_name, "eval --trained");
+nlohmann::json eval_trained_report(const Common& c, const Scenario& s, Algorithm algo, int inits, int episodes,
+                                   const std::function<void(int done, double T, double T_best)>& progress) {
   std::vector<double> Tu, Tt;
   nlohmann::json runs = nlohmann::json::array();
-  ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", progress_mode());
   int covered = 0;
   double min_sep = std::numeric_limits<double>::infinity();
   for (int k = 0; k < inits; ++k) {
@@ -142,19 +147,18 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
     opt.untrained = &u;
     const TrainResult r = train(engine, team, starts, opt);
     Tu.push_back(u.T);
-    Tt.push_back(r.trained.T);
-    covered += r.trained.covered;
-    min_sep = std::min(min_sep, r.trained.min_separation);
-    runs.push_back({{"T_untrained", u.T}, {"T_trained", r.trained.T}, {"episodes", r.episodes},
-                    {"converged", r.converged}, {"T_best", r.T_best}, {"covered", r.trained.covered},
-                    {"min_separation", r.trained.min_separation}, {"near_miss_ticks", r.trained.near_miss_ticks}});
+    Tt.push_back(r.trained().T);
+    covered += r.trained().covered;
+    min_sep = std::min(min_sep, r.trained().min_separation);
+    runs.push_back({{"T_untrained", u.T}, {"T_trained", r.trained().T}, {"episodes", r.episodes},
+                    {"converged", r.converged}, {"T_best", r.T_best}, {"covered", r.trained().covered},
+                    {"min_separation", r.trained().min_separation}, {"near_miss_ticks", r.trained().near_miss_ticks}});
     if (r.keep_best)
-      runs.back()["keep_best"] = {{"kept", kept_name(r.kept)}, {"T_greedy_final", r.final_episode.T}, {"T_greedy_best", r.best_episode.T}};
-    TrainProgress p;
-    p.episode = k + 1;
-    p.T = r.final_episode.T;
-    p.T_best = *std::min_element(Tt.begin(), Tt.end());
-    progress.update(p, inits);
+      runs.back()["keep_best"] = {{"kept", kept_name(r.kept)},
+                                  {"T_greedy_final", r.final_episode.T},
+                                  {"T_greedy_best", r.best_episode.T},
+                                  {"probes", r.probes.size()}};
+    if (progress) progress(k + 1, r.trained().T, *std::min_element(Tt.begin(), Tt.end()));
   }
   double mu, vu, mt, vt;
   mean_and_variance(Tu, mu, vu);
@@ -172,12 +176,27 @@ int run_eval_trained(const Common& c, const std::string& algo_name, int inits, i
   j["scenario"] = scenario_json(s, c.scenario);
   j["made"] = made(c, s, false);
   j["faults"] = faults_json(s);
+  return j;
+}
+
+int run_eval_trained(const Common& c, const std::string& algo_name, int inits, int episodes) {
+  const Scenario s = c.load();
+  const Algorithm algo = parse_learning_algorithm(algo_name, "eval --trained");
+  ProgressLine progress(std::string(algorithm_name(algo)) + " eval, initial condition", progress_mode());
+  const nlohmann::json j = eval_trained_report(c, s, algo, inits, episodes, [&](int done, double T, double T_best) {
+    TrainProgress p;
+    p.episode = done;
+    p.T = T;
+    p.T_best = T_best;
+    progress.update(p, inits);
+  });
   if (c.json) {
     std::cout << j.dump() << std::endl;
   } else {
     std::printf("%s, r_c = %g m, %d initial conditions: untrained T mean %.2f s (var %.2f), trained T mean %.2f s "
                 "(var %.2f)\n",
-                algorithm_name(algo), s.comm_radius, inits, mu, vu, mt, vt);
+                algorithm_name(algo), s.comm_radius, inits, j["untrained"]["T_mean"].get<double>(),
+                j["untrained"]["T_var"].get<double>(), j["T_mean"].get<double>(), j["T_var"].get<double>());
   }
   return 0;
 }

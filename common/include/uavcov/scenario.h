@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "uavcov/geometry.h"
@@ -288,5 +289,7 @@ std::uint64_t scenario_hash(const Scenario& s);
 // key that can change a result, which every process of a fleet must agree on (the shortest
 // decimal that reads back the same double, the choice's name, a list as flow YAML).
 std::vector<std::string> contract_values(const Scenario& s);
+// Every key of the key table (all scopes) and its value in `s`, as contract_values gives it.
+std::vector<std::pair<std::string, std::string>> key_values(const Scenario& s);
 
 }  // namespace uavcov

@@ -40,6 +40,7 @@ class Team {
   Algorithm algorithm() const { return algo_; }
   int size() const { return static_cast<int>(learners_.size()); }
   Learner& learner(int i) { return *learners_[static_cast<std::size_t>(i)]; }
+  const Learner& learner(int i) const { return *learners_[static_cast<std::size_t>(i)]; }
   void set_training(bool on);
   std::size_t entries() const;
   std::size_t memory_bytes() const;
@@ -110,7 +111,11 @@ struct TrainResult {
   std::vector<Probe> probes;
   EpisodeResult best_episode;
   Kept kept = Kept::Final;
-  EpisodeResult trained;         // the trained result: the kept policy's episode
+  EpisodeResult untrained_episode;  // when kept is Untrained: the run's untrained episode
+  // The trained result: the kept policy's episode (the final greedy test without keep_best).
+  const EpisodeResult& trained() const {
+    return kept == Kept::Best ? best_episode : kept == Kept::Untrained ? untrained_episode : final_episode;
+  }
   // The mode that flies the trained result again (Greedy, GreedyBest or Untrained).
   EpisodeMode trained_mode() const {
     return kept == Kept::Best ? EpisodeMode::GreedyBest : kept == Kept::Untrained ? EpisodeMode::Untrained : EpisodeMode::Greedy;
