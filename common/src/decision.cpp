@@ -174,6 +174,11 @@ void Brain::reset(Cell initial, int episode, const std::vector<Vec2>& starts, co
 }
 
 Decision Brain::decide(const DecisionRequest& req) {
+  const DecisionContext* ctx = begin(req);
+  return finish(ctx != nullptr ? policy_->select(*ctx) : 0);
+}
+
+const DecisionContext* Brain::begin(const DecisionRequest& req) {
   const Grid& g = *grid_;
   if (req.reason == DecisionReason::Reached) {
     map_.set(g.index(next_));  // own coverage of the γ point just reached
@@ -181,7 +186,8 @@ Decision Brain::decide(const DecisionRequest& req) {
   }
   for (int j = 0; j < req.neighbour_count; ++j) map_.unite(*req.neighbours[j].map);  // (3.14)
 
-  DecisionContext ctx;
+  DecisionContext& ctx = ctx_;
+  ctx = DecisionContext{};
   ctx.agent = id_;
   ctx.tick = req.tick;
   ctx.reason = req.reason;
@@ -193,8 +199,10 @@ Decision Brain::decide(const DecisionRequest& req) {
   ctx.arrival_coverings = req.arrival_coverings;
   ctx.restricted = restricted_actions(g, current_, map_, req.neighbours, req.neighbour_count);
 
-  Decision d;
+  Decision& d = pending_;
+  d = Decision{};
   d.restricted = ctx.restricted;
+  choosing_ = false;
   if (policy_->plans()) {
     const Decision p = policy_->plan(ctx, req);
     d.kase = p.kase;
@@ -202,7 +210,8 @@ Decision Brain::decide(const DecisionRequest& req) {
     hovering_ = p.kase == DecisionCase::Hover;
   } else if (!ctx.restricted.empty()) {
     d.kase = DecisionCase::Restricted;
-    d.action = policy_->select(ctx);
+    choosing_ = true;
+    return &ctx_;
   } else {
     const Cell goal = nearest_unallocated(g, map_, req.neighbours, req.neighbour_count, req.position);
     if (goal.valid()) {
@@ -214,9 +223,21 @@ Decision Brain::decide(const DecisionRequest& req) {
       hovering_ = true;
     }
   }
+  return nullptr;
+}
+
+Decision Brain::finish(int action) {
+  Decision& d = pending_;
+  if (choosing_) {
+    if (action < 1 || action > kActions || !d.restricted.has(action))
+      throw std::invalid_argument("agent " + std::to_string(id_) + " at tick " + std::to_string(ctx_.tick) + ": action " +
+                                  std::to_string(action) + " is not one of its restricted actions A'_i");
+    d.action = action;
+    choosing_ = false;
+  }
   d.target = apply_action(current_, d.action);
   next_ = d.target;
-  policy_->observe(ctx, d);
+  policy_->observe(ctx_, d);
   return d;
 }
 

@@ -3,7 +3,7 @@
 # Python3 is found at the top (CMakeLists.txt).
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.10 CONFIG REQUIRED)
-pybind11_add_module(uavcov_python module.cpp)
+pybind11_add_module(uavcov_python module.cpp env.cpp)
 target_link_libraries(uavcov_python PRIVATE uavcov_cli)
 set_target_properties(uavcov_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/uavcov)
 set(UAVCOV_PY_FILES uavcov/__init__.py)

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "env.h"
 #include "uavcov/dds/trust.h"
 #include "uavcov/eval.h"
 #include "uavcov/persist.h"
@@ -133,6 +135,217 @@ py::dict header_dict(const QTableHeader& h) {
   d["rng"] = std::vector<std::uint64_t>(h.rng.begin(), h.rng.end());
   return d;
 }
+
+// The step-wise environment's Python face (docs/python.md, "The environment"): PettingZoo's
+// Parallel API in shape, agents named "uav_<i>", actions 1..9 (the thesis' numbering).
+class PyEnv {
+ public:
+  PyEnv(const PyScenario& p, const std::optional<std::vector<int>>& python_agents, const std::string& others,
+        const std::string& mode, double shaping)
+      : p_(p), shaping_(shaping) {
+    py_env::Options o;
+    if (python_agents) {
+      o.python_agents = *python_agents;
+    } else {
+      for (int i = 0; i < p.s.agents.count; ++i) o.python_agents.push_back(i);
+    }
+    o.others = parse_algorithm(others);
+    if (mode == "untrained") o.mode = EpisodeMode::Untrained;
+    else if (mode == "learning") o.mode = EpisodeMode::Learning;
+    else if (mode == "greedy") o.mode = EpisodeMode::Greedy;
+    else throw std::invalid_argument("mode '" + mode + "': untrained, learning or greedy");
+    if (!std::isfinite(shaping)) throw std::invalid_argument("shaping: not a finite number");
+    env_ = std::make_unique<py_env::Env>(p.s, o);
+    for (int i : env_->options().python_agents) possible_.push_back(name(i));
+    std::sort(possible_.begin(), possible_.end(), [](const std::string& a, const std::string& b) {
+      return a.size() != b.size() ? a.size() < b.size() : a < b;
+    });
+  }
+  static std::string name(int i) { return "uav_" + std::to_string(i); }
+  int id_of(const std::string& agent) const {
+    for (int i : env_->options().python_agents)
+      if (name(i) == agent) return i;
+    throw py::key_error("no agent '" + agent + "' of Python's here (possible_agents)");
+  }
+
+  py::tuple reset(const std::optional<std::uint64_t>& seed, const std::optional<py::dict>& options) {
+    std::uint64_t init = 0;
+    std::optional<int> episode;
+    std::vector<Vec2> starts;
+    if (options) {
+      for (auto item : *options) {
+        const std::string k = py::str(item.first);
+        if (k == "init") init = item.second.cast<std::uint64_t>();
+        else if (k == "episode") episode = item.second.cast<int>();
+        else if (k == "starts")
+          for (auto xy : item.second.cast<std::vector<std::vector<double>>>()) {
+            if (xy.size() != 2) throw std::invalid_argument("options['starts']: expected [x, y] pairs");
+            starts.emplace_back(xy[0], xy[1]);
+          }
+        else throw std::invalid_argument("reset: unknown option '" + k + "' (init, episode, starts)");
+      }
+    }
+    if (starts.empty()) starts = initial_positions(p_.s, seed.value_or(p_.s.seed), init);
+    const int ep = episode.value_or(resets_);
+    ++resets_;
+    last_count_.assign(static_cast<std::size_t>(p_.s.agents.count), 0);
+    {
+      py::gil_scoped_release free;
+      env_->reset(starts, ep);
+    }
+    py::dict infos;
+    py::dict obs = observations(infos);
+    return py::make_tuple(obs, infos);
+  }
+
+  py::tuple step(const py::dict& actions) {
+    std::vector<int> a;
+    const auto& asked = env_->asked();
+    for (const auto& q : asked) {
+      const std::string n = name(q.agent);
+      if (!actions.contains(n)) throw std::invalid_argument("step: no action for " + n + ", which is asked one");
+      a.push_back(actions[py::str(n)].cast<int>());
+    }
+    for (auto item : actions) {
+      const std::string n = py::str(item.first);
+      bool found = false;
+      for (const auto& q : asked) found = found || name(q.agent) == n;
+      if (!found) throw std::invalid_argument("step: an action for " + n + ", which is asked none now (agents)");
+    }
+    {
+      py::gil_scoped_release free;
+      env_->step(a);
+    }
+    py::dict infos, rewards, terms, truncs;
+    py::dict obs = observations(infos, &rewards, &terms, &truncs);
+    return py::make_tuple(obs, rewards, terms, truncs, infos);
+  }
+
+  std::vector<std::string> agents() const {
+    std::vector<std::string> out;
+    for (const auto& q : env_->asked()) out.push_back(name(q.agent));
+    return out;
+  }
+  const std::vector<std::string>& possible_agents() const { return possible_; }
+
+  py::dict observation_space(const std::string& agent) const {
+    id_of(agent);
+    const Grid& g = env_->grid();
+    py::dict d;
+    d["map"] = py::make_tuple(py::make_tuple(g.rows(), g.cols()), "uint8");
+    d["position"] = py::make_tuple(py::make_tuple(2), "float64");
+    d["current"] = py::make_tuple(py::make_tuple(2), "int32");
+    d["neighbours"] = py::make_tuple(py::make_tuple(p_.s.agents.count, 4), "int32");
+    d["action_mask"] = py::make_tuple(py::make_tuple(kActions), "uint8");
+    d["coverings"] = py::make_tuple(py::make_tuple(kActions), "int32");
+    d["tick"] = py::make_tuple(py::make_tuple(), "int64");
+    return d;
+  }
+  py::dict action_space(const std::string& agent) const {
+    id_of(agent);
+    py::dict d;
+    d["n"] = kActions;
+    d["start"] = 1;
+    return d;
+  }
+  void close() { env_->close(); }
+  int builtin(const std::string& agent, const std::string& algo) { return env_->builtin(id_of(agent), parse_algorithm(algo)); }
+  py::object result() const {
+    if (!env_->over()) return py::none();
+    py::dict d = to_python(cli::episode_report(p_.common, p_.s, env_->options().others, 0, env_->result(), env_->grid()));
+    return d;
+  }
+  py::object team_checksums() {
+    if (env_->team() == nullptr) return py::none();
+    std::vector<std::string> out;
+    for (int i = 0; i < env_->team()->size(); ++i)
+      out.push_back(env_->is_python(i) ? "" : hex64(table_checksum(env_->team()->learner(i).table())));
+    return py::cast(out);
+  }
+
+ private:
+  py::dict observations(py::dict& infos, py::dict* rewards = nullptr, py::dict* terms = nullptr, py::dict* truncs = nullptr) {
+    py::dict obs;
+    const Grid& g = env_->grid();
+    const int n = p_.s.agents.count;
+    for (const auto& q : env_->asked()) {
+      const DecisionContext& c = *q.ctx;
+      py::array_t<std::uint8_t> map({static_cast<py::ssize_t>(g.rows()), static_cast<py::ssize_t>(g.cols())});
+      auto M = map.mutable_unchecked<2>();
+      for (int r = 0; r < g.rows(); ++r)
+        for (int col = 0; col < g.cols(); ++col) M(r, col) = c.map->test(g.index(Cell{r, col})) ? 1 : 0;
+      py::array_t<double> pos(2);
+      pos.mutable_at(0) = q.req->position.x();
+      pos.mutable_at(1) = q.req->position.y();
+      py::array_t<std::int32_t> cur(2);
+      cur.mutable_at(0) = c.current.row;
+      cur.mutable_at(1) = c.current.col;
+      py::array_t<std::int32_t> nb({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(4)});
+      auto NB = nb.mutable_unchecked<2>();
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < 4; ++k) NB(j, k) = -1;
+      for (int k = 0; k < c.neighbour_count; ++k) {
+        const NeighbourView& v = c.neighbours[k];
+        NB(v.id, 0) = v.current.row;
+        NB(v.id, 1) = v.current.col;
+        NB(v.id, 2) = v.next.row;
+        NB(v.id, 3) = v.next.col;
+      }
+      py::array_t<std::uint8_t> mask(kActions);
+      py::array_t<std::int32_t> cov(kActions);
+      for (int a = 1; a <= kActions; ++a) {
+        mask.mutable_at(a - 1) = c.restricted.has(a) ? 1 : 0;
+        cov.mutable_at(a - 1) = (*c.coverings)[static_cast<std::size_t>(a)];
+      }
+      py::dict o;
+      o["map"] = map;
+      o["position"] = pos;
+      o["current"] = cur;
+      o["neighbours"] = nb;
+      o["action_mask"] = mask;
+      o["coverings"] = cov;
+      o["tick"] = c.tick;
+      const std::string nm = name(q.agent);
+      obs[py::str(nm)] = o;
+      py::dict info;
+      info["tick"] = c.tick;
+      info["reason"] = c.reason == DecisionReason::Conflict ? "conflict" : "reached";
+      infos[py::str(nm)] = info;
+      const int count = c.map->count();
+      // A step's reward: the cells gained since the agent's last rewarded observation (from
+      // an empty map for the first), so that the shaping sums to the final map's cells.
+      if (rewards != nullptr) {
+        (*rewards)[py::str(nm)] = shaping_ * (count - last_count_[static_cast<std::size_t>(q.agent)]);
+        last_count_[static_cast<std::size_t>(q.agent)] = count;
+      }
+    }
+    if (terms != nullptr) {
+      const bool over = env_->over();
+      for (int i : env_->options().python_agents) {
+        const std::string nm = name(i);
+        (*terms)[py::str(nm)] = over && env_->result().covered;
+        (*truncs)[py::str(nm)] = over && !env_->result().covered;
+        if (!over) continue;
+        // The thesis' reward at the end, R(T) (4.7), with the shaping of the last cells.
+        const int count = env_->brain(i).map().count();
+        (*rewards)[py::str(nm)] = env_->result().R + shaping_ * (count - last_count_[static_cast<std::size_t>(i)]);
+        py::dict info;
+        info["T"] = env_->result().T;
+        info["covered"] = env_->result().covered;
+        info["map_cells"] = count;
+        infos[py::str(nm)] = info;
+      }
+    }
+    return obs;
+  }
+
+  PyScenario p_;
+  double shaping_;
+  std::unique_ptr<py_env::Env> env_;
+  std::vector<std::string> possible_;
+  std::vector<int> last_count_;
+  int resets_ = 0;
+};
 
 }  // namespace
 
@@ -343,6 +556,24 @@ PYBIND11_MODULE(_core, m) {
         py::arg("experienced") = std::nullopt, py::arg("next") = std::nullopt, py::arg("next_allowed") = std::nullopt,
         "writes one agent's table in the project's format (atomically); returns its checksum. MI-Q: training_ticks "
         "and rng (4 words, a header's) are its exploration's state; rng None: a fresh learner's generator");
+
+  py::class_<PyEnv>(m, "ParallelEnv",
+                    "a step-wise multi-agent episode, PettingZoo's Parallel API in shape (docs/python.md)")
+      .def(py::init<const PyScenario&, const std::optional<std::vector<int>>&, const std::string&, const std::string&, double>(),
+           py::arg("scenario"), py::arg("python_agents") = std::nullopt, py::arg("others") = "miq",
+           py::arg("mode") = "untrained", py::arg("shaping") = 0.0)
+      .def("reset", &PyEnv::reset, py::arg("seed") = std::nullopt, py::arg("options") = std::nullopt,
+           "-> (observations, infos); options: init (the initial condition of the seed), starts ([[x, y], ...]), episode")
+      .def("step", &PyEnv::step, py::arg("actions"), "-> (observations, rewards, terminations, truncations, infos)")
+      .def_property_readonly("agents", &PyEnv::agents, "the agents asked for a decision now")
+      .def_property_readonly("possible_agents", &PyEnv::possible_agents)
+      .def("observation_space", &PyEnv::observation_space, py::arg("agent"), "{name: (shape, dtype)}")
+      .def("action_space", &PyEnv::action_space, py::arg("agent"), "{'n': 9, 'start': 1}: actions 1..9")
+      .def("builtin", &PyEnv::builtin, py::arg("agent"), py::arg("algo") = "miq",
+           "the action agent's untrained built-in policy (mcq, miq) chooses for the decision asked now")
+      .def_property_readonly("result", &PyEnv::result, "the episode's `uavcov episode --json` dict once it is over, else None")
+      .def("team_checksums", &PyEnv::team_checksums, "the other agents' learners' table checksums (mode learning or greedy)")
+      .def("close", &PyEnv::close, "abandons an episode in flight");
 
   m.def("build_id", &dds::build_id, "the build that made this module (as results' made.build)");
 }

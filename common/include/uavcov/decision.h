@@ -192,6 +192,13 @@ class Brain {
   // `starts` and `alive` (empty: everyone) go to the policy's reset_team.
   void reset(Cell initial, int episode = 0, const std::vector<Vec2>& starts = {}, const std::vector<char>& alive = {});
   Decision decide(const DecisionRequest& req);
+  // decide() in two halves, for a caller that chooses case 1's action itself (the Python
+  // environment, tools/python): begin() does everything up to the choice and returns the
+  // context when case 1 asks for one (valid, with `req`, until finish()), else null;
+  // finish(action) completes the decision, with `action` in case 1 (throws
+  // std::invalid_argument naming it when it is not in A'_i) and ignoring it otherwise.
+  const DecisionContext* begin(const DecisionRequest& req);
+  Decision finish(int action);
 
   int id() const { return id_; }
   const CellSet& map() const { return map_; }
@@ -208,6 +215,9 @@ class Brain {
   Cell current_;
   Cell next_;
   bool hovering_ = false;
+  DecisionContext ctx_;  // of the decision begun
+  Decision pending_;
+  bool choosing_ = false;  // begin() returned the context: case 1 waits for finish(action)
 };
 
 }  // namespace uavcov

@@ -8,6 +8,7 @@ NumPy arrays for per-tick records and Q-tables. Errors are the CLI's: `ScenarioE
 `QTableFileError` (both ValueError) name the file, line, key and value.
 """
 from ._core import (  # noqa: F401
+    ParallelEnv,
     QTableFileError,
     Scenario,
     ScenarioError,
