@@ -92,5 +92,10 @@ set_tests_properties(slurm_batch PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABE
 # The Python module (tools/python, docs/python.md) under Debian's pytest, against the CLI.
 add_test(NAME python_module
          COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python UAVCOV_BIN=$<TARGET_FILE:uavcov>
-                 ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+                 ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python --ignore=${CMAKE_CURRENT_SOURCE_DIR}/python/test_outside_agent.py)
 set_tests_properties(python_module PROPERTIES LABELS unit TIMEOUT 120)
+# An agent process whose decisions are made in Python, in a launched fleet.
+add_test(NAME python_fleet
+         COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python UAVCOV_BIN=$<TARGET_FILE:uavcov>
+                 ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_outside_agent.py)
+set_tests_properties(python_fleet PROPERTIES LABELS fleet TIMEOUT 300)

@@ -192,6 +192,7 @@ const DecisionContext* Brain::begin(const DecisionRequest& req) {
   ctx.tick = req.tick;
   ctx.reason = req.reason;
   ctx.current = current_;
+  ctx.position = req.position;
   ctx.map = &map_;
   ctx.neighbours = req.neighbours;
   ctx.neighbour_count = req.neighbour_count;

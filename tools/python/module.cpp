@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "commands.h"
 #include "env.h"
 #include "uavcov/dds/trust.h"
@@ -135,6 +136,66 @@ py::dict header_dict(const QTableHeader& h) {
   d["rng"] = std::vector<std::uint64_t>(h.rng.begin(), h.rng.end());
   return d;
 }
+
+// What a Python policy sees of one case-1 decision (docs/python.md, "Observations").
+py::dict observation_of(const DecisionContext& c, const Grid& g, int n) {
+  py::array_t<std::uint8_t> map({static_cast<py::ssize_t>(g.rows()), static_cast<py::ssize_t>(g.cols())});
+  auto M = map.mutable_unchecked<2>();
+  for (int r = 0; r < g.rows(); ++r)
+    for (int col = 0; col < g.cols(); ++col) M(r, col) = c.map->test(g.index(Cell{r, col})) ? 1 : 0;
+  py::array_t<double> pos(2);
+  pos.mutable_at(0) = c.position.x();
+  pos.mutable_at(1) = c.position.y();
+  py::array_t<std::int32_t> cur(2);
+  cur.mutable_at(0) = c.current.row;
+  cur.mutable_at(1) = c.current.col;
+  py::array_t<std::int32_t> nb({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(4)});
+  auto NB = nb.mutable_unchecked<2>();
+  for (int j = 0; j < n; ++j)
+    for (int k = 0; k < 4; ++k) NB(j, k) = -1;
+  for (int k = 0; k < c.neighbour_count; ++k) {
+    const NeighbourView& v = c.neighbours[k];
+    NB(v.id, 0) = v.current.row;
+    NB(v.id, 1) = v.current.col;
+    NB(v.id, 2) = v.next.row;
+    NB(v.id, 3) = v.next.col;
+  }
+  py::array_t<std::uint8_t> mask(kActions);
+  py::array_t<std::int32_t> cov(kActions);
+  for (int a = 1; a <= kActions; ++a) {
+    mask.mutable_at(a - 1) = c.restricted.has(a) ? 1 : 0;
+    cov.mutable_at(a - 1) = (*c.coverings)[static_cast<std::size_t>(a)];
+  }
+  py::dict o;
+  o["map"] = map;
+  o["position"] = pos;
+  o["current"] = cur;
+  o["neighbours"] = nb;
+  o["action_mask"] = mask;
+  o["coverings"] = cov;
+  o["tick"] = c.tick;
+  return o;
+}
+
+// A Policy written in Python: case 1's choice is `fn(observation)` (an action 1..9 of A'_i).
+// It may be asked on any thread (an agent process's DDS listener): it takes the GIL.
+class PyPolicy : public Policy {
+ public:
+  PyPolicy(std::shared_ptr<py::object> fn, const Grid& g, int agents) : fn_(std::move(fn)), g_(&g), n_(agents) {}
+  int select(const DecisionContext& ctx) override {
+    py::gil_scoped_acquire gil;
+    const int a = (*fn_)(observation_of(ctx, *g_, n_)).cast<int>();
+    if (a < 1 || a > kActions || !ctx.restricted.has(a))
+      throw std::invalid_argument("the Python policy of agent " + std::to_string(ctx.agent) + " at tick " + std::to_string(ctx.tick) +
+                                  ": action " + std::to_string(a) + " is not one of its restricted actions A'_i (its action_mask)");
+    return a;
+  }
+
+ private:
+  std::shared_ptr<py::object> fn_;
+  const Grid* g_;
+  int n_;
+};
 
 // The step-wise environment's Python face (docs/python.md, "The environment"): PettingZoo's
 // Parallel API in shape, agents named "uav_<i>", actions 1..9 (the thesis' numbering).
@@ -270,41 +331,7 @@ class PyEnv {
     const int n = p_.s.agents.count;
     for (const auto& q : env_->asked()) {
       const DecisionContext& c = *q.ctx;
-      py::array_t<std::uint8_t> map({static_cast<py::ssize_t>(g.rows()), static_cast<py::ssize_t>(g.cols())});
-      auto M = map.mutable_unchecked<2>();
-      for (int r = 0; r < g.rows(); ++r)
-        for (int col = 0; col < g.cols(); ++col) M(r, col) = c.map->test(g.index(Cell{r, col})) ? 1 : 0;
-      py::array_t<double> pos(2);
-      pos.mutable_at(0) = q.req->position.x();
-      pos.mutable_at(1) = q.req->position.y();
-      py::array_t<std::int32_t> cur(2);
-      cur.mutable_at(0) = c.current.row;
-      cur.mutable_at(1) = c.current.col;
-      py::array_t<std::int32_t> nb({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(4)});
-      auto NB = nb.mutable_unchecked<2>();
-      for (int j = 0; j < n; ++j)
-        for (int k = 0; k < 4; ++k) NB(j, k) = -1;
-      for (int k = 0; k < c.neighbour_count; ++k) {
-        const NeighbourView& v = c.neighbours[k];
-        NB(v.id, 0) = v.current.row;
-        NB(v.id, 1) = v.current.col;
-        NB(v.id, 2) = v.next.row;
-        NB(v.id, 3) = v.next.col;
-      }
-      py::array_t<std::uint8_t> mask(kActions);
-      py::array_t<std::int32_t> cov(kActions);
-      for (int a = 1; a <= kActions; ++a) {
-        mask.mutable_at(a - 1) = c.restricted.has(a) ? 1 : 0;
-        cov.mutable_at(a - 1) = (*c.coverings)[static_cast<std::size_t>(a)];
-      }
-      py::dict o;
-      o["map"] = map;
-      o["position"] = pos;
-      o["current"] = cur;
-      o["neighbours"] = nb;
-      o["action_mask"] = mask;
-      o["coverings"] = cov;
-      o["tick"] = c.tick;
+      py::dict o = observation_of(c, g, n);
       const std::string nm = name(q.agent);
       obs[py::str(nm)] = o;
       py::dict info;
@@ -574,6 +601,27 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("result", &PyEnv::result, "the episode's `uavcov episode --json` dict once it is over, else None")
       .def("team_checksums", &PyEnv::team_checksums, "the other agents' learners' table checksums (mode learning or greedy)")
       .def("close", &PyEnv::close, "abandons an episode in flight");
+
+  m.def("agent_main", [](const std::vector<std::string>& argv, py::object policy) {
+    if (argv.size() < 2) throw std::invalid_argument("agent_main: argv is the agent role's command line (uavcov agent --id I ...)");
+    auto fn = std::make_shared<py::object>(std::move(policy));
+    cli::RoleHooks hooks;
+    hooks.untrained_policy = [fn](const Scenario& s, const Grid& g, int) -> std::unique_ptr<Policy> {
+      return std::make_unique<PyPolicy>(fn, g, s.agents.count);
+    };
+    std::vector<std::string> args = argv;
+    std::vector<char*> cargs;
+    for (auto& a : args) cargs.push_back(a.data());
+    cargs.push_back(nullptr);
+    int status = 0;
+    {
+      py::gil_scoped_release free;
+      status = cli::cli_main(static_cast<int>(args.size()), cargs.data(), hooks);
+    }
+    return status;
+  }, py::arg("argv"), py::arg("policy"),
+        "runs the agent role's command line (argv[0] the program, then `agent --id I ...` as launch starts it) with "
+        "`policy(observation) -> action` flying its untrained episodes; returns the exit status");
 
   m.def("build_id", &dds::build_id, "the build that made this module (as results' made.build)");
 }

@@ -49,7 +49,8 @@ void add_algo(CLI::App* app, std::string& algo, const std::string& help) {
 
 namespace uavcov::cli {
 
-int cli_main(int argc, char** argv, const dds::Seams& seams) {
+int cli_main(int argc, char** argv, const RoleHooks& hooks) {
+  const dds::Seams& seams = hooks.seams;
   CLI::App app{"uavcov: multi-UAV dynamic area coverage learned with reinforcement learning"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "all subcommands' help");
@@ -379,7 +380,7 @@ int cli_main(int argc, char** argv, const dds::Seams& seams) {
       proc::set_exit_record(exit_record, *world ? "world" : *agent ? "agent" : "coordinator", *agent ? agent_id : -1);
       if (insecure) common.sets.push_back("security.enabled=false");
       const int status = *world   ? run_world_role(common, domain, seams, world_out)
-                         : *agent ? run_agent_role(common, domain, agent_id, launch_args, seams)
+                         : *agent ? run_agent_role(common, domain, agent_id, launch_args, seams, hooks.untrained_policy)
                                   : run_coordinator_role(common, domain, launch_args, seams);
       proc::write_exit_record(status, "ok", "run over");
       return status;

@@ -63,7 +63,9 @@ struct LaunchArgs {
 };
 // The process roles; `seams`: what a test puts between a role and its transport (seams.h).
 int run_world_role(const Common& c, int domain, const dds::Seams& seams, const std::string& out = "");
-int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams);
+// `untrained`: the policy of the agent's untrained episodes (empty: the algorithm's own).
+int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams,
+                   const std::function<std::unique_ptr<Policy>(const Scenario&, const Grid&, int)>& untrained = {});
 int run_coordinator_role(const Common& c, int domain, const LaunchArgs& a, const dds::Seams& seams);
 int run_launch(const Common& c, const LaunchArgs& a);
 // A Fast DDS discovery server of this process's own on a free port of 127.0.0.1, stopped

@@ -257,9 +257,11 @@ int run_world_role(const Common& c, int domain, const dds::Seams& seams, const s
   return world.run();
 }
 
-int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams) {
+int run_agent_role(const Common& c, int domain, int id, const LaunchArgs& a, const dds::Seams& seams,
+                   const std::function<std::unique_ptr<Policy>(const Scenario&, const Grid&, int)>& untrained) {
   runtime::AgentJob job;
   job.id = id;
+  job.untrained = untrained;
   job.algo = algorithm_of(a, "agent");
   job.save = a.save;
   job.load = a.load;

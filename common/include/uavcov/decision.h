@@ -72,6 +72,7 @@ struct DecisionContext {
   int tick = 0;
   DecisionReason reason = DecisionReason::Reached;
   Cell current;                      // own p_i^γ
+  Vec2 position = Vec2::Zero();      // own continuous position p_i (DecisionRequest::position)
   const CellSet* map = nullptr;      // own fused map M_i
   const NeighbourView* neighbours = nullptr;
   int neighbour_count = 0;

@@ -12,6 +12,7 @@ from ._core import (  # noqa: F401
     QTableFileError,
     Scenario,
     ScenarioError,
+    agent_main,
     build_id,
     episode,
     eval,

@@ -2,6 +2,7 @@
 // learner), fed over DDS (docs/architecture.md). It hears only what the world's link filter
 // puts in its decision requests (neighbours within r_c), and R(T) from the coordinator.
 #pragma once
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -16,6 +17,9 @@ struct AgentJob {
   Algorithm algo = Algorithm::Miq;
   std::string save;  // checkpoint folder: the coordinator's CONTROL_CHECKPOINT writes DIR/agent-<id>.e<E>.qt
   std::string load;  // a checkpoint folder to start from (its training.json names the tables)
+  // The policy of untrained episodes; empty: the algorithm's (make_untrained_policy). The
+  // Python module's outside agent gives a policy written in Python (docs/python.md).
+  std::function<std::unique_ptr<Policy>(const Scenario& s, const Grid& g, int agent)> untrained;
 };
 
 // The job's agent id is one of the scenario's (ScenarioError otherwise).
