@@ -96,25 +96,38 @@ def main():
     summary = {m: {"T_mean": float(np.mean(v)), "T_var": float(np.var(v))} for m, v in methods.items()}
     for m, v in summary.items():
         print(f"{m:26s} T mean {v['T_mean']:7.2f} s  var {v['T_var']:7.1f}")
-    wins = int(np.sum(np.array(tested) < np.array(methods["MI-Q, untrained"])))
+    paired = {}
+    mine = np.array(tested)
+    for m, v in methods.items():
+        if m == "Python tabular, trained":
+            continue
+        d = mine - np.array(v)
+        paired[m] = {"mean_difference": float(d.mean()), "wins": int(np.sum(d < 0)), "ties": int(np.sum(d == 0)),
+                     "losses": int(np.sum(d > 0))}
+        print(f"  Python tabular - {m:24s} {d.mean():+7.2f} s, wins/ties/losses {paired[m]['wins']}/"
+              f"{paired[m]['ties']}/{paired[m]['losses']}")
+    wins = paired["MI-Q, untrained"]["wins"]
     print(f"{a.episodes} episodes per initial condition, {a.inits} initial conditions in {wall:.0f} s; "
           f"the Python policy beats untrained MI-Q on {wins} of {a.inits}")
     if a.out:
         os.makedirs(a.out, exist_ok=True)
         with open(os.path.join(a.out, "result.json"), "w") as f:
             json.dump({"episodes": a.episodes, "inits": a.inits, "wall_s": wall, "summary": summary, "T": methods,
-                       "wins_vs_untrained_miq": wins, "curves": curves, "build": uavcov.build_id(),
+                       "wins_vs_untrained_miq": wins, "paired": paired, "curves": curves, "build": uavcov.build_id(),
                        "scenario": {"hash": s.hash, "file": s.path}}, f)
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, (c, b) = plt.subplots(1, 2, figsize=(11, 4))
         mean = np.mean(np.array(curves), axis=0)
-        c.plot(np.arange(1, a.episodes + 1), mean, color="tab:blue")
+        best = np.mean(np.minimum.accumulate(np.array(curves), axis=1), axis=0)
+        c.plot(np.arange(1, a.episodes + 1), mean, color="tab:blue", label="episode flown (exploring)")
+        c.plot(np.arange(1, a.episodes + 1), best, color="tab:green", label="best so far (the greedy test's T)")
+        c.legend()
         c.set_xlabel("training episode")
         c.set_ylabel("T (s), mean over the initial conditions")
         c.set_title("Python tabular policy: training")
-        b.boxplot(list(methods.values()), labels=[m.replace(", ", "\n") for m in methods])
+        b.boxplot(list(methods.values()), labels=["Python\ntabular", "MI-Q\ntrained", "MI-Q\nuntrained", "sweep", "route"])
         b.set_ylabel("T (s)")
         b.set_title(f"{a.inits} initial conditions of seed {s.seed}")
         fig.tight_layout()
