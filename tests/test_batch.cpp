@@ -474,6 +474,7 @@ TEST_CASE("every figure the docs show is drawn by uavcov plot from the results i
       if (link.rfind("figures/", 0) == 0) drawn = dir + "/" + link.substr(8);
       else if (link.rfind("results-data/baseline/figures/", 0) == 0) drawn = dir + "/baseline/" + link.substr(30);
       else if (link.rfind("results-data/planner/figures/", 0) == 0) drawn = dir + "/planner/" + link.substr(29);
+      else if (link.rfind("results-data/python-example/", 0) == 0) drawn = dir + "/python-example/" + link.substr(28);
       INFO(e.path().filename().string() + " shows " + link);
       REQUIRE(!drawn.empty());  // a figure of no committed results
       CHECK(std::filesystem::exists(drawn));

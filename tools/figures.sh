@@ -6,6 +6,7 @@
 #   baseline/       scenarios/batches/baseline.yaml                     -> docs/results-data/baseline/figures/
 #   planner/        scenarios/batches/planner.yaml                      -> docs/results-data/planner/figures/
 #   fleet-faulted/  launch --scenario scenarios/faults/recorded.yaml --out  -> docs/figures/fleet-faulted/
+#   python-example/ tools/python/examples/train_tabular.py --out         -> docs/results-data/python-example/
 # The screenshots of `uavcov view` come from tools/view-screenshots.sh.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,10 +14,13 @@ cd "$(dirname "$0")/.."
 out=${1:-docs/figures}
 baseline=docs/results-data/baseline/figures
 planner=docs/results-data/planner/figures
-if [ $# -gt 0 ]; then baseline=$1/baseline; planner=$1/planner; fi
+python_example=docs/results-data/python-example
+if [ $# -gt 0 ]; then baseline=$1/baseline; planner=$1/planner; python_example=$1/python-example; fi
 bin=build/uavcov
 $bin plot docs/results-data/paper --out "$out"
 $bin plot docs/results-data/faults --out "$out"
 $bin plot docs/results-data/baseline --out "$baseline"
 $bin plot docs/results-data/planner --out "$planner"
 $bin plot docs/results-data/fleet-faulted --out "$out/fleet-faulted"
+# Drawn by the example itself (NumPy and matplotlib; the module is not needed to draw).
+/usr/bin/python3 tools/python/examples/train_tabular.py --plot docs/results-data/python-example --out "$python_example"

@@ -5,6 +5,7 @@ Python").
 
     PYTHONPATH=build/python /usr/bin/python3 tools/python/examples/train_tabular.py \\
         [--episodes 300] [--inits 100] [--out DIR]
+    /usr/bin/python3 tools/python/examples/train_tabular.py --plot DIR [--out DIR2]   # the figure again
 
 The policy is tabular and written in NumPy: each UAV has its own table (a dict) over the
 thesis' state (4.1) as the observation gives it, its own γ-map, its γ point and its
@@ -21,8 +22,6 @@ import os
 import time
 
 import numpy as np
-
-import uavcov
 
 ORDER = np.array([2, 4, 6, 8, 3, 5, 7, 9, 1])  # untrained MI-Q's preference among ties
 
@@ -73,8 +72,15 @@ def main():
     ap.add_argument("--episodes", type=int, default=300, help="training episodes per initial condition")
     ap.add_argument("--inits", type=int, default=100, help="initial conditions")
     ap.add_argument("--out", default=None, help="folder for result.json and the figure")
+    ap.add_argument("--plot", default=None, metavar="DIR",
+                    help="only draw the figure again from DIR/result.json (into --out, default DIR)")
     a = ap.parse_args()
+    if a.plot:
+        with open(os.path.join(a.plot, "result.json")) as f:
+            draw(json.load(f), a.out or a.plot)
+        return
 
+    import uavcov
     s = uavcov.Scenario(a.scenario)
     env = uavcov.ParallelEnv(s)
     rng = np.random.default_rng(7)
@@ -111,28 +117,38 @@ def main():
           f"the Python policy beats untrained MI-Q on {wins} of {a.inits}")
     if a.out:
         os.makedirs(a.out, exist_ok=True)
+        result = {"episodes": a.episodes, "inits": a.inits, "wall_s": wall, "summary": summary, "T": methods,
+                  "wins_vs_untrained_miq": wins, "paired": paired, "curves": curves, "build": uavcov.build_id(),
+                  "scenario": {"hash": s.hash, "file": s.path, "seed": s.seed}}
         with open(os.path.join(a.out, "result.json"), "w") as f:
-            json.dump({"episodes": a.episodes, "inits": a.inits, "wall_s": wall, "summary": summary, "T": methods,
-                       "wins_vs_untrained_miq": wins, "paired": paired, "curves": curves, "build": uavcov.build_id(),
-                       "scenario": {"hash": s.hash, "file": s.path}}, f)
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, (c, b) = plt.subplots(1, 2, figsize=(11, 4))
-        mean = np.mean(np.array(curves), axis=0)
-        best = np.mean(np.minimum.accumulate(np.array(curves), axis=1), axis=0)
-        c.plot(np.arange(1, a.episodes + 1), mean, color="tab:blue", label="episode flown (exploring)")
-        c.plot(np.arange(1, a.episodes + 1), best, color="tab:green", label="best so far (the greedy test's T)")
-        c.legend()
-        c.set_xlabel("training episode")
-        c.set_ylabel("T (s), mean over the initial conditions")
-        c.set_title("Python tabular policy: training")
-        b.boxplot(list(methods.values()), labels=["Python\ntabular", "MI-Q\ntrained", "MI-Q\nuntrained", "sweep", "route"])
-        b.set_ylabel("T (s)")
-        b.set_title(f"{a.inits} initial conditions of seed {s.seed}")
-        fig.tight_layout()
-        for ext in ("png", "svg"):
-            fig.savefig(os.path.join(a.out, f"python-tabular.{ext}"), dpi=110)
+            json.dump(result, f)
+        draw(result, a.out)
+
+
+def draw(result, out):
+    """The figure: the training curves and the T of each method (tools/figures.sh redraws it
+    from the committed result.json with --plot)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    curves, methods = np.array(result["curves"]), result["T"]
+    episodes = curves.shape[1]
+    fig, (c, b) = plt.subplots(1, 2, figsize=(11, 4))
+    x = np.arange(1, episodes + 1)
+    c.plot(x, curves.mean(axis=0), color="tab:blue", label="episode flown (exploring)")
+    c.plot(x, np.minimum.accumulate(curves, axis=1).mean(axis=0), color="tab:green",
+           label="best so far (the greedy test's T)")
+    c.legend()
+    c.set_xlabel("training episode")
+    c.set_ylabel("T (s), mean over the initial conditions")
+    c.set_title("Python tabular policy: training")
+    b.boxplot([methods[m] for m in methods], labels=["Python\ntabular", "MI-Q\ntrained", "MI-Q\nuntrained", "sweep", "route"])
+    b.set_ylabel("T (s)")
+    b.set_title(f"{result['inits']} initial conditions of seed {result['scenario'].get('seed', 1)}")
+    fig.tight_layout()
+    os.makedirs(out, exist_ok=True)
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out, f"python-tabular.{ext}"), dpi=110)
 
 
 if __name__ == "__main__":
