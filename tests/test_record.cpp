@@ -393,6 +393,32 @@ TEST_CASE("a long MC-Q training recorded by launch misses no sample and replays 
   std::filesystem::remove_all(d);
 }
 
+// Measured (issue 23): `launch --episodes 400 --record` of the thesis' fleet lost its final
+// file. The recorder writes it after the run (for 400 episodes of 3 agents, longer than the
+// 5 s launch gave it), and launch killed it half-way: the spool stayed, a 100 MB FILE.part
+// beside it. Launch now waits while the final file grows.
+TEST_CASE("launch waits for a long run's recording to be written, however long it takes while it grows", "[dds]") {
+  const std::string d = tmp_dir("finish");
+  const std::string file = d + "/run.mcap";
+  const int domain = test::free_domain();
+  const auto o = shell("timeout 280 " + kBin + " launch --episodes 400 --json --record " + file + " --domain " +
+                       std::to_string(domain) + " 2>" + d + "/launch.err");
+  INFO(read_all(d + "/launch.err"));
+  REQUIRE(o.status == 0);
+  const auto res = nlohmann::json::parse(o.out);
+  INFO(res["recording"].dump());
+  CHECK(res["recording"]["ok"] == true);
+  CHECK(res["recording"]["lost_samples"] == 0);
+  // The case this is about: a final file that took longer than the 5 s launch used to allow.
+  if (res["recording"].value("finish_s", 0.0) <= 5.0)
+    WARN("the final file took " << res["recording"].value("finish_s", 0.0) << " s: this machine did not exercise the wait");
+  CHECK(!std::filesystem::exists(file + ".part"));
+  const auto info = nlohmann::json::parse(shell(kBin + " record info --json " + file).out);
+  CHECK(info["episodes"] == 400);
+  CHECK(info["truncated"] == false);
+  std::filesystem::remove_all(d);
+}
+
 TEST_CASE("replay --publish plays a recording onto a domain, where a recorder records it again, sample for sample", "[dds]") {
   const std::string d = tmp_dir("publish");
   const std::string first = d + "/first.mcap", again = d + "/again.mcap";

@@ -252,6 +252,10 @@ int run_record(const Common& c, const RecordArgs& a) {
   for (Endpoint& e : eps) delete e.buffer;
   recording.set_lost(lost);
   const auto closing = std::chrono::steady_clock::now();
+  // launch waits for the final file while it grows (FILE.part): a long run's takes a while.
+  if (c.json)
+    std::cout << nlohmann::json{{"closing", true}, {"spool_bytes", recording.bytes()}, {"part", a.out + ".part"}}.dump()
+              << std::endl;
   recording.close();  // the final file: relayed samples unpacked, derived channels, zstd
   const double finish_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - closing).count();
   if (!recording.ok() && status == proc::kExitOk) {

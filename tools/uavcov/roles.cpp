@@ -683,19 +683,44 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       if (!l.empty()) last = l;
     return last;
   };
+  // The recorder ends by itself once it has seen the run's end (within 5 s of it), then
+  // writes the final file (FILE.part, renamed over the spool when done): launch waits as long
+  // as that file grows, and stops the recorder only when it stalls for 30 s (or on `stop`: an
+  // interrupted or failed run, whose spool is the recording). A long run's final file takes
+  // long (400 episodes of 3 agents: about 10 s here); it was killed after 5 s before.
   auto end_recorder = [&](bool stop) {
     if (recorder.pid < 0 || recorder.exited) return;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(stop ? 0 : 5);
+    auto until = std::chrono::steady_clock::now() + std::chrono::seconds(stop ? 0 : 5);
+    bool said = false;
+    std::uintmax_t part_size = 0;
     while (!recorder.exited) {
       read_recorder();
       if (::waitpid(recorder.pid, &recorder.status, WNOHANG) == recorder.pid) {
         recorder.exited = true;
         break;
       }
-      if (std::chrono::steady_clock::now() > until) {
+      if (!stop && !proc::stop_requested()) {
+        const nlohmann::json closing = recorder_line("closing");
+        if (!closing.is_null()) {
+          std::error_code ec;
+          const std::uintmax_t size = std::filesystem::file_size(a.record + ".part", ec);
+          if (!said || (!ec && size != part_size)) {
+            if (!said)
+              spdlog::info("writing the recording's final file ({:.1f} MB of spool)", closing.value("spool_bytes", 0.0) / 1e6);
+            said = true;
+            part_size = ec ? 0 : size;
+            until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+          }
+        }
+      }
+      if (std::chrono::steady_clock::now() > until || (proc::stop_requested() && !stop)) {
+        if (!stop && !proc::stop_requested())
+          spdlog::warn("the recorder's final file did not grow for 30 s: the recorder is stopped (its spool is the recording)");
         std::vector<Child> one = {recorder};
         stop_all(one);
         recorder = one.front();
+        std::error_code ec;
+        std::filesystem::remove(a.record + ".part", ec);  // a final file half-written: the spool stands
         break;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
