@@ -656,26 +656,31 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   add(3, "signed", fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=", "security.protection=sign"}));
   add(3, "encrypted", fleet(c, 3, s.area.width, episodes, {"security.enabled=true", "security.dir=", "security.protection=encrypt"}));
   // The cost of a recording (docs/recording.md): plain fleets of N = 3 and 10 without and
-  // with launch --record, three times in turns (without, with, ...), of at least 40 episodes:
-  // the cost per tick of a run that records, not of its first milliseconds (a fleet of 3
-  // flies 8 episodes in 0.07 s, where a stall of a few ms is 5 %).
+  // with launch --record, four times in turns (without, with, ...), each a run of some
+  // seconds: the cost per tick of a run that records, not of its first milliseconds or of the
+  // machine's moods (40 episodes of 3 agents fly in 0.5 s here, where two plain runs in a row
+  // differed by 15 %). 300 episodes at N = 3 and 120 at N = 10: about 4 s of run each.
   const int rec_episodes = std::max(40, episodes);
+  auto recorded_episodes = [&](int n) { return std::max(n == 3 ? 300 : 120, episodes); };
+  constexpr int kRecordTurns = 4;
   struct Recorded {
     int agents;
+    int episodes;
     std::vector<double> plain_us, recorded_us, bytes_per_episode, finish_s;
     std::vector<std::string> failed;  // recordings that did not complete, and why
   };
   std::vector<Recorded> recorded;
   const std::string rec_file = "/tmp/uavcov-bench-recording-" + std::to_string(::getpid()) + ".mcap";
   for (int n : {3, 10}) {
-    Recorded r{n, {}, {}, {}, {}, {}};
+    const int n_episodes = recorded_episodes(n);
+    Recorded r{n, n_episodes, {}, {}, {}, {}, {}};
     const double side = n == 3 ? s.area.width : 100;
-    for (int rep = 0; rep < 3; ++rep) {
-      const FleetFigure p = fleet(c, n, side, rec_episodes);
+    for (int rep = 0; rep < kRecordTurns; ++rep) {
+      const FleetFigure p = fleet(c, n, side, n_episodes);
       r.plain_us.push_back(p.wall_s * 1e6 / static_cast<double>(p.ticks));
       FleetFigure w;
       try {
-        w = fleet(c, n, side, rec_episodes, {}, rec_file);
+        w = fleet(c, n, side, n_episodes, {}, rec_file);
       } catch (const std::exception& e) {
         if (proc::stop_requested()) throw;
         std::filesystem::remove(rec_file);
@@ -691,7 +696,7 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
         continue;
       }
       r.recorded_us.push_back(w.wall_s * 1e6 / static_cast<double>(w.ticks));
-      r.bytes_per_episode.push_back(w.recording["bytes"].get<double>() / rec_episodes);
+      r.bytes_per_episode.push_back(w.recording["bytes"].get<double>() / n_episodes);
       if (w.recording.contains("finish_s")) r.finish_s.push_back(w.recording["finish_s"].get<double>());
     }
     recorded.push_back(r);
@@ -836,10 +841,14 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   for (const Recorded& r : recorded) {
     nlohmann::json e = {{"agents", r.agents}, {"plain_us_per_tick", r.plain_us}, {"recorded_us_per_tick", r.recorded_us},
                         {"failed", r.failed}};
+    e["episodes"] = r.episodes;
+    // The noise floor: how far apart the plain runs alone were (slowest / fastest).
+    if (!r.plain_us.empty())
+      e["plain_spread"] = *std::max_element(r.plain_us.begin(), r.plain_us.end()) /
+                          *std::min_element(r.plain_us.begin(), r.plain_us.end());
     if (!r.recorded_us.empty()) {
       e["tick_ratio"] = median(r.recorded_us) / median(r.plain_us);
       e["bytes_per_episode"] = median(r.bytes_per_episode);
-      e["episodes"] = rec_episodes;
       if (!r.finish_s.empty()) e["finish_s"] = median(r.finish_s);
     }
     rl.push_back(e);
@@ -966,17 +975,17 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
                 ticks.c_str(), l["median_us_per_tick"].get<double>(), l["tick_ratio_to_plain"].get<double>(), starts.c_str());
   }
   std::printf("goals: authenticated <= 1.2 x plain per tick at N = 3 and N = 10; start-up within 2 s at N = 3\n");
-  std::printf("recording (launch --record against the same plain fleet, in turns; %d episodes each):\n", rec_episodes);
-  std::printf("%-4s %-22s %-22s %10s %16s %18s\n", "N", "plain us/tick", "recorded us/tick", "x plain", "MB per episode",
-              "file written in s");
+  std::printf("recording (launch --record against the same plain fleet, %d turns):\n", kRecordTurns);
+  std::printf("%-4s %-9s %-26s %-26s %10s %13s %16s %18s\n", "N", "episodes", "plain us/tick", "recorded us/tick",
+              "x plain", "plain spread", "MB per episode", "file written in s");
   for (const auto& r : rl) {
     std::string p, w;
     for (double x : r["plain_us_per_tick"]) p += (p.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
     for (double x : r["recorded_us_per_tick"]) w += (w.empty() ? "" : ", ") + fmt::format("{:.1f}", x);
     if (r.contains("tick_ratio"))
-      std::printf("%-4d %-22s %-22s %10.3f %16.3f %18.2f\n", r["agents"].get<int>(), p.c_str(), w.c_str(),
-                  r["tick_ratio"].get<double>(), r["bytes_per_episode"].get<double>() / 1e6,
-                  r.value("finish_s", 0.0));
+      std::printf("%-4d %-9d %-26s %-26s %10.3f %13.3f %16.3f %18.2f\n", r["agents"].get<int>(), r["episodes"].get<int>(),
+                  p.c_str(), w.c_str(), r["tick_ratio"].get<double>(), r.value("plain_spread", 0.0),
+                  r["bytes_per_episode"].get<double>() / 1e6, r.value("finish_s", 0.0));
     for (const auto& f : r["failed"])
       std::printf("%-4d a recording did not complete: %s\n", r["agents"].get<int>(), f.get<std::string>().c_str());
   }
