@@ -237,41 +237,53 @@ void report_msg(const EpisodeResult& r, const World& w, msg::EpisodeReport& out)
 // Into `out`'s own sequences, which keep their storage from one tick to the next (a batch
 // reuses its states): the world builds this every tick while an observer listens.
 void world_state_msg(const World& w, const Grid& g, msg::WorldState& out) {
+  // Every tick of an observed run comes here (the world's states, a viewer's frames), so each
+  // sequence is sized once and filled in place: element by element (push_back) and a Cell
+  // per covered bit (Grid::cell's division) were most of its time at N = 10.
   const int n = w.agents();
+  const auto un = static_cast<std::size_t>(n);
   out.time(w.time());
   auto& p = out.positions();
   auto& v = out.velocities();
   auto& cur = out.current();
   auto& nxt = out.next();
   auto& alive = out.alive();
-  p.clear();
-  v.clear();
-  cur.clear();
-  nxt.clear();
-  alive.clear();
-  for (int i = 0; i < n; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    p.push_back(w.positions()[k].x());
-    p.push_back(w.positions()[k].y());
-    v.push_back(w.velocities()[k].x());
-    v.push_back(w.velocities()[k].y());
-    cur.push_back(cell_msg(w.current(i)));
-    nxt.push_back(cell_msg(w.next(i)));
-    alive.push_back(w.alive(i) ? 1 : 0);
+  p.resize(2 * un);
+  v.resize(2 * un);
+  cur.resize(un);
+  nxt.resize(un);
+  alive.resize(un);
+  for (std::size_t k = 0; k < un; ++k) {
+    const int i = static_cast<int>(k);
+    p[2 * k] = w.positions()[k].x();
+    p[2 * k + 1] = w.positions()[k].y();
+    v[2 * k] = w.velocities()[k].x();
+    v[2 * k + 1] = w.velocities()[k].y();
+    cur[k] = cell_msg(w.current(i));
+    nxt[k] = cell_msg(w.next(i));
+    alive[k] = w.alive(i) ? 1 : 0;
   }
   out.covered_cells(w.covered_cells());
   auto& covered = out.covered();
   covered.assign((static_cast<std::size_t>(g.cells()) + 63) / 64, 0);
-  for (int c = 0; c < g.cells(); ++c)
-    if (w.coverings(g.cell(c)) > 0) covered[static_cast<std::size_t>(c) / 64] |= std::uint64_t{1} << (c % 64);
+  std::size_t c = 0;  // Grid::index, row-major
+  for (int row = 0; row < g.rows(); ++row)
+    for (int col = 0; col < g.cols(); ++col, ++c)
+      covered[c / 64] |= static_cast<std::uint64_t>(w.coverings(Cell{row, col}) > 0) << (c % 64);
   auto& links = out.links();
-  links.clear();
+  std::size_t pairs = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j : w.neighbours(i)) pairs += j > i ? 1 : 0;
+  links.resize(3 * pairs);
+  std::size_t at = 0;
   for (int i = 0; i < n; ++i)
     for (int j : w.neighbours(i)) {
       if (j <= i) continue;
       const LinkFilter::Verdict a = w.position_link(j, i), b = w.position_link(i, j);
       const int state = (a.lost || b.lost) ? 2 : (a.delay_ticks > 0 || b.delay_ticks > 0) ? 1 : 0;
-      links.insert(links.end(), {static_cast<std::int16_t>(i), static_cast<std::int16_t>(j), static_cast<std::int16_t>(state)});
+      links[at++] = static_cast<std::int16_t>(i);
+      links[at++] = static_cast<std::int16_t>(j);
+      links[at++] = static_cast<std::int16_t>(state);
     }
   out.lost_exchanges(static_cast<std::int32_t>(w.lost_exchanges()));
   out.delayed_exchanges(static_cast<std::int32_t>(w.delayed_exchanges()));
