@@ -512,6 +512,51 @@ TEST_CASE("uavcov plot of a recording draws its untrained and greedy episodes, r
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("a batch's compare entries write compare.md and compare.json beside its summary, as uavcov compare gives them", "[batch][compare]") {
+  const std::string dir = tmp("batch-compare");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string f = write(dir + "/c.yaml", "base: " + base() +
+                                                   "\nalgos: [sweep, route, miq]\ninits: 5\ngrid:\n  comm.radius: [20, 50]\n"
+                                                   "compare:\n  - against: algo=route\n    by: [comm.radius]\n"
+                                                   "  - a: algo=miq,comm.radius=50\n    b: algo=sweep,comm.radius=50\n");
+  const Out o = sh(bin + " batch " + f + " --out " + dir + "/out 2>&1");
+  INFO(o.out);
+  REQUIRE(o.status == 0);
+  CHECK_THAT(o.out, Contains("compare.md"));
+  const json written = json::parse(uavcov::test::read_all(dir + "/out/compare.json"));
+  REQUIRE(written.size() == 2);
+  // The very figures `uavcov compare` gives for the same selections.
+  const json against = json::parse(sh(bin + " compare " + dir + "/out --against algo=route --by comm.radius --json").out);
+  CHECK(written[0]["comparisons"] == against["comparisons"]);
+  CHECK(written[0]["comparisons"].size() == 4);  // sweep and miq against route, at each r_c
+  const json ab = json::parse(
+      sh(bin + " compare " + dir + "/out:algo=miq,comm.radius=50 " + dir + "/out:algo=sweep,comm.radius=50 --json").out);
+  CHECK(written[1]["comparisons"] == ab["comparisons"]);
+  CHECK(written[1]["comparisons"][0]["n"] == 5);
+  const std::string md = uavcov::test::read_all(dir + "/out/compare.md");
+  CHECK_THAT(md, Contains("## every method against algo=route, by comm.radius") && Contains("## algo=miq,comm.radius=50 against algo=sweep,comm.radius=50") &&
+                     Contains("| --- |"));
+  // A comparison that cannot be made is said, names its entry, and fails the batch; the rows stay.
+  const std::string g = write(dir + "/g.yaml", "base: " + base() + "\nalgos: [sweep]\ninits: 2\ncompare:\n  - against: algo=route\n");
+  const Out none = sh(bin + " batch " + g + " --out " + dir + "/none 2>&1");
+  CHECK(none.status == 1);
+  CHECK_THAT(none.out, Contains("g.yaml:5:5") && Contains("could not be made"));
+  CHECK(rows(dir + "/none").size() == 2);
+  // Bad entries are refused before anything runs, naming the file, line and key.
+  for (const auto& [text, says] : std::vector<std::pair<std::string, std::string>>{
+           {"compare:\n  - a: algo=miq\n", "key 'compare[0]': give either against, or both a and b"},
+           {"compare:\n  - against: route\n", "key 'compare[0].against': 'route' is not KEY=VALUE"},
+           {"compare:\n  - versus: algo=miq\n", "key 'compare[0].versus': unknown"},
+           {"compare: algo=miq\n", "key 'compare': a list of"}}) {
+    const std::string b = write(dir + "/b.yaml", "base: " + base() + "\nalgos: [sweep]\ninits: 2\n" + text);
+    const Out r = sh(bin + " batch " + b + " --out " + dir + "/bad 2>&1; echo status $?");
+    CHECK_THAT(r.out, Contains("b.yaml:") && Contains(says) && Contains("status 2"));
+    CHECK_FALSE(std::filesystem::exists(dir + "/bad/runs.jsonl"));
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("uavcov compare pairs two methods on the initial conditions they share, and refuses what it cannot pair", "[batch][compare]") {
   const std::string dir = tmp("compare");
   std::filesystem::remove_all(dir);

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -62,6 +63,40 @@ std::vector<std::string> scalar_list(const std::string& file, const YAML::Node& 
   std::vector<std::string> v;
   for (const auto& x : n) v.push_back(flow(x));
   return v;
+}
+
+// The top-level `compare:` list: each entry {against: SELECTION} or {a: SELECTION, b:
+// SELECTION}, with an optional `by: [KEY, ...]`; a selection is KEY=VALUE,... as compare takes it.
+std::vector<BatchCompare> load_compares(const std::string& file, const YAML::Node& list) {
+  const char* what = "a list of {against: KEY=VALUE,...} or {a: KEY=VALUE,..., b: KEY=VALUE,...}, each with an optional by: [KEY, ...]";
+  if (!list.IsSequence() || list.size() == 0) bad(file, list, "compare", what);
+  std::vector<BatchCompare> out;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const YAML::Node& e = list[k];
+    const std::string key = "compare[" + std::to_string(k) + "]";
+    if (!e.IsMap()) bad(file, e, key, what);
+    BatchCompare c;
+    c.where = mark(file, e);
+    for (const auto& kv : e) {
+      const std::string name = kv.first.Scalar();
+      if (name == "by") {
+        c.by = kv.second.IsScalar() ? std::vector<std::string>{kv.second.Scalar()} : scalar_list(file, kv.second, key + ".by");
+        continue;
+      }
+      if (name != "against" && name != "a" && name != "b") bad(file, kv.first, key + "." + name, std::string("unknown: ") + what);
+      if (!kv.second.IsScalar() || kv.second.Scalar().empty()) bad(file, kv.second, key + "." + name, "a selection KEY=VALUE,...");
+      const std::string sel = kv.second.Scalar();
+      std::stringstream parts(sel);
+      for (std::string part; std::getline(parts, part, ',');)
+        if (part.find('=') == std::string::npos || part.front() == '=')
+          bad(file, kv.second, key + "." + name, "'" + part + "' is not KEY=VALUE");
+      (name == "against" ? c.against : name == "a" ? c.a : c.b) = sel;
+    }
+    if (c.against.empty() == (c.a.empty() || c.b.empty()) || (!c.against.empty() && (!c.a.empty() || !c.b.empty())))
+      bad(file, e, key, "give either against, or both a and b");
+    out.push_back(c);
+  }
+  return out;
 }
 
 const std::set<std::string> kSpecKeys = {"base", "mode", "runner", "algos", "seeds", "inits", "episodes", "set", "grid", "zip", "when"};
@@ -316,7 +351,9 @@ Batch load_batch(const std::string& file) {
     throw ScenarioError(file + ": a batch file is a map (" + std::string(kSpecList) + ", parts)");
   std::set<std::string> top = kSpecKeys;
   top.insert("parts");
-  check_keys(file, root, top, std::string(kSpecList) + ", parts", "");
+  top.insert("compare");
+  check_keys(file, root, top, std::string(kSpecList) + ", parts, compare", "");
+  if (root["compare"]) b.compares = load_compares(file, root["compare"]);
   Spec defaults;
   defaults.take(root);
   std::set<std::string> keys_seen;
@@ -663,6 +700,45 @@ void write_outputs(const std::string& dir, const Batch& b, const std::vector<jso
   write_file_atomic(dir + "/summary.json", summary.dump(1) + "\n");
 }
 
+// The batch's `compare:` entries on its own folder, into compare.md and compare.json; false
+// (and one line each) for an entry that could not be made. The rows stay as they are.
+bool write_comparisons(const std::string& dir, const Batch& b) {
+  if (b.compares.empty()) return true;
+  std::string md = "# Paired comparisons\n\nWritten by `uavcov batch` from the `compare:` entries of " + b.file +
+                   " (docs/batches.md, \"Paired comparisons\"): A − B over the initial conditions both share.\n";
+  json all = json::array();
+  bool ok = true;
+  for (const BatchCompare& c : b.compares) {
+    CompareArgs a;
+    a.by = c.by;
+    std::string title;
+    if (!c.against.empty()) {
+      a.sides = {dir};
+      a.against = c.against;
+      title = "every method against " + c.against;
+    } else {
+      a.sides = {dir + ":" + c.a, dir + ":" + c.b};
+      title = c.a + " against " + c.b;
+    }
+    if (!c.by.empty()) title += fmt::format(", by {}", fmt::join(c.by, ", "));
+    md += "\n## " + title + "\n\n";
+    try {
+      json r = compare_report(a);
+      md += compare_text(r, true);
+      r["entry"] = c.where;
+      all.push_back(r);
+    } catch (const std::exception& e) {
+      ok = false;
+      std::fprintf(stderr, "batch: the comparison of %s could not be made: %s\n", c.where.c_str(), e.what());
+      md += std::string("Not made: ") + e.what() + "\n";
+      all.push_back({{"entry", c.where}, {"error", e.what()}});
+    }
+  }
+  write_file_atomic(dir + "/compare.md", md);
+  write_file_atomic(dir + "/compare.json", all.dump(1) + "\n");
+  return ok;
+}
+
 json batch_manifest(const Batch& b, int si, int sn) {
   json jobs = json::array();
   for (const auto& j : b.jobs) jobs.push_back({{"id", j.id}, {"key", j.key}});
@@ -803,9 +879,12 @@ int run_batch(const BatchArgs& a) {
     if (done.count(j.id) && in_shard(j, a.shard_i, a.shard_n))
       for (const auto& r : done[j.id]) rows.push_back(r);
   write_outputs(a.out, b, rows);
-  std::fprintf(stderr, "batch: %zu rows of %zu jobs in %s (runs.jsonl, runs.csv, summary.csv, summary.md)%s\n", rows.size(),
-               mine - failed, a.out.c_str(), failed ? "; failed jobs run again when the command is repeated" : "");
-  return failed ? 1 : 0;
+  // A shard's rows are a slice: its comparisons are made by `batch merge`.
+  const bool compared = a.shard_n > 1 || write_comparisons(a.out, b);
+  std::fprintf(stderr, "batch: %zu rows of %zu jobs in %s (runs.jsonl, runs.csv, summary.csv, summary.md%s)%s\n", rows.size(),
+               mine - failed, a.out.c_str(), b.compares.empty() || a.shard_n > 1 ? "" : ", compare.md",
+               failed ? "; failed jobs run again when the command is repeated" : "");
+  return failed || !compared ? 1 : 0;
 }
 
 int run_batch_merge(const BatchArgs& a) {
@@ -887,9 +966,10 @@ int run_batch_merge(const BatchArgs& a) {
   json m = batch_manifest(b, 1, 1);
   write_file_atomic(a.out + "/batch.json", m.dump(1) + "\n");
   write_outputs(a.out, b, all);
+  const bool compared = write_comparisons(a.out, b);
   std::fprintf(stderr, "batch merge: %zu jobs, %zu rows from %zu shards into %s\n", b.jobs.size(), all.size(), a.merge_dirs.size(),
                a.out.c_str());
-  return 0;
+  return compared ? 0 : 1;
 }
 
 bool row_check_ok(const std::string& batch_hash, const json& row) {

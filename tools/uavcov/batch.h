@@ -35,10 +35,19 @@ struct BatchJob {
   double comm_radius = 0;
 };
 
+// A paired comparison the batch writes beside its summary (the top-level `compare:` list):
+// `uavcov compare DIR --against AGAINST --by BY`, or `uavcov compare DIR:A DIR:B --by BY`.
+struct BatchCompare {
+  std::string against, a, b;    // selections of the batch's own rows (KEY=VALUE,...)
+  std::vector<std::string> by;
+  std::string where;            // file:line:col of the entry
+};
+
 struct Batch {
   std::string file;            // the batch file
   std::vector<JobKind> kinds;  // one, or one per part
   std::vector<BatchJob> jobs;  // every job of the batch, in a stable order
+  std::vector<BatchCompare> compares;  // paired comparisons for compare.md / compare.json (not part of the hash)
   std::string hash;            // of the expanded job list and the settings: shards of one batch share it
   const JobKind& kind(const BatchJob& j) const { return kinds[j.kind]; }
 };

@@ -659,9 +659,10 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   // with launch --record, four times in turns (without, with, ...), each a run of some
   // seconds: the cost per tick of a run that records, not of its first milliseconds or of the
   // machine's moods (40 episodes of 3 agents fly in 0.5 s here, where two plain runs in a row
-  // differed by 15 %). 300 episodes at N = 3 and 120 at N = 10: about 4 s of run each.
+  // differed by 15 %). 38 x --episodes at N = 3 and 15 x at N = 10: with the default 8,
+  // 304 and 120 episodes, about 4 s of run each.
   const int rec_episodes = std::max(40, episodes);
-  auto recorded_episodes = [&](int n) { return std::max(n == 3 ? 300 : 120, episodes); };
+  auto recorded_episodes = [&](int n) { return (n == 3 ? 38 : 15) * episodes; };
   constexpr int kRecordTurns = 4;
   struct Recorded {
     int agents;

@@ -281,7 +281,7 @@ int cli_main(int argc, char** argv, const RoleHooks& hooks) {
   bool bench_dds = false;
   int bench_episodes = 8;
   bench->add_flag("--dds", bench_dds, "the distributed runtime: round trip, fleets of 3, 10, 30, 100 agents");
-  bench->add_option("--episodes", bench_episodes, "with --dds: 2 x this many episodes per fleet of up to 30 agents, a quarter (at least 2) for larger ones, as many for each fleet of the security figures (plain and default at N = 3 and 10, twice each; signed and encrypted at N = 3)")->check(CLI::Range(1, 10000));
+  bench->add_option("--episodes", bench_episodes, "with --dds: 2 x this many episodes per fleet of up to 30 agents, a quarter (at least 2) for larger ones, as many for each fleet of the security figures (plain and default at N = 3 and 10, twice each; signed and encrypted at N = 3), 38 x this many for each recording run at N = 3 and 15 x at N = 10 (about 4 s of run each by default)")->check(CLI::Range(1, 10000));
   std::vector<int> bench_agents = {3, 10, 30, 100};
   bench->add_option("--agents", bench_agents, "the fleet sizes of --dds (3 comes first in any case)")
       ->delimiter(',')

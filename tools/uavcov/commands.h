@@ -146,6 +146,10 @@ struct CompareArgs {
   int resamples = 10000;
 };
 int run_compare(const Common& c, const CompareArgs& a);
+// The comparison as JSON ({comparisons, builds, unchecked_rows, resamples, by}), and as the
+// text or Markdown table compare prints (batch's `compare:` writes both into its folder).
+nlohmann::json compare_report(const CompareArgs& a);
+std::string compare_text(const nlohmann::json& report, bool markdown);
 // The topic table (idl/include/uavcov/dds/topics.h), as text, JSON or docs/topics.md.
 int run_topics(bool json, bool markdown);
 int run_bench(const Common& c, double seconds);

@@ -303,15 +303,13 @@ std::string p_text(double p) { return p < 1e-4 ? fmt::format("{:.1e}", p) : fmt:
 
 }  // namespace
 
-int run_compare(const Common& c, const CompareArgs& a) {
-  (void)c;
+nlohmann::json compare_report(const CompareArgs& a) {
   if (a.sides.empty() || a.sides.size() > 2) throw std::invalid_argument("compare: give DIR_A DIR_B, or one DIR with --against");
   if (a.sides.size() == 1 && a.against.empty())
     throw std::invalid_argument("compare: one folder needs --against SELECTION (the method every other one is compared with)");
   if (a.sides.size() == 2 && !a.against.empty()) throw std::invalid_argument("compare: --against takes one folder, not two");
   std::vector<Result> results;
   std::vector<Side> sides;
-  std::string note;
   if (a.sides.size() == 2) {
     sides.push_back(load_side(a.sides[0]));
     sides.push_back(load_side(a.sides[1]));
@@ -353,54 +351,71 @@ int run_compare(const Common& c, const CompareArgs& a) {
     builds.insert(s.builds.begin(), s.builds.end());
     unchecked += s.unchecked;
   }
+  json out = json::array();
+  for (const Result& r : results)
+    out.push_back({{"group", r.group}, {"a", r.a}, {"b", r.b}, {"n", r.st.n}, {"T_a", r.st.mean_a}, {"T_b", r.st.mean_b},
+                   {"mean_diff", r.st.mean_diff}, {"ci95", {r.st.ci_low, r.st.ci_high}}, {"p_wilcoxon", r.st.p_wilcoxon},
+                   {"p_exact", r.st.exact}, {"wins", r.st.wins}, {"ties", r.st.ties}, {"losses", r.st.losses},
+                   {"unpaired_a", r.only_a}, {"unpaired_b", r.only_b}, {"uncovered_a", r.uncovered_a},
+                   {"uncovered_b", r.uncovered_b}});
+  return {{"comparisons", out}, {"builds", builds}, {"unchecked_rows", unchecked}, {"resamples", a.resamples}, {"by", a.by}};
+}
+
+std::string compare_text(const nlohmann::json& j, bool md) {
+  std::string o;
+  const std::vector<std::string> by = j["by"];
+  if (md) {
+    o += fmt::format("| {} | A | B | n | T̄ A (s) | T̄ B (s) | A − B (s) | 95 % CI (bootstrap) | Wilcoxon p | A wins / ties / losses |\n",
+                     by.empty() ? std::string("group") : fmt::format("{}", fmt::join(by, ", ")));
+    o += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  } else {
+    o += fmt::format("{:<24} {:<30} {:<30} {:>4} {:>8} {:>8} {:>8} {:>20} {:>10} {:>10}\n", "group", "A", "B", "n", "T A", "T B",
+                     "A-B", "95% CI (bootstrap)", "Wilcoxon p", "W/T/L");
+  }
+  for (const auto& r : j["comparisons"]) {
+    const std::string ci = fmt::format("[{:.2f}, {:.2f}]", r["ci95"][0].get<double>(), r["ci95"][1].get<double>());
+    const std::string wtl = fmt::format("{}/{}/{}", r["wins"].get<int>(), r["ties"].get<int>(), r["losses"].get<int>());
+    const std::string g = r["group"], ra = r["a"], rb = r["b"];
+    const int n = r["n"];
+    const double ta = r["T_a"], tb = r["T_b"], d = r["mean_diff"];
+    const std::string p = p_text(r["p_wilcoxon"].get<double>());
+    if (md)
+      o += fmt::format("| {} | {} | {} | {} | {:.2f} | {:.2f} | {:+.2f} | {} | {} | {} |\n", g, ra, rb, n, ta, tb, d, ci, p, wtl);
+    else
+      o += fmt::format("{:<24} {:<30} {:<30} {:>4} {:>8.2f} {:>8.2f} {:>+8.2f} {:>20} {:>10} {:>10}\n", g, ra, rb, n, ta, tb, d, ci, p,
+                       wtl);
+  }
+  // What the figures rest on, said rather than implied.
+  if (md) o += "\n";
+  for (const auto& r : j["comparisons"]) {
+    const std::string g = r["group"].get<std::string>().empty() ? std::string("all") : r["group"].get<std::string>();
+    if (r["unpaired_a"].get<int>() || r["unpaired_b"].get<int>())
+      o += fmt::format("{}{}: {} of A's and {} of B's initial conditions have no partner and are left out\n", md ? "- " : "", g,
+                       r["unpaired_a"].get<int>(), r["unpaired_b"].get<int>());
+    if (r["uncovered_a"].get<int>() || r["uncovered_b"].get<int>())
+      o += fmt::format("{}{}: {} of A's and {} of B's paired runs did not cover the area (their T is the time-out)\n", md ? "- " : "",
+                       g, r["uncovered_a"].get<int>(), r["uncovered_b"].get<int>());
+  }
+  if (j["builds"].size() > 1) {
+    o += fmt::format("{}the rows were made by {} builds:", md ? "- " : "", j["builds"].size());
+    for (const auto& b : j["builds"]) o += " '" + b.get<std::string>() + "'";
+    o += "\n";
+  }
+  if (j["unchecked_rows"].get<int>() > 0)
+    o += fmt::format("{}{} rows carry no check (written by a build before rows had checks): not verified\n", md ? "- " : "",
+                     j["unchecked_rows"].get<int>());
+  return o;
+}
+
+int run_compare(const Common& c, const CompareArgs& a) {
+  (void)c;
+  json j = compare_report(a);
   if (a.json) {
-    json out = json::array();
-    for (const Result& r : results)
-      out.push_back({{"group", r.group}, {"a", r.a}, {"b", r.b}, {"n", r.st.n}, {"T_a", r.st.mean_a}, {"T_b", r.st.mean_b},
-                     {"mean_diff", r.st.mean_diff}, {"ci95", {r.st.ci_low, r.st.ci_high}}, {"p_wilcoxon", r.st.p_wilcoxon},
-                     {"p_exact", r.st.exact}, {"wins", r.st.wins}, {"ties", r.st.ties}, {"losses", r.st.losses},
-                     {"unpaired_a", r.only_a}, {"unpaired_b", r.only_b}, {"uncovered_a", r.uncovered_a},
-                     {"uncovered_b", r.uncovered_b}});
-    json j = {{"comparisons", out}, {"builds", builds}, {"unchecked_rows", unchecked}, {"resamples", a.resamples}};
+    j.erase("by");
     std::cout << j.dump(2) << "\n";
     return proc::kExitOk;
   }
-  const bool md = a.markdown;
-  if (md) {
-    std::printf("| %s | A | B | n | T̄ A (s) | T̄ B (s) | A − B (s) | 95 %% CI (bootstrap) | Wilcoxon p | A wins / ties / losses |\n",
-                a.by.empty() ? "group" : fmt::format("{}", fmt::join(a.by, ", ")).c_str());
-    std::printf("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
-  } else {
-    std::printf("%-24s %-30s %-30s %4s %8s %8s %8s %20s %10s %10s\n", "group", "A", "B", "n", "T A", "T B", "A-B", "95% CI (bootstrap)",
-                "Wilcoxon p", "W/T/L");
-  }
-  for (const Result& r : results) {
-    const std::string ci = fmt::format("[{:.2f}, {:.2f}]", r.st.ci_low, r.st.ci_high);
-    const std::string wtl = fmt::format("{}/{}/{}", r.st.wins, r.st.ties, r.st.losses);
-    if (md)
-      std::printf("| %s | %s | %s | %d | %.2f | %.2f | %+.2f | %s | %s | %s |\n", r.group.c_str(), r.a.c_str(), r.b.c_str(), r.st.n,
-                  r.st.mean_a, r.st.mean_b, r.st.mean_diff, ci.c_str(), p_text(r.st.p_wilcoxon).c_str(), wtl.c_str());
-    else
-      std::printf("%-24s %-30s %-30s %4d %8.2f %8.2f %+8.2f %20s %10s %10s\n", r.group.c_str(), r.a.c_str(), r.b.c_str(), r.st.n,
-                  r.st.mean_a, r.st.mean_b, r.st.mean_diff, ci.c_str(), p_text(r.st.p_wilcoxon).c_str(), wtl.c_str());
-  }
-  // What the figures rest on, said rather than implied.
-  std::fprintf(stdout, "%s", md ? "\n" : "");
-  for (const Result& r : results) {
-    if (r.only_a || r.only_b)
-      std::printf("%s%s: %d of A's and %d of B's initial conditions have no partner and are left out\n", md ? "- " : "",
-                  r.group.empty() ? "all" : r.group.c_str(), r.only_a, r.only_b);
-    if (r.uncovered_a || r.uncovered_b)
-      std::printf("%s%s: %d of A's and %d of B's paired runs did not cover the area (their T is the time-out)\n", md ? "- " : "",
-                  r.group.empty() ? "all" : r.group.c_str(), r.uncovered_a, r.uncovered_b);
-  }
-  if (builds.size() > 1) {
-    std::printf("%sthe rows were made by %zu builds:", md ? "- " : "", builds.size());
-    for (const auto& b : builds) std::printf(" '%s'", b.c_str());
-    std::printf("\n");
-  }
-  if (unchecked > 0)
-    std::printf("%s%d rows carry no check (written by a build before rows had checks): not verified\n", md ? "- " : "", unchecked);
+  std::cout << compare_text(j, a.markdown);
   return proc::kExitOk;
 }
 
