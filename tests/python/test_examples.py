@@ -28,6 +28,8 @@ def test_train_tabular_small(tmp_path):
     ev = uavcov.eval(s, "miq", inits=3)
     assert r["T"]["MI-Q, untrained"] == list(ev["T"])
     assert r["T"]["sweep"] == list(uavcov.eval(s, "sweep", inits=3)["T"])
+    assert r["T"]["MC-Q, untrained"] == list(uavcov.eval(s, "mcq", inits=3)["T"])
+    assert r["T"]["MC-Q (built-in), trained"] == list(uavcov.eval(s, "mcq", inits=3, trained=True, episodes=20)["T"])
     tested = r["T"]["Python tabular, trained"]
     assert len(tested) == 3 and all(len(c) == 20 for c in r["curves"])
     # MI-Q's episodic rule keeps each pair's best R(T): greedily, the team flies its best episode.

@@ -92,10 +92,13 @@ def main():
         curves.append(curve)
     wall = time.time() - t0
     miq = uavcov.eval(s, "miq", inits=a.inits, trained=True, episodes=a.episodes)
+    mcq = uavcov.eval(s, "mcq", inits=a.inits, trained=True, episodes=a.episodes)
     methods = {
         "Python tabular, trained": tested,
         "MI-Q (built-in), trained": miq["T"],
+        "MC-Q (built-in), trained": mcq["T"],
         "MI-Q, untrained": miq["untrained"]["T"],
+        "MC-Q, untrained": mcq["untrained"]["T"],
         "sweep": uavcov.eval(s, "sweep", inits=a.inits)["T"],
         "route": uavcov.eval(s, "route", inits=a.inits)["T"],
     }
@@ -133,7 +136,7 @@ def draw(result, out):
     import matplotlib.pyplot as plt
     curves, methods = np.array(result["curves"]), result["T"]
     episodes = curves.shape[1]
-    fig, (c, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (c, b) = plt.subplots(1, 2, figsize=(12, 4))
     x = np.arange(1, episodes + 1)
     c.plot(x, curves.mean(axis=0), color="tab:blue", label="episode flown (exploring)")
     c.plot(x, np.minimum.accumulate(curves, axis=1).mean(axis=0), color="tab:green",
@@ -142,7 +145,10 @@ def draw(result, out):
     c.set_xlabel("training episode")
     c.set_ylabel("T (s), mean over the initial conditions")
     c.set_title("Python tabular policy: training")
-    b.boxplot([methods[m] for m in methods], labels=["Python\ntabular", "MI-Q\ntrained", "MI-Q\nuntrained", "sweep", "route"])
+    short = {"Python tabular, trained": "Python\ntabular", "MI-Q (built-in), trained": "MI-Q\ntrained",
+             "MC-Q (built-in), trained": "MC-Q\ntrained", "MI-Q, untrained": "MI-Q\nuntrained",
+             "MC-Q, untrained": "MC-Q\nuntrained"}
+    b.boxplot([methods[m] for m in methods], labels=[short.get(m, m) for m in methods])
     b.set_ylabel("T (s)")
     b.set_title(f"{result['inits']} initial conditions of seed {result['scenario'].get('seed', 1)}")
     fig.tight_layout()
