@@ -703,7 +703,7 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         const nlohmann::json closing = recorder_line("closing");
         if (!closing.is_null()) {
           std::error_code ec;
-          const std::uintmax_t size = std::filesystem::file_size(a.record + ".part", ec);
+          const std::uintmax_t size = std::filesystem::file_size(closing.value("part", a.record + ".part"), ec);
           if (!said || (!ec && size != part_size)) {
             if (!said)
               spdlog::info("writing the recording's final file ({:.1f} MB of spool)", closing.value("spool_bytes", 0.0) / 1e6);
@@ -715,7 +715,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
       }
       if (std::chrono::steady_clock::now() > until || (proc::stop_requested() && !stop)) {
         if (!stop && !proc::stop_requested())
-          spdlog::warn("the recorder's final file did not grow for 30 s: the recorder is stopped (its spool is the recording)");
+          spdlog::warn(said ? "the recorder's final file did not grow for 30 s: the recorder is stopped (its spool is the recording)"
+                            : "the recorder did not end within 5 s of the run: stopped (its spool is the recording)");
         std::vector<Child> one = {recorder};
         stop_all(one);
         recorder = one.front();
