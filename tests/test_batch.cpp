@@ -546,7 +546,7 @@ TEST_CASE("a batch's compare entries write compare.md and compare.json beside it
   // Bad entries are refused before anything runs, naming the file, line and key.
   for (const auto& [text, says] : std::vector<std::pair<std::string, std::string>>{
            {"compare:\n  - a: algo=miq\n", "key 'compare[0]': give either against, or both a and b"},
-           {"compare:\n  - against: route\n", "key 'compare[0].against': 'route' is not KEY=VALUE"},
+           {"compare:\n  - against: route\n", "key 'compare[0].against': the selection: 'route' is not KEY=VALUE"},
            {"compare:\n  - versus: algo=miq\n", "key 'compare[0].versus': unknown"},
            {"compare: algo=miq\n", "key 'compare': a list of"}}) {
     const std::string b = write(dir + "/b.yaml", "base: " + base() + "\nalgos: [sweep]\ninits: 2\n" + text);

@@ -86,14 +86,15 @@ std::vector<BatchCompare> load_compares(const std::string& file, const YAML::Nod
       if (name != "against" && name != "a" && name != "b") bad(file, kv.first, key + "." + name, std::string("unknown: ") + what);
       if (!kv.second.IsScalar() || kv.second.Scalar().empty()) bad(file, kv.second, key + "." + name, "a selection KEY=VALUE,...");
       const std::string sel = kv.second.Scalar();
-      std::stringstream parts(sel);
-      for (std::string part; std::getline(parts, part, ',');)
-        if (part.find('=') == std::string::npos || part.front() == '=')
-          bad(file, kv.second, key + "." + name, "'" + part + "' is not KEY=VALUE");
+      try {
+        parse_selection(sel, "the selection");  // compare's own syntax, checked before anything runs
+      } catch (const std::invalid_argument& x) {
+        bad(file, kv.second, key + "." + name, x.what());
+      }
       (name == "against" ? c.against : name == "a" ? c.a : c.b) = sel;
     }
-    if (c.against.empty() == (c.a.empty() || c.b.empty()) || (!c.against.empty() && (!c.a.empty() || !c.b.empty())))
-      bad(file, e, key, "give either against, or both a and b");
+    const bool against = !c.against.empty(), any_ab = !c.a.empty() || !c.b.empty(), both_ab = !c.a.empty() && !c.b.empty();
+    if (against ? any_ab : !both_ab) bad(file, e, key, "give either against, or both a and b");
     out.push_back(c);
   }
   return out;

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "uavcov/dds/process.h"
@@ -149,6 +150,8 @@ int run_compare(const Common& c, const CompareArgs& a);
 // The comparison as JSON ({comparisons, builds, unchecked_rows, resamples, by}), and as the
 // text or Markdown table compare prints (batch's `compare:` writes both into its folder).
 nlohmann::json compare_report(const CompareArgs& a);
+// A selection "KEY=VALUE,..." as its pairs; throws std::invalid_argument naming `what` and the item.
+std::vector<std::pair<std::string, std::string>> parse_selection(const std::string& text, const std::string& what);
 std::string compare_text(const nlohmann::json& report, bool markdown);
 // The topic table (idl/include/uavcov/dds/topics.h), as text, JSON or docs/topics.md.
 int run_topics(bool json, bool markdown);

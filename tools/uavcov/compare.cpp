@@ -50,6 +50,8 @@ struct Side {
   std::set<std::string> builds;
 };
 
+}  // namespace
+
 // "k=v,k=v" -> pairs; throws naming the text.
 std::vector<std::pair<std::string, std::string>> parse_selection(const std::string& text, const std::string& what) {
   std::vector<std::pair<std::string, std::string>> out;
@@ -62,6 +64,8 @@ std::vector<std::pair<std::string, std::string>> parse_selection(const std::stri
   }
   return out;
 }
+
+namespace {
 
 bool same_value(const std::string& a, const std::string& b) {
   if (a == b) return true;

@@ -691,7 +691,8 @@ int run_launch(const Common& common, const LaunchArgs& a) {
   auto end_recorder = [&](bool stop) {
     if (recorder.pid < 0 || recorder.exited) return;
     auto until = std::chrono::steady_clock::now() + std::chrono::seconds(stop ? 0 : 5);
-    bool said = false;
+    bool said = false;  // the recorder said it is writing its final file, `part`
+    std::string part;
     std::uintmax_t part_size = 0;
     while (!recorder.exited) {
       read_recorder();
@@ -700,17 +701,20 @@ int run_launch(const Common& common, const LaunchArgs& a) {
         break;
       }
       if (!stop && !proc::stop_requested()) {
-        const nlohmann::json closing = recorder_line("closing");
-        if (!closing.is_null()) {
-          std::error_code ec;
-          const std::uintmax_t size = std::filesystem::file_size(closing.value("part", a.record + ".part"), ec);
-          if (!said || (!ec && size != part_size)) {
-            if (!said)
-              spdlog::info("writing the recording's final file ({:.1f} MB of spool)", closing.value("spool_bytes", 0.0) / 1e6);
+        if (!said) {
+          const nlohmann::json closing = recorder_line("closing");
+          if (!closing.is_null()) {
+            spdlog::info("writing the recording's final file ({:.1f} MB of spool)", closing.value("spool_bytes", 0.0) / 1e6);
             said = true;
-            part_size = ec ? 0 : size;
+            part = closing.value("part", a.record + ".part");
             until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
           }
+        }
+        std::error_code ec;
+        const std::uintmax_t size = said ? std::filesystem::file_size(part, ec) : 0;
+        if (said && !ec && size != part_size) {
+          part_size = size;
+          until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
         }
       }
       if (std::chrono::steady_clock::now() > until || (proc::stop_requested() && !stop)) {
