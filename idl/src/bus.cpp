@@ -294,10 +294,10 @@ void Bus::check_party(const TopicSpec& t, int index, bool write) const {
   throw std::logic_error("the topic table does not let " + identity_ + (write ? " write " : " read ") + t.name(index));
 }
 
-fdds::DataWriter* Bus::writer(const TopicSpec& t, int index) {
+fdds::DataWriter* Bus::writer(const TopicSpec& t, int index, fdds::TypeSupport type) {
   check_party(t, index, true);
   const std::string name = t.name(index);
-  fdds::TypeSupport type = t.make_type();
+  if (type.empty()) type = t.make_type();
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;  // copy the defaults, then set every policy
   q.reliability().kind = t.qos.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;

@@ -1,7 +1,7 @@
 // `import uavcov` (docs/python.md): the in-process engine of common/ for Python, through
 // Debian's pybind11. Results are the CLI's own JSON (the same functions make it, commands.h)
 // as dicts, with NumPy arrays for what is per tick; Q-tables in the project's file format
-// (persist.h) as NumPy arrays. Runs release the GIL. No DDS here: a fleet is `uavcov launch`.
+// (persist.h) as NumPy arrays. Runs release the GIL. The fleet's bus for outside agents: fleet.cpp.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -18,6 +18,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "env.h"
+#include "module.h"
 #include "uavcov/dds/trust.h"
 #include "uavcov/eval.h"
 #include "uavcov/persist.h"
@@ -27,15 +28,11 @@
 
 namespace py = pybind11;
 using namespace uavcov;
+using uavcov::pymod::PyPolicy;
+using uavcov::pymod::PyScenario;
+using uavcov::pymod::observation_of;
 
 namespace {
-
-// A scenario as loaded: the file, the overrides in order (as --set takes them), the seed
-// override, and the validated result.
-struct PyScenario {
-  cli::Common common;
-  Scenario s;
-};
 
 PyScenario make_scenario(const std::optional<std::string>& path, const std::vector<std::string>& overrides,
                          const std::optional<std::string>& seed) {
@@ -137,6 +134,10 @@ py::dict header_dict(const QTableHeader& h) {
   return d;
 }
 
+}  // namespace
+
+namespace uavcov::pymod {
+
 // What a Python policy sees of one case-1 decision (docs/python.md, "Observations").
 py::dict observation_of(const DecisionContext& c, const Grid& g, int n) {
   py::array_t<std::uint8_t> map({static_cast<py::ssize_t>(g.rows()), static_cast<py::ssize_t>(g.cols())});
@@ -177,25 +178,9 @@ py::dict observation_of(const DecisionContext& c, const Grid& g, int n) {
   return o;
 }
 
-// A Policy written in Python: case 1's choice is `fn(observation)` (an action 1..9 of A'_i).
-// It may be asked on any thread (an agent process's DDS listener): it takes the GIL.
-class PyPolicy : public Policy {
- public:
-  PyPolicy(std::shared_ptr<py::object> fn, const Grid& g, int agents) : fn_(std::move(fn)), g_(&g), n_(agents) {}
-  int select(const DecisionContext& ctx) override {
-    py::gil_scoped_acquire gil;
-    const int a = (*fn_)(observation_of(ctx, *g_, n_)).cast<int>();
-    if (a < 1 || a > kActions || !ctx.restricted.has(a))
-      throw std::invalid_argument("the Python policy of agent " + std::to_string(ctx.agent) + " at tick " + std::to_string(ctx.tick) +
-                                  ": action " + std::to_string(a) + " is not one of its restricted actions A'_i (its action_mask)");
-    return a;
-  }
+}  // namespace uavcov::pymod
 
- private:
-  std::shared_ptr<py::object> fn_;
-  const Grid* g_;
-  int n_;
-};
+namespace {
 
 // The step-wise environment's Python face (docs/python.md, "The environment"): PettingZoo's
 // Parallel API in shape, agents named "uav_<i>", actions 1..9 (the thesis' numbering).
@@ -624,4 +609,5 @@ PYBIND11_MODULE(_core, m) {
         "`policy(observation) -> action` flying its untrained episodes; returns the exit status");
 
   m.def("build_id", &dds::build_id, "the build that made this module (as results' made.build)");
+  pymod::bind_fleet(m);
 }

@@ -8,12 +8,14 @@ NumPy arrays for per-tick records and Q-tables. Errors are the CLI's: `ScenarioE
 `QTableFileError` (both ValueError) name the file, line, key and value.
 """
 from ._core import (  # noqa: F401
+    AgentBrain,
     ParallelEnv,
     QTableFileError,
     Scenario,
     ScenarioError,
     agent_main,
     build_id,
+    dds,
     episode,
     eval,
     load_qtable,

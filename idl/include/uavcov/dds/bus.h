@@ -135,8 +135,8 @@ class Bus {
   // the endpoints the table gives its role: anything else is a bug (std::logic_error).
   // The reader is served by `listener` on Fast DDS's own thread, or without one wakes wait()
   // when data comes (`wakes`; false: it is only polled, as the heartbeats are).
-  fdds::DataWriter* writer(const TopicSpec& topic, int index = -1);
-  // `type`: another type support of the topic's type name (raw.h); empty: the table's.
+  // `type` (both): another type support of the topic's type name (raw.h); empty: the table's.
+  fdds::DataWriter* writer(const TopicSpec& topic, int index = -1, fdds::TypeSupport type = {});
   fdds::DataReader* reader(const TopicSpec& topic, int index = -1, fdds::DataReaderListener* listener = nullptr,
                            bool wakes = true, fdds::TypeSupport type = {});
   // This participant's identity ("world", "agent-3", ...).
