@@ -301,7 +301,8 @@ class Agent:
             if not self.pending and self.handle(m, participant, bound):
                 continue
             if len(self.pending) >= MAX_WAITING:
-                raise Exit(EXIT_FAILED, "failed", f"more than {MAX_WAITING} decision requests waiting for their episode")
+                self.refuse(self.requests, participant, WORLD, f"more than {MAX_WAITING} waiting for their episode")
+                continue
             self.pending.append((m, participant, bound))
 
     def answer(self):

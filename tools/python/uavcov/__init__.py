@@ -22,5 +22,6 @@ from ._core import (  # noqa: F401
     save_qtable,
     train,
 )
+from . import cdr  # noqa: F401,E402  (the fleet's types in plain Python: uavcov.cdr.Types)
 
 ALGORITHMS = ("mcq", "miq", "sweep", "route")
