@@ -7,6 +7,8 @@ import os
 import subprocess
 import time
 
+import pytest
+
 import uavcov
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -14,6 +16,7 @@ BIN = os.environ.get("UAVCOV_BIN", os.path.join(ROOT, "build", "uavcov"))
 AGENT = os.path.join(ROOT, "tools", "python", "examples", "agent.py")
 BUS_AGENT = os.path.join(ROOT, "tools", "python", "examples", "bus_agent.py")
 RC50 = os.path.join(ROOT, "scenarios", "paper", "rc50.yaml")
+RESTART = os.path.join(ROOT, "scenarios", "faults", "restart.yaml")
 
 
 def launch(*args):
@@ -108,19 +111,26 @@ def test_an_agent_whose_protocol_is_python_flies_beside_cpp_agents_with_the_buil
     assert int(count.read_text()) > 30
 
 
-def test_a_fleet_of_python_protocol_agents_trains_as_the_builtin_agents(tmp_path):
+@pytest.mark.parametrize("scenario", [RC50, RESTART])
+def test_a_fleet_of_python_protocol_agents_trains_as_the_builtin_agents(tmp_path, scenario):
+    """The thesis' fleet, and the same with agent 1 killed in episode 5 and started again in
+    episode 8 (a new Python process joining the run under way with an empty table)."""
     save = tmp_path / "ckpt"
-    j = launch("--scenario", RC50, "--train", "--train-episodes", "30", "--save", str(save),
+    j = launch("--scenario", scenario, "--train", "--train-episodes", "30", "--save", str(save), "--out", str(tmp_path / "f"),
                "--wrap", f"agent=/usr/bin/python3 {BUS_AGENT}")
-    p = subprocess.run([BIN, "train", "--scenario", RC50, "--episodes", "30", "--json"], capture_output=True, text=True)
+    p = subprocess.run([BIN, "train", "--scenario", scenario, "--episodes", "30", "--json"], capture_output=True, text=True)
     ref = json.loads(p.stdout)
-    for key in ("T_untrained", "T_best", "T_final", "q_checksums", "history"):
+    for key in ("T_untrained", "T_best", "T_final", "q_checksums", "history", "lost_agents"):
         assert j[key] == ref[key], key
+    if scenario == RESTART:
+        exits = {f.name: json.loads(f.read_text()) for f in (tmp_path / "f" / "logs").glob("agent-1*.exit.json")}
+        assert exits["agent-1.exit.json"]["cause"] == "scripted-kill"
+        assert exits["agent-1-restart1.exit.json"]["cause"] == "ok"
     # The checkpoint the coordinator asked for: each agent's table, as the in-process one.
     for i, want in enumerate(ref["q_checksums"].split(",")):
         tables = sorted(save.glob(f"agent-{i}.e*.qt"))
         assert tables, list(save.iterdir())
-        assert uavcov.load_qtable(str(tables[-1]), uavcov.Scenario(RC50), "miq", i)["checksum"] == want
+        assert uavcov.load_qtable(str(tables[-1]), uavcov.Scenario(scenario), "miq", i)["checksum"] == want
 
 
 def test_a_python_protocol_agent_refuses_what_it_cannot_fly(tmp_path):
@@ -159,7 +169,7 @@ def test_without_security_a_forger_on_its_topic_ends_the_run_naming_it(tmp_path)
     finally:
         if fleet.poll() is None:
             fleet.kill()
-    assert fleet.returncode == 1, err[-2000:]
+    assert fleet.returncode == 2, err[-2000:]  # bad input: the run cannot vouch for its result
     record = json.loads((out / "logs" / "agent-1.exit.json").read_text())
     assert record["cause"] == "bad-input" and record["status"] == 2
     assert "not a member of this run" in record["message"]
