@@ -4,6 +4,7 @@ role) and tools/python/examples/bus_agent.py (the whole fleet protocol in Python
 uavcov.dds and uavcov.cdr). A fleet test: ctest runs it as python_fleet (label fleet)."""
 import json
 import os
+import re
 import subprocess
 import time
 
@@ -148,12 +149,17 @@ def test_a_python_protocol_agent_refuses_what_it_cannot_fly(tmp_path):
 def test_without_security_a_forger_on_its_topic_ends_the_run_naming_it(tmp_path):
     """The admission of the Python agent: a participant outside the run writing requests to it
     as the world is refused, and without DDS Security the run cannot vouch for its result."""
-    domain = 150 + os.getpid() % 50
     out = tmp_path / "fleet"
-    fleet = subprocess.Popen([BIN, "launch", "--scenario", RC50, "--episodes", "2000", "--domain", str(domain),
+    fleet = subprocess.Popen([BIN, "launch", "--scenario", RC50, "--episodes", "2000",
                               "--set", "security.enabled=false", "--out", str(out),
                               "--wrap", f"agent-1=/usr/bin/python3 {BUS_AGENT}"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    said = []
+    while not any(" processes started" in line for line in said):  # "domain 49: 5 processes started; ..."
+        line = fleet.stderr.readline()
+        assert line, "".join(said)
+        said.append(line)
+    domain = int(re.search(r"domain (\d+): \d+ processes started", said[-1]).group(1))
     forger = uavcov.dds.Participant(domain, uavcov.Scenario(RC50, ["security.enabled=false"]), "forger")
     w = forger.writer("uavcov_decision_request_1")
     types = uavcov.cdr.Types.from_file()
@@ -166,6 +172,7 @@ def test_without_security_a_forger_on_its_topic_ends_the_run_naming_it(tmp_path)
                 w.write(types.encode("uavcov::msg::DecisionRequest", forged))
             time.sleep(0.02)
         _, err = fleet.communicate(timeout=60)
+        err = "".join(said) + err
     finally:
         if fleet.poll() is None:
             fleet.kill()
