@@ -558,14 +558,19 @@ TEST_CASE("bench --dds's bare fleet carries the fleet's messages: as many neighb
 TEST_CASE("bench --dds stopped by SIGTERM exits 143 and leaves no pong behind", "[dds][serial]") {
   // [serial]: it counts every dds-pong on the host. The signal lands in a fleet, a bare fleet or
   // a round trip; the bench stops at its next step, and the round trip's pong stops with it.
-  // At 3 s it is in its first turn; a bench that took the stop for a failed fleet would go on
-  // to its three lossy fleets (each launch logs "processes started").
+  // A bench that took the stop for a failed fleet would go on to its next fleets (each launch
+  // logs "processes started"): at most the one starting as the signal came may follow it.
+  // (How many came before depends on the machine's speed: 2 here, 5 on a fast CI host.)
   const std::string bin = UAVCOV_BIN, err = "/tmp/uavcov-bench-stop-" + std::to_string(::getpid()) + ".err";
   const Out o = sh("(" + bin + " bench --dds --agents 3 --turns 2 --episodes 1 --log-level off >/dev/null 2>" + err +
-                   " & A=$!; sleep 3; kill -TERM $A; timeout 60 tail --pid=$A -f /dev/null || kill -9 $A; wait $A; echo $?)");
+                   " & A=$!; sleep 3; N=$(grep -c 'processes started' " + err +
+                   "); kill -TERM $A; timeout 60 tail --pid=$A -f /dev/null || kill -9 $A; wait $A; echo $? $N)");
   const Out launches = sh("grep -c 'processes started' " + err + "; rm -f " + err);
-  CHECK(o.out == "143\n");
-  CHECK(std::stoi(launches.out) <= 2);
+  INFO(o.out);
+  REQUIRE(o.out.size() > 4);
+  CHECK(o.out.substr(0, 4) == "143 ");
+  const int before = std::stoi(o.out.substr(4));
+  CHECK(std::stoi(launches.out) - before <= 1);
   CHECK(sh("sleep 1; pgrep -f '^" + bin + " dds-pong' | wc -l").out == "0\n");
 }
 
