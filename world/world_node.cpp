@@ -4,7 +4,10 @@
 // or stays silent past the deadline is lost (faults.h): the episode goes on without it.
 #include <signal.h>
 
+#include <condition_variable>
+#include <exception>
 #include <filesystem>
+#include <mutex>
 #include <thread>
 #include <spdlog/spdlog.h>
 
@@ -28,11 +31,98 @@ std::string agent_list(const std::vector<int>& ids) {
   return s;
 }
 
+// The world's states go out to observers from a thread of their own: serializing a sample and
+// its UDP fragments (0.3 to 0.8 ms for 100 to 380 kB here) then happen while the world waits
+// for its agents, not in its ticks (docs/recording.md, "Size and cost"). Two batches: the
+// world fills one while the thread sends the other, in order, none dropped; the world waits
+// for the thread only when it hands on a batch before the last one is out, and at an
+// episode's end, whose last batch it sends itself before its report (observers see an
+// episode's states before its end, as they did).
+class StateSender {
+ public:
+  // Samples of kTicks states: the last batch of an episode, sent on the world's own thread,
+  // holds at most that many.
+  static constexpr std::size_t kTicks = 64;
+  explicit StateSender(const dds::Writer<dds::TopicId::WorldState>& w)
+      : w_(w), batches_{dds::StateBatch(kTicks), dds::StateBatch(kTicks)}, thread_([this] { loop(); }) {}
+  ~StateSender() {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  StateSender(const StateSender&) = delete;
+  StateSender& operator=(const StateSender&) = delete;
+
+  dds::StateBatch& filling() { return batches_[fill_]; }
+  // Sends the batch filled so far: on the thread, or (`now`: the episode's end) here, after
+  // every earlier one. Throws what a send threw (DdsError).
+  void send(bool now) {
+    std::unique_lock<std::mutex> l(mu_);
+    cv_.wait(l, [this] { return !busy_; });
+    rethrow();
+    msg::WorldStates& m = batches_[fill_].sample();
+    if (w_.passes(m)) {
+      if (now) {
+        l.unlock();
+        w_.send_passed(m);
+        l.lock();
+        batches_[fill_].clear();
+        return;
+      }
+      busy_ = true;
+      sending_ = fill_;
+      fill_ = 1 - fill_;
+      l.unlock();
+      cv_.notify_all();
+    }
+    batches_[fill_].clear();
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> l(mu_);
+    for (;;) {
+      cv_.wait(l, [this] { return busy_ || stop_; });
+      if (!busy_) return;  // stopped, nothing left to send
+      l.unlock();
+      try {
+        w_.send_passed(batches_[sending_].sample());
+      } catch (...) {
+        l.lock();
+        error_ = std::current_exception();
+        busy_ = false;
+        cv_.notify_all();
+        continue;
+      }
+      l.lock();
+      busy_ = false;
+      cv_.notify_all();
+    }
+  }
+  void rethrow() {
+    if (!error_) return;
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+  const dds::Writer<dds::TopicId::WorldState>& w_;
+  dds::StateBatch batches_[2];
+  int fill_ = 0, sending_ = -1;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool busy_ = false, stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: it starts once everything it uses is made
+};
+
 class DdsFleet : public Fleet {
  public:
   DdsFleet(dds::Bus& bus, dds::Admission& admission, dds::Heartbeats& hb, const Scenario& s, const Grid& g, World& world)
       : bus_(bus), admission_(admission), hb_(hb), s_(s), g_(g), world_(world), schedule_(s),
-        report_(bus), state_(bus), view_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
+        report_(bus), state_(bus), states_(state_), view_(bus), maps_(static_cast<std::size_t>(s.agents.count), CellSet(g.cells())) {
     for (int i = 0; i < s.agents.count; ++i) {
       req_.emplace_back(bus, i);
       dec_.emplace_back(bus, i, admission);
@@ -114,7 +204,7 @@ class DdsFleet : public Fleet {
         dec_[static_cast<std::size_t>(a)].take([&](const msg::GammaDecision& d, const dds::From& from) {
           const auto& h = d.header();
           if (!from.bound) throw dds::BadSample("not agent " + std::to_string(a) + " of this run");
-          if (observed_) states_.relay(dds::TopicId::Decision, a, &d, from.received_ns, from.sourced_ns);
+          if (observed_) states_.filling().relay(dds::TopicId::Decision, a, &d, from.received_ns, from.sourced_ns);
           if (done[k] || h.episode() != episode_ || h.tick() != tick || d.round() != round) return;  // stale
           CellSet& buf = maps_[static_cast<std::size_t>(a)];
           Decision dec = dds::decision_of(d, g_, buf);
@@ -212,14 +302,13 @@ class DdsFleet : public Fleet {
   // observer, no cost.
   void publish_state(bool last = false) {
     observed_ = state_.matched() > 0;
-    if (!observed_ && states_.empty()) return;
-    const bool full = states_.add(world_, g_, run_, episode_);
+    if (!observed_ && states_.filling().empty()) return;
+    const bool full = states_.filling().add(world_, g_, run_, episode_);
     // A slow fleet's states reach a live viewer at least ten times a second.
     const auto now = Clock::now();
     if (full || last || now - state_sent_ > std::chrono::milliseconds(100)) {
       state_sent_ = now;
-      state_.send(states_.sample());
-      states_.clear();
+      states_.send(last);
     }
   }
   // A live viewer's frame (uavcov_world_view): the tick of the moment, at most 20 times a
@@ -273,9 +362,8 @@ class DdsFleet : public Fleet {
   void relay_request(int agent, const msg::DecisionRequest& m) {
     const auto now = std::chrono::system_clock::now().time_since_epoch();
     const auto ns = static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(now).count());
-    states_.relay(dds::TopicId::Request, agent, &m, ns, ns);
+    states_.filling().relay(dds::TopicId::Request, agent, &m, ns, ns);
   }
-  dds::StateBatch states_;
   bool observed_ = false;  // an observer has matched the world's states (as of the last tick)
   Clock::time_point state_sent_{};
   dds::Bus& bus_;
@@ -289,6 +377,7 @@ class DdsFleet : public Fleet {
   std::vector<dds::Inbox<dds::TopicId::Decision>> dec_;  // one per agent
   dds::Writer<dds::TopicId::Report> report_;
   dds::Writer<dds::TopicId::WorldState> state_;
+  StateSender states_;  // after state_, which it writes
   dds::Writer<dds::TopicId::WorldView> view_;
   msg::WorldView view_msg_;
   Clock::time_point view_sent_{};

@@ -298,7 +298,7 @@ bool StateBatch::add(const World& w, const Grid& g, std::uint64_t run, std::uint
   msg::WorldState& st = states[n_++];
   st.header(stamp(run, episode, w.tick(), kSenderWorld));
   world_state_msg(w, g, st);
-  return n_ >= kStatesPerSample;
+  return n_ >= capacity_;
 }
 
 msg::WorldStates& StateBatch::sample() {

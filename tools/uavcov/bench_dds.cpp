@@ -663,18 +663,19 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
   // 304 and 120 episodes, about 4 s of run each.
   const int rec_episodes = std::max(40, episodes);
   auto recorded_episodes = [&](int n) { return (n == 3 ? 38 : 15) * episodes; };
-  constexpr int kRecordTurns = 4;
+  constexpr int kRecordTurns = 6;
   struct Recorded {
     int agents;
     int episodes;
     std::vector<double> plain_us, recorded_us, bytes_per_episode, finish_s;
+    std::vector<double> turn_ratios;  // each turn's recorded run over the plain run just before it
     std::vector<std::string> failed;  // recordings that did not complete, and why
   };
   std::vector<Recorded> recorded;
   const std::string rec_file = "/tmp/uavcov-bench-recording-" + std::to_string(::getpid()) + ".mcap";
   for (int n : {3, 10}) {
     const int n_episodes = recorded_episodes(n);
-    Recorded r{n, n_episodes, {}, {}, {}, {}, {}};
+    Recorded r{n, n_episodes, {}, {}, {}, {}, {}, {}};
     const double side = n == 3 ? s.area.width : 100;
     for (int rep = 0; rep < kRecordTurns; ++rep) {
       const FleetFigure p = fleet(c, n, side, n_episodes);
@@ -697,6 +698,7 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
         continue;
       }
       r.recorded_us.push_back(w.wall_s * 1e6 / static_cast<double>(w.ticks));
+      r.turn_ratios.push_back(r.recorded_us.back() / r.plain_us.back());
       r.bytes_per_episode.push_back(w.recording["bytes"].get<double>() / n_episodes);
       if (w.recording.contains("finish_s")) r.finish_s.push_back(w.recording["finish_s"].get<double>());
     }
@@ -848,7 +850,11 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
       e["plain_spread"] = *std::max_element(r.plain_us.begin(), r.plain_us.end()) /
                           *std::min_element(r.plain_us.begin(), r.plain_us.end());
     if (!r.recorded_us.empty()) {
-      e["tick_ratio"] = median(r.recorded_us) / median(r.plain_us);
+      // The cost: the median over the turns of a recorded run against the plain run just
+      // before it (the machine's slow drifts cancel within a turn); the medians' ratio beside it.
+      e["tick_ratio"] = median(r.turn_ratios);
+      e["turn_ratios"] = r.turn_ratios;
+      e["medians_ratio"] = median(r.recorded_us) / median(r.plain_us);
       e["bytes_per_episode"] = median(r.bytes_per_episode);
       if (!r.finish_s.empty()) e["finish_s"] = median(r.finish_s);
     }
@@ -976,7 +982,9 @@ int run_bench_dds(const Common& user, int episodes, std::vector<int> agents, int
                 ticks.c_str(), l["median_us_per_tick"].get<double>(), l["tick_ratio_to_plain"].get<double>(), starts.c_str());
   }
   std::printf("goals: authenticated <= 1.2 x plain per tick at N = 3 and N = 10; start-up within 2 s at N = 3\n");
-  std::printf("recording (launch --record against the same plain fleet, %d turns):\n", kRecordTurns);
+  std::printf("recording (launch --record against the same plain fleet, %d turns; x plain: the median of each turn's "
+              "recorded run over its plain run):\n",
+              kRecordTurns);
   std::printf("%-4s %-9s %-26s %-26s %10s %13s %16s %18s\n", "N", "episodes", "plain us/tick", "recorded us/tick",
               "x plain", "plain spread", "MB per episode", "file written in s");
   for (const auto& r : rl) {

@@ -77,6 +77,8 @@ constexpr std::size_t kStatesPerSample = 512;
 // (replay compares the states one by one, wherever samples were cut).
 class StateBatch {
  public:
+  // `capacity`: the states of a full sample (at most kStatesPerSample).
+  explicit StateBatch(std::size_t capacity = kStatesPerSample) : capacity_(capacity) {}
   // Adds the state of `w`'s tick; true when the batch is full (take() it).
   bool add(const World& w, const Grid& g, std::uint64_t run, std::uint32_t episode);
   // A request the world wrote (TopicId::Request) or an answer it took (TopicId::Decision) to or
@@ -89,6 +91,7 @@ class StateBatch {
   void clear();
 
  private:
+  std::size_t capacity_;
   msg::WorldStates m_;
   std::size_t n_ = 0, relayed_ = 0;  // the states and relayed samples in use of m_'s
   fdds::TypeSupport request_type_, decision_type_;

@@ -169,6 +169,10 @@ class Writer {
     if (filter_ && !filter_->pass(topic(Id), index_, m.header())) return true;
     return w_->write(&m);
   }
+  // The send filter's verdict on `m` (seams.h), asked on the caller's thread; send_passed()
+  // then writes it, on any thread (the world's states: world_node.cpp's StateSender).
+  bool passes(const Msg& m) const { return !filter_ || filter_->pass(topic(Id), index_, m.header()); }
+  void send_passed(Msg& m) const { dds::send(w_, m); }
   int matched() const { return dds::matched(w_); }
   fdds::DataWriter* get() const { return w_; }
   explicit operator bool() const { return w_ != nullptr; }
