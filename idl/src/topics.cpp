@@ -51,7 +51,7 @@ const std::vector<TopicSpec>& topic_table() {
        "a neighbour's ξ answer to the agent the topic names, which asked"},
       {TopicId::WorldState, "uavcov_world_state", Naming::Single, "uavcov::msg::WorldStates", "world state",
        {P::World}, {P::Observer}, true, {}, &make<TopicId::WorldState>,
-       "while an observer has matched it, every tick in samples of up to 512 (at least every 0.1 s): positions, velocities, γ points, who is "
+       "while an observer has matched it, every tick in samples of up to 64 (at least every 0.1 s): positions, velocities, γ points, who is "
        "alive, the global coverage, the r_c links with the link filter's verdict, the fault counters; and, relayed, "
        "every decision request the world wrote and every answer it took since the last sample"},
       {TopicId::WorldView, "uavcov_world_view", Naming::Single, "uavcov::msg::WorldView", "world view",
