@@ -47,17 +47,23 @@ if __name__ == "__main__":""")
     return path, count
 
 
-def test_a_python_agent_flies_beside_cpp_agents_and_gives_the_builtin_result(tmp_path):
+def fly_beside_cpp_agents(tmp_path, agent):
+    """Three untrained episodes of the thesis' fleet with `agent` as agent 1: the in-process ones."""
     out = tmp_path / "fleet"
-    agent, count = counting_agent(tmp_path)
     j = launch("--scenario", RC50, "--episodes", "3", "--out", str(out),
                "--wrap", f"agent-1=/usr/bin/python3 {agent}")
     ref = uavcov.eval(uavcov.Scenario(RC50), "miq", inits=3)
     assert [r["trajectory_hash"] for r in j["runs"]] == [r["trajectory_hash"] for r in ref["runs"]]
     assert j["T_mean"] == ref["T_mean"]
+    assert all(p["exit"]["cause"] == "ok" for p in j["processes"])
+    return out
+
+
+def test_a_python_agent_flies_beside_cpp_agents_and_gives_the_builtin_result(tmp_path):
+    agent, count = counting_agent(tmp_path)
+    fly_beside_cpp_agents(tmp_path, agent)
     # Agent 1's decisions were the Python policy's: it made every case-1 choice of 3 episodes.
     assert int(count.read_text()) > 30
-    assert all(p["exit"]["cause"] == "ok" for p in j["processes"])
 
 
 def test_a_python_policy_that_breaks_the_rules_is_named(tmp_path):
@@ -98,14 +104,8 @@ if __name__ == "__main__":""")
 
 
 def test_an_agent_whose_protocol_is_python_flies_beside_cpp_agents_with_the_builtin_result(tmp_path):
-    out = tmp_path / "fleet"
     agent, count = counting_bus_agent(tmp_path)
-    j = launch("--scenario", RC50, "--episodes", "3", "--out", str(out),
-               "--wrap", f"agent-1=/usr/bin/python3 {agent}")
-    ref = uavcov.eval(uavcov.Scenario(RC50), "miq", inits=3)
-    assert [r["trajectory_hash"] for r in j["runs"]] == [r["trajectory_hash"] for r in ref["runs"]]
-    assert j["T_mean"] == ref["T_mean"]
-    assert all(p["exit"]["cause"] == "ok" for p in j["processes"])
+    out = fly_beside_cpp_agents(tmp_path, agent)
     # Agent 1 was the Python process: its log, and the decisions it answered.
     log = (out / "logs" / "agent-1.log").read_text()
     assert "protocol in Python" in log and "run over" in log
