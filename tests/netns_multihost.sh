@@ -5,7 +5,8 @@
 # an untrained episode (trajectory hash) and a short MI-Q training (history, test episode,
 # Q-tables), an MC-Q training (neighbours' ξ queries cross hosts), a faulted episode (link
 # losses, a delay, a partition, a lost UAV), and an episode discovered through unicast
-# initial peers and through a Fast DDS discovery server. Needs root; exits 77
+# initial peers and through a Fast DDS discovery server; and the MI-Q training with agent 2
+# the Python agent of tools/python/examples/bus_agent.py. Needs root; exits 77
 # (skipped) without it.
 #   netns_multihost.sh UAVCOV_BIN SOURCE_DIR
 set -u
@@ -27,6 +28,7 @@ sec=(--set "security.dir=$work/sec")
 common=(--scenario "$scenario" --set network.transport=udp --set network.deadline=20 --log-level warn "${sec[@]}")
 on() { local host=$1; shift; ip netns exec "${tag}h$host" timeout 120 "$@"; }
 
+agent2=("$bin")  # how agent 2 (host 2) is started: the C++ role, or (step 2b) the Python agent
 run_fleet() {  # $1: domain, rest: coordinator arguments (--algo first if any)
   local d=$1; shift
   local algo=(--algo miq)
@@ -34,7 +36,7 @@ run_fleet() {  # $1: domain, rest: coordinator arguments (--algo first if any)
   on 0 "$bin" world "${common[@]}" --domain "$d" & pids+=($!)
   on 1 "$bin" agent --id 0 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
   on 1 "$bin" agent --id 1 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
-  on 2 "$bin" agent --id 2 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
+  on 2 "${agent2[@]}" agent --id 2 "${algo[@]}" "${common[@]}" --domain "$d" & pids+=($!)
   on 0 "$bin" coordinator "${common[@]}" --domain "$d" --json "$@"
 }
 
@@ -58,6 +60,15 @@ run_fleet "$domain" --train --train-episodes 25 > "$work/net-train.json" || { ec
 wait
 for f in "j['history']" "j['T_final']" "j['final']['trajectory_hash']" "j['q_checksums']" "j['T_untrained']"; do
   check "training $f" "$(field "$work/local-train.json" "$f")" "$(field "$work/net-train.json" "$f")"
+done
+# 2b. The same with agent 2 an agent whose fleet protocol is written in Python
+#     (tools/python/examples/bus_agent.py, docs/python.md) on its host of its own.
+agent2=(/usr/bin/python3 "$src/tools/python/examples/bus_agent.py" "$bin")
+run_fleet "$domain" --train --train-episodes 25 > "$work/net-train-py.json" || { echo "FAIL: the multi-host training with a Python agent did not finish"; exit 1; }
+wait
+agent2=("$bin")
+for f in "j['history']" "j['final']['trajectory_hash']" "j['q_checksums']"; do
+  check "training with a Python agent on host 2: $f" "$(field "$work/local-train.json" "$f")" "$(field "$work/net-train-py.json" "$f")"
 done
 # 3. A short MC-Q training: neighbours' ξ queries cross the namespaces too.
 "$bin" train --algo mcq --episodes 30 "${common[@]}" --json > "$work/local-mcq.json" || exit 1
