@@ -9,10 +9,12 @@
 // protocol).
 //
 // uavcov.AgentBrain is the agent's core (agent_core.h): the γ-map, the fusion and the cases
-// of a decision, the learner; a Python policy may choose its untrained case-1 decisions.
+// of a decision, the learner (MC-Q's neighbours asked through the caller's `peers`); a Python
+// policy may choose its untrained case-1 decisions.
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -178,23 +180,64 @@ msg::DecisionRequest request_msg(const py::dict& d) {
   return m;
 }
 
+// MC-Q's (5.2) neighbours for a process of Python's: `ask(neighbours, episode, tick, key,
+// action, reward) -> [(experienced, xi)]`, the process's own exchange over the ξ topics.
+class PyPeers : public PeerTables {
+ public:
+  PyPeers(py::object ask, int words) : ask_(std::move(ask)), words_(words) {}
+  bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
+    std::vector<char> e;
+    std::vector<double> v;
+    xi_all(&neighbour, 1, when, key, action, reward, e, v);
+    out = v[0];
+    return e[0] != 0;
+  }
+  void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action, double reward,
+              std::vector<char>& experienced, std::vector<double>& out) const override {
+    py::gil_scoped_acquire gil;
+    const py::list r = ask_(std::vector<int>(neighbours, neighbours + count), when.episode, when.tick,
+                            std::vector<std::uint64_t>(key, key + words_), action, reward);
+    if (static_cast<int>(r.size()) != count)
+      throw std::invalid_argument("the peers' ask() answered " + std::to_string(r.size()) + " of " + std::to_string(count) +
+                                  " neighbours");
+    experienced.assign(static_cast<std::size_t>(count), 0);
+    out.assign(static_cast<std::size_t>(count), 0.0);
+    for (int k = 0; k < count; ++k) {
+      const py::tuple t = r[static_cast<std::size_t>(k)].cast<py::tuple>();
+      experienced[static_cast<std::size_t>(k)] = t[0].cast<bool>();
+      out[static_cast<std::size_t>(k)] = t[1].cast<double>();
+    }
+  }
+
+ private:
+  py::object ask_;
+  int words_;
+};
+
 // One agent's core (agent_core.h) for a process of Python's: the same decisions and learning
 // as the built-in agent process's (agent_node.cpp).
 class PyBrain {
  public:
-  PyBrain(const PyScenario& p, int id, const std::string& algo, py::object policy, const std::optional<std::string>& load)
+  PyBrain(const PyScenario& p, int id, const std::string& algo, py::object policy, const std::optional<std::string>& load,
+          py::object peers)
       : s_(p.s), id_(id), algo_(parse_algorithm(algo)), grid_(s_.area.width, s_.area.height, s_.sensing_radius),
         schedule_(s_) {
     if (id < 0 || id >= s_.agents.count)
       throw ScenarioError("agent " + std::to_string(id) + " does not exist (agents.count = " + std::to_string(s_.agents.count) + ")");
-    if (algo_ == Algorithm::Mcq)
-      throw std::invalid_argument("algo mcq: MC-Q's update asks the neighbours over the ξ topics, which AgentBrain does not; "
-                                  "miq, sweep or route");
+    if (algo_ == Algorithm::Mcq && peers.is_none())
+      throw std::invalid_argument("algo mcq: MC-Q's update (5.2) asks the neighbours: give peers=ask, the exchange over the ξ "
+                                  "topics");
     std::unique_ptr<Policy> untrained;
     if (!policy.is_none()) untrained = std::make_unique<PyPolicy>(std::make_shared<py::object>(policy), grid_, s_.agents.count);
     else untrained = make_untrained_policy(algo_, s_.decision.tie_break, grid_, id, &s_.motion);
     std::unique_ptr<Learner> l;
     if (algo_ == Algorithm::Miq) l = std::make_unique<MiqLearner>(s_, grid_, id, s_.seed);
+    if (algo_ == Algorithm::Mcq) {
+      auto mcq = std::make_unique<McqLearner>(s_, grid_, id);
+      peers_ = std::make_unique<PyPeers>(peers, mcq->keys().words());
+      mcq->set_peers(peers_.get());
+      l = std::move(mcq);
+    }
     if (l && load) {
       const CheckpointInfo c = read_checkpoint(*load, algo_, s_);
       const std::string file = agent_table_file(*load, id, c.episodes());
@@ -263,6 +306,19 @@ class PyBrain {
     remove_other_tables(dir, id_, saved_);
     return file;
   }
+  // MC-Q: ξ(s, a) from this agent's table as of (episode, tick), for a neighbour's query:
+  // (experienced, xi).
+  py::tuple xi_at(std::uint32_t episode, std::int32_t tick, const std::vector<std::uint64_t>& key, int action, double reward) {
+    McqLearner* m = core_->mcq();
+    if (!m) throw std::invalid_argument("xi_at: only an MC-Q agent answers ξ queries");
+    if (static_cast<int>(key.size()) != m->keys().words() || action < 1 || action > kActions || !std::isfinite(reward))
+      throw dds::BadSample("a ξ query of a key of " + std::to_string(key.size()) + " words, action " + std::to_string(action) +
+                           ", or a reward that is not a number");
+    double xi = 0;
+    const bool e = m->xi_at(XiWhen{episode, tick}, key.data(), action, reward, xi);
+    return py::make_tuple(e, xi);
+  }
+  int key_words() const { return core_->learner() ? core_->learner()->keys().words() : 0; }
   bool learns() const { return core_->learner() != nullptr; }
   std::uint64_t learned() const { return core_->learned(); }
   void set_learned(std::uint64_t n) { core_->set_learned(n); }
@@ -275,6 +331,7 @@ class PyBrain {
   Algorithm algo_;
   Grid grid_;
   ProcessSchedule schedule_;
+  std::unique_ptr<PyPeers> peers_;  // before core_, whose learner asks it
   std::unique_ptr<AgentCore> core_;
   std::vector<NeighbourView> views_;
   std::vector<CellSet> maps_;
@@ -345,14 +402,17 @@ void bind_fleet(py::module_& m) {
   py::class_<PyBrain>(m, "AgentBrain",
                       "one agent's core (common/agent_core.h): its γ-map, the fusion and cases of a decision, its learner; "
                       "`policy(observation) -> action` (None: the built-in one) chooses the untrained case-1 decisions")
-      .def(py::init<const PyScenario&, int, const std::string&, py::object, const std::optional<std::string>&>(),
+      .def(py::init<const PyScenario&, int, const std::string&, py::object, const std::optional<std::string>&, py::object>(),
            py::arg("scenario"), py::arg("agent"), py::arg("algo") = "miq", py::arg("policy") = py::none(),
-           py::arg("load") = std::nullopt)
+           py::arg("load") = std::nullopt, py::arg("peers") = py::none())
       .def("start", &PyBrain::start, py::arg("episode"), py::arg("mode"), py::arg("starts"), py::arg("alive"))
       .def("decide", &PyBrain::decide, py::arg("request"),
            "a DecisionRequest's fields -> the GammaDecision's (action, target, decision_case, restricted, gamma_map)")
       .def("learn", &PyBrain::learn, py::arg("R"), py::arg("T"), py::arg("ticks"), py::arg("neighbours"))
       .def("stall", &PyBrain::stall, py::arg("episode"))
+      .def("xi_at", &PyBrain::xi_at, py::arg("episode"), py::arg("tick"), py::arg("key"), py::arg("action"), py::arg("reward"),
+           "MC-Q: (experienced, ξ) for a neighbour's query, from this table as of (episode, tick)")
+      .def_property_readonly("key_words", &PyBrain::key_words, "the 64-bit words of a state key (a ξ query's key)")
       .def("save", &PyBrain::save, py::arg("folder"), py::arg("learned"))
       .def_property_readonly("learns", &PyBrain::learns)
       .def_property("learned", &PyBrain::learned, &PyBrain::set_learned)

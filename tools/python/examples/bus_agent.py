@@ -12,15 +12,16 @@ from idl/uavcov.idl by uavcov.cdr (plain Python). From the project it takes only
 
 - uavcov.dds.Participant: a DDS participant as `agent-<i>` (DDS Security's identity when on),
   with the topic table's QoS, whose writers and readers carry raw CDR;
-- uavcov.AgentBrain: the agent's core (γ-map, fusion, the cases of a decision, MI-Q's
-  learner), with the NumPy policy of agent.py choosing the case-1 decisions of its untrained
+- uavcov.AgentBrain: the agent's core (γ-map, fusion, the cases of a decision, the learners),
+  with the NumPy policy of agent.py choosing the case-1 decisions of its untrained
   episodes;
 - uavcov.Scenario and uavcov.dds.contract: the scenario as the CLI loads it, and the contract
   values it announces.
 
 So the fleet's result is the built-in agent's, bit for bit (tests/python/test_outside_agent.py),
-for untrained runs and for `launch --train` (MI-Q). MC-Q is refused: its cooperative update
-(5.2) asks the neighbours over the ξ topics, which this agent does not speak.
+for untrained runs and for `launch --train`, with MI-Q and with MC-Q, whose cooperative update
+(5.2) asks the neighbours over the ξ topics: this file writes the queries, waits for the
+answers and answers its neighbours' queries meanwhile.
 
 Exit statuses are the roles': 0 run over, 1 a failure, 2 bad input (a refused contract, an
 intrusion without DDS Security), 3 a silent peer; each is written to --exit-record as the
@@ -101,8 +102,10 @@ class Agent:
         self.secured = values["security.enabled"] in ("true", True)
         self.observers = int(values["network.observers"])
         self.types = cdr.Types.from_file()
+        self.mcq = args.algo == "mcq"
         self.brain = uavcov.AgentBrain(scenario, self.id, args.algo,
-                                       policy=numpy_policy if args.algo == "miq" else None, load=args.load)
+                                       policy=numpy_policy if args.algo == "miq" else None, load=args.load,
+                                       peers=self.ask if self.mcq else None)
         contract = uavcov.dds.contract(scenario, f"agent {self.id}", args.algo)
         self.join_fields = {
             "header": self.stamp(0, 0, -1), "protocol": contract["protocol"], "build": contract["build"][:96],
@@ -126,6 +129,18 @@ class Agent:
             self.bus.need(r, 1, peer)
         if self.observers > 0:
             self.bus.need(self.status, 1 + self.observers, "observer")
+        if self.mcq:  # MC-Q's (5.2): a query topic per asked agent, an answer topic per asker
+            others = self.others = tuple(j for j in range(self.n) if j != self.id)
+            self.xi_query = {j: self.bus.writer(f"uavcov_xi_query_{j}") for j in others}
+            self.xi_answer = {j: self.bus.writer(f"uavcov_xi_answer_{j}") for j in others}
+            self.xi_queries = self.bus.reader(f"uavcov_xi_query_{self.id}")
+            self.xi_answers = self.bus.reader(f"uavcov_xi_answer_{self.id}")
+            for j in others:
+                self.bus.need(self.xi_query[j], 1, uavcov.dds.agent_identity(j))
+                self.bus.need(self.xi_answer[j], 1, uavcov.dds.agent_identity(j))
+            self.bus.need(self.xi_answers, len(others))
+            self.queries = 0
+            self.gone_warned = set()
         # The run: who is who (world, coordinator, agents 0..N-1: 12-byte prefixes), once bound.
         self.run = 0
         self.members = [bytes(12)] * (self.n + 2)
@@ -169,10 +184,13 @@ class Agent:
             if sender not in senders:
                 self.refuse(reader, participant, sender, f"claims a sender that may not write {reader.topic}")
                 continue
-            slot = 0 if sender == WORLD else 1
+            if sender >= self.n:
+                self.refuse(reader, participant, sender, f"agent {sender} does not exist")
+                continue
+            slot = 0 if sender == WORLD else 1 if sender == COORDINATOR else 2 + sender
             bound = self.members[slot] != bytes(12)
             if bound and self.members[slot] != participant:
-                who = "the world" if sender == WORLD else "the coordinator"
+                who = "the world" if sender == WORLD else "the coordinator" if sender == COORDINATOR else f"agent {sender}"
                 self.refuse(reader, participant, sender, f"not the participant of {who} in this run")
                 continue
             if self.run != 0 and m["header"]["run"] != self.run:
@@ -348,6 +366,74 @@ class Agent:
         logging.shutdown()
         os.kill(os.getpid(), signal.SIGKILL)
 
+    # --- MC-Q's (5.2) over the ξ topics: every question of an update out at once, then the
+    #     answers, matched by query number; meanwhile this agent answers its neighbours ---
+    def ask(self, neighbours, episode, tick, key, action, reward):
+        asked = {}
+        for j in neighbours:
+            self.queries += 1
+            asked[self.queries] = j
+            self.xi_query[j].write(self.types.encode(M + "XiQuery", {
+                "header": self.stamp(self.run, 0, tick), "to": j, "query": self.queries, "learner_episode": episode,
+                "learner_tick": tick, "key": key, "action": action, "reward": reward}))
+        got = {}
+        t0 = time.monotonic()
+        while len(got) < len(neighbours):
+            for m, participant, bound in self.admitted(self.xi_answers, "XiAnswer", self.others):
+                if not bound:
+                    self.refuse(self.xi_answers, participant, m["header"]["sender"], "not an agent of this run")
+                    continue
+                if m["to"] != self.id or m["xi"] != m["xi"] or m["xi"] in (float("inf"), float("-inf")):
+                    self.refuse(self.xi_answers, participant, m["header"]["sender"],
+                                f"a ξ answer addressed to agent {m['to']}, or ξ not a finite number")
+                    continue
+                j = asked.get(m["query"])
+                if j is None or m["query"] in got:
+                    continue
+                if m["header"]["sender"] != j:  # only the neighbour asked answers its question
+                    self.refuse(self.xi_answers, participant, m["header"]["sender"], f"not the answer of agent {j}")
+                    continue
+                got[m["query"]] = (bool(m["experienced"]), m["xi"])
+            if len(got) == len(neighbours):
+                break
+            self.serve_queries()
+            for q, j in asked.items():  # a neighbour whose process is gone will not answer
+                if q not in got and self.bus.gone(self.members[2 + j]):
+                    if j not in self.gone_warned:
+                        self.gone_warned.add(j)
+                        log.warning("agent %d is gone (its participant's lease lapsed): its experience is counted as "
+                                    "not experienced while it is", j)
+                    got[q] = (False, 0.0)
+            if len(got) < len(neighbours) and time.monotonic() - t0 > self.deadline:
+                silent = ", ".join(f"agent {j}" for q, j in asked.items() if q not in got)
+                log.warning("%s did not answer the ξ queries of this update within network.deadline: counted as not "
+                            "experienced", silent)
+                for q in asked:
+                    got.setdefault(q, (False, 0.0))
+                break
+            self.bus.wait(0.05)
+        return [got[q] for q in asked]
+
+    def serve_queries(self):
+        if not self.mcq:
+            return
+        for q, participant, bound in self.admitted(self.xi_queries, "XiQuery", self.others):
+            asker = q["header"]["sender"]
+            if not bound:
+                continue  # before this agent's run: nobody of it can ask yet
+            if q["to"] != self.id:
+                self.refuse(self.xi_queries, participant, asker, f"a ξ query addressed to agent {q['to']}")
+                continue
+            try:
+                experienced, xi = self.brain.xi_at(q["learner_episode"], q["learner_tick"], q["key"], q["action"],
+                                                   q["reward"])
+            except uavcov.dds.BadSample as e:
+                self.refuse(self.xi_queries, participant, asker, str(e))
+                continue
+            self.xi_answer[asker].write(self.types.encode(M + "XiAnswer", {
+                "header": {"run": q["header"]["run"], "episode": 0, "tick": q["header"]["tick"], "sender": self.id},
+                "to": asker, "query": q["query"], "experienced": experienced, "xi": xi}))
+
     # --- 5. Rewards ---
     def take_rewards(self):
         for m, participant, bound in self.admitted(self.rewards, "EpisodicReward", (COORDINATOR,)):
@@ -428,6 +514,7 @@ class Agent:
             self.take_requests()
             self.answer()
             self.take_rewards()
+            self.serve_queries()
             self.take_heartbeats()
             if self.run != 0:
                 self.check_heartbeats(f"in episode {self.episode}" if self.in_episode else "between episodes")
