@@ -112,14 +112,18 @@ def test_an_agent_whose_protocol_is_python_flies_beside_cpp_agents_with_the_buil
     assert int(count.read_text()) > 30
 
 
-@pytest.mark.parametrize("scenario", [RC50, RESTART])
-def test_a_fleet_of_python_protocol_agents_trains_as_the_builtin_agents(tmp_path, scenario):
-    """The thesis' fleet, and the same with agent 1 killed in episode 5 and started again in
-    episode 8 (a new Python process joining the run under way with an empty table)."""
+@pytest.mark.parametrize("scenario, algo, wrapped", [(RC50, "miq", "agent"), (RESTART, "miq", "agent"),
+                                                     (RC50, "mcq", "agent"), (RC50, "mcq", "agent-1")])
+def test_a_fleet_of_python_protocol_agents_trains_as_the_builtin_agents(tmp_path, scenario, algo, wrapped):
+    """MI-Q: the thesis' fleet, and the same with agent 1 killed in episode 5 and started again
+    in episode 8 (a new Python process joining the run under way with an empty table). MC-Q:
+    the neighbours' ξ exchanged over the ξ topics, among Python agents only, and between one
+    Python agent and two C++ agents."""
     save = tmp_path / "ckpt"
-    j = launch("--scenario", scenario, "--train", "--train-episodes", "30", "--save", str(save), "--out", str(tmp_path / "f"),
-               "--wrap", f"agent=/usr/bin/python3 {BUS_AGENT}")
-    p = subprocess.run([BIN, "train", "--scenario", scenario, "--episodes", "30", "--json"], capture_output=True, text=True)
+    j = launch("--scenario", scenario, "--algo", algo, "--train", "--train-episodes", "30", "--save", str(save),
+               "--out", str(tmp_path / "f"), "--wrap", f"{wrapped}=/usr/bin/python3 {BUS_AGENT}")
+    p = subprocess.run([BIN, "train", "--scenario", scenario, "--algo", algo, "--episodes", "30", "--json"],
+                       capture_output=True, text=True)
     ref = json.loads(p.stdout)
     for key in ("T_untrained", "T_best", "T_final", "q_checksums", "history", "lost_agents"):
         assert j[key] == ref[key], key
@@ -131,15 +135,15 @@ def test_a_fleet_of_python_protocol_agents_trains_as_the_builtin_agents(tmp_path
     for i, want in enumerate(ref["q_checksums"].split(",")):
         tables = sorted(save.glob(f"agent-{i}.e*.qt"))
         assert tables, list(save.iterdir())
-        assert uavcov.load_qtable(str(tables[-1]), uavcov.Scenario(scenario), "miq", i)["checksum"] == want
+        assert uavcov.load_qtable(str(tables[-1]), uavcov.Scenario(scenario), algo, i)["checksum"] == want
 
 
-def test_a_python_protocol_agent_refuses_what_it_cannot_fly(tmp_path):
-    p = subprocess.run(["/usr/bin/python3", BUS_AGENT, BIN, "agent", "--id", "0", "--algo", "mcq", "--insecure",
+def test_a_python_protocol_agent_refuses_bad_input_in_one_line(tmp_path):
+    p = subprocess.run(["/usr/bin/python3", BUS_AGENT, BIN, "agent", "--id", "7", "--insecure",
                         "--scenario", RC50, "--exit-record", str(tmp_path / "exit.json")],
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2
-    assert "ξ topics" in p.stderr
+    assert "--id: agent 7 does not exist (agents.count = 3)" in p.stderr
     assert json.loads((tmp_path / "exit.json").read_text())["cause"] == "bad-input"
     p = subprocess.run(["/usr/bin/python3", BUS_AGENT, BIN, "agent", "--id", "0", "--insecure", "--scenario", RC50,
                         "--set", "comm.radius=-1"], capture_output=True, text=True, timeout=60)
