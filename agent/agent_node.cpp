@@ -29,7 +29,7 @@ namespace {
 // MC-Q's (5.2) over DDS, the asking side: every question of an update out at once, then the
 // answers, matched by query number. A query topic per asked agent and an answer topic per
 // asker: nobody hears the others'.
-class DdsPeers : public PeerTables {
+class DdsPeers : public PeersAllAtOnce {
  public:
   DdsPeers(dds::Bus& bus, int id, int agents, int words, double deadline, dds::Admission& admission)
       : bus_(bus), id_(id), words_(words), deadline_(deadline), admission_(admission), answer_(bus, id, admission) {
@@ -40,13 +40,6 @@ class DdsPeers : public PeerTables {
     for (std::size_t j = 0; j < query_.size(); ++j)
       if (query_[j]) m.need(query_[j].get(), 1, dds::security::agent_identity(static_cast<int>(j)));
     m.need(answer_.get(), static_cast<int>(query_.size()) - 1);
-  }
-  bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
-    std::vector<char> seen;
-    std::vector<double> values;
-    xi_all(&neighbour, 1, when, key, action, reward, seen, values);
-    out = values[0];
-    return seen[0] != 0;
   }
   void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action, double reward,
               std::vector<char>& experienced, std::vector<double>& out) const override {

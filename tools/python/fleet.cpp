@@ -182,16 +182,9 @@ msg::DecisionRequest request_msg(const py::dict& d) {
 
 // MC-Q's (5.2) neighbours for a process of Python's: `ask(neighbours, episode, tick, key,
 // action, reward) -> [(experienced, xi)]`, the process's own exchange over the ξ topics.
-class PyPeers : public PeerTables {
+class PyPeers : public PeersAllAtOnce {
  public:
   PyPeers(py::object ask, int words) : ask_(std::move(ask)), words_(words) {}
-  bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
-    std::vector<char> e;
-    std::vector<double> v;
-    xi_all(&neighbour, 1, when, key, action, reward, e, v);
-    out = v[0];
-    return e[0] != 0;
-  }
   void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action, double reward,
               std::vector<char>& experienced, std::vector<double>& out) const override {
     py::gil_scoped_acquire gil;

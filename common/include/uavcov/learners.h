@@ -46,6 +46,21 @@ class PeerTables {
   }
 };
 
+// Peers asked all at once (over DDS: every question out before the first answer is awaited):
+// one neighbour's ξ is xi_all() of one.
+class PeersAllAtOnce : public PeerTables {
+ public:
+  bool xi(int neighbour, XiWhen when, const std::uint64_t* key, int action, double reward, double& out) const override {
+    std::vector<char> seen;
+    std::vector<double> values;
+    xi_all(&neighbour, 1, when, key, action, reward, seen, values);
+    out = values[0];
+    return seen[0] != 0;
+  }
+  void xi_all(const int* neighbours, int count, XiWhen when, const std::uint64_t* key, int action, double reward,
+              std::vector<char>& experienced, std::vector<double>& out) const override = 0;
+};
+
 class Learner : public Policy {
  public:
   Learner(const Scenario& s, const Grid& g, int agent);
