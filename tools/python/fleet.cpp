@@ -92,22 +92,11 @@ class PyParticipant {
       : agents_(p.s.agents.count), bus_(std::make_shared<dds::Bus>(domain, p.s.network, identity, participant_id)) {}
 
   std::shared_ptr<PyWriter> writer(const std::string& name) {
-    auto w = std::make_shared<PyWriter>();
-    int index = -1;
-    w->spec = find(name, index);
-    w->bus = bus_;
-    w->name = name;
-    w->w = bus_->writer(*w->spec, index, dds::raw_type(*w->spec));
-    return w;
+    return endpoint<PyWriter>(name, [&](PyWriter& w, int index) { w.w = bus_->writer(*w.spec, index, dds::raw_type(*w.spec)); });
   }
   std::shared_ptr<PyReader> reader(const std::string& name) {
-    auto r = std::make_shared<PyReader>();
-    int index = -1;
-    r->spec = find(name, index);
-    r->bus = bus_;
-    r->name = name;
-    r->r = bus_->reader(*r->spec, index, nullptr, true, dds::raw_type(*r->spec));
-    return r;
+    return endpoint<PyReader>(
+        name, [&](PyReader& r, int index) { r.r = bus_->reader(*r.spec, index, nullptr, true, dds::raw_type(*r.spec)); });
   }
   // The endpoints this process needs matched before it says it is ready (MatchList).
   void need_writer(const PyWriter& w, int count, const std::string& peer) { needed_.need(w.w, count, peer); }
@@ -125,6 +114,17 @@ class PyParticipant {
   void stop() { bus_->stop(); }
 
  private:
+  // An endpoint of the topic `name` (its raw type), made by `make(endpoint, index)`.
+  template <class E, class Make>
+  std::shared_ptr<E> endpoint(const std::string& name, Make make) {
+    auto e = std::make_shared<E>();
+    int index = -1;
+    e->spec = find(name, index);
+    e->bus = bus_;
+    e->name = name;
+    make(*e, index);
+    return e;
+  }
   const dds::TopicSpec* find(const std::string& name, int& index) const {
     const dds::TopicSpec* t = dds::find_topic(name, agents_, &index);
     if (!t || !t->fleet) throw std::invalid_argument("'" + name + "' is not a topic of a fleet of " + std::to_string(agents_) +

@@ -200,11 +200,10 @@ class Agent:
             out.append((m, participant, bound))
         return out
 
-    def bind(self, members_bytes):
+    def members_of(self, members_bytes):
         if len(members_bytes) != 12 * (self.n + 2):
             raise ValueError(f"a members table of {len(members_bytes)} bytes, not 12 x {self.n + 2}")
-        table = [bytes(members_bytes[12 * k:12 * k + 12]) for k in range(self.n + 2)]
-        return table
+        return [bytes(members_bytes[12 * k:12 * k + 12]) for k in range(self.n + 2)]
 
     # --- 2. Contract: a Join every 200 ms until this process flies ---
     def announce(self, ready):
@@ -230,7 +229,7 @@ class Agent:
                 if c["command"] != CONTROL_START or h["run"] == 0:
                     continue
                 try:
-                    table = self.bind(c["members"])
+                    table = self.members_of(c["members"])
                 except ValueError as e:
                     self.refuse(self.control, participant, COORDINATOR, str(e))
                     continue
@@ -260,7 +259,7 @@ class Agent:
                 continue  # a repeat
             try:
                 start = self.start_of(c)
-                table = self.bind(c["members"])
+                table = self.members_of(c["members"])
                 if table[2 + self.id] != self.me or table[1] != participant:
                     raise ValueError("members table that does not bind this process or its coordinator")
             except ValueError as e:
